@@ -1,0 +1,32 @@
+//! Exit codes, so that scripts can tell a bad input from a failure.
+//!
+//! - 0: success;
+//! - 1: the command failed while running (a simulation diverged, a file could not be written);
+//! - 2: the command line itself is wrong (clap's usage errors);
+//! - 3: an input was refused (a robot bundle, a gait, a setting): nothing was run.
+
+use std::process::ExitCode;
+use trot_worker::episode::EpisodeError;
+use trot_worker::{BundleError, GaitError};
+
+pub const SUCCESS: ExitCode = ExitCode::SUCCESS;
+pub const FAILURE: u8 = 1;
+pub const INVALID_INPUT: u8 = 3;
+
+/// An input the user gave that was refused, for errors not already typed by the worker crate.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct InvalidInput(pub String);
+
+pub fn code_for(error: &anyhow::Error) -> ExitCode {
+    let invalid = error.chain().any(|cause| {
+        cause.is::<BundleError>()
+            || cause.is::<GaitError>()
+            || cause.is::<InvalidInput>()
+            || matches!(
+                cause.downcast_ref::<EpisodeError>(),
+                Some(EpisodeError::Gait(_) | EpisodeError::Setting { .. })
+            )
+    });
+    ExitCode::from(if invalid { INVALID_INPUT } else { FAILURE })
+}

@@ -1,0 +1,30 @@
+//! `trot`: one binary for every role of the trot cluster.
+//!
+//! Layout:
+//! - [`cli`]: the command line (clap), every command and flag with its help text;
+//! - [`commands`]: one module per command, each taking its parsed arguments;
+//! - [`exit`]: what the process's exit code means.
+
+mod cli;
+mod commands;
+mod exit;
+
+use clap::Parser;
+
+fn main() -> std::process::ExitCode {
+    let cli = cli::Cli::parse();
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    match commands::run(cli.command) {
+        Ok(()) => exit::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            exit::code_for(&error)
+        }
+    }
+}

@@ -1,0 +1,163 @@
+//! The `trot` command line, run as real processes: evaluation reproducible across processes,
+//! robots shown, bad input refused with exit code 3 and a message naming what is wrong.
+
+use serde_json::Value;
+use trot_tests::{json_of, paper_robot, trot};
+
+/// The outcome of `trot eval ... --json`, without the wall time (the one field that varies).
+fn outcome_of(args: &[&str]) -> Value {
+    let mut report = json_of(&trot(args));
+    let outcome = report["outcome"].as_object_mut().expect("an outcome");
+    outcome.remove("wall_time_s").expect("a wall time");
+    report["outcome"].take()
+}
+
+fn assert_same_in_two_processes(robot: &str) {
+    let args = [
+        "eval",
+        "--robot",
+        robot,
+        "--random-gait",
+        "--seed",
+        "11",
+        "--json",
+    ];
+    let first = outcome_of(&args);
+    let second = outcome_of(&args);
+    // serde_json prints f64 exactly (shortest round-trip form): equal text is equal bits.
+    assert_eq!(first, second);
+    assert!(first["fitness"].as_f64().unwrap().is_finite());
+}
+
+#[test]
+fn an_evaluation_is_bit_identical_across_processes() {
+    assert_same_in_two_processes("builtin:trotbot");
+    assert_same_in_two_processes("robots/trotbot");
+}
+
+#[test]
+fn the_paper_robot_evaluates_identically_across_processes() {
+    let Some(robot) = paper_robot() else { return };
+    assert_same_in_two_processes(robot);
+}
+
+#[test]
+fn a_gait_file_round_trips_through_eval() {
+    let report = json_of(&trot(&[
+        "eval",
+        "--gait",
+        "robots/trotbot/example-gait.json",
+        "--duration",
+        "2",
+        "--json",
+    ]));
+    let file: Value = serde_json::from_str(
+        &std::fs::read_to_string(trot_tests::repo_root().join("robots/trotbot/example-gait.json"))
+            .unwrap(),
+    )
+    .unwrap();
+    assert_eq!(report["gait"], file);
+    assert_eq!(report["settings"]["duration"], 2.0);
+    assert_eq!(report["outcome"]["steps"], 600);
+}
+
+#[test]
+fn text_output_names_the_fitness_and_metrics() {
+    let output = trot(&["eval", "--random-gait", "--seed", "3", "--duration", "1"]);
+    assert!(output.status.success());
+    let text = String::from_utf8(output.stdout).unwrap();
+    for field in [
+        "fitness",
+        "lateral drift",
+        "final height",
+        "fell",
+        "tracking",
+        "steps",
+    ] {
+        assert!(text.contains(field), "no {field} in:\n{text}");
+    }
+}
+
+#[test]
+fn robot_show_lists_links_joints_and_bounds() {
+    let report = json_of(&trot(&["robot", "show", "robots/trotbot", "--json"]));
+    assert_eq!(report["name"], "trotbot");
+    assert_eq!(report["links"].as_array().unwrap().len(), 9);
+    assert_eq!(report["driven_joints"].as_array().unwrap().len(), 8);
+    assert_eq!(report["driven_joints"][0]["name"], "fl_hip");
+    let text = String::from_utf8(trot(&["robot", "show"]).stdout).unwrap();
+    assert!(
+        text.contains("fl_knee") && text.contains("built into trot"),
+        "{text}"
+    );
+}
+
+#[test]
+fn the_paper_robot_shows_its_meshes() {
+    let Some(robot) = paper_robot() else { return };
+    let report = json_of(&trot(&["robot", "show", robot, "--json"]));
+    assert_eq!(report["meshes"].as_array().unwrap().len(), 9);
+    assert!(report["mass_kg"].as_f64().unwrap() > 7.0);
+}
+
+/// Runs `trot` expecting refusal: exit code 3, and a message containing every `needle`.
+fn assert_refused(args: &[&str], needles: &[&str]) {
+    let output = trot(args);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(3), "{args:?}: {stderr}");
+    for needle in needles {
+        assert!(
+            stderr.contains(needle),
+            "{args:?}: no '{needle}' in: {stderr}"
+        );
+    }
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+#[test]
+fn bad_input_is_refused_with_a_clear_message() {
+    let dir = std::env::temp_dir().join(format!("trot-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, text: &str| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        path.to_string_lossy().into_owned()
+    };
+    assert_refused(
+        &["eval", "--robot", "no/such/robot", "--random-gait"],
+        &["no/such/robot"],
+    );
+    let short = write(
+        "short.json",
+        r#"{"omega": 1, "amplitude": [0], "phase": [0], "offset": [0]}"#,
+    );
+    assert_refused(
+        &["eval", "--gait", &short],
+        &["amplitude", "8 driven joints"],
+    );
+    let broken = write("broken.json", "{not json");
+    assert_refused(&["eval", "--gait", &broken], &["broken.json"]);
+    let fast = write(
+        "fast.json",
+        &r#"{"omega": 50, "amplitude": [0,0,0,0,0,0,0,0], "phase": [0,0,0,0,0,0,0,0],
+            "offset": [0,0,0,0,0,0,0,0]}"#
+            .replace('\n', ""),
+    );
+    assert_refused(&["eval", "--gait", &fast], &["omega = 50", "[0.5, 10]"]);
+    assert_refused(
+        &["eval", "--random-gait", "--duration", "0"],
+        &["duration = 0"],
+    );
+    let urdf = write(
+        "bad.urdf",
+        "<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/><child link='b'/><axis xyz='0 1 0'/><limit lower='-1' upper='1' effort='1' velocity='1'/></joint></robot>",
+    );
+    assert_refused(&["robot", "show", &urdf], &["bad.urdf", "'b'"]);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn usage_errors_exit_with_code_2() {
+    let output = trot(&["eval", "--gait", "x.json", "--random-gait"]);
+    assert_eq!(output.status.code(), Some(2));
+}

@@ -1,0 +1,274 @@
+//! One evaluation of a gait: the fitness the hill-climber maximises, and the metrics that say
+//! whether to trust it.
+//!
+//! The robot first settles for `settle` seconds with its motors holding the gait's t = 0
+//! pose, then the measured window of `duration` seconds runs the gait. The fitness is the
+//! base's centre-of-mass displacement along the forward axis over the window. Motors are
+//! commanded, at every step, the target angle for the end of that step, and the tracking error
+//! compares that target with the angle reached. A non-finite or runaway state is an error,
+//! never a fitness.
+
+use crate::gait::{Gait, GaitError};
+use crate::model::RobotModel;
+use rapier3d::math::{Real, Vector};
+use rapier3d::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// Standard gravity (m/s^2), along -Z: trot's world is Z-up.
+const GRAVITY: Real = 9.81;
+/// Solver substeps per step and Gauss-Seidel iterations per substep. The extra stabilisation
+/// pass rapier runs by default is off: with it, robots standing still creep by centimetres per
+/// second. docs/physics.md gives the measurements behind these choices.
+const SOLVER_SUBSTEPS: usize = 2;
+const PGS_ITERATIONS: usize = 2;
+/// A base faster than this (m/s) means the simulation blew up.
+const RUNAWAY_SPEED: Real = 50.0;
+/// The torso counts as fallen once its up axis tilts more than 60 degrees from vertical.
+const FALLEN_UP_Z: Real = 0.5;
+
+/// Per-episode settings; the defaults are the paper's protocol.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EpisodeSettings {
+    /// Length of the measured window (s).
+    pub duration: f64,
+    /// Settling time before the window (s).
+    pub settle: f64,
+    /// Physics steps per simulated second (Hz).
+    pub step_hz: f64,
+}
+
+impl Default for EpisodeSettings {
+    fn default() -> Self {
+        EpisodeSettings {
+            duration: 10.0,
+            settle: 0.5,
+            step_hz: 240.0,
+        }
+    }
+}
+
+/// Allowed ranges of the settings, inclusive.
+pub const DURATION_RANGE: [f64; 2] = [0.01, 600.0];
+pub const SETTLE_RANGE: [f64; 2] = [0.0, 60.0];
+pub const STEP_HZ_RANGE: [f64; 2] = [30.0, 2000.0];
+
+/// The result of one episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeOutcome {
+    /// Forward displacement of the base over the measured window (m).
+    pub fitness: f64,
+    /// Sideways displacement over the window, positive to the left of forward (m).
+    pub lateral_drift: f64,
+    /// Height of the base's centre of mass at the end (m).
+    pub final_height: f64,
+    /// Whether the torso tilted past 60 degrees at any moment of the window.
+    pub fell: bool,
+    /// RMS over joints and steps of target minus reached angle (degrees).
+    pub tracking_rms_deg: f64,
+    /// Largest such error (degrees).
+    pub tracking_max_deg: f64,
+    /// Physics steps simulated, settling included.
+    pub steps: u64,
+    /// Wall time of the simulation (s); the only field that varies from run to run.
+    pub wall_time_s: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EpisodeError {
+    #[error(transparent)]
+    Gait(#[from] GaitError),
+    #[error("setting {field} = {value} is outside [{min}, {max}]")]
+    Setting {
+        field: &'static str,
+        value: f64,
+        min: f64,
+        max: f64,
+    },
+    #[error("the simulation diverged at t = {time:.3} s: {what}")]
+    Diverged { time: f64, what: String },
+}
+
+impl EpisodeSettings {
+    pub fn check(&self) -> Result<(), EpisodeError> {
+        for (field, value, [min, max]) in [
+            ("duration", self.duration, DURATION_RANGE),
+            ("settle", self.settle, SETTLE_RANGE),
+            ("step_hz", self.step_hz, STEP_HZ_RANGE),
+        ] {
+            if !(value.is_finite() && (min..=max).contains(&value)) {
+                return Err(EpisodeError::Setting {
+                    field,
+                    value,
+                    min,
+                    max,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn steps(seconds: f64, hz: f64) -> u64 {
+        (seconds * hz).round() as u64
+    }
+}
+
+/// Simulates `gait` on `model`.
+pub fn run_episode(
+    model: &RobotModel,
+    gait: &Gait,
+    settings: &EpisodeSettings,
+) -> Result<EpisodeOutcome, EpisodeError> {
+    settings.check()?;
+    model.bounds.check(gait)?;
+    let started = Instant::now();
+    let mut world = World::new(model, gait, settings.step_hz);
+    let dt = 1.0 / settings.step_hz;
+
+    let settle_steps = EpisodeSettings::steps(settings.settle, settings.step_hz);
+    world.hold(gait);
+    for step in 0..settle_steps {
+        world.step(step as f64 * dt)?;
+    }
+
+    let start = world.base_position();
+    let window_steps = EpisodeSettings::steps(settings.duration, settings.step_hz);
+    let mut fell = false;
+    let mut squared_error_sum = 0.0;
+    let mut max_error: f64 = 0.0;
+    for step in 0..window_steps {
+        let t_end = (step + 1) as f64 * dt;
+        world.drive(gait, t_end);
+        world.step(settings.settle + step as f64 * dt)?;
+        for (j, motor) in model.motors.iter().enumerate() {
+            let error = wrap_angle(gait.angle(j, t_end) - world.joint_angle(motor)).abs();
+            squared_error_sum += error * error;
+            max_error = max_error.max(error);
+        }
+        fell |= world.base_up_z() < FALLEN_UP_Z;
+    }
+    let end = world.base_position();
+    world.check_all_finite(settings.settle + settings.duration)?;
+
+    let displacement = end - start;
+    let samples = (window_steps as usize * model.motors.len()).max(1) as f64;
+    Ok(EpisodeOutcome {
+        fitness: displacement.dot(model.forward) as f64,
+        lateral_drift: displacement.dot(model.lateral) as f64,
+        final_height: end.z as f64,
+        fell,
+        tracking_rms_deg: (squared_error_sum / samples).sqrt().to_degrees(),
+        tracking_max_deg: max_error.to_degrees(),
+        steps: settle_steps + window_steps,
+        wall_time_s: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// An episode's own copy of the model's physics.
+struct World<'m> {
+    model: &'m RobotModel,
+    physics: PhysicsWorld,
+}
+
+impl<'m> World<'m> {
+    /// A world with the robot posed in the gait's t = 0 pose (see [`RobotModel::posed_bodies`]).
+    fn new(model: &'m RobotModel, gait: &Gait, step_hz: f64) -> Self {
+        let start: Vec<f64> = (0..gait.joints()).map(|j| gait.angle(j, 0.0)).collect();
+        let mut physics = PhysicsWorld::new();
+        physics.bodies = model.posed_bodies(&start);
+        physics.colliders = model.colliders.clone();
+        physics.impulse_joints = model.joints.clone();
+        physics.gravity = Vector::new(0.0, 0.0, -GRAVITY);
+        physics.integration_parameters.dt = (1.0 / step_hz) as Real;
+        physics.integration_parameters.num_solver_iterations = SOLVER_SUBSTEPS;
+        physics.integration_parameters.num_internal_pgs_iterations = PGS_ITERATIONS;
+        physics
+            .integration_parameters
+            .num_internal_stabilization_iterations = 0;
+        World { model, physics }
+    }
+
+    /// Sets every motor to hold the gait's t = 0 angle, at rest.
+    fn hold(&mut self, gait: &Gait) {
+        self.command(|j| (gait.angle(j, 0.0), 0.0));
+    }
+
+    /// Sets every motor's target to the gait's angle and angular velocity at time `t`.
+    fn drive(&mut self, gait: &Gait, t: f64) {
+        self.command(|j| (gait.angle(j, t), gait.angular_velocity(j, t)));
+    }
+
+    /// Sets motor `j` to the target `(angle, angular velocity)` given by `target(j)`.
+    fn command(&mut self, target: impl Fn(usize) -> (f64, f64)) {
+        for (j, motor) in self.model.motors.iter().enumerate() {
+            let (angle, velocity) = target(j);
+            if let Some(joint) = self.physics.impulse_joints.get_mut(motor.joint, false) {
+                joint.data.set_motor(
+                    JointAxis::AngX,
+                    angle as Real,
+                    velocity as Real,
+                    motor.gains.stiffness as Real,
+                    motor.gains.damping as Real,
+                );
+            }
+        }
+    }
+
+    /// One physics step; `time` is only for the error message.
+    fn step(&mut self, time: f64) -> Result<(), EpisodeError> {
+        self.physics.step();
+        let base = &self.physics.bodies[self.model.base];
+        let position = base.center_of_mass();
+        let speed = base.linvel().length();
+        if !position.is_finite() || !speed.is_finite() || speed > RUNAWAY_SPEED {
+            return Err(EpisodeError::Diverged {
+                time,
+                what: format!("base at {position:?} moving at {speed} m/s"),
+            });
+        }
+        Ok(())
+    }
+
+    fn base_position(&self) -> Vector {
+        self.physics.bodies[self.model.base].center_of_mass()
+    }
+
+    /// The vertical component of the base's up axis (1 upright, 0 on its side).
+    fn base_up_z(&self) -> Real {
+        (self.physics.bodies[self.model.base].rotation() * self.model.base_up).z
+    }
+
+    /// The angle of a driven joint: the rotation of body 2's joint frame relative to body 1's,
+    /// about the joint axis (the frames' x axis), zero in the URDF's rest pose.
+    fn joint_angle(&self, motor: &crate::model::Motor) -> f64 {
+        let Some(joint) = self.physics.impulse_joints.get(motor.joint) else {
+            return 0.0;
+        };
+        let frame1 =
+            *self.physics.bodies[motor.body1].rotation() * joint.data.local_frame1.rotation;
+        let frame2 =
+            *self.physics.bodies[motor.body2].rotation() * joint.data.local_frame2.rotation;
+        let relative = frame1.inverse() * frame2;
+        wrap_angle(2.0 * (relative.x as f64).atan2(relative.w as f64))
+    }
+
+    fn check_all_finite(&self, time: f64) -> Result<(), EpisodeError> {
+        for (_, body) in self.physics.bodies.iter() {
+            if !body.position().is_finite() || !body.linvel().is_finite() {
+                return Err(EpisodeError::Diverged {
+                    time,
+                    what: "a link's state is not finite".into(),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The same angle in (-pi, pi].
+fn wrap_angle(angle: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let wrapped = angle.rem_euclid(TAU);
+    if wrapped > PI { wrapped - TAU } else { wrapped }
+}

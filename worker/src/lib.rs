@@ -1,0 +1,36 @@
+//! trot's worker side: everything needed to turn a gait into a distance walked.
+//!
+//! Layout, in the order data flows through it:
+//!
+//! - [`manifest`]: `robot.toml`, what a bundle says about its robot beyond the URDF (driven
+//!   joints in gait order, gait bounds, motor gains, spawn pose, forward axis), and the defaults
+//!   inferred for a bare URDF.
+//! - [`urdf`]: reading a URDF with urdf-rs and refusing broken ones (dangling joints, cycles,
+//!   missing meshes, mesh paths that escape the bundle) before rapier sees them.
+//! - [`bundle`]: a robot bundle on disk (a folder, a `robot.toml`, or a bare URDF) or the
+//!   built-in robot, loaded and checked.
+//! - [`hull`]: simplifying the convex hulls that collision meshes become.
+//! - [`model`]: the rapier template of a loaded robot on its ground, built once and cloned for
+//!   every episode.
+//! - [`gait`]: the gait vector `P = [omega, a_1..a_J, b_1..b_J, c_1..c_J]`, its bounds, its
+//!   validation and random draws.
+//! - [`episode`]: one evaluation: settle, walk the measured window, measure the distance and the
+//!   metrics that say whether to trust it.
+//!
+//! Determinism: rapier is built with `enhanced-determinism`, and nothing here reads the clock
+//! except to report wall time, so the same robot, gait and settings give the same fitness bit
+//! for bit in any process.
+
+pub mod bundle;
+pub mod episode;
+pub mod gait;
+pub mod hull;
+pub mod manifest;
+pub mod model;
+pub mod urdf;
+
+pub use bundle::{BundleError, RobotBundle};
+pub use episode::{EpisodeError, EpisodeOutcome, EpisodeSettings, run_episode};
+pub use gait::{Gait, GaitBounds, GaitError};
+pub use manifest::Manifest;
+pub use model::RobotModel;

@@ -1,0 +1,323 @@
+//! `robot.toml`: what a robot bundle states beyond its URDF.
+//!
+//! A URDF describes links, joints and shapes; it does not say which joints a gait drives, in
+//! what order, within which bounds, how strong the motors are, how to place the robot on the
+//! ground or which way is forward. The manifest says that. Every angle is in radians, every
+//! length in metres. A bare URDF gets [`Manifest::infer`]: every revolute or continuous joint
+//! driven, bounds from the joint limits, the robot dropped onto the ground.
+
+use serde::{Deserialize, Serialize};
+use std::f64::consts::TAU;
+use std::path::PathBuf;
+
+/// A closed interval `[min, max]`, written as a two-element array in TOML and JSON.
+pub type Range = [f64; 2];
+
+/// Default omega bounds (rad/s), the paper's.
+pub const DEFAULT_OMEGA: Range = [0.5, 10.0];
+/// Largest amplitude inferred for a joint without a manifest (rad, about 29 degrees).
+const INFERRED_MAX_AMPLITUDE: f64 = 0.5;
+/// Half-width of the offset range inferred around a joint's rest angle (rad).
+const INFERRED_OFFSET_HALF_WIDTH: f64 = 0.5;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    /// Display name; defaults to the URDF's robot name.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// The URDF, relative to the manifest's folder.
+    pub urdf: PathBuf,
+    #[serde(default)]
+    pub spawn: Spawn,
+    /// Motor gains of every driven joint unless the joint overrides them.
+    #[serde(default)]
+    pub motor: MotorGains,
+    #[serde(default)]
+    pub contact: Contact,
+    /// Bounds of the gait frequency omega (rad/s).
+    #[serde(default = "default_omega")]
+    pub omega: Range,
+    /// The driven joints, in gait order.
+    #[serde(rename = "joint", default)]
+    pub joints: Vec<DrivenJoint>,
+}
+
+/// How the robot is placed in the world before the episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Spawn {
+    /// Height of the root link's frame above the ground (m). `None`: dropped so that its lowest
+    /// collision shape starts 2 cm above the ground.
+    #[serde(default)]
+    pub height: Option<f64>,
+    /// Orientation as fixed-axis roll, pitch, yaw (rad), applied to the whole model; a Y-up
+    /// model such as the paper's robot uses `[1.5708, 0, 0]`.
+    #[serde(default)]
+    pub rpy: [f64; 3],
+    /// The world direction (horizontal) along which distance counts as forward.
+    #[serde(default = "default_forward")]
+    pub forward: [f64; 3],
+}
+
+/// A position motor: a spring of `stiffness` (N m/rad) and `damping` (N m s/rad) towards the
+/// target angle, its torque capped at `max_force` (N m).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotorGains {
+    pub stiffness: f64,
+    pub damping: f64,
+    pub max_force: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Contact {
+    /// Coulomb friction coefficient of the robot's shapes and of the ground.
+    pub friction: f64,
+}
+
+/// One driven joint and the bounds of its gait parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DrivenJoint {
+    /// The URDF joint's name.
+    pub name: String,
+    /// Bounds of the amplitude a_j (rad).
+    pub amplitude: Range,
+    /// Bounds of the phase b_j (rad); the hill-climber wraps phases around this range.
+    #[serde(default = "default_phase")]
+    pub phase: Range,
+    /// Bounds of the offset c_j (rad), relative to the URDF's zero angle.
+    pub offset: Range,
+    /// Gains for this joint only.
+    #[serde(default)]
+    pub motor: Option<MotorGains>,
+}
+
+/// A revolute or continuous URDF joint, as [`Manifest::infer`] needs to see it.
+pub struct JointInfo<'a> {
+    pub name: &'a str,
+    /// `None` for a continuous joint.
+    pub limits: Option<(f64, f64)>,
+}
+
+fn default_omega() -> Range {
+    DEFAULT_OMEGA
+}
+fn default_phase() -> Range {
+    [0.0, TAU]
+}
+fn default_forward() -> [f64; 3] {
+    [1.0, 0.0, 0.0]
+}
+
+impl Default for Spawn {
+    fn default() -> Self {
+        Spawn {
+            height: None,
+            rpy: [0.0; 3],
+            forward: default_forward(),
+        }
+    }
+}
+
+impl Default for MotorGains {
+    /// Gains that track within about 2 degrees on both of the project's robots (see
+    /// docs/physics.md).
+    fn default() -> Self {
+        MotorGains {
+            stiffness: 1000.0,
+            damping: 2.0,
+            max_force: 100.0,
+        }
+    }
+}
+
+impl Default for Contact {
+    fn default() -> Self {
+        Contact { friction: 0.8 }
+    }
+}
+
+impl Manifest {
+    /// Parses and checks a manifest; the error names the offending field.
+    pub fn parse(text: &str) -> Result<Manifest, String> {
+        let manifest: Manifest = toml::from_str(text).map_err(|e| e.to_string())?;
+        manifest.check()?;
+        Ok(manifest)
+    }
+
+    /// The manifest of a bare URDF: every revolute or continuous joint driven, in URDF order.
+    pub fn infer(urdf: PathBuf, joints: &[JointInfo]) -> Manifest {
+        let joints = joints
+            .iter()
+            .map(|joint| {
+                let (amplitude_max, offset) = match joint.limits {
+                    Some((lower, upper)) if lower < upper => {
+                        let rest = 0.0f64.clamp(lower, upper);
+                        let amplitude_max = INFERRED_MAX_AMPLITUDE.min((upper - lower) / 2.0);
+                        let offset = [
+                            lower.max(rest - INFERRED_OFFSET_HALF_WIDTH),
+                            upper.min(rest + INFERRED_OFFSET_HALF_WIDTH),
+                        ];
+                        (amplitude_max, offset)
+                    }
+                    _ => (
+                        INFERRED_MAX_AMPLITUDE,
+                        [-INFERRED_OFFSET_HALF_WIDTH, INFERRED_OFFSET_HALF_WIDTH],
+                    ),
+                };
+                DrivenJoint {
+                    name: joint.name.to_string(),
+                    amplitude: [0.0, amplitude_max],
+                    phase: default_phase(),
+                    offset,
+                    motor: None,
+                }
+            })
+            .collect();
+        Manifest {
+            name: None,
+            urdf,
+            spawn: Spawn::default(),
+            motor: MotorGains::default(),
+            contact: Contact::default(),
+            omega: DEFAULT_OMEGA,
+            joints,
+        }
+    }
+
+    /// Checks every number; the error names the field and what is allowed.
+    fn check(&self) -> Result<(), String> {
+        check_range("omega", self.omega, 0.0)?;
+        if let Some(height) = self.spawn.height {
+            check_finite("spawn.height", height)?;
+        }
+        for (i, v) in self.spawn.rpy.iter().enumerate() {
+            check_finite(&format!("spawn.rpy[{i}]"), *v)?;
+        }
+        let [fx, fy, fz] = self.spawn.forward;
+        for (i, v) in [fx, fy, fz].iter().enumerate() {
+            check_finite(&format!("spawn.forward[{i}]"), *v)?;
+        }
+        if fz != 0.0 || (fx == 0.0 && fy == 0.0) {
+            return Err(format!(
+                "spawn.forward = {:?}: must be a horizontal, non-zero direction (z = 0)",
+                self.spawn.forward
+            ));
+        }
+        self.motor.check("motor")?;
+        if !(self.contact.friction.is_finite() && self.contact.friction >= 0.0) {
+            return Err(format!(
+                "contact.friction = {}: must be a finite number >= 0",
+                self.contact.friction
+            ));
+        }
+        for joint in &self.joints {
+            let at = |field: &str| format!("joint '{}' {field}", joint.name);
+            check_range(&at("amplitude"), joint.amplitude, 0.0)?;
+            check_range(&at("phase"), joint.phase, f64::NEG_INFINITY)?;
+            check_range(&at("offset"), joint.offset, f64::NEG_INFINITY)?;
+            if let Some(motor) = &joint.motor {
+                motor.check(&at("motor"))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The gains of driven joint `index`.
+    pub fn gains(&self, index: usize) -> MotorGains {
+        self.joints[index].motor.unwrap_or(self.motor)
+    }
+}
+
+impl MotorGains {
+    fn check(&self, at: &str) -> Result<(), String> {
+        for (field, value) in [
+            ("stiffness", self.stiffness),
+            ("damping", self.damping),
+            ("max_force", self.max_force),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(format!(
+                    "{at}.{field} = {value}: must be a finite number >= 0"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check_finite(field: &str, value: f64) -> Result<(), String> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(format!("{field} = {value}: must be a finite number"))
+    }
+}
+
+fn check_range(field: &str, [min, max]: Range, floor: f64) -> Result<(), String> {
+    if !(min.is_finite() && max.is_finite() && min <= max && min >= floor) {
+        let floor = if floor.is_finite() {
+            format!(" with min >= {floor}")
+        } else {
+            String::new()
+        };
+        return Err(format!(
+            "{field} = [{min}, {max}]: must be finite [min, max] with min <= max{floor}"
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_fill_in_everything_but_the_urdf_and_joints() {
+        let m = Manifest::parse(
+            "urdf = 'r.urdf'\n[[joint]]\nname = 'hip'\namplitude = [0, 0.5]\noffset = [-0.1, 0.1]\n",
+        )
+        .unwrap();
+        assert_eq!(m.omega, DEFAULT_OMEGA);
+        assert_eq!(m.joints[0].phase, [0.0, TAU]);
+        assert_eq!(m.spawn.forward, [1.0, 0.0, 0.0]);
+        assert_eq!(m.gains(0), MotorGains::default());
+    }
+
+    #[test]
+    fn bad_fields_are_named() {
+        let err = Manifest::parse("urdf = 'r.urdf'\nomega = [3, 1]\n").unwrap_err();
+        assert!(err.contains("omega"), "{err}");
+        let err = Manifest::parse("urdf = 'r.urdf'\nspeed = 3\n").unwrap_err();
+        assert!(err.contains("speed"), "{err}");
+        let err = Manifest::parse(
+            "urdf = 'r.urdf'\n[[joint]]\nname = 'knee'\namplitude = [-1, 0.5]\noffset = [0, 0]\n",
+        )
+        .unwrap_err();
+        assert!(err.contains("joint 'knee' amplitude"), "{err}");
+        let err = Manifest::parse("urdf = 'r.urdf'\n[spawn]\nforward = [0, 0, 1]\n").unwrap_err();
+        assert!(err.contains("spawn.forward"), "{err}");
+    }
+
+    #[test]
+    fn inferred_bounds_stay_inside_joint_limits() {
+        let joints = [
+            JointInfo {
+                name: "limited",
+                limits: Some((0.25, 0.75)),
+            },
+            JointInfo {
+                name: "free",
+                limits: None,
+            },
+        ];
+        let m = Manifest::infer("r.urdf".into(), &joints);
+        assert_eq!(m.joints[0].amplitude, [0.0, 0.25]);
+        assert_eq!(m.joints[0].offset, [0.25, 0.75]);
+        assert_eq!(m.joints[1].offset, [-0.5, 0.5]);
+        m.check().unwrap();
+    }
+}

@@ -1,0 +1,252 @@
+//! Loading robot bundles: every accepted form, and every broken one refused with an error
+//! that names the file, field or joint.
+
+mod common;
+
+use common::*;
+use trot_worker::{BundleError, RobotBundle, RobotModel};
+
+fn load_error(path: &std::path::Path) -> String {
+    let error = RobotBundle::load(path)
+        .and_then(|bundle| RobotModel::build(&bundle).map(|_| ()))
+        .expect_err("the bundle should be refused");
+    error.to_string()
+}
+
+#[test]
+fn a_bare_urdf_loads_with_inferred_defaults() {
+    let dir = folder_with(&[(
+        "oneleg.urdf",
+        &one_leg_urdf(r#"<cylinder radius="0.02" length="0.1"/>"#),
+    )]);
+    for path in [dir.path().to_path_buf(), dir.path().join("oneleg.urdf")] {
+        let bundle = RobotBundle::load(&path).unwrap();
+        let joint = &bundle.manifest.joints[0];
+        assert_eq!(joint.name, "hip");
+        // Bounds from the joint limits [-0.8, 0.6]: amplitude at most half the range.
+        assert_eq!(joint.amplitude, [0.0, 0.5]);
+        assert_eq!(joint.offset, [-0.5, 0.5]);
+        let model = RobotModel::build(&bundle).unwrap();
+        assert_eq!(model.motors.len(), 1);
+        assert!(model.spawn_height > 0.0);
+    }
+}
+
+#[test]
+fn every_primitive_shape_loads() {
+    for geometry in [
+        r#"<box size="0.05 0.05 0.1"/>"#,
+        r#"<cylinder radius="0.02" length="0.1"/>"#,
+        r#"<sphere radius="0.03"/>"#,
+        r#"<capsule radius="0.02" length="0.1"/>"#,
+    ] {
+        let dir = folder_with(&[("r.urdf", &one_leg_urdf(geometry))]);
+        let model = RobotModel::build(&RobotBundle::load(dir.path()).unwrap()).unwrap();
+        assert_eq!(model.links[1].colliders, 1, "{geometry}");
+    }
+}
+
+#[test]
+fn stl_and_obj_meshes_become_convex_hulls() {
+    for (file, contents) in [
+        ("meshes/leg.stl", stl_cube(0.05)),
+        ("meshes/leg.obj", obj_cube(0.05)),
+    ] {
+        let geometry = format!(r#"<mesh filename="{file}"/>"#);
+        let dir = folder_with(&[("r.urdf", &one_leg_urdf(&geometry)), (file, &contents)]);
+        let bundle = RobotBundle::load(dir.path()).unwrap();
+        assert_eq!(bundle.meshes().len(), 1);
+        let model = RobotModel::build(&bundle).unwrap();
+        let leg_hulls = model
+            .colliders
+            .iter()
+            .filter(|(_, c)| c.shape().as_convex_polyhedron().is_some())
+            .count();
+        assert_eq!(leg_hulls, 1, "{file}");
+    }
+}
+
+#[test]
+fn ros_package_uris_resolve_inside_the_bundle() {
+    let geometry = r#"<mesh filename="package://oneleg/meshes/leg.stl"/>"#;
+    let dir = folder_with(&[
+        ("urdf/r.urdf", &one_leg_urdf(geometry)),
+        ("meshes/leg.stl", &stl_cube(0.05)),
+        (
+            "robot.toml",
+            "urdf = 'urdf/r.urdf'\n[[joint]]\nname = 'hip'\namplitude = [0, 0.3]\noffset = [0, 0]\n",
+        ),
+    ]);
+    let bundle = RobotBundle::load(dir.path()).unwrap();
+    assert!(bundle.meshes()[0].path.ends_with("meshes/leg.stl"));
+}
+
+#[test]
+fn a_missing_urdf_is_named() {
+    let dir = folder_with(&[("robot.toml", "urdf = 'nowhere.urdf'\n")]);
+    let message = load_error(dir.path());
+    assert!(message.contains("nowhere.urdf"), "{message}");
+}
+
+#[test]
+fn a_folder_without_a_robot_is_refused() {
+    let dir = folder_with(&[("notes.txt", "nothing here")]);
+    let message = load_error(dir.path());
+    assert!(
+        message.contains("neither robot.toml nor a .urdf"),
+        "{message}"
+    );
+}
+
+#[test]
+fn a_malformed_urdf_is_named() {
+    let dir = folder_with(&[("broken.urdf", "<robot name='x'><link name='a'>")]);
+    let message = load_error(&dir.path().join("broken.urdf"));
+    assert!(message.contains("broken.urdf"), "{message}");
+}
+
+#[test]
+fn a_joint_to_a_missing_link_is_named() {
+    let urdf = one_leg_urdf(r#"<sphere radius="0.03"/>"#)
+        .replace(r#"<child link="leg"/>"#, r#"<child link="ghost"/>"#);
+    let dir = folder_with(&[("r.urdf", &urdf)]);
+    let message = load_error(dir.path());
+    assert!(
+        message.contains("'ghost'") && message.contains("'hip'"),
+        "{message}"
+    );
+}
+
+#[test]
+fn a_missing_mesh_is_named_with_its_link() {
+    let dir = folder_with(&[(
+        "r.urdf",
+        &one_leg_urdf(r#"<mesh filename="meshes/gone.stl"/>"#),
+    )]);
+    let message = load_error(dir.path());
+    assert!(
+        message.contains("meshes/gone.stl")
+            && message.contains("'leg'")
+            && message.contains("no such file"),
+        "{message}"
+    );
+}
+
+#[test]
+fn a_mesh_outside_the_bundle_is_refused_even_if_it_exists() {
+    let outside = folder_with(&[("secret.stl", &stl_cube(0.05))]);
+    let escape = format!(
+        "../{}/secret.stl",
+        outside.path().file_name().unwrap().to_string_lossy()
+    );
+    let dir = folder_with(&[(
+        "r.urdf",
+        &one_leg_urdf(&format!(r#"<mesh filename="{escape}"/>"#)),
+    )]);
+    // The temporary folders are siblings, so the relative path reaches the other one.
+    let message = load_error(dir.path());
+    assert!(message.contains("outside the bundle folder"), "{message}");
+    let dir = folder_with(&[(
+        "r.urdf",
+        &one_leg_urdf(r#"<mesh filename="../../nothing/here.stl"/>"#),
+    )]);
+    let message = load_error(dir.path());
+    assert!(message.contains("outside the bundle folder"), "{message}");
+}
+
+#[test]
+fn an_unreadable_mesh_is_named() {
+    let dir = folder_with(&[
+        ("r.urdf", &one_leg_urdf(r#"<mesh filename="leg.stl"/>"#)),
+        ("leg.stl", "this is not an STL file"),
+    ]);
+    let message = load_error(dir.path());
+    assert!(
+        message.contains("leg.stl") && message.contains("'leg'"),
+        "{message}"
+    );
+}
+
+#[test]
+fn an_unsupported_mesh_format_is_named() {
+    let dir = folder_with(&[
+        ("r.urdf", &one_leg_urdf(r#"<mesh filename="leg.ply"/>"#)),
+        ("leg.ply", "ply"),
+    ]);
+    let message = load_error(dir.path());
+    assert!(
+        message.contains("unsupported mesh format 'ply'"),
+        "{message}"
+    );
+}
+
+#[test]
+fn a_manifest_naming_an_unknown_joint_is_refused() {
+    let dir = folder_with(&[
+        ("r.urdf", &one_leg_urdf(r#"<sphere radius="0.03"/>"#)),
+        (
+            "robot.toml",
+            "urdf = 'r.urdf'\n[[joint]]\nname = 'elbow'\namplitude = [0, 0.3]\noffset = [0, 0]\n",
+        ),
+    ]);
+    let message = load_error(dir.path());
+    assert!(
+        message.contains("joint 'elbow'") && message.contains("hip"),
+        "{message}"
+    );
+}
+
+#[test]
+fn a_robot_with_no_driven_joint_is_refused() {
+    let urdf =
+        one_leg_urdf(r#"<sphere radius="0.03"/>"#).replace(r#"type="revolute""#, r#"type="fixed""#);
+    let dir = folder_with(&[("r.urdf", &urdf)]);
+    let error = RobotBundle::load(dir.path()).unwrap_err();
+    assert!(matches!(error, BundleError::Robot(_)), "{error}");
+    assert!(error.to_string().contains("no driven joint"), "{error}");
+}
+
+#[test]
+fn a_bad_manifest_field_is_named_with_its_file() {
+    let dir = folder_with(&[
+        ("r.urdf", &one_leg_urdf(r#"<sphere radius="0.03"/>"#)),
+        (
+            "robot.toml",
+            "urdf = 'r.urdf'\n[motor]\nstiffness = -1\ndamping = 1\nmax_force = 1\n",
+        ),
+    ]);
+    let message = load_error(dir.path());
+    assert!(
+        message.contains("robot.toml") && message.contains("motor.stiffness"),
+        "{message}"
+    );
+}
+
+#[test]
+fn the_project_robot_loads_from_disk_and_built_in_alike() {
+    let on_disk = RobotBundle::load(&trotbot_dir()).unwrap();
+    let builtin = RobotBundle::builtin().unwrap();
+    assert_eq!(on_disk.manifest, builtin.manifest);
+    let model = RobotModel::build(&builtin).unwrap();
+    assert_eq!(model.motors.len(), 8);
+    assert!((2.0..=8.0).contains(&model.mass()), "mass {}", model.mass());
+}
+
+#[test]
+fn the_paper_robot_loads_its_meshes_as_hulls() {
+    let Some(dir) = paper_robot() else { return };
+    let bundle = RobotBundle::load(&dir).unwrap();
+    assert_eq!(bundle.meshes().len(), 9);
+    let model = RobotModel::build(&bundle).unwrap();
+    let hulls = model
+        .colliders
+        .iter()
+        .filter(|(_, c)| c.shape().as_convex_polyhedron().is_some())
+        .count();
+    assert_eq!(hulls, 9);
+    assert!(
+        model.hull_deviation < 0.01,
+        "hulls deviate {} m",
+        model.hull_deviation
+    );
+}
