@@ -109,10 +109,7 @@ impl RobotBundle {
     }
 
     fn from_manifest(manifest_path: &Path) -> Result<RobotBundle, BundleError> {
-        let text = std::fs::read_to_string(manifest_path).map_err(|source| BundleError::Io {
-            path: manifest_path.to_path_buf(),
-            source,
-        })?;
+        let text = read_text(manifest_path)?;
         let manifest = Manifest::parse(&text).map_err(|message| BundleError::Manifest {
             path: manifest_path.to_path_buf(),
             message,
@@ -231,6 +228,14 @@ fn single_urdf_in(folder: &Path) -> Result<PathBuf, BundleError> {
             problem: format!("holds {n} .urdf files and no {MANIFEST_FILE} saying which to use"),
         }),
     }
+}
+
+/// The text of a bundle file; the error names the file.
+pub(crate) fn read_text(path: &Path) -> Result<String, BundleError> {
+    std::fs::read_to_string(path).map_err(|source| BundleError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 fn canonical(path: &Path) -> Result<PathBuf, BundleError> {

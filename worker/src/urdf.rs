@@ -31,10 +31,7 @@ pub struct CheckedUrdf {
 
 /// Reads and checks the URDF at `path`; collision meshes must lie inside `root`.
 pub fn read(path: &Path, root: &Path) -> Result<CheckedUrdf, BundleError> {
-    let text = std::fs::read_to_string(path).map_err(|source| BundleError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = crate::bundle::read_text(path)?;
     let robot = urdf_rs::read_from_string(&text).map_err(|e| BundleError::Urdf {
         path: path.to_path_buf(),
         message: e.to_string(),

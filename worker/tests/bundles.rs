@@ -47,10 +47,11 @@ fn every_primitive_shape_loads() {
 }
 
 #[test]
-fn stl_and_obj_meshes_become_convex_hulls() {
+fn stl_obj_and_collada_meshes_become_convex_hulls() {
     for (file, contents) in [
         ("meshes/leg.stl", stl_cube(0.05)),
         ("meshes/leg.obj", obj_cube(0.05)),
+        ("meshes/leg.dae", dae_cube(0.05)),
     ] {
         let geometry = format!(r#"<mesh filename="{file}"/>"#);
         let dir = folder_with(&[("r.urdf", &one_leg_urdf(&geometry)), (file, &contents)]);

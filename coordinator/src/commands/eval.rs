@@ -2,7 +2,6 @@
 
 use crate::cli::EvalArgs;
 use crate::exit::InvalidInput;
-use anyhow::Context;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde_json::json;
@@ -14,7 +13,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let (gait, origin) = match &args.gait {
         Some(path) => {
             let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading the gait {}", path.display()))?;
+                .map_err(|e| InvalidInput(format!("gait {}: {e}", path.display())))?;
             let gait: Gait = serde_json::from_str(&text)
                 .map_err(|e| InvalidInput(format!("gait {}: {e}", path.display())))?;
             (gait, format!("{}", path.display()))

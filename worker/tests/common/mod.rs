@@ -120,3 +120,55 @@ pub fn paper_robot() -> Option<PathBuf> {
 pub fn trotbot_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../robots/trotbot")
 }
+
+/// A COLLADA cube of side `size` centred on the origin, as a minimal exporter writes it.
+pub fn dae_cube(size: f64) -> String {
+    let h = size / 2.0;
+    let mut positions = Vec::new();
+    for (x, y, z) in [
+        (-1., -1., -1.),
+        (1., -1., -1.),
+        (1., 1., -1.),
+        (-1., 1., -1.),
+        (-1., -1., 1.),
+        (1., -1., 1.),
+        (1., 1., 1.),
+        (-1., 1., 1.),
+    ] {
+        positions.push(format!("{} {} {}", x * h, y * h, z * h));
+    }
+    let triangles = "0 1 2 0 2 3 4 5 6 4 6 7 0 1 5 0 5 4 3 2 6 3 6 7 0 3 7 0 7 4 1 2 6 1 6 5";
+    format!(
+        r##"<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="meter" meter="1"/><up_axis>Z_UP</up_axis></asset>
+  <library_geometries>
+    <geometry id="cube" name="cube">
+      <mesh>
+        <source id="cube-positions">
+          <float_array id="cube-positions-array" count="24">{}</float_array>
+          <technique_common>
+            <accessor source="#cube-positions-array" count="8" stride="3">
+              <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/>
+            </accessor>
+          </technique_common>
+        </source>
+        <vertices id="cube-vertices"><input semantic="POSITION" source="#cube-positions"/></vertices>
+        <triangles count="12">
+          <input semantic="VERTEX" source="#cube-vertices" offset="0"/>
+          <p>{triangles}</p>
+        </triangles>
+      </mesh>
+    </geometry>
+  </library_geometries>
+  <library_visual_scenes>
+    <visual_scene id="scene">
+      <node id="cube-node"><instance_geometry url="#cube"/></node>
+    </visual_scene>
+  </library_visual_scenes>
+  <scene><instance_visual_scene url="#scene"/></scene>
+</COLLADA>
+"##,
+        positions.join(" ")
+    )
+}
