@@ -24,6 +24,154 @@ pub enum Command {
     Robot(RobotCommand),
     /// Measure seconds per evaluation and joint tracking against the project's targets.
     Bench(BenchArgs),
+    /// Serve the cluster: hold runs, farm their candidates out to workers, answer clients.
+    Coordinator(CoordinatorArgs),
+    /// Join a coordinator and simulate the candidates it hands out.
+    Worker(WorkerArgs),
+    /// Run a hill-climb on a local cluster: a coordinator plus worker processes.
+    Up(UpArgs),
+    /// Create, inspect, watch and cancel runs on a coordinator.
+    #[command(subcommand)]
+    Run(RunCommand),
+    /// List the workers connected to a coordinator.
+    Workers {
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+        /// Print as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// The default address a coordinator listens on and clients dial.
+pub const DEFAULT_LISTEN: &str = "127.0.0.1:50051";
+
+#[derive(Debug, Args)]
+pub struct CoordinatorUrl {
+    /// The coordinator's URL.
+    #[arg(long, default_value = "http://127.0.0.1:50051")]
+    pub coordinator: String,
+}
+
+#[derive(Debug, Args)]
+pub struct CoordinatorArgs {
+    /// Address to listen on (use port 0 for any free port; the chosen one is printed).
+    #[arg(long, default_value = DEFAULT_LISTEN)]
+    pub listen: String,
+    /// Folder for the coordinator's files (unpacked robot bundles).
+    #[arg(long, default_value = "trot-data")]
+    pub data: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct WorkerArgs {
+    #[command(flatten)]
+    pub coordinator: CoordinatorUrl,
+    /// Episodes simulated at once, each on its own OS thread (default: the machine's cores).
+    #[arg(long)]
+    pub slots: Option<u32>,
+    /// The name shown in `trot workers` and run status (default: the host name and pid).
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Folder where fetched robot bundles are cached (default: under the system temp folder).
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct UpArgs {
+    /// Local worker processes to start (one slot each).
+    #[arg(long, default_value_t = 2)]
+    pub workers: u32,
+    #[command(flatten)]
+    pub run: RunSpecArgs,
+    /// Where to write the results (a folder per run is made inside).
+    #[arg(long, default_value = "trot-results")]
+    pub out: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct RunSpecArgs {
+    #[command(flatten)]
+    pub robot: RobotArg,
+    /// Candidate evaluations after the initial gait; a multiple of --candidates.
+    #[arg(long, default_value_t = 400)]
+    pub evaluations: u64,
+    /// Candidates per round (M), evaluated in parallel.
+    #[arg(long, default_value_t = 4)]
+    pub candidates: u32,
+    /// Seed of every random draw of the run.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Mutation scale eps.
+    #[arg(long, default_value_t = 0.1)]
+    pub mutation_scale: f64,
+    /// Mutation rule: the paper's, or the seed code's (per-parameter probability --mutation-rate).
+    #[arg(long, value_enum, default_value_t = MutationRuleArg::Paper)]
+    pub mutation_rule: MutationRuleArg,
+    /// Per-parameter mutation probability of the seed code's rule.
+    #[arg(long, default_value_t = 0.9)]
+    pub mutation_rate: f64,
+    #[command(flatten)]
+    pub episode: EpisodeArgs,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum MutationRuleArg {
+    Paper,
+    SeedCode,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum RunCommand {
+    /// Create a run and print its id.
+    Create {
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+        #[command(flatten)]
+        spec: RunSpecArgs,
+        /// Print the created run as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print a run's status.
+    Get {
+        id: String,
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+        /// Print as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List the coordinator's runs.
+    List {
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+        /// Print as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Follow a run round by round until it ends.
+    Watch {
+        id: String,
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+    },
+    /// Cancel a run.
+    Cancel {
+        id: String,
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+    },
+    /// Write a run's results: best-gait.json (for `trot eval --gait`), history.csv, run.json.
+    Results {
+        id: String,
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+        /// Folder to write into (made if missing).
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 #[derive(Debug, Args)]

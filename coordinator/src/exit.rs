@@ -3,7 +3,8 @@
 //! - 0: success;
 //! - 1: the command failed while running (a simulation diverged, a file could not be written);
 //! - 2: the command line itself is wrong (clap's usage errors);
-//! - 3: an input was refused (a robot bundle, a gait, a setting): nothing was run.
+//! - 3: an input was refused (a robot bundle, a gait, a setting, a run spec, an unknown run
+//!   id): nothing was run or changed.
 
 use std::process::ExitCode;
 use trot_worker::episode::EpisodeError;
@@ -23,6 +24,12 @@ pub fn code_for(error: &anyhow::Error) -> ExitCode {
         cause.is::<BundleError>()
             || cause.is::<GaitError>()
             || cause.is::<InvalidInput>()
+            || cause.downcast_ref::<tonic::Status>().is_some_and(|status| {
+                matches!(
+                    status.code(),
+                    tonic::Code::InvalidArgument | tonic::Code::NotFound
+                )
+            })
             || matches!(
                 cause.downcast_ref::<EpisodeError>(),
                 Some(EpisodeError::Gait(_) | EpisodeError::Setting { .. })

@@ -1,4 +1,6 @@
-//! `trot`: one binary for every role of the trot cluster.
+//! `trot`: one binary for every role of the trot cluster (coordinator, worker, local cluster,
+//! client, simulator). The cluster itself is the `trot_coordinator` library; this binary is
+//! its command line.
 //!
 //! Layout:
 //! - [`cli`]: the command line (clap), every command and flag with its help text;

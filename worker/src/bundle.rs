@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 pub const MANIFEST_FILE: &str = "robot.toml";
 
 const BUILTIN_MANIFEST: &str = include_str!("../../robots/trotbot/robot.toml");
-const BUILTIN_URDF: &str = include_str!("../../robots/trotbot/trotbot.urdf");
+pub(crate) const BUILTIN_URDF: &str = include_str!("../../robots/trotbot/trotbot.urdf");
 /// The name `--robot` takes for the built-in robot.
 pub const BUILTIN_NAME: &str = "builtin:trotbot";
 
@@ -63,6 +63,8 @@ pub struct RobotBundle {
     /// The URDF file (for the built-in robot, a name only).
     pub urdf_path: PathBuf,
     pub urdf: CheckedUrdf,
+    /// The bundle folder that bounds its files; `None` for the built-in robot.
+    pub root: Option<PathBuf>,
 }
 
 impl RobotBundle {
@@ -105,7 +107,7 @@ impl RobotBundle {
             }
         })?;
         let urdf = urdf::check(robot, &origin, None)?;
-        Self::assemble(manifest, ManifestSource::Builtin, origin, urdf)
+        Self::assemble(manifest, ManifestSource::Builtin, origin, urdf, None)
     }
 
     fn from_manifest(manifest_path: &Path) -> Result<RobotBundle, BundleError> {
@@ -129,15 +131,23 @@ impl RobotBundle {
             ManifestSource::File(manifest_path.to_path_buf()),
             urdf_path,
             urdf,
+            Some(root),
         )
     }
 
     fn from_urdf(urdf_path: &Path, root: &Path) -> Result<RobotBundle, BundleError> {
         let urdf_path = canonical(urdf_path)?;
-        let urdf = urdf::read(&urdf_path, &canonical(root)?)?;
+        let root = canonical(root)?;
+        let urdf = urdf::read(&urdf_path, &root)?;
         let name = urdf_path.file_name().map(PathBuf::from).unwrap_or_default();
         let manifest = Manifest::infer(name, &urdf::movable_joints(&urdf.robot));
-        Self::assemble(manifest, ManifestSource::Inferred, urdf_path, urdf)
+        Self::assemble(
+            manifest,
+            ManifestSource::Inferred,
+            urdf_path,
+            urdf,
+            Some(root),
+        )
     }
 
     fn assemble(
@@ -145,6 +155,7 @@ impl RobotBundle {
         manifest_source: ManifestSource,
         urdf_path: PathBuf,
         urdf: CheckedUrdf,
+        root: Option<PathBuf>,
     ) -> Result<RobotBundle, BundleError> {
         check_driven_joints(&manifest, &urdf)?;
         let name = manifest
@@ -157,6 +168,7 @@ impl RobotBundle {
             manifest_source,
             urdf_path,
             urdf,
+            root,
         })
     }
 

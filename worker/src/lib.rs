@@ -12,25 +12,34 @@
 //! - [`hull`]: simplifying the convex hulls that collision meshes become.
 //! - [`model`]: the rapier template of a loaded robot on its ground, built once and cloned for
 //!   every episode.
+//! - [`pack`]: a bundle as a content-addressed set of files, shipped to workers by hash.
 //! - [`gait`]: the gait vector `P = [omega, a_1..a_J, b_1..b_J, c_1..c_J]`, its bounds, its
 //!   validation and random draws.
 //! - [`episode`]: one evaluation: settle, walk the measured window, measure the distance and the
 //!   metrics that say whether to trust it.
 //!
+//! - [`wire`]: conversions between the wire messages and these types.
+//! - [`agent`]: the worker process: dial the coordinator, simulate its candidates on OS
+//!   threads, send the distances back, reconnect when it goes away.
+//!
 //! Determinism: rapier is built with `enhanced-determinism`, and nothing here reads the clock
 //! except to report wall time, so the same robot, gait and settings give the same fitness bit
 //! for bit in any process.
 
+pub mod agent;
 pub mod bundle;
 pub mod episode;
 pub mod gait;
 pub mod hull;
 pub mod manifest;
 pub mod model;
+pub mod pack;
 pub mod urdf;
+pub mod wire;
 
 pub use bundle::{BundleError, RobotBundle};
 pub use episode::{EpisodeError, EpisodeOutcome, EpisodeSettings, run_episode};
 pub use gait::{Gait, GaitBounds, GaitError};
 pub use manifest::Manifest;
 pub use model::RobotModel;
+pub use pack::PackedBundle;

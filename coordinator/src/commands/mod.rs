@@ -1,8 +1,13 @@
 //! One module per command; [`run`] dispatches.
 
 mod bench;
+mod client;
+mod coordinator;
 mod eval;
 mod robot;
+mod run;
+mod up;
+mod worker;
 
 use crate::cli::{Command, RobotCommand};
 use std::io::Write;
@@ -14,6 +19,29 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Eval(args) => eval::run(&args),
         Command::Robot(RobotCommand::Show { robot, json }) => robot::show(&robot, json),
         Command::Bench(args) => bench::run(&args),
+        Command::Coordinator(args) => runtime()?.block_on(coordinator::run(&args)),
+        Command::Worker(args) => runtime()?.block_on(worker::run(&args)),
+        Command::Up(args) => runtime()?.block_on(up::run(&args)),
+        Command::Run(command) => runtime()?.block_on(run::run(&command)),
+        Command::Workers { coordinator, json } => {
+            runtime()?.block_on(run::workers(&coordinator, json))
+        }
+    }
+}
+
+fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
+    Ok(tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()?)
+}
+
+/// Resolves on Ctrl-C or SIGTERM.
+async fn shutdown_signal() {
+    let mut terminate = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+        .expect("installing a SIGTERM handler");
+    tokio::select! {
+        _ = tokio::signal::ctrl_c() => {}
+        _ = terminate.recv() => {}
     }
 }
 

@@ -1,0 +1,166 @@
+//! The hill-climber: the paper's Algorithm 1, made reproducible.
+//!
+//! The initial gait is drawn uniformly from the bounds; each round, `M` candidates are drawn
+//! around the best gait and the best of them replaces it if it walks farther (greedy). Every
+//! draw comes from its own ChaCha8 stream: candidate `k` of round `r` uses stream
+//! `(r << 32) | k` of the run's seed (the initial gait is round 0, candidate 0), so the
+//! candidates depend on nothing but the seed, the round, the index and the best gait, never
+//! on which worker evaluates what or when.
+//!
+//! Mutation rules (see the proto's `MutationRule`):
+//! - paper (default): every parameter `x` moves by `U(-scale*|x|, +scale*|x|)`;
+//! - seed code: each parameter moves with probability `rate`: amplitudes and offsets by
+//!   `U(-scale*|x|, +scale*|x|)`, phases by `U(-scale*pi, +scale*pi)`, omega by
+//!   `U(-scale*range, +scale*range)`.
+//!
+//! Either way the result is clamped to the bounds, except phases, which wrap around theirs.
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::f64::consts::PI;
+use trot_worker::{Gait, GaitBounds};
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Mutation {
+    Paper,
+    SeedCode { rate: f64 },
+}
+
+#[derive(Debug, Clone)]
+pub struct Climber {
+    pub bounds: GaitBounds,
+    pub mutation: Mutation,
+    pub scale: f64,
+    pub seed: u64,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Kind {
+    Omega,
+    Amplitude,
+    Phase,
+    Offset,
+}
+
+impl Climber {
+    fn rng(&self, round: u32, candidate: u32) -> ChaCha8Rng {
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        rng.set_stream((u64::from(round) << 32) | u64::from(candidate));
+        rng
+    }
+
+    /// `P_best ~ U(P_min, P_max)`.
+    pub fn initial(&self) -> Gait {
+        self.bounds.sample(&mut self.rng(0, 0))
+    }
+
+    /// Candidate `candidate` (from 0) of round `round` (from 1), around `best`.
+    pub fn candidate(&self, best: &Gait, round: u32, candidate: u32) -> Gait {
+        let mut rng = self.rng(round, candidate);
+        let joints = self.bounds.joints.len();
+        let mut vector = best.to_vector();
+        for (i, x) in vector.iter_mut().enumerate() {
+            let (kind, [lo, hi]) = self.parameter(i, joints);
+            // Draw the same numbers whatever the rule decides, so that streams stay aligned.
+            let unit: f64 = rng.random_range(-1.0..=1.0);
+            let chance: f64 = rng.random();
+            let step = match self.mutation {
+                Mutation::Paper => self.scale * x.abs() * unit,
+                Mutation::SeedCode { rate } if chance < rate => match kind {
+                    Kind::Phase => self.scale * PI * unit,
+                    Kind::Omega => self.scale * (hi - lo) * unit,
+                    Kind::Amplitude | Kind::Offset => self.scale * x.abs() * unit,
+                },
+                Mutation::SeedCode { .. } => 0.0,
+            };
+            *x = if kind == Kind::Phase && hi > lo {
+                lo + (*x + step - lo).rem_euclid(hi - lo)
+            } else {
+                (*x + step).clamp(lo, hi)
+            };
+        }
+        Gait::from_vector(&vector, joints).expect("a vector of the bounds' shape")
+    }
+
+    fn parameter(&self, i: usize, joints: usize) -> (Kind, [f64; 2]) {
+        if i == 0 {
+            return (Kind::Omega, self.bounds.omega);
+        }
+        let joint = &self.bounds.joints[(i - 1) % joints];
+        match (i - 1) / joints {
+            0 => (Kind::Amplitude, joint.amplitude),
+            1 => (Kind::Phase, joint.phase),
+            _ => (Kind::Offset, joint.offset),
+        }
+    }
+}
+
+/// The index of the best valid fitness among `fitness` (ties go to the lowest index), if it
+/// beats `best`.
+pub fn select(best: f64, fitness: &[Option<f64>]) -> Option<usize> {
+    let mut winner: Option<(usize, f64)> = None;
+    for (i, f) in fitness.iter().enumerate() {
+        if let Some(f) = *f
+            && winner.is_none_or(|(_, w)| f > w)
+        {
+            winner = Some((i, f));
+        }
+    }
+    winner.filter(|(_, f)| *f > best).map(|(i, _)| i)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use trot_worker::{RobotBundle, RobotModel};
+
+    fn climber(mutation: Mutation) -> Climber {
+        let model = RobotModel::build(&RobotBundle::builtin().unwrap()).unwrap();
+        Climber {
+            bounds: model.bounds,
+            mutation,
+            scale: 0.5,
+            seed: 42,
+        }
+    }
+
+    #[test]
+    fn candidates_depend_only_on_seed_round_and_index() {
+        let c = climber(Mutation::Paper);
+        let best = c.initial();
+        assert_eq!(c.candidate(&best, 3, 1), c.candidate(&best, 3, 1));
+        assert_ne!(c.candidate(&best, 3, 1), c.candidate(&best, 3, 2));
+        assert_ne!(c.candidate(&best, 3, 1), c.candidate(&best, 4, 1));
+        assert_eq!(c.initial(), climber(Mutation::Paper).initial());
+    }
+
+    #[test]
+    fn candidates_stay_in_bounds_and_phases_wrap() {
+        for mutation in [Mutation::Paper, Mutation::SeedCode { rate: 0.9 }] {
+            let c = climber(mutation);
+            let mut best = c.initial();
+            for round in 1..200 {
+                best = c.candidate(&best, round, 0);
+                c.bounds.check(&best).unwrap();
+            }
+        }
+    }
+
+    #[test]
+    fn the_paper_rule_moves_every_parameter_relatively() {
+        let c = climber(Mutation::Paper);
+        let best = c.initial();
+        let next = c.candidate(&best, 1, 0);
+        for (a, b) in best.to_vector().iter().zip(next.to_vector()) {
+            assert!((a - b).abs() <= 0.5 * a.abs() + 1e-12 || (a - b).abs() > 1.0);
+        }
+    }
+
+    #[test]
+    fn selection_is_greedy_and_ignores_failures() {
+        assert_eq!(select(1.0, &[Some(0.5), Some(2.0), Some(2.0)]), Some(1));
+        assert_eq!(select(3.0, &[Some(0.5), Some(2.0)]), None);
+        assert_eq!(select(0.0, &[None, Some(0.1)]), Some(1));
+        assert_eq!(select(0.0, &[None]), None);
+    }
+}

@@ -1,0 +1,37 @@
+//! `trot worker`: join a coordinator and simulate until Ctrl-C or SIGTERM.
+
+use crate::cli::WorkerArgs;
+use trot_worker::agent::{self, WorkerConfig};
+
+pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
+    let slots = args
+        .slots
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get() as u32));
+    if slots == 0 {
+        return Err(crate::exit::InvalidInput(
+            "--slots 0: a worker needs at least one slot".into(),
+        )
+        .into());
+    }
+    let name = args.name.clone().unwrap_or_else(|| {
+        let host = std::fs::read_to_string("/etc/hostname").unwrap_or_else(|_| "worker".into());
+        format!("{}-{}", host.trim(), std::process::id())
+    });
+    let cache = args
+        .cache
+        .clone()
+        .unwrap_or_else(|| std::env::temp_dir().join("trot-worker-cache"));
+    eprintln!(
+        "trot worker '{name}' with {slots} slots, dialling {}",
+        args.coordinator.coordinator
+    );
+    let config = WorkerConfig {
+        coordinator: args.coordinator.coordinator.clone(),
+        name,
+        slots,
+        cache,
+    };
+    agent::run(config, super::shutdown_signal())
+        .await
+        .map_err(anyhow::Error::msg)
+}

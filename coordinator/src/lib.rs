@@ -1,0 +1,24 @@
+//! trot's coordinator: it holds each run's best gait and farms every round's candidates out to
+//! the workers connected to it.
+//!
+//! Layout:
+//! - [`climb`]: the hill-climber of the paper (Algorithm 1): candidate k of round r drawn from
+//!   its own RNG stream, the paper's mutation rule and the seed code's, greedy selection.
+//! - [`spec`]: run specifications, checked field by field before anything is created.
+//! - [`run`]: a run's status (state, rounds, best gait, phase times) and its watchers.
+//! - [`runner`]: drives one run through its rounds, a state machine from queued to done.
+//! - [`scheduler`]: the one queue all runs share, served fairly; worker sessions, their free
+//!   slots and the tasks leased to them.
+//! - [`bundles`]: robot bundles by content hash, for workers to fetch.
+//! - [`service`]: the gRPC services (workers' and clients').
+//! - [`server`]: [`server::serve`] runs them all, with health and reflection, on a listener
+//!   until a shutdown signal, so tests start it on port 0.
+
+pub mod bundles;
+pub mod climb;
+pub mod run;
+pub mod runner;
+pub mod scheduler;
+pub mod server;
+pub mod service;
+pub mod spec;

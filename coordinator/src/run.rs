@@ -1,0 +1,82 @@
+//! Runs as the coordinator keeps them: a status (the wire's `Run`) behind a watch channel, so
+//! that clients read it at any time and watchers wake at every round, and a cancel signal.
+
+use std::collections::BTreeMap;
+use std::sync::{Arc, Mutex};
+use tokio::sync::watch;
+use trot_proto::{Run, RunState};
+
+pub struct RunHandle {
+    pub id: String,
+    status: watch::Sender<Run>,
+    cancel: watch::Sender<bool>,
+}
+
+impl RunHandle {
+    pub fn new(run: Run) -> Arc<RunHandle> {
+        Arc::new(RunHandle {
+            id: run.id.clone(),
+            status: watch::Sender::new(run),
+            cancel: watch::Sender::new(false),
+        })
+    }
+
+    pub fn status(&self) -> Run {
+        self.status.borrow().clone()
+    }
+
+    pub fn update(&self, change: impl FnOnce(&mut Run)) {
+        self.status.send_modify(change);
+    }
+
+    pub fn subscribe(&self) -> watch::Receiver<Run> {
+        self.status.subscribe()
+    }
+
+    /// Asks the run to stop; returns false if it had already ended.
+    pub fn cancel(&self) -> bool {
+        if is_finished(&self.status()) {
+            return false;
+        }
+        self.cancel.send_replace(true);
+        true
+    }
+
+    pub fn cancelled(&self) -> watch::Receiver<bool> {
+        self.cancel.subscribe()
+    }
+}
+
+pub fn is_finished(run: &Run) -> bool {
+    matches!(
+        run.state(),
+        RunState::Succeeded | RunState::Failed | RunState::Cancelled
+    )
+}
+
+/// Every run of this coordinator, by id, listed in creation order.
+#[derive(Default)]
+pub struct Runs {
+    runs: Mutex<BTreeMap<String, Arc<RunHandle>>>,
+    order: Mutex<Vec<String>>,
+}
+
+impl Runs {
+    pub fn insert(&self, run: Arc<RunHandle>) {
+        self.order.lock().expect("runs").push(run.id.clone());
+        self.runs.lock().expect("runs").insert(run.id.clone(), run);
+    }
+
+    pub fn get(&self, id: &str) -> Option<Arc<RunHandle>> {
+        self.runs.lock().expect("runs").get(id).cloned()
+    }
+
+    pub fn list(&self) -> Vec<Arc<RunHandle>> {
+        let runs = self.runs.lock().expect("runs");
+        let order = self.order.lock().expect("runs");
+        order
+            .iter()
+            .filter_map(|id| runs.get(id).cloned())
+            .collect()
+    }
+}

@@ -1,0 +1,101 @@
+//! `trot.v1.WorkerService`: each worker's bidirectional stream, and bundles by hash.
+//!
+//! The first message on a stream must be Hello; a worker of another protocol version is
+//! refused (FAILED_PRECONDITION, naming both versions) and registers nothing. After Welcome,
+//! the session lives until the stream ends, and then its leased tasks are issued again.
+
+use super::Coordinator;
+use std::pin::Pin;
+use std::sync::Arc;
+use tokio::sync::mpsc;
+use tokio_stream::wrappers::UnboundedReceiverStream;
+use tokio_stream::{Stream, StreamExt};
+use tonic::{Request, Response, Status, Streaming};
+use trot_proto::worker_service_server::WorkerService;
+use trot_proto::{self as proto, coordinator_message, worker_message};
+
+pub struct Workers {
+    pub coordinator: Arc<Coordinator>,
+}
+
+type Outgoing = Pin<Box<dyn Stream<Item = Result<proto::CoordinatorMessage, Status>> + Send>>;
+
+#[tonic::async_trait]
+impl WorkerService for Workers {
+    type AttachStream = Outgoing;
+
+    async fn attach(
+        &self,
+        request: Request<Streaming<proto::WorkerMessage>>,
+    ) -> Result<Response<Self::AttachStream>, Status> {
+        let mut incoming = request.into_inner();
+        let hello = match incoming.next().await {
+            Some(Ok(proto::WorkerMessage {
+                kind: Some(worker_message::Kind::Hello(hello)),
+            })) => hello,
+            Some(Err(status)) => return Err(status),
+            _ => return Err(Status::invalid_argument("the first message must be Hello")),
+        };
+        if hello.protocol_version != trot_proto::PROTOCOL_VERSION {
+            return Err(Status::failed_precondition(format!(
+                "worker '{}' speaks protocol version {}, this coordinator speaks version {}",
+                hello.name,
+                hello.protocol_version,
+                trot_proto::PROTOCOL_VERSION
+            )));
+        }
+        if hello.slots == 0 {
+            return Err(Status::invalid_argument(
+                "hello.slots = 0: a worker needs at least one slot",
+            ));
+        }
+        let (outbox, outgoing) = mpsc::unbounded_channel();
+        let scheduler = self.coordinator.scheduler.clone();
+        let (key, id) = scheduler.join(&hello.name, &hello.version, hello.slots, outbox.clone());
+        tracing::info!(worker = %id, slots = hello.slots, "worker joined");
+        outbox
+            .send(Ok(proto::CoordinatorMessage {
+                kind: Some(coordinator_message::Kind::Welcome(proto::Welcome {
+                    worker_id: id.clone(),
+                    protocol_version: trot_proto::PROTOCOL_VERSION,
+                })),
+            }))
+            .ok();
+        tokio::spawn(async move {
+            while let Some(message) = incoming.next().await {
+                match message.map(|m| m.kind) {
+                    Ok(Some(worker_message::Kind::WorkRequest(request))) => {
+                        scheduler.grant(key, request.slots)
+                    }
+                    Ok(Some(worker_message::Kind::Result(result))) => {
+                        scheduler.complete(key, result)
+                    }
+                    Ok(Some(worker_message::Kind::Heartbeat(_))) => {}
+                    Ok(Some(worker_message::Kind::Hello(_)) | None) => {
+                        tracing::warn!(worker = %id, "ignored an unexpected message");
+                    }
+                    Err(status) => {
+                        tracing::info!(worker = %id, "stream lost: {status}");
+                        break;
+                    }
+                }
+            }
+            tracing::info!(worker = %id, "worker left");
+            scheduler.leave(key);
+        });
+        Ok(Response::new(Box::pin(UnboundedReceiverStream::new(
+            outgoing,
+        ))))
+    }
+
+    async fn fetch_bundle(
+        &self,
+        request: Request<proto::FetchBundleRequest>,
+    ) -> Result<Response<proto::Bundle>, Status> {
+        let hash = request.into_inner().hash;
+        match self.coordinator.bundles.get(&hash) {
+            Some(accepted) => Ok(Response::new(proto::Bundle::from(accepted.packed.as_ref()))),
+            None => Err(Status::not_found(format!("no bundle with hash {hash}"))),
+        }
+    }
+}
