@@ -59,3 +59,141 @@ pub fn json_of(output: &Output) -> serde_json::Value {
     );
     serde_json::from_slice(&output.stdout).expect("trot printed JSON")
 }
+
+/// A coordinator process on a free loopback port and the worker processes dialling it; every
+/// process is killed when the cluster is dropped.
+pub struct Cluster {
+    pub url: String,
+    coordinator: std::process::Child,
+    workers: Vec<std::process::Child>,
+    _data: TempDir,
+}
+
+/// A temporary folder removed on drop.
+pub struct TempDir(pub PathBuf);
+
+impl TempDir {
+    pub fn new(label: &str) -> TempDir {
+        static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+        let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let path =
+            std::env::temp_dir().join(format!("trot-test-{label}-{}-{n}", std::process::id()));
+        std::fs::create_dir_all(&path).expect("a temporary folder");
+        TempDir(path)
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        std::fs::remove_dir_all(&self.0).ok();
+    }
+}
+
+impl Cluster {
+    /// Starts a coordinator and `workers` workers of one slot each.
+    pub fn start(workers: usize) -> Cluster {
+        use std::io::{BufRead, BufReader};
+        let data = TempDir::new("coordinator");
+        let mut coordinator = Command::new(trot_binary())
+            .args(["coordinator", "--listen", "127.0.0.1:0", "--data"])
+            .arg(&data.0)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("starting the coordinator");
+        // It prints "trot coordinator listening on ADDR (...)" once bound.
+        let stderr = coordinator.stderr.take().expect("coordinator stderr");
+        let mut lines = BufReader::new(stderr).lines();
+        let address = lines
+            .by_ref()
+            .map_while(Result::ok)
+            .find_map(|line| {
+                line.strip_prefix("trot coordinator listening on ")
+                    .and_then(|rest| rest.split_whitespace().next())
+                    .map(str::to_string)
+            })
+            .expect("the coordinator's address");
+        // Keep draining its log so that it never blocks on a full pipe.
+        std::thread::spawn(move || for _ in lines {});
+        let mut cluster = Cluster {
+            url: format!("http://{address}"),
+            coordinator,
+            workers: Vec::new(),
+            _data: data,
+        };
+        for _ in 0..workers {
+            cluster.add_worker();
+        }
+        cluster
+    }
+
+    /// Starts one more worker of one slot; returns its index.
+    pub fn add_worker(&mut self) -> usize {
+        let index = self.workers.len();
+        let child = Command::new(trot_binary())
+            .args([
+                "worker",
+                "--coordinator",
+                &self.url,
+                "--slots",
+                "1",
+                "--name",
+            ])
+            .arg(format!("test-worker-{index}"))
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .expect("starting a worker");
+        self.workers.push(child);
+        index
+    }
+
+    /// Runs a `trot` client command against this cluster (`--coordinator` is appended).
+    pub fn client(&self, args: &[&str]) -> Output {
+        let mut all: Vec<&str> = args.to_vec();
+        all.extend(["--coordinator", &self.url]);
+        trot(&all)
+    }
+
+    /// Creates a run from `args` (after `run create`) and returns its id.
+    pub fn create_run(&self, args: &[&str]) -> String {
+        let mut all = vec!["run", "create"];
+        all.extend_from_slice(args);
+        let output = self.client(&all);
+        assert!(
+            output.status.success(),
+            "run create failed: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        String::from_utf8(output.stdout).unwrap().trim().to_string()
+    }
+
+    /// The run's status as `trot run get --json` prints it.
+    pub fn run_status(&self, id: &str) -> serde_json::Value {
+        json_of(&self.client(&["run", "get", id, "--json"]))
+    }
+
+    /// Polls until the run has ended (or `timeout` passes) and returns its final status.
+    pub fn wait_for_end(&self, id: &str, timeout: std::time::Duration) -> serde_json::Value {
+        let started = std::time::Instant::now();
+        loop {
+            let status = self.run_status(id);
+            let state = status["state"].as_str().unwrap_or_default().to_string();
+            if ["succeeded", "failed", "cancelled"].contains(&state.as_str()) {
+                return status;
+            }
+            assert!(
+                started.elapsed() < timeout,
+                "run {id} still {state} after {timeout:?}"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(100));
+        }
+    }
+}
+
+impl Drop for Cluster {
+    fn drop(&mut self) {
+        for child in self.workers.iter_mut().chain([&mut self.coordinator]) {
+            child.kill().ok();
+            child.wait().ok();
+        }
+    }
+}

@@ -22,8 +22,9 @@ pub enum Command {
     /// Inspect robot bundles.
     #[command(subcommand)]
     Robot(RobotCommand),
-    /// Measure seconds per evaluation and joint tracking against the project's targets.
-    Bench(BenchArgs),
+    /// Measure the project's speed and quality targets.
+    #[command(subcommand)]
+    Bench(BenchCommand),
     /// Serve the cluster: hold runs, farm their candidates out to workers, answer clients.
     Coordinator(CoordinatorArgs),
     /// Join a coordinator and simulate the candidates it hands out.
@@ -90,7 +91,7 @@ pub struct UpArgs {
     pub out: PathBuf,
 }
 
-#[derive(Debug, Args)]
+#[derive(Debug, Clone, Args)]
 pub struct RunSpecArgs {
     #[command(flatten)]
     pub robot: RobotArg,
@@ -198,14 +199,14 @@ pub struct EvalArgs {
     pub json: bool,
 }
 
-#[derive(Debug, Args)]
+#[derive(Debug, Clone, Args)]
 pub struct RobotArg {
     /// A robot bundle folder, its robot.toml, a bare URDF, or the built-in robot.
     #[arg(long, default_value = BUILTIN_NAME)]
     pub robot: PathBuf,
 }
 
-#[derive(Debug, Args)]
+#[derive(Debug, Clone, Copy, Args)]
 pub struct EpisodeArgs {
     /// Length of the measured window (s).
     #[arg(long, default_value_t = 10.0)]
@@ -229,6 +230,32 @@ pub enum RobotCommand {
         #[arg(long)]
         json: bool,
     },
+}
+
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// Seconds per evaluation and joint tracking of the simulator, against the targets.
+    Sim(BenchArgs),
+    /// Parallel speed-up, coordinator overhead and (optionally) learning, on a local cluster.
+    Cluster(BenchClusterArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct BenchClusterArgs {
+    #[command(flatten)]
+    pub robot: RobotArg,
+    /// Also run the learning benchmark (1000-evaluation runs, M of 1, 2, 4, 8; several minutes).
+    #[arg(long)]
+    pub learning: bool,
+    /// Seeds per configuration in the learning benchmark.
+    #[arg(long, default_value_t = 5)]
+    pub seeds: u32,
+    /// Skip the speed-up measurement.
+    #[arg(long)]
+    pub skip_speedup: bool,
+    /// Skip the overhead measurement.
+    #[arg(long)]
+    pub skip_overhead: bool,
 }
 
 #[derive(Debug, Args)]

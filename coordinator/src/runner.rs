@@ -32,6 +32,13 @@ enum Stop {
     Cancelled,
 }
 
+/// When a round started and what its mutation and selection took.
+struct Timing {
+    started: Instant,
+    mutation: Duration,
+    selection: Duration,
+}
+
 impl Runner {
     pub async fn drive(self) {
         self.run.update(|r| r.set_state(RunState::Running));
@@ -52,28 +59,24 @@ impl Runner {
         let initial = self.climber.initial();
         let mutation = started.elapsed();
         let results = self.evaluate(0, vec![initial.clone()]).await.map_err(Ok)?;
+        let timing = Timing {
+            started,
+            mutation,
+            selection: Duration::ZERO,
+        };
         let mut best = initial;
         let mut best_fitness = match &results[0].result {
             Ok(outcome) => outcome.fitness,
             Err(error) => return Err(Err(format!("the initial gait failed: {error}"))),
         };
-        self.record(
-            0,
-            best_fitness,
-            best_fitness,
-            true,
-            &best,
-            &results,
-            mutation,
-            Duration::ZERO,
-        );
+        self.record(0, best_fitness, best_fitness, true, &best, &results, timing);
 
         for round in 1..=self.rounds {
-            let started = Instant::now();
+            let round_started = Instant::now();
             let candidates: Vec<Gait> = (0..self.spec.candidates)
                 .map(|k| self.climber.candidate(&best, round, k))
                 .collect();
-            let mutation = started.elapsed();
+            let mutation = round_started.elapsed();
             let results = self.evaluate(round, candidates.clone()).await.map_err(Ok)?;
             let started = Instant::now();
             let fitness: Vec<Option<f64>> = results
@@ -90,16 +93,20 @@ impl Runner {
                 best = candidates[k].clone();
                 best_fitness = fitness[k].expect("a valid winner");
             }
-            let selection = started.elapsed();
+            let timing = Timing {
+                started: round_started,
+                mutation,
+                selection: started.elapsed(),
+            };
+            let improved = winner.is_some();
             self.record(
                 round,
                 best_fitness,
                 round_best,
-                winner.is_some(),
+                improved,
                 &best,
                 &results,
-                mutation,
-                selection,
+                timing,
             );
         }
         Ok(())
@@ -149,7 +156,7 @@ impl Runner {
             .collect())
     }
 
-    #[allow(clippy::too_many_arguments)]
+    #[allow(clippy::too_many_arguments)] // one round's facts, recorded together
     fn record(
         &self,
         round: u32,
@@ -158,8 +165,7 @@ impl Runner {
         improved: bool,
         best: &Gait,
         results: &[Evaluated],
-        mutation: Duration,
-        selection: Duration,
+        timing: Timing,
     ) {
         let first = results.iter().map(|e| e.dispatched).min();
         let last = results.iter().map(|e| e.finished).max();
@@ -169,11 +175,17 @@ impl Runner {
         };
         let waiting =
             results.iter().map(|e| e.waited).sum::<Duration>() / results.len().max(1) as u32;
+        let slowest_candidate = results
+            .iter()
+            .filter_map(|e| e.result.as_ref().ok().map(|o| o.wall_time_s))
+            .fold(0.0, f64::max);
         let times = proto::PhaseTimes {
-            mutation: mutation.as_secs_f64(),
+            mutation: timing.mutation.as_secs_f64(),
             evaluation: evaluation.as_secs_f64(),
-            selection: selection.as_secs_f64(),
+            selection: timing.selection.as_secs_f64(),
             waiting: waiting.as_secs_f64(),
+            wall: timing.started.elapsed().as_secs_f64(),
+            slowest_candidate,
         };
         self.run.update(|r| {
             r.round = round;

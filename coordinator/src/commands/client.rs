@@ -100,12 +100,12 @@ pub fn describe(run: &proto::Run) -> Result<String, std::fmt::Error> {
 /// The round history as CSV: one row per round.
 pub fn history_csv(run: &proto::Run) -> String {
     let mut csv = String::from(
-        "round,best_fitness_m,round_best_m,improved,mutation_s,evaluation_s,selection_s,waiting_s\n",
+        "round,best_fitness_m,round_best_m,improved,mutation_s,evaluation_s,selection_s,waiting_s,wall_s,slowest_candidate_s\n",
     );
     for r in &run.rounds {
         let t = r.times.unwrap_or_default();
         csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{}\n",
             r.round,
             r.best_fitness,
             r.round_best,
@@ -113,7 +113,9 @@ pub fn history_csv(run: &proto::Run) -> String {
             t.mutation,
             t.evaluation,
             t.selection,
-            t.waiting
+            t.waiting,
+            t.wall,
+            t.slowest_candidate
         ));
     }
     csv
@@ -152,7 +154,8 @@ pub fn run_json(run: &proto::Run) -> serde_json::Value {
             serde_json::json!({"round": r.round, "best_fitness": r.best_fitness,
                 "round_best": r.round_best, "improved": r.improved,
                 "times": {"mutation": t.mutation, "evaluation": t.evaluation,
-                          "selection": t.selection, "waiting": t.waiting}})
+                          "selection": t.selection, "waiting": t.waiting, "wall": t.wall,
+                          "slowest_candidate": t.slowest_candidate}})
         })
         .collect();
     serde_json::json!({

@@ -1,15 +1,17 @@
 //! One module per command; [`run`] dispatches.
 
 mod bench;
+mod bench_cluster;
 mod client;
 mod coordinator;
 mod eval;
+mod local_cluster;
 mod robot;
 mod run;
 mod up;
 mod worker;
 
-use crate::cli::{Command, RobotCommand};
+use crate::cli::{BenchCommand, Command, RobotCommand};
 use std::io::Write;
 use std::path::Path;
 use trot_worker::{RobotBundle, RobotModel};
@@ -18,7 +20,10 @@ pub fn run(command: Command) -> anyhow::Result<()> {
     match command {
         Command::Eval(args) => eval::run(&args),
         Command::Robot(RobotCommand::Show { robot, json }) => robot::show(&robot, json),
-        Command::Bench(args) => bench::run(&args),
+        Command::Bench(BenchCommand::Sim(args)) => bench::run(&args),
+        Command::Bench(BenchCommand::Cluster(args)) => {
+            runtime()?.block_on(bench_cluster::run(&args))
+        }
         Command::Coordinator(args) => runtime()?.block_on(coordinator::run(&args)),
         Command::Worker(args) => runtime()?.block_on(worker::run(&args)),
         Command::Up(args) => runtime()?.block_on(up::run(&args)),

@@ -1,61 +1,25 @@
-//! `trot up`: the embedded default. A coordinator in this process on a free loopback port,
-//! `--workers` worker processes (this same binary) dialling it, one hill-climb on the chosen
-//! robot with a live progress bar, and its results written to a folder that is printed. The
-//! workers are stopped on the way out, also on Ctrl-C.
+//! `trot up`: the embedded default. A local cluster (a coordinator in this process plus
+//! `--workers` worker processes), one hill-climb on the chosen robot with a live progress bar,
+//! and its results written to a folder that is printed. The workers are stopped on the way
+//! out, also on Ctrl-C.
 
 use super::client::{self, describe};
+use super::local_cluster::LocalCluster;
 use crate::cli::{CoordinatorUrl, UpArgs};
-use anyhow::Context;
-use tokio::process::{Child, Command};
-use trot_coordinator::service::Coordinator;
 
 pub async fn run(args: &UpArgs) -> anyhow::Result<()> {
     let request = client::create_request(&args.run)?;
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await?;
-    let url = format!("http://{}", listener.local_addr()?);
-    let data = args.out.join(".data");
-    let coordinator = Coordinator::new(data);
-    let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
-    let server = tokio::spawn(trot_coordinator::server::serve(
-        listener,
-        coordinator,
-        async {
-            stopped.await.ok();
-        },
-    ));
-
-    let exe = std::env::current_exe().context("locating the trot binary")?;
-    let mut workers: Vec<Child> = (0..args.workers.max(1))
-        .map(|i| {
-            Command::new(&exe)
-                .args([
-                    "worker",
-                    "--coordinator",
-                    &url,
-                    "--slots",
-                    "1",
-                    "--name",
-                    &format!("local-{i}"),
-                ])
-                .kill_on_drop(true)
-                .spawn()
-                .context("starting a worker process")
-        })
-        .collect::<anyhow::Result<_>>()?;
+    let cluster = LocalCluster::start(&args.out.join(".data"), args.workers.max(1), 1).await?;
     eprintln!(
-        "local cluster: coordinator at {url}, {} worker processes",
-        workers.len()
+        "local cluster: coordinator at {}, {} worker processes",
+        cluster.url,
+        cluster.worker_count()
     );
-
     let outcome = tokio::select! {
-        outcome = climb(&url, request, args) => outcome,
+        outcome = climb(&cluster.url, request, args) => outcome,
         _ = super::shutdown_signal() => Err(anyhow::anyhow!("interrupted")),
     };
-    for worker in &mut workers {
-        worker.kill().await.ok();
-    }
-    stop.send(()).ok();
-    server.await.ok();
+    cluster.stop().await;
     outcome
 }
 

@@ -1,0 +1,244 @@
+//! `trot bench cluster`: the cluster's targets, measured on a local cluster and printed beside
+//! them.
+//!
+//! - speed-up: a 125 x 8 run (1000 evaluations, 8 candidates) with 1 worker and with 2
+//!   workers of one slot; the 2-worker wall time should be at most 0.6x, with the same result;
+//! - overhead: episodes so short that simulating costs nearly nothing, on 32 worker slots:
+//!   at least 5,000 evaluations per second, and per round at most 2 ms beyond its slowest
+//!   candidate;
+//! - learning (`--learning`): 1000-evaluation runs with 1, 2, 4 and 8 candidates on the
+//!   robot, `--seeds` seeds each; the median final distance should reach 1 m.
+
+use super::client::{self, connect};
+use super::local_cluster::LocalCluster;
+use crate::cli::{
+    BenchClusterArgs, CoordinatorUrl, EpisodeArgs, MutationRuleArg, RobotArg, RunSpecArgs,
+};
+use std::fmt::Write;
+use std::time::Instant;
+use trot_proto as proto;
+
+const SPEEDUP_TARGET: f64 = 0.6;
+const THROUGHPUT_TARGET: f64 = 5000.0;
+const OVERHEAD_TARGET_S: f64 = 0.002;
+const LEARNING_TARGET_M: f64 = 1.0;
+
+pub async fn run(args: &BenchClusterArgs) -> anyhow::Result<()> {
+    let data = std::env::temp_dir().join(format!("trot-bench-{}", std::process::id()));
+    let mut out = String::new();
+    if !args.skip_speedup {
+        speedup(args, &data, &mut out).await?;
+    }
+    if !args.skip_overhead {
+        overhead(&data, &mut out).await?;
+    }
+    if args.learning {
+        learning(args, &data, &mut out).await?;
+    }
+    std::fs::remove_dir_all(&data).ok();
+    super::print(&out)
+}
+
+fn spec(
+    robot: &RobotArg,
+    evaluations: u64,
+    candidates: u32,
+    seed: u64,
+    episode: EpisodeArgs,
+) -> RunSpecArgs {
+    RunSpecArgs {
+        robot: RobotArg {
+            robot: robot.robot.clone(),
+        },
+        evaluations,
+        candidates,
+        seed,
+        mutation_scale: 0.1,
+        mutation_rule: MutationRuleArg::Paper,
+        mutation_rate: 0.9,
+        episode,
+    }
+}
+
+fn full_episode() -> EpisodeArgs {
+    EpisodeArgs {
+        duration: 10.0,
+        settle: 0.5,
+        step_hz: 240.0,
+    }
+}
+
+/// Runs `spec` to the end on `cluster`; returns the final status and the wall time.
+async fn timed_run(
+    cluster: &LocalCluster,
+    spec: &RunSpecArgs,
+) -> anyhow::Result<(proto::Run, f64)> {
+    let request = client::create_request(spec)?;
+    let started = Instant::now();
+    let run = connect(&cluster.url)
+        .await?
+        .create_run(request)
+        .await?
+        .into_inner();
+    let coordinator = CoordinatorUrl {
+        coordinator: cluster.url.clone(),
+    };
+    let run = super::run::watch(&coordinator, &run.id).await?;
+    anyhow::ensure!(
+        run.state() == proto::RunState::Succeeded,
+        "run {} ended {:?}: {}",
+        run.id,
+        run.state(),
+        run.error
+    );
+    Ok((run, started.elapsed().as_secs_f64()))
+}
+
+fn verdict(ok: bool) -> &'static str {
+    if ok { "meets" } else { "MISSES" }
+}
+
+async fn speedup(
+    args: &BenchClusterArgs,
+    data: &std::path::Path,
+    out: &mut String,
+) -> anyhow::Result<()> {
+    let spec = spec(&args.robot, 1000, 8, 1, full_episode());
+    let mut runs = Vec::new();
+    for workers in [1, 2] {
+        let cluster = LocalCluster::start(data, workers, 1).await?;
+        runs.push(timed_run(&cluster, &spec).await?);
+        cluster.stop().await;
+    }
+    let ratio = runs[1].1 / runs[0].1;
+    // Everything but the timings must match.
+    let results = |run: &proto::Run| -> Vec<(f64, f64, bool)> {
+        run.rounds
+            .iter()
+            .map(|r| (r.best_fitness, r.round_best, r.improved))
+            .collect()
+    };
+    let same =
+        results(&runs[0].0) == results(&runs[1].0) && runs[0].0.best_gait == runs[1].0.best_gait;
+    writeln!(
+        out,
+        "speed-up: 125 x 8 run (1000 evaluations, 10 s episodes) on {}",
+        runs[0].0.spec.as_ref().map_or("", |s| s.robot.as_str())
+    )?;
+    writeln!(out, "  1 worker   {:.1} s", runs[0].1)?;
+    writeln!(
+        out,
+        "  2 workers  {:.1} s   ratio {:.2}   target <= {SPEEDUP_TARGET}: {}",
+        runs[1].1,
+        ratio,
+        verdict(ratio <= SPEEDUP_TARGET)
+    )?;
+    writeln!(
+        out,
+        "  same history and best gait: {}",
+        if same { "yes" } else { "NO" }
+    )?;
+    Ok(())
+}
+
+async fn overhead(data: &std::path::Path, out: &mut String) -> anyhow::Result<()> {
+    let tiny = EpisodeArgs {
+        duration: 0.01,
+        settle: 0.0,
+        step_hz: 240.0,
+    };
+    let spec = spec(
+        &RobotArg {
+            robot: trot_worker::bundle::BUILTIN_NAME.into(),
+        },
+        16_000,
+        32,
+        1,
+        tiny,
+    );
+    let cluster = LocalCluster::start(data, 4, 8).await?;
+    // A first run warms the workers (bundle fetch, model build) so the second measures the
+    // coordinator.
+    timed_run(
+        &cluster,
+        &RunSpecArgs {
+            evaluations: 64,
+            ..spec.clone()
+        },
+    )
+    .await?;
+    let (run, wall) = timed_run(&cluster, &spec).await?;
+    cluster.stop().await;
+    let rate = run.evaluations_done as f64 / wall;
+    let mut overheads: Vec<f64> = run
+        .rounds
+        .iter()
+        .skip(1)
+        .filter_map(|r| r.times.map(|t| t.wall - t.slowest_candidate))
+        .collect();
+    overheads.sort_by(f64::total_cmp);
+    let median = overheads
+        .get(overheads.len() / 2)
+        .copied()
+        .unwrap_or(f64::NAN);
+    let p90 = overheads
+        .get(overheads.len() * 9 / 10)
+        .copied()
+        .unwrap_or(f64::NAN);
+    writeln!(
+        out,
+        "overhead: {} evaluations of 0.01 s episodes, 32 candidates per round, 4 workers x 8 slots",
+        run.evaluations_done
+    )?;
+    writeln!(
+        out,
+        "  throughput          {rate:.0} evaluations/s   target >= {THROUGHPUT_TARGET:.0}: {}",
+        verdict(rate >= THROUGHPUT_TARGET)
+    )?;
+    writeln!(
+        out,
+        "  round overhead      median {:.2} ms, 90th percentile {:.2} ms (round wall time minus its slowest episode)   target <= {:.0} ms: {}",
+        median * 1e3,
+        p90 * 1e3,
+        OVERHEAD_TARGET_S * 1e3,
+        verdict(median <= OVERHEAD_TARGET_S)
+    )?;
+    Ok(())
+}
+
+async fn learning(
+    args: &BenchClusterArgs,
+    data: &std::path::Path,
+    out: &mut String,
+) -> anyhow::Result<()> {
+    let cluster = LocalCluster::start(data, 2, 1).await?;
+    writeln!(
+        out,
+        "learning: 1000 evaluations, 10 s episodes, {} seeds per configuration, 2 workers",
+        args.seeds
+    )?;
+    for candidates in [1u32, 2, 4, 8] {
+        let mut finals = Vec::new();
+        for seed in 1..=u64::from(args.seeds) {
+            let (run, _) = timed_run(
+                &cluster,
+                &spec(&args.robot, 1000, candidates, seed, full_episode()),
+            )
+            .await?;
+            finals.push(run.best_fitness);
+        }
+        let mut sorted = finals.clone();
+        sorted.sort_by(f64::total_cmp);
+        let median = sorted[sorted.len() / 2];
+        let all: Vec<String> = finals.iter().map(|f| format!("{f:.2}")).collect();
+        writeln!(
+            out,
+            "  {}x{candidates:<2} median {median:.2} m (seeds: {})   target >= {LEARNING_TARGET_M} m: {}",
+            1000 / candidates,
+            all.join(", "),
+            verdict(median >= LEARNING_TARGET_M)
+        )?;
+    }
+    cluster.stop().await;
+    Ok(())
+}

@@ -1,0 +1,239 @@
+//! The cluster, as real processes on loopback: a `trot coordinator` on port 0, `trot worker`
+//! processes dialling it, and the `trot` client commands. A run's result must not depend on
+//! how many workers evaluate it, and a bad request must be refused before anything changes.
+
+use serde_json::Value;
+use std::time::Duration;
+use trot_tests::{Cluster, TempDir, json_of, trot};
+
+const PATIENCE: Duration = Duration::from_secs(120);
+
+/// The parts of a run's status that the determinism contract covers.
+fn results_of(run: &Value) -> (Value, Vec<(Value, Value, Value)>) {
+    let rounds = run["rounds"]
+        .as_array()
+        .expect("rounds")
+        .iter()
+        .map(|r| {
+            (
+                r["best_fitness"].clone(),
+                r["round_best"].clone(),
+                r["improved"].clone(),
+            )
+        })
+        .collect();
+    (run["best_gait"].clone(), rounds)
+}
+
+#[test]
+fn a_finished_run_s_best_gait_re_evaluates_to_exactly_its_fitness() {
+    let cluster = Cluster::start(2);
+    let id = cluster.create_run(&[
+        "--evaluations",
+        "12",
+        "--candidates",
+        "4",
+        "--duration",
+        "1",
+    ]);
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(run["state"], "succeeded", "{run}");
+    assert_eq!(run["round"], 3);
+    assert_eq!(run["evaluations_done"], 13);
+    assert_eq!(run["rounds"].as_array().unwrap().len(), 4);
+    let times = &run["rounds"][1]["times"];
+    assert!(times["evaluation"].as_f64().unwrap() > 0.0, "{times}");
+
+    let out = TempDir::new("results");
+    let written = cluster.client(&["run", "results", &id, "--out", out.0.to_str().unwrap()]);
+    assert!(written.status.success());
+    let history = std::fs::read_to_string(out.0.join("history.csv")).unwrap();
+    assert_eq!(history.lines().count(), 5, "{history}");
+    let gait = out.0.join("best-gait.json");
+    let replay = json_of(&trot(&[
+        "eval",
+        "--gait",
+        gait.to_str().unwrap(),
+        "--duration",
+        "1",
+        "--json",
+    ]));
+    assert_eq!(replay["outcome"]["fitness"], run["best_fitness"]);
+}
+
+#[test]
+fn one_worker_and_three_workers_give_bit_identical_runs() {
+    let spec = [
+        "--evaluations",
+        "24",
+        "--candidates",
+        "4",
+        "--seed",
+        "5",
+        "--duration",
+        "1",
+    ];
+    let mut finished = Vec::new();
+    for workers in [1, 3] {
+        let cluster = Cluster::start(workers);
+        let id = cluster.create_run(&spec);
+        let run = cluster.wait_for_end(&id, PATIENCE);
+        assert_eq!(run["state"], "succeeded", "{run}");
+        assert_eq!(run["workers"].as_array().unwrap().len(), workers, "{run}");
+        finished.push(results_of(&run));
+    }
+    assert_eq!(finished[0], finished[1]);
+}
+
+#[test]
+fn a_run_waits_for_workers_and_a_worker_joining_mid_run_receives_work() {
+    let mut cluster = Cluster::start(0);
+    let id = cluster.create_run(&[
+        "--evaluations",
+        "60",
+        "--candidates",
+        "2",
+        "--duration",
+        "5",
+    ]);
+    let waiting = (0..100).any(|_| {
+        std::thread::sleep(Duration::from_millis(50));
+        cluster.run_status(&id)["waiting_for_workers"] == true
+    });
+    assert!(waiting, "the run never said it was waiting for workers");
+    cluster.add_worker();
+    let started = (0..400).any(|_| {
+        std::thread::sleep(Duration::from_millis(25));
+        cluster.run_status(&id)["round"].as_u64().unwrap() >= 2
+    });
+    assert!(started, "the first worker did not take the run's work");
+    cluster.add_worker();
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(run["state"], "succeeded", "{run}");
+    assert_eq!(
+        run["workers"],
+        serde_json::json!(["test-worker-0", "test-worker-1"]),
+        "{run}"
+    );
+}
+
+#[test]
+fn cancel_stops_a_run_and_frees_its_workers() {
+    let cluster = Cluster::start(1);
+    let id = cluster.create_run(&["--evaluations", "5000", "--candidates", "1"]);
+    let started = (0..400).any(|_| {
+        std::thread::sleep(Duration::from_millis(25));
+        cluster.run_status(&id)["round"].as_u64().unwrap() >= 1
+    });
+    assert!(started);
+    let cancelled = cluster.client(&["run", "cancel", &id]);
+    assert!(cancelled.status.success());
+    let run = cluster.run_status(&id);
+    assert_eq!(run["state"], "cancelled");
+    let rounds = run["round"].as_u64().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(cluster.run_status(&id)["round"].as_u64().unwrap(), rounds);
+    let short = cluster.create_run(&["--evaluations", "2", "--candidates", "2", "--duration", "1"]);
+    assert_eq!(cluster.wait_for_end(&short, PATIENCE)["state"], "succeeded");
+    let workers = json_of(&cluster.client(&["workers", "--json"]));
+    assert_eq!(workers[0]["busy"], 0, "{workers}");
+}
+
+/// Runs a client command expecting refusal: exit 3 and a message containing every needle.
+fn assert_refused(cluster: &Cluster, args: &[&str], needles: &[&str]) {
+    let output = cluster.client(args);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(3), "{args:?}: {stderr}");
+    for needle in needles {
+        assert!(
+            stderr.contains(needle),
+            "{args:?}: no '{needle}' in {stderr}"
+        );
+    }
+}
+
+#[test]
+fn bad_run_specs_are_refused_and_create_nothing() {
+    let cluster = Cluster::start(0);
+    let create = |extra: &[&'static str]| {
+        let mut args = vec!["run", "create"];
+        args.extend_from_slice(extra);
+        args
+    };
+    for (args, needles) in [
+        (
+            create(&["--candidates", "0"]),
+            vec!["candidates = 0", "1..=1024"],
+        ),
+        (
+            create(&["--evaluations", "2", "--candidates", "4"]),
+            vec!["evaluations = 2"],
+        ),
+        (
+            create(&["--evaluations", "10", "--candidates", "4"]),
+            vec!["not a multiple", "try 8 or 12"],
+        ),
+        (
+            create(&["--mutation-scale=-0.5"]),
+            vec!["mutation_scale = -0.5"],
+        ),
+        (
+            create(&["--mutation-scale", "NaN"]),
+            vec!["mutation_scale = NaN"],
+        ),
+        (
+            create(&["--duration", "0"]),
+            vec!["settings.duration = 0", "[0.01, 600]"],
+        ),
+        (
+            create(&["--duration", "100000"]),
+            vec!["settings.duration = 100000"],
+        ),
+        (create(&["--robot", "no/such/robot"]), vec!["no/such/robot"]),
+        (
+            vec!["run", "get", "nosuchrun"],
+            vec!["no run with id 'nosuchrun'"],
+        ),
+        (
+            vec!["run", "cancel", "nosuchrun"],
+            vec!["no run with id 'nosuchrun'"],
+        ),
+    ] {
+        assert_refused(&cluster, &args, &needles);
+    }
+    let runs = json_of(&cluster.client(&["run", "list", "--json"]));
+    assert_eq!(runs, serde_json::json!([]));
+}
+
+#[test]
+fn a_worker_of_another_protocol_version_is_refused_naming_both() {
+    use trot_proto::worker_service_client::WorkerServiceClient;
+    use trot_proto::{Hello, WorkerMessage, worker_message::Kind};
+    let cluster = Cluster::start(0);
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let status = runtime.block_on(async {
+        let mut client = WorkerServiceClient::connect(cluster.url.clone())
+            .await
+            .unwrap();
+        let hello = WorkerMessage {
+            kind: Some(Kind::Hello(Hello {
+                name: "old".into(),
+                slots: 1,
+                protocol_version: 99,
+                version: "0.0.0".into(),
+            })),
+        };
+        client
+            .attach(tokio_stream::iter([hello]))
+            .await
+            .expect_err("a refusal")
+    });
+    assert_eq!(status.code(), tonic::Code::FailedPrecondition);
+    let message = status.message();
+    assert!(
+        message.contains("version 99") && message.contains("version 1"),
+        "{message}"
+    );
+    let workers = json_of(&cluster.client(&["workers", "--json"]));
+    assert_eq!(workers, serde_json::json!([]));
+}
