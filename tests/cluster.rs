@@ -237,3 +237,74 @@ fn a_worker_of_another_protocol_version_is_refused_naming_both() {
     let workers = json_of(&cluster.client(&["workers", "--json"]));
     assert_eq!(workers, serde_json::json!([]));
 }
+
+#[test]
+fn workers_reconnect_to_a_restarted_coordinator() {
+    let mut cluster = Cluster::start(1);
+    let first = cluster.create_run(&["--evaluations", "2", "--candidates", "2", "--duration", "1"]);
+    assert_eq!(cluster.wait_for_end(&first, PATIENCE)["state"], "succeeded");
+    cluster.restart_coordinator();
+    let second =
+        cluster.create_run(&["--evaluations", "2", "--candidates", "2", "--duration", "1"]);
+    let run = cluster.wait_for_end(&second, PATIENCE);
+    assert_eq!(run["state"], "succeeded", "{run}");
+    assert_eq!(run["workers"], serde_json::json!(["test-worker-0"]));
+}
+
+#[test]
+fn a_create_request_with_a_broken_bundle_is_refused() {
+    use trot_proto::trot_service_client::TrotServiceClient;
+    use trot_proto::{Bundle, BundleFile, CreateRunRequest, EpisodeSettings, RunSpec};
+    let cluster = Cluster::start(0);
+    let spec = RunSpec {
+        robot: "broken".into(),
+        evaluations: 4,
+        candidates: 2,
+        seed: 1,
+        mutation_scale: 0.1,
+        settings: Some(EpisodeSettings {
+            duration: 1.0,
+            settle: 0.5,
+            step_hz: 240.0,
+        }),
+        ..Default::default()
+    };
+    let file = |path: &str, content: &str| BundleFile {
+        path: path.into(),
+        content: content.into(),
+    };
+    let bundles = [
+        (Bundle { files: vec![] }, "no robot.toml"),
+        (
+            Bundle {
+                files: vec![file("robot.toml", "urdf = 'r.urdf'\n")],
+            },
+            "r.urdf",
+        ),
+        (
+            Bundle {
+                files: vec![file("robot.toml", "x"), file("../up.urdf", "")],
+            },
+            "'../up.urdf'",
+        ),
+    ];
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    for (bundle, needle) in bundles {
+        let status = runtime.block_on(async {
+            let mut client = TrotServiceClient::connect(cluster.url.clone())
+                .await
+                .unwrap();
+            let request = CreateRunRequest {
+                spec: Some(spec.clone()),
+                bundle: Some(bundle),
+            };
+            client.create_run(request).await.expect_err("a refusal")
+        });
+        assert_eq!(status.code(), tonic::Code::InvalidArgument, "{status:?}");
+        assert!(status.message().contains(needle), "{}", status.message());
+    }
+    assert_eq!(
+        json_of(&cluster.client(&["run", "list", "--json"])),
+        serde_json::json!([])
+    );
+}

@@ -92,28 +92,8 @@ impl Drop for TempDir {
 impl Cluster {
     /// Starts a coordinator and `workers` workers of one slot each.
     pub fn start(workers: usize) -> Cluster {
-        use std::io::{BufRead, BufReader};
         let data = TempDir::new("coordinator");
-        let mut coordinator = Command::new(trot_binary())
-            .args(["coordinator", "--listen", "127.0.0.1:0", "--data"])
-            .arg(&data.0)
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .expect("starting the coordinator");
-        // It prints "trot coordinator listening on ADDR (...)" once bound.
-        let stderr = coordinator.stderr.take().expect("coordinator stderr");
-        let mut lines = BufReader::new(stderr).lines();
-        let address = lines
-            .by_ref()
-            .map_while(Result::ok)
-            .find_map(|line| {
-                line.strip_prefix("trot coordinator listening on ")
-                    .and_then(|rest| rest.split_whitespace().next())
-                    .map(str::to_string)
-            })
-            .expect("the coordinator's address");
-        // Keep draining its log so that it never blocks on a full pipe.
-        std::thread::spawn(move || for _ in lines {});
+        let (coordinator, address) = spawn_coordinator("127.0.0.1:0", &data.0);
         let mut cluster = Cluster {
             url: format!("http://{address}"),
             coordinator,
@@ -124,6 +104,15 @@ impl Cluster {
             cluster.add_worker();
         }
         cluster
+    }
+
+    /// Kills the coordinator (SIGKILL) and starts a new one on the same address.
+    pub fn restart_coordinator(&mut self) {
+        self.coordinator.kill().ok();
+        self.coordinator.wait().ok();
+        let address = self.url.trim_start_matches("http://").to_string();
+        let (coordinator, _) = spawn_coordinator(&address, &self._data.0);
+        self.coordinator = coordinator;
     }
 
     /// Starts one more worker of one slot; returns its index.
@@ -187,6 +176,32 @@ impl Cluster {
             std::thread::sleep(std::time::Duration::from_millis(100));
         }
     }
+}
+
+/// Starts `trot coordinator` listening on `listen`; returns it and the address it bound.
+fn spawn_coordinator(listen: &str, data: &Path) -> (std::process::Child, String) {
+    use std::io::{BufRead, BufReader};
+    let mut coordinator = Command::new(trot_binary())
+        .args(["coordinator", "--listen", listen, "--data"])
+        .arg(data)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("starting the coordinator");
+    // It prints "trot coordinator listening on ADDR (...)" once bound.
+    let stderr = coordinator.stderr.take().expect("coordinator stderr");
+    let mut lines = BufReader::new(stderr).lines();
+    let address = lines
+        .by_ref()
+        .map_while(Result::ok)
+        .find_map(|line| {
+            line.strip_prefix("trot coordinator listening on ")
+                .and_then(|rest| rest.split_whitespace().next())
+                .map(str::to_string)
+        })
+        .expect("the coordinator's address");
+    // Keep draining its log so that it never blocks on a full pipe.
+    std::thread::spawn(move || for _ in lines {});
+    (coordinator, address)
 }
 
 impl Drop for Cluster {

@@ -107,11 +107,27 @@ impl Scheduler {
         state.dispatch();
     }
 
-    /// Drops the queued tasks of `run`; results of its leased tasks will be ignored.
+    /// Drops the queued tasks of `run` and tells the workers holding its leased tasks to skip
+    /// them; their results, if any still come, will be discarded.
     pub fn cancel(&self, run: &str) {
         let mut state = self.lock();
         state.queues.remove(run);
         state.turns.retain(|r| r != run);
+        let mut by_worker: BTreeMap<u64, Vec<u64>> = BTreeMap::new();
+        for (task, lease) in &state.leases {
+            if lease.queued.task.run_id == run {
+                by_worker.entry(lease.worker).or_default().push(*task);
+            }
+        }
+        for (worker, task_ids) in by_worker {
+            if let Some(session) = state.workers.get(&worker) {
+                let cancel = coordinator_message::Kind::Cancel(proto::Cancel { task_ids });
+                session
+                    .outbox
+                    .send(Ok(proto::CoordinatorMessage { kind: Some(cancel) }))
+                    .ok();
+            }
+        }
     }
 
     /// Registers a worker's session; returns its key and id.

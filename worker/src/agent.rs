@@ -11,7 +11,7 @@ use crate::episode::run_episode;
 use crate::model::RobotModel;
 use crate::pack::PackedBundle;
 use crate::{Gait, RobotBundle};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, mpsc};
 use std::time::Duration;
@@ -121,9 +121,13 @@ async fn serve_one_connection(
         tokio::select! {
             message = inbox.message() => {
                 let Some(message) = message.map_err(classify)? else { return Ok(()) };
-                if let Some(coordinator_message::Kind::Task(task)) = message.kind {
-                    let model = models.get(&mut client, &task.bundle_hash).await;
-                    pool.submit(task, model, results.clone());
+                match message.kind {
+                    Some(coordinator_message::Kind::Task(task)) => {
+                        let model = models.get(&mut client, &task.bundle_hash).await;
+                        pool.submit(task, model, results.clone());
+                    }
+                    Some(coordinator_message::Kind::Cancel(cancel)) => pool.cancel(&cancel.task_ids),
+                    _ => {}
                 }
             }
             Some(result) = results_rx.recv() => {
@@ -204,14 +208,18 @@ struct Job {
 /// `slots` OS threads taking episodes from one queue.
 struct SimulationPool {
     jobs: mpsc::Sender<Job>,
+    /// Tasks whose run was cancelled: skipped if they have not started.
+    cancelled: Arc<Mutex<HashSet<u64>>>,
 }
 
 impl SimulationPool {
     fn start(threads: usize) -> SimulationPool {
         let (jobs, queue) = mpsc::channel::<Job>();
         let queue = Arc::new(Mutex::new(queue));
+        let cancelled = Arc::new(Mutex::new(HashSet::new()));
         for i in 0..threads {
             let queue = queue.clone();
+            let cancelled = cancelled.clone();
             std::thread::Builder::new()
                 .name(format!("trot-sim-{i}"))
                 .spawn(move || {
@@ -220,13 +228,31 @@ impl SimulationPool {
                             Ok(job) => job,
                             Err(_) => return,
                         };
-                        let result = simulate(&job);
+                        let skip = cancelled
+                            .lock()
+                            .expect("cancelled set")
+                            .remove(&job.task.task_id);
+                        let result = if skip {
+                            proto::TaskResult {
+                                task_id: job.task.task_id,
+                                result: Some(proto::task_result::Result::Error("cancelled".into())),
+                            }
+                        } else {
+                            simulate(&job)
+                        };
                         job.reply.send(result).ok();
                     }
                 })
                 .expect("spawning a simulation thread");
         }
-        SimulationPool { jobs }
+        SimulationPool { jobs, cancelled }
+    }
+
+    fn cancel(&self, task_ids: &[u64]) {
+        self.cancelled
+            .lock()
+            .expect("cancelled set")
+            .extend(task_ids.iter().copied());
     }
 
     fn submit(
