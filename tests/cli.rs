@@ -2,7 +2,7 @@
 //! robots shown, bad input refused with exit code 3 and a message naming what is wrong.
 
 use serde_json::Value;
-use trot_tests::{json_of, paper_robot, trot};
+use trot_tests::{assert_refused, json_of, paper_robot, trot};
 
 /// The outcome of `trot eval ... --json`, without the wall time (the one field that varies).
 fn outcome_of(args: &[&str]) -> Value {
@@ -100,20 +100,6 @@ fn the_paper_robot_shows_its_meshes() {
     assert!(report["mass_kg"].as_f64().unwrap() > 7.0);
 }
 
-/// Runs `trot` expecting refusal: exit code 3, and a message containing every `needle`.
-fn assert_refused(args: &[&str], needles: &[&str]) {
-    let output = trot(args);
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(3), "{args:?}: {stderr}");
-    for needle in needles {
-        assert!(
-            stderr.contains(needle),
-            "{args:?}: no '{needle}' in: {stderr}"
-        );
-    }
-    assert!(!stderr.contains("panicked"), "{stderr}");
-}
-
 #[test]
 fn bad_input_is_refused_with_a_clear_message() {
     let dir = std::env::temp_dir().join(format!("trot-cli-test-{}", std::process::id()));
@@ -124,7 +110,7 @@ fn bad_input_is_refused_with_a_clear_message() {
         path.to_string_lossy().into_owned()
     };
     assert_refused(
-        &["eval", "--robot", "no/such/robot", "--random-gait"],
+        &trot(&["eval", "--robot", "no/such/robot", "--random-gait"]),
         &["no/such/robot"],
     );
     let short = write(
@@ -132,27 +118,30 @@ fn bad_input_is_refused_with_a_clear_message() {
         r#"{"omega": 1, "amplitude": [0], "phase": [0], "offset": [0]}"#,
     );
     assert_refused(
-        &["eval", "--gait", &short],
+        &trot(&["eval", "--gait", &short]),
         &["amplitude", "8 driven joints"],
     );
     let broken = write("broken.json", "{not json");
-    assert_refused(&["eval", "--gait", &broken], &["broken.json"]);
+    assert_refused(&trot(&["eval", "--gait", &broken]), &["broken.json"]);
     let fast = write(
         "fast.json",
         &r#"{"omega": 50, "amplitude": [0,0,0,0,0,0,0,0], "phase": [0,0,0,0,0,0,0,0],
             "offset": [0,0,0,0,0,0,0,0]}"#
             .replace('\n', ""),
     );
-    assert_refused(&["eval", "--gait", &fast], &["omega = 50", "[0.5, 10]"]);
     assert_refused(
-        &["eval", "--random-gait", "--duration", "0"],
+        &trot(&["eval", "--gait", &fast]),
+        &["omega = 50", "[0.5, 10]"],
+    );
+    assert_refused(
+        &trot(&["eval", "--random-gait", "--duration", "0"]),
         &["duration = 0"],
     );
     let urdf = write(
         "bad.urdf",
         "<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/><child link='b'/><axis xyz='0 1 0'/><limit lower='-1' upper='1' effort='1' velocity='1'/></joint></robot>",
     );
-    assert_refused(&["robot", "show", &urdf], &["bad.urdf", "'b'"]);
+    assert_refused(&trot(&["robot", "show", &urdf]), &["bad.urdf", "'b'"]);
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -4,7 +4,7 @@
 
 use serde_json::Value;
 use std::time::Duration;
-use trot_tests::{Cluster, TempDir, json_of, trot};
+use trot_tests::{Cluster, TempDir, assert_refused, json_of, trot};
 
 const PATIENCE: Duration = Duration::from_secs(120);
 
@@ -139,19 +139,6 @@ fn cancel_stops_a_run_and_frees_its_workers() {
     assert_eq!(workers[0]["busy"], 0, "{workers}");
 }
 
-/// Runs a client command expecting refusal: exit 3 and a message containing every needle.
-fn assert_refused(cluster: &Cluster, args: &[&str], needles: &[&str]) {
-    let output = cluster.client(args);
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(3), "{args:?}: {stderr}");
-    for needle in needles {
-        assert!(
-            stderr.contains(needle),
-            "{args:?}: no '{needle}' in {stderr}"
-        );
-    }
-}
-
 #[test]
 fn bad_run_specs_are_refused_and_create_nothing() {
     let cluster = Cluster::start(0);
@@ -199,7 +186,7 @@ fn bad_run_specs_are_refused_and_create_nothing() {
             vec!["no run with id 'nosuchrun'"],
         ),
     ] {
-        assert_refused(&cluster, &args, &needles);
+        assert_refused(&cluster.client(&args), &needles);
     }
     let runs = json_of(&cluster.client(&["run", "list", "--json"]));
     assert_eq!(runs, serde_json::json!([]));

@@ -50,6 +50,17 @@ pub fn paper_robot() -> Option<&'static str> {
     }
 }
 
+/// Asserts that a `trot` command was refused: exit code 3 (invalid input), a message
+/// containing every `needle`, and no panic.
+pub fn assert_refused(output: &Output, needles: &[&str]) {
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(3), "{stderr}");
+    for needle in needles {
+        assert!(stderr.contains(needle), "no '{needle}' in: {stderr}");
+    }
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
 /// Stdout as JSON, or a panic that shows stderr.
 pub fn json_of(output: &Output) -> serde_json::Value {
     assert!(

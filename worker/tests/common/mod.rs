@@ -78,20 +78,23 @@ pub fn stl_cube(size: f64) -> String {
     stl
 }
 
+/// The corners of a cube of side 2 centred on the origin, in the order the faces index.
+const CUBE_CORNERS: [(f64, f64, f64); 8] = [
+    (-1., -1., -1.),
+    (1., -1., -1.),
+    (1., 1., -1.),
+    (-1., 1., -1.),
+    (-1., -1., 1.),
+    (1., -1., 1.),
+    (1., 1., 1.),
+    (-1., 1., 1.),
+];
+
 /// A Wavefront OBJ cube of side `size` centred on the origin.
 pub fn obj_cube(size: f64) -> String {
     let h = size / 2.0;
     let mut obj = String::new();
-    for (x, y, z) in [
-        (-1., -1., -1.),
-        (1., -1., -1.),
-        (1., 1., -1.),
-        (-1., 1., -1.),
-        (-1., -1., 1.),
-        (1., -1., 1.),
-        (1., 1., 1.),
-        (-1., 1., 1.),
-    ] {
+    for (x, y, z) in CUBE_CORNERS {
         obj.push_str(&format!("v {} {} {}\n", x * h, y * h, z * h));
     }
     for f in [
@@ -125,16 +128,7 @@ pub fn trotbot_dir() -> PathBuf {
 pub fn dae_cube(size: f64) -> String {
     let h = size / 2.0;
     let mut positions = Vec::new();
-    for (x, y, z) in [
-        (-1., -1., -1.),
-        (1., -1., -1.),
-        (1., 1., -1.),
-        (-1., 1., -1.),
-        (-1., -1., 1.),
-        (1., -1., 1.),
-        (1., 1., 1.),
-        (-1., 1., 1.),
-    ] {
+    for (x, y, z) in CUBE_CORNERS {
         positions.push(format!("{} {} {}", x * h, y * h, z * h));
     }
     let triangles = "0 1 2 0 2 3 4 5 6 4 6 7 0 1 5 0 5 4 3 2 6 3 6 7 0 3 7 0 7 4 1 2 6 1 6 5";
