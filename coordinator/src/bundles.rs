@@ -49,6 +49,16 @@ impl BundleStore {
         Ok((hash, accepted))
     }
 
+    /// A bundle unpacked by an earlier coordinator on this data folder, by hash.
+    pub fn reopen(&self, hash: &str) -> Result<Arc<Accepted>, BundleError> {
+        if let Some(accepted) = self.get(hash) {
+            return Ok(accepted);
+        }
+        let packed = PackedBundle::pack(&RobotBundle::load(&self.folder.join(hash))?)?;
+        packed.check(Some(hash))?;
+        self.accept(packed).map(|(_, accepted)| accepted)
+    }
+
     pub fn get(&self, hash: &str) -> Option<Arc<Accepted>> {
         self.accepted
             .lock()

@@ -9,6 +9,7 @@
 //! - [`runner`]: drives one run through its rounds, a state machine from queued to done.
 //! - [`scheduler`]: the one queue all runs share, served fairly; worker sessions, their free
 //!   slots and the tasks leased to them.
+//! - [`store`]: the SQLite file that keeps runs, rounds and evaluations across restarts.
 //! - [`bundles`]: robot bundles by content hash, for workers to fetch.
 //! - [`service`]: the gRPC services (workers' and clients').
 //! - [`server`]: [`server::serve`] runs them all, with health and reflection, on a listener
@@ -22,3 +23,4 @@ pub mod scheduler;
 pub mod server;
 pub mod service;
 pub mod spec;
+pub mod store;

@@ -4,11 +4,15 @@
 //! candidates, queues them all at once, waits for every result, and keeps the best if it walks
 //! farther. Each round's record carries the best fitness so far and the time of each phase.
 //! A candidate whose evaluation failed (a diverged simulation) cannot win its round; if the
-//! initial gait fails, the run fails with the worker's message.
+//! initial gait fails, the run fails with the worker's message. Each round is committed to
+//! the store before it shows in the status; a resumed run starts after its last committed
+//! round, and since candidates depend only on the seed, the round, the index and the best
+//! gait, it ends exactly as an uninterrupted run would.
 
 use crate::climb::{self, Climber};
 use crate::run::RunHandle;
 use crate::scheduler::{Evaluated, Scheduler};
+use crate::store::{EvaluationRow, Store};
 use std::collections::BTreeSet;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -22,10 +26,13 @@ const IDLE_CHECK: Duration = Duration::from_millis(250);
 pub struct Runner {
     pub run: Arc<RunHandle>,
     pub scheduler: Arc<Scheduler>,
+    pub store: Arc<Store>,
     pub climber: Climber,
     pub spec: proto::RunSpec,
     pub bundle_hash: String,
     pub rounds: u32,
+    /// Where a resumed run stands: its last committed round, best gait and best fitness.
+    pub resume: Option<(u32, Gait, f64)>,
 }
 
 enum Stop {
@@ -42,36 +49,32 @@ struct Timing {
 impl Runner {
     pub async fn drive(self) {
         self.run.update(|r| r.set_state(RunState::Running));
-        match self.climb().await {
-            Ok(()) => self.run.update(|r| r.set_state(RunState::Succeeded)),
-            Err(Ok(Stop::Cancelled)) => self.run.update(|r| r.set_state(RunState::Cancelled)),
-            Err(Err(error)) => self.run.update(|r| {
-                r.set_state(RunState::Failed);
-                r.error = error;
-            }),
-        }
-        self.run.update(|r| r.waiting_for_workers = false);
+        let (state, error) = match self.climb().await {
+            Ok(()) => (RunState::Succeeded, String::new()),
+            Err(Ok(Stop::Cancelled)) => (RunState::Cancelled, String::new()),
+            Err(Err(error)) => (RunState::Failed, error),
+        };
         self.scheduler.cancel(&self.run.id);
+        let error = match self.store.set_state(&self.run.id, state, &error) {
+            Ok(()) => error,
+            Err(e) => format!("{error} (and the store could not record the end: {e})"),
+        };
+        self.run.update(|r| {
+            r.set_state(state);
+            r.error = error;
+            r.waiting_for_workers = false;
+        });
     }
 
     async fn climb(&self) -> Result<(), Result<Stop, String>> {
-        let started = Instant::now();
-        let initial = self.climber.initial();
-        let mutation = started.elapsed();
-        let results = self.evaluate(0, vec![initial.clone()]).await.map_err(Ok)?;
-        let timing = Timing {
-            started,
-            mutation,
-            selection: Duration::ZERO,
+        let (first, mut best, mut best_fitness) = match &self.resume {
+            Some((last, best, fitness)) => (last + 1, best.clone(), *fitness),
+            None => {
+                let (best, fitness) = self.initial_round().await?;
+                (1, best, fitness)
+            }
         };
-        let mut best = initial;
-        let mut best_fitness = match &results[0].result {
-            Ok(outcome) => outcome.fitness,
-            Err(error) => return Err(Err(format!("the initial gait failed: {error}"))),
-        };
-        self.record(0, best_fitness, best_fitness, true, &best, &results, timing);
-
-        for round in 1..=self.rounds {
+        for round in first..=self.rounds {
             let round_started = Instant::now();
             let candidates: Vec<Gait> = (0..self.spec.candidates)
                 .map(|k| self.climber.candidate(&best, round, k))
@@ -98,18 +101,38 @@ impl Runner {
                 mutation,
                 selection: started.elapsed(),
             };
-            let improved = winner.is_some();
-            self.record(
-                round,
-                best_fitness,
-                round_best,
-                improved,
-                &best,
-                &results,
-                timing,
-            );
+            let record = (round, best_fitness, round_best, winner.is_some());
+            self.record(record, &best, &candidates, &results, timing)
+                .map_err(Err)?;
         }
         Ok(())
+    }
+
+    /// Round 0: the initial gait, evaluated alone.
+    async fn initial_round(&self) -> Result<(Gait, f64), Result<Stop, String>> {
+        let started = Instant::now();
+        let initial = self.climber.initial();
+        let mutation = started.elapsed();
+        let results = self.evaluate(0, vec![initial.clone()]).await.map_err(Ok)?;
+        let timing = Timing {
+            started,
+            mutation,
+            selection: Duration::ZERO,
+        };
+        let fitness = match &results[0].result {
+            Ok(outcome) => outcome.fitness,
+            Err(error) => return Err(Err(format!("the initial gait failed: {error}"))),
+        };
+        let candidates = [initial.clone()];
+        self.record(
+            (0, fitness, fitness, true),
+            &initial,
+            &candidates,
+            &results,
+            timing,
+        )
+        .map_err(Err)?;
+        Ok((initial, fitness))
     }
 
     /// Queues one round's gaits and waits for all their results, in candidate order.
@@ -156,17 +179,16 @@ impl Runner {
             .collect())
     }
 
-    #[allow(clippy::too_many_arguments)] // one round's facts, recorded together
+    /// Commits a finished round `(round, best so far, round's best, improved)` to the store,
+    /// then shows it in the run's status.
     fn record(
         &self,
-        round: u32,
-        best_fitness: f64,
-        round_best: f64,
-        improved: bool,
+        (round, best_fitness, round_best, improved): (u32, f64, f64, bool),
         best: &Gait,
+        candidates: &[Gait],
         results: &[Evaluated],
         timing: Timing,
-    ) {
+    ) -> Result<(), String> {
         let first = results.iter().map(|e| e.dispatched).min();
         let last = results.iter().map(|e| e.finished).max();
         let evaluation = match (first, last) {
@@ -187,21 +209,36 @@ impl Runner {
             wall: timing.started.elapsed().as_secs_f64(),
             slowest_candidate,
         };
+        let record = proto::RoundRecord {
+            round,
+            best_fitness,
+            round_best,
+            improved,
+            times: Some(times),
+        };
+        let rows: Vec<EvaluationRow> = results
+            .iter()
+            .map(|e| EvaluationRow {
+                candidate: e.candidate,
+                gait: candidates[e.candidate as usize].clone(),
+                result: e.result.clone(),
+                worker: e.worker.clone(),
+                waited_s: e.waited.as_secs_f64(),
+            })
+            .collect();
+        self.store
+            .commit_round(&self.run.id, &record, best, &rows)
+            .map_err(|e| format!("the store could not commit round {round}: {e}"))?;
         self.run.update(|r| {
             r.round = round;
             r.evaluations_done += results.len() as u64;
             r.best_fitness = best_fitness;
             r.best_gait = Some(best.clone().into());
-            r.rounds.push(proto::RoundRecord {
-                round,
-                best_fitness,
-                round_best,
-                improved,
-                times: Some(times),
-            });
+            r.rounds.push(record);
             let mut workers: BTreeSet<String> = r.workers.drain(..).collect();
             workers.extend(results.iter().map(|e| e.worker.clone()));
             r.workers = workers.into_iter().collect();
         });
+        Ok(())
     }
 }

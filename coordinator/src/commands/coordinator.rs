@@ -13,6 +13,6 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
         "trot coordinator listening on {address} (data in {})",
         args.data.display()
     );
-    let coordinator = Coordinator::new(args.data.clone());
+    let coordinator = Coordinator::open(&args.data)?;
     trot_coordinator::server::serve(listener, coordinator, super::shutdown_signal()).await
 }

@@ -20,7 +20,7 @@ impl LocalCluster {
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await?;
         let url = format!("http://{}", listener.local_addr()?);
         let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
-        let coordinator = Coordinator::new(data.to_path_buf());
+        let coordinator = Coordinator::open(data)?;
         let server = tokio::spawn(trot_coordinator::server::serve(
             listener,
             coordinator,

@@ -4,9 +4,7 @@
 //! INVALID_ARGUMENT naming the field, an unknown run NOT_FOUND.
 
 use super::Coordinator;
-use crate::climb::Climber;
 use crate::run::{RunHandle, is_finished};
-use crate::runner::Runner;
 use crate::spec;
 use std::pin::Pin;
 use std::sync::Arc;
@@ -69,21 +67,13 @@ impl TrotService for Clients {
             best_fitness: f64::NEG_INFINITY,
             ..Default::default()
         });
+        self.coordinator
+            .store
+            .insert_run(&run.status())
+            .map_err(|e| Status::internal(format!("the store could not record the run: {e}")))?;
         self.coordinator.runs.insert(run.clone());
-        let runner = Runner {
-            run: run.clone(),
-            scheduler: self.coordinator.scheduler.clone(),
-            climber: Climber {
-                bounds: accepted.bounds.clone(),
-                mutation,
-                scale: spec.mutation_scale,
-                seed: spec.seed,
-            },
-            spec,
-            bundle_hash: hash,
-            rounds,
-        };
-        tokio::spawn(runner.drive());
+        self.coordinator
+            .start(run.clone(), accepted.bounds.clone(), mutation);
         tracing::info!(run = %id, "run created");
         Ok(Response::new(run.status()))
     }

@@ -1,0 +1,355 @@
+//! The coordinator's store: one SQLite file (`DATA/trot.sqlite`, WAL mode) that holds every
+//! run, every committed round and every evaluation, so that a coordinator killed at any
+//! moment resumes its runs from their last committed round. A round is committed in one
+//! transaction. docs/store.md describes the schema for sqlite3 and pandas users.
+//!
+//! Gaits are stored as JSON (exact: serde_json prints and parses f64 losslessly); specs also as
+//! their protobuf bytes, which is what the coordinator reads back.
+
+use prost::Message;
+use rusqlite::{Connection, OptionalExtension, params};
+use std::path::Path;
+use std::sync::Mutex;
+use trot_proto::{self as proto, RunState};
+use trot_worker::Gait;
+
+/// The schema, one migration per version; `PRAGMA user_version` says how many have run.
+const MIGRATIONS: &[&str] = &[r#"
+CREATE TABLE runs (
+    id            TEXT PRIMARY KEY,
+    created_unix  REAL NOT NULL,
+    robot         TEXT NOT NULL,
+    bundle_hash   TEXT NOT NULL,
+    evaluations   INTEGER NOT NULL,
+    candidates    INTEGER NOT NULL,
+    seed          INTEGER NOT NULL,
+    total_rounds  INTEGER NOT NULL,
+    state         TEXT NOT NULL,
+    error         TEXT NOT NULL DEFAULT '',
+    spec          BLOB NOT NULL
+);
+CREATE TABLE rounds (
+    run_id              TEXT NOT NULL REFERENCES runs(id),
+    round               INTEGER NOT NULL,
+    best_fitness        REAL NOT NULL,
+    round_best          REAL,
+    improved            INTEGER NOT NULL,
+    best_gait           TEXT NOT NULL,
+    mutation_s          REAL NOT NULL,
+    evaluation_s        REAL NOT NULL,
+    selection_s         REAL NOT NULL,
+    waiting_s           REAL NOT NULL,
+    wall_s              REAL NOT NULL,
+    slowest_candidate_s REAL NOT NULL,
+    PRIMARY KEY (run_id, round)
+);
+CREATE TABLE evaluations (
+    run_id           TEXT NOT NULL REFERENCES runs(id),
+    round            INTEGER NOT NULL,
+    candidate        INTEGER NOT NULL,
+    gait             TEXT NOT NULL,
+    fitness          REAL,
+    error            TEXT,
+    lateral_drift    REAL,
+    final_height     REAL,
+    fell             INTEGER,
+    tracking_rms_deg REAL,
+    tracking_max_deg REAL,
+    steps            INTEGER,
+    episode_s        REAL,
+    worker           TEXT NOT NULL,
+    waited_s         REAL NOT NULL,
+    PRIMARY KEY (run_id, round, candidate)
+);
+"#];
+
+/// One evaluation as committed with its round.
+pub struct EvaluationRow {
+    pub candidate: u32,
+    pub gait: Gait,
+    pub result: Result<proto::Outcome, String>,
+    pub worker: String,
+    pub waited_s: f64,
+}
+
+pub struct Store {
+    connection: Mutex<Connection>,
+}
+
+fn state_name(state: RunState) -> &'static str {
+    state.as_str_name()
+}
+
+impl Store {
+    /// Opens (or creates) the store at `path` and brings its schema up to date.
+    pub fn open(path: &Path) -> anyhow::Result<Store> {
+        let connection = Connection::open(path)?;
+        connection.pragma_update(None, "journal_mode", "WAL")?;
+        connection.pragma_update(None, "synchronous", "NORMAL")?;
+        connection.pragma_update(None, "foreign_keys", "ON")?;
+        let version: i64 = connection.pragma_query_value(None, "user_version", |r| r.get(0))?;
+        let version = version.max(0) as usize;
+        anyhow::ensure!(
+            version <= MIGRATIONS.len(),
+            "{} has schema version {version}; this trot knows up to {}",
+            path.display(),
+            MIGRATIONS.len()
+        );
+        for (i, migration) in MIGRATIONS.iter().enumerate().skip(version) {
+            let tx = connection.unchecked_transaction()?;
+            tx.execute_batch(migration)?;
+            tx.pragma_update(None, "user_version", (i + 1) as i64)?;
+            tx.commit()?;
+        }
+        Ok(Store {
+            connection: Mutex::new(connection),
+        })
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Connection> {
+        self.connection.lock().expect("store connection")
+    }
+
+    pub fn insert_run(&self, run: &proto::Run) -> rusqlite::Result<()> {
+        let spec = run.spec.clone().unwrap_or_default();
+        let created = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0.0, |d| d.as_secs_f64());
+        self.lock().execute(
+            "INSERT INTO runs (id, created_unix, robot, bundle_hash, evaluations, candidates, seed,
+                               total_rounds, state, spec)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)",
+            params![
+                run.id,
+                created,
+                spec.robot,
+                run.bundle_hash,
+                spec.evaluations as i64,
+                spec.candidates,
+                spec.seed as i64,
+                run.total_rounds,
+                state_name(run.state()),
+                spec.encode_to_vec(),
+            ],
+        )?;
+        Ok(())
+    }
+
+    pub fn set_state(&self, id: &str, state: RunState, error: &str) -> rusqlite::Result<()> {
+        self.lock().execute(
+            "UPDATE runs SET state = ?2, error = ?3 WHERE id = ?1",
+            params![id, state_name(state), error],
+        )?;
+        Ok(())
+    }
+
+    /// Commits one round and its evaluations, all or nothing.
+    pub fn commit_round(
+        &self,
+        id: &str,
+        record: &proto::RoundRecord,
+        best: &Gait,
+        evaluations: &[EvaluationRow],
+    ) -> anyhow::Result<()> {
+        let mut connection = self.lock();
+        let tx = connection.transaction()?;
+        let t = record.times.unwrap_or_default();
+        tx.execute(
+            "INSERT INTO rounds VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)",
+            params![
+                id,
+                record.round,
+                record.best_fitness,
+                record.round_best.is_finite().then_some(record.round_best),
+                record.improved,
+                serde_json::to_string(best)?,
+                t.mutation,
+                t.evaluation,
+                t.selection,
+                t.waiting,
+                t.wall,
+                t.slowest_candidate,
+            ],
+        )?;
+        for e in evaluations {
+            let (outcome, error) = match &e.result {
+                Ok(o) => (Some(o), None),
+                Err(error) => (None, Some(error.as_str())),
+            };
+            tx.execute(
+                "INSERT INTO evaluations VALUES
+                 (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)",
+                params![
+                    id,
+                    record.round,
+                    e.candidate,
+                    serde_json::to_string(&e.gait)?,
+                    outcome.map(|o| o.fitness),
+                    error,
+                    outcome.map(|o| o.lateral_drift),
+                    outcome.map(|o| o.final_height),
+                    outcome.map(|o| o.fell),
+                    outcome.map(|o| o.tracking_rms_deg),
+                    outcome.map(|o| o.tracking_max_deg),
+                    outcome.map(|o| o.steps as i64),
+                    outcome.map(|o| o.wall_time_s),
+                    e.worker,
+                    e.waited_s,
+                ],
+            )?;
+        }
+        tx.execute(
+            "UPDATE runs SET state = ?2 WHERE id = ?1",
+            params![id, state_name(RunState::Running)],
+        )?;
+        tx.commit()?;
+        Ok(())
+    }
+
+    /// Every run, in creation order, as its status stands at its last committed round.
+    pub fn load_runs(&self) -> anyhow::Result<Vec<proto::Run>> {
+        let connection = self.lock();
+        let mut runs_query = connection.prepare(
+            "SELECT id, bundle_hash, total_rounds, state, error, spec FROM runs
+             ORDER BY created_unix, rowid",
+        )?;
+        let mut rounds_query = connection.prepare(
+            "SELECT round, best_fitness, round_best, improved, best_gait, mutation_s,
+                    evaluation_s, selection_s, waiting_s, wall_s, slowest_candidate_s
+             FROM rounds WHERE run_id = ?1 ORDER BY round",
+        )?;
+        let mut evaluated_query = connection.prepare(
+            "SELECT COUNT(*), GROUP_CONCAT(DISTINCT worker) FROM evaluations WHERE run_id = ?1",
+        )?;
+        let rows: Vec<(String, String, u32, String, String, Vec<u8>)> = runs_query
+            .query_map([], |r| {
+                Ok((
+                    r.get(0)?,
+                    r.get(1)?,
+                    r.get(2)?,
+                    r.get(3)?,
+                    r.get(4)?,
+                    r.get(5)?,
+                ))
+            })?
+            .collect::<Result<_, _>>()?;
+        let mut runs = Vec::new();
+        for (id, bundle_hash, total_rounds, state, error, spec) in rows {
+            let mut run = proto::Run {
+                id: id.clone(),
+                spec: Some(proto::RunSpec::decode(spec.as_slice())?),
+                bundle_hash,
+                total_rounds,
+                error,
+                best_fitness: f64::NEG_INFINITY,
+                ..Default::default()
+            };
+            run.set_state(RunState::from_str_name(&state).unwrap_or(RunState::Unspecified));
+            let rounds = rounds_query.query_map([&id], |r| {
+                let times = proto::PhaseTimes {
+                    mutation: r.get(5)?,
+                    evaluation: r.get(6)?,
+                    selection: r.get(7)?,
+                    waiting: r.get(8)?,
+                    wall: r.get(9)?,
+                    slowest_candidate: r.get(10)?,
+                };
+                let record = proto::RoundRecord {
+                    round: r.get(0)?,
+                    best_fitness: r.get(1)?,
+                    round_best: r.get::<_, Option<f64>>(2)?.unwrap_or(f64::NEG_INFINITY),
+                    improved: r.get(3)?,
+                    times: Some(times),
+                };
+                Ok((record, r.get::<_, String>(4)?))
+            })?;
+            for round in rounds {
+                let (record, gait) = round?;
+                let gait: Gait = serde_json::from_str(&gait)?;
+                run.round = record.round;
+                run.best_fitness = record.best_fitness;
+                run.best_gait = Some(gait.into());
+                run.rounds.push(record);
+            }
+            let (count, workers): (i64, Option<String>) = evaluated_query
+                .query_row([&id], |r| Ok((r.get(0)?, r.get(1)?)))
+                .optional()?
+                .unwrap_or((0, None));
+            run.evaluations_done = count as u64;
+            let mut workers: Vec<String> = workers
+                .unwrap_or_default()
+                .split(',')
+                .filter(|w| !w.is_empty())
+                .map(str::to_string)
+                .collect();
+            workers.sort();
+            run.workers = workers;
+            runs.push(run);
+        }
+        Ok(runs)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_committed_round_reloads_exactly_and_reopening_keeps_it() {
+        let dir = std::env::temp_dir().join(format!("trot-store-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("trot.sqlite");
+        let run = proto::Run {
+            id: "r1".into(),
+            spec: Some(proto::RunSpec {
+                robot: "trotbot".into(),
+                evaluations: 4,
+                candidates: 2,
+                seed: 3,
+                mutation_scale: 0.1,
+                ..Default::default()
+            }),
+            bundle_hash: "abc".into(),
+            state: RunState::Queued as i32,
+            total_rounds: 2,
+            ..Default::default()
+        };
+        let gait = Gait {
+            omega: 1.0 / 3.0,
+            amplitude: vec![0.1 + 0.2],
+            phase: vec![std::f64::consts::PI],
+            offset: vec![-1e-300],
+        };
+        let record = proto::RoundRecord {
+            round: 0,
+            best_fitness: 0.123_456_789_012_345_67,
+            round_best: 0.123_456_789_012_345_67,
+            improved: true,
+            times: Some(proto::PhaseTimes::default()),
+        };
+        {
+            let store = Store::open(&path).unwrap();
+            store.insert_run(&run).unwrap();
+            let row = EvaluationRow {
+                candidate: 0,
+                gait: gait.clone(),
+                result: Ok(proto::Outcome {
+                    fitness: record.best_fitness,
+                    ..Default::default()
+                }),
+                worker: "w".into(),
+                waited_s: 0.0,
+            };
+            store.commit_round("r1", &record, &gait, &[row]).unwrap();
+        }
+        let loaded = Store::open(&path).unwrap().load_runs().unwrap();
+        std::fs::remove_dir_all(&dir).ok();
+        assert_eq!(loaded.len(), 1);
+        let run = &loaded[0];
+        assert_eq!(run.state(), RunState::Running);
+        assert_eq!(run.rounds, vec![record]);
+        assert_eq!(run.best_gait, Some(gait.into()));
+        assert_eq!(run.evaluations_done, 1);
+        assert_eq!(run.workers, vec!["w".to_string()]);
+    }
+}
