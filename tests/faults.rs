@@ -1,6 +1,7 @@
 //! Faults, with real processes: a coordinator killed with SIGKILL in the middle of a run and
-//! started again on the same data folder resumes the run from its last committed round, and
-//! the run ends exactly as an undisturbed one; finished runs survive restarts.
+//! started again on the same data folder resumes the run from its last committed round;
+//! workers killed, hung (SIGSTOP until their leases expire, then SIGCONT) or all replaced;
+//! SIGTERM. In every case the run ends exactly as an undisturbed one.
 
 use serde_json::Value;
 use std::time::Duration;
@@ -79,4 +80,78 @@ fn a_coordinator_killed_mid_run_resumes_to_the_same_result() {
     let after = cluster.run_status(&id);
     assert_eq!(after["state"], "succeeded");
     assert_eq!(results_of(&after), results_of(&undisturbed));
+}
+
+/// The undisturbed result of `SPEC`.
+fn undisturbed() -> Value {
+    let cluster = Cluster::start(2);
+    let id = cluster.create_run(&SPEC);
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(run["state"], "succeeded");
+    run
+}
+
+/// Waits until run `id` has finished `round` rounds.
+fn wait_for_round(cluster: &Cluster, id: &str, round: u64) {
+    let reached = (0..2000).any(|_| {
+        std::thread::sleep(Duration::from_millis(10));
+        cluster.run_status(id)["round"].as_u64().unwrap() >= round
+    });
+    assert!(reached, "run {id} never reached round {round}");
+}
+
+#[test]
+fn killed_hung_and_replaced_workers_change_nothing() {
+    let expected = results_of(&undisturbed());
+
+    // SIGKILL a worker mid-run: its leased tasks go to the other.
+    let mut cluster = Cluster::start_with(2, &["--lease-timeout", "0.5"]);
+    let id = cluster.create_run(&SPEC);
+    wait_for_round(&cluster, &id, 2);
+    cluster.signal_worker(0, "KILL");
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(results_of(&run), expected, "after a killed worker");
+
+    // SIGSTOP a worker until its lease expires, then SIGCONT it: its late results are harmless.
+    let mut cluster = Cluster::start_with(2, &["--lease-timeout", "0.5"]);
+    let id = cluster.create_run(&SPEC);
+    wait_for_round(&cluster, &id, 2);
+    cluster.signal_worker(0, "STOP");
+    let before = cluster.run_status(&id)["round"].as_u64().unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    // The hung worker's task was issued again: the run went on without it.
+    let during = cluster.run_status(&id)["round"].as_u64().unwrap();
+    assert!(
+        during >= before + 3,
+        "the run stalled behind a hung worker: {before} -> {during}"
+    );
+    cluster.signal_worker(0, "CONT");
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(results_of(&run), expected, "after a hung worker");
+
+    // Kill every worker, then start new ones: the run waits, then goes on.
+    let mut cluster = Cluster::start_with(2, &["--lease-timeout", "0.5"]);
+    let id = cluster.create_run(&SPEC);
+    wait_for_round(&cluster, &id, 2);
+    cluster.signal_worker(0, "KILL");
+    cluster.signal_worker(1, "KILL");
+    let waiting = (0..200).any(|_| {
+        std::thread::sleep(Duration::from_millis(25));
+        cluster.run_status(&id)["waiting_for_workers"] == true
+    });
+    assert!(waiting, "the run did not say it waits for workers");
+    cluster.add_worker();
+    cluster.add_worker();
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(results_of(&run), expected, "after replacing every worker");
+}
+
+#[test]
+fn sigterm_stops_coordinator_and_workers_cleanly() {
+    let mut cluster = Cluster::start(1);
+    let id = cluster.create_run(&SPEC);
+    wait_for_round(&cluster, &id, 2);
+    cluster.signal_worker(0, "TERM");
+    assert_eq!(cluster.terminate_coordinator(), Some(0));
+    assert_eq!(cluster.worker_exit_code(0), Some(0));
 }

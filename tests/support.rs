@@ -103,8 +103,13 @@ impl Drop for TempDir {
 impl Cluster {
     /// Starts a coordinator and `workers` workers of one slot each.
     pub fn start(workers: usize) -> Cluster {
+        Cluster::start_with(workers, &[])
+    }
+
+    /// The same, with extra `trot coordinator` arguments.
+    pub fn start_with(workers: usize, coordinator_args: &[&str]) -> Cluster {
         let data = TempDir::new("coordinator");
-        let (coordinator, address) = spawn_coordinator("127.0.0.1:0", &data.0);
+        let (coordinator, address) = spawn_coordinator("127.0.0.1:0", &data.0, coordinator_args);
         let mut cluster = Cluster {
             url: format!("http://{address}"),
             coordinator,
@@ -122,7 +127,7 @@ impl Cluster {
         self.coordinator.kill().ok();
         self.coordinator.wait().ok();
         let address = self.url.trim_start_matches("http://").to_string();
-        let (coordinator, _) = spawn_coordinator(&address, &self._data.0);
+        let (coordinator, _) = spawn_coordinator(&address, &self._data.0, &[]);
         self.coordinator = coordinator;
     }
 
@@ -144,6 +149,31 @@ impl Cluster {
             .expect("starting a worker");
         self.workers.push(child);
         index
+    }
+
+    /// Sends `signal` (a `kill` name: KILL, STOP, CONT, TERM) to worker `index`.
+    pub fn signal_worker(&mut self, index: usize, signal: &str) {
+        send_signal(self.workers[index].id(), signal);
+        if signal == "KILL" {
+            self.workers[index].wait().ok();
+        }
+    }
+
+    /// Waits for worker `index` to exit and returns its exit code.
+    pub fn worker_exit_code(&mut self, index: usize) -> Option<i32> {
+        self.workers[index]
+            .wait()
+            .ok()
+            .and_then(|status| status.code())
+    }
+
+    /// Sends SIGTERM to the coordinator and returns its exit code.
+    pub fn terminate_coordinator(&mut self) -> Option<i32> {
+        send_signal(self.coordinator.id(), "TERM");
+        self.coordinator
+            .wait()
+            .ok()
+            .and_then(|status| status.code())
     }
 
     /// Runs a `trot` client command against this cluster (`--coordinator` is appended).
@@ -189,12 +219,21 @@ impl Cluster {
     }
 }
 
+fn send_signal(pid: u32, signal: &str) {
+    let status = Command::new("kill")
+        .args([&format!("-{signal}"), &pid.to_string()])
+        .status()
+        .expect("running kill");
+    assert!(status.success(), "kill -{signal} {pid} failed");
+}
+
 /// Starts `trot coordinator` listening on `listen`; returns it and the address it bound.
-fn spawn_coordinator(listen: &str, data: &Path) -> (std::process::Child, String) {
+fn spawn_coordinator(listen: &str, data: &Path, extra: &[&str]) -> (std::process::Child, String) {
     use std::io::{BufRead, BufReader};
     let mut coordinator = Command::new(trot_binary())
         .args(["coordinator", "--listen", listen, "--data"])
         .arg(data)
+        .args(extra)
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("starting the coordinator");

@@ -59,9 +59,12 @@ pub struct CoordinatorArgs {
     /// Address to listen on (use port 0 for any free port; the chosen one is printed).
     #[arg(long, default_value = DEFAULT_LISTEN)]
     pub listen: String,
-    /// Folder for the coordinator's files (unpacked robot bundles).
+    /// Folder for the coordinator's files: its store (trot.sqlite) and robot bundles.
     #[arg(long, default_value = "trot-data")]
     pub data: PathBuf,
+    /// Seconds a worker may stay silent (no heartbeat) before its tasks are issued again.
+    #[arg(long, default_value_t = 10.0)]
+    pub lease_timeout: f64,
 }
 
 #[derive(Debug, Args)]

@@ -224,6 +224,7 @@ impl Runner {
                 result: e.result.clone(),
                 worker: e.worker.clone(),
                 waited_s: e.waited.as_secs_f64(),
+                attempts: e.attempts,
             })
             .collect();
         self.store

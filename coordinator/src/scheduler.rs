@@ -2,12 +2,16 @@
 //!
 //! Each run queues its round's candidates as tasks; whenever a worker has a free slot, the
 //! scheduler hands it the next task of the next run in turn (round-robin over runs with work
-//! waiting), so a run of single candidates is never starved by one of eight. A task handed
-//! out is leased to its worker until the result comes back; if the worker's stream is lost,
-//! its leased tasks go back to the front of their runs' queues and are issued again (the
-//! evaluation is deterministic, so a re-issued task yields the same fitness). A result for a
-//! task the worker does not hold is ignored and logged. Slots are granted by the worker's own
-//! work requests.
+//! waiting), so a run of single candidates is never starved by one of eight. Slots are
+//! granted by the workers' own work requests.
+//!
+//! A task handed out is leased to its worker. The lease ends with a result, with the loss of
+//! the worker's stream, or when the worker has been silent (no heartbeat, no message) for the
+//! lease timeout; the task is then queued again, first in line, with its attempt counted. A
+//! silent worker keeps its leases until its stream goes: if it wakes up, its late result is
+//! accepted if it comes first. The first result for a task wins; any later one, and any result
+//! for a task the worker does not hold, is ignored and logged. Evaluation is deterministic, so
+//! a re-issued task yields the same fitness.
 
 use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::sync::Mutex;
@@ -25,22 +29,26 @@ pub struct Evaluated {
     pub candidate: u32,
     pub result: Result<proto::Outcome, String>,
     pub worker: String,
-    /// Time from queueing to dispatch.
+    /// Times the task was issued (1 unless a worker was lost or fell silent).
+    pub attempts: u32,
+    /// Time from queueing to the dispatch that produced the result.
     pub waited: Duration,
     pub dispatched: Instant,
     pub finished: Instant,
 }
 
-struct Queued {
+struct Lease {
+    worker: u64,
+    dispatched: Instant,
+}
+
+/// A task from submission to its first result.
+struct Outstanding {
     task: proto::Task,
     reply: mpsc::UnboundedSender<Evaluated>,
     queued: Instant,
-}
-
-struct Lease {
-    worker: u64,
-    queued: Queued,
-    dispatched: Instant,
+    attempts: u32,
+    leases: Vec<Lease>,
 }
 
 struct Session {
@@ -50,6 +58,9 @@ struct Session {
     slots: u32,
     free: u32,
     evaluations: u64,
+    last_seen: Instant,
+    /// Silent past the lease timeout: given no work until it speaks again.
+    silent: bool,
     outbox: Outbox,
 }
 
@@ -57,21 +68,31 @@ struct Session {
 struct State {
     next_task: u64,
     next_worker: u64,
-    queues: HashMap<String, VecDeque<Queued>>,
+    tasks: HashMap<u64, Outstanding>,
+    /// Per run, the ids of its tasks waiting for a slot.
+    queues: HashMap<String, VecDeque<u64>>,
     /// Runs with queued tasks, in serving order.
     turns: VecDeque<String>,
     workers: BTreeMap<u64, Session>,
-    leases: HashMap<u64, Lease>,
 }
 
-#[derive(Default)]
 pub struct Scheduler {
     state: Mutex<State>,
+    lease_timeout: Duration,
 }
 
 impl Scheduler {
-    pub fn new() -> Scheduler {
-        Scheduler::default()
+    /// A scheduler that ends the leases of workers silent for `lease_timeout`.
+    pub fn new(lease_timeout: Duration) -> Scheduler {
+        Scheduler {
+            state: Mutex::new(State::default()),
+            lease_timeout,
+        }
+    }
+
+    /// How often workers should send heartbeats: several per lease timeout.
+    pub fn heartbeat_interval(&self) -> Duration {
+        self.lease_timeout / 4
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, State> {
@@ -89,17 +110,23 @@ impl Scheduler {
         let now = Instant::now();
         for mut task in tasks {
             state.next_task += 1;
-            task.task_id = state.next_task;
-            let queued = Queued {
-                task,
-                reply: reply.clone(),
-                queued: now,
-            };
+            let id = state.next_task;
+            task.task_id = id;
+            state.tasks.insert(
+                id,
+                Outstanding {
+                    task,
+                    reply: reply.clone(),
+                    queued: now,
+                    attempts: 0,
+                    leases: Vec::new(),
+                },
+            );
             state
                 .queues
                 .entry(run.to_string())
                 .or_default()
-                .push_back(queued);
+                .push_back(id);
         }
         if !state.turns.iter().any(|r| r == run) {
             state.turns.push_back(run.to_string());
@@ -107,16 +134,22 @@ impl Scheduler {
         state.dispatch();
     }
 
-    /// Drops the queued tasks of `run` and tells the workers holding its leased tasks to skip
-    /// them; their results, if any still come, will be discarded.
+    /// Drops every task of `run` and tells the workers holding some to skip them.
     pub fn cancel(&self, run: &str) {
         let mut state = self.lock();
         state.queues.remove(run);
         state.turns.retain(|r| r != run);
+        let ids: Vec<u64> = state
+            .tasks
+            .iter()
+            .filter(|(_, t)| t.task.run_id == run)
+            .map(|(id, _)| *id)
+            .collect();
         let mut by_worker: BTreeMap<u64, Vec<u64>> = BTreeMap::new();
-        for (task, lease) in &state.leases {
-            if lease.queued.task.run_id == run {
-                by_worker.entry(lease.worker).or_default().push(*task);
+        for id in ids {
+            let task = state.tasks.remove(&id).expect("task");
+            for lease in task.leases {
+                by_worker.entry(lease.worker).or_default().push(id);
             }
         }
         for (worker, task_ids) in by_worker {
@@ -145,10 +178,25 @@ impl Scheduler {
                 slots,
                 free: 0,
                 evaluations: 0,
+                last_seen: Instant::now(),
+                silent: false,
                 outbox,
             },
         );
         (key, id)
+    }
+
+    /// The worker said something (any message counts as a heartbeat).
+    pub fn touch(&self, worker: u64) {
+        let mut state = self.lock();
+        if let Some(session) = state.workers.get_mut(&worker) {
+            session.last_seen = Instant::now();
+            if session.silent {
+                tracing::info!(worker = %session.id, "silent worker speaks again");
+                session.silent = false;
+            }
+        }
+        state.dispatch();
     }
 
     /// The worker has `slots` more free slots.
@@ -160,22 +208,27 @@ impl Scheduler {
         state.dispatch();
     }
 
-    /// A result from `worker`; delivered once to its run, or ignored if not held.
+    /// A result from `worker`: delivered to its run if it is the task's first, else ignored.
     pub fn complete(&self, worker: u64, result: proto::TaskResult) {
         let mut state = self.lock();
         let held = state
-            .leases
+            .tasks
             .get(&result.task_id)
-            .is_some_and(|lease| lease.worker == worker);
+            .is_some_and(|t| t.leases.iter().any(|l| l.worker == worker));
         if !held {
             tracing::warn!(
                 worker,
                 task = result.task_id,
-                "ignored a result for a task this worker does not hold"
+                "ignored a result for a task this worker does not hold (or already done)"
             );
             return;
         }
-        let lease = state.leases.remove(&result.task_id).expect("held lease");
+        let task = state.tasks.remove(&result.task_id).expect("held task");
+        let lease = task
+            .leases
+            .iter()
+            .find(|l| l.worker == worker)
+            .expect("lease");
         let name = match state.workers.get_mut(&worker) {
             Some(session) => {
                 session.evaluations += 1;
@@ -189,47 +242,49 @@ impl Scheduler {
             None => Err("the worker sent an empty result".into()),
         };
         let evaluated = Evaluated {
-            candidate: lease.queued.task.candidate,
+            candidate: task.task.candidate,
             result: outcome,
             worker: name,
-            waited: lease.dispatched - lease.queued.queued,
+            attempts: task.attempts,
+            waited: lease.dispatched.saturating_duration_since(task.queued),
             dispatched: lease.dispatched,
             finished: Instant::now(),
         };
         // A cancelled run has dropped its receiver: the result goes nowhere, harmlessly.
-        lease.queued.reply.send(evaluated).ok();
+        task.reply.send(evaluated).ok();
     }
 
-    /// The worker's stream is gone: its leased tasks are queued again, first in line.
+    /// The worker's stream is gone: its leases end, and tasks left without one are queued again.
     pub fn leave(&self, worker: u64) {
         let mut state = self.lock();
         state.workers.remove(&worker);
-        let lost: Vec<u64> = state
-            .leases
-            .iter()
-            .filter(|(_, lease)| lease.worker == worker)
-            .map(|(task, _)| *task)
+        state.release_leases_of(worker);
+        state.dispatch();
+    }
+
+    /// Ends, for workers silent past the lease timeout, the only leases of their tasks; the
+    /// workers get no more work until they speak. Call it periodically.
+    pub fn expire_silent(&self) {
+        let mut state = self.lock();
+        let now = Instant::now();
+        let silent: Vec<u64> = state
+            .workers
+            .iter_mut()
+            .filter(|(_, s)| !s.silent && now.duration_since(s.last_seen) > self.lease_timeout)
+            .map(|(key, s)| {
+                tracing::warn!(worker = %s.id, "no heartbeat for {:?}: its tasks are issued again", self.lease_timeout);
+                s.silent = true;
+                *key
+            })
             .collect();
-        for task in lost {
-            let lease = state.leases.remove(&task).expect("lease");
-            if lease.queued.reply.is_closed() {
-                continue;
-            }
-            let run = lease.queued.task.run_id.clone();
-            state
-                .queues
-                .entry(run.clone())
-                .or_default()
-                .push_front(lease.queued);
-            if !state.turns.contains(&run) {
-                state.turns.push_front(run);
-            }
+        for worker in silent {
+            state.requeue_tasks_of(worker);
         }
         state.dispatch();
     }
 
     pub fn has_workers(&self) -> bool {
-        !self.lock().workers.is_empty()
+        self.lock().workers.values().any(|s| !s.silent)
     }
 
     pub fn workers(&self) -> Vec<proto::WorkerInfo> {
@@ -249,51 +304,95 @@ impl Scheduler {
 }
 
 impl State {
-    /// Hands queued tasks to free slots until one or the other runs out.
+    /// Drops `worker`'s leases; tasks left with no lease are queued again.
+    fn release_leases_of(&mut self, worker: u64) {
+        let mut orphans = Vec::new();
+        for (id, task) in &mut self.tasks {
+            let before = task.leases.len();
+            task.leases.retain(|l| l.worker != worker);
+            if task.leases.len() < before && task.leases.is_empty() {
+                orphans.push(*id);
+            }
+        }
+        for id in orphans {
+            self.requeue(id);
+        }
+    }
+
+    /// Queues again the tasks whose every lease is held by `worker` (or by silent workers),
+    /// keeping the leases so that a late result can still count.
+    fn requeue_tasks_of(&mut self, worker: u64) {
+        let workers = &self.workers;
+        let stranded: Vec<u64> = self
+            .tasks
+            .iter()
+            .filter(|(_, t)| {
+                t.leases.iter().any(|l| l.worker == worker)
+                    && t.leases
+                        .iter()
+                        .all(|l| workers.get(&l.worker).is_none_or(|s| s.silent))
+            })
+            .map(|(id, _)| *id)
+            .collect();
+        for id in stranded {
+            self.requeue(id);
+        }
+    }
+
+    fn requeue(&mut self, id: u64) {
+        let Some(task) = self.tasks.get(&id) else {
+            return;
+        };
+        if task.reply.is_closed() {
+            self.tasks.remove(&id);
+            return;
+        }
+        let run = task.task.run_id.clone();
+        let queue = self.queues.entry(run.clone()).or_default();
+        if !queue.contains(&id) {
+            queue.push_front(id);
+        }
+        if !self.turns.contains(&run) {
+            self.turns.push_front(run);
+        }
+    }
+
+    /// Hands queued tasks to free slots of speaking workers until one or the other runs out.
     fn dispatch(&mut self) {
         loop {
-            let Some((&key, _)) = self.workers.iter().find(|(_, s)| s.free > 0) else {
+            let Some((&key, _)) = self.workers.iter().find(|(_, s)| s.free > 0 && !s.silent) else {
                 return;
             };
-            let Some(queued) = self.next_task() else {
-                return;
+            let Some(id) = self.next_task() else { return };
+            let Some(task) = self.tasks.get_mut(&id) else {
+                continue;
             };
             let session = self.workers.get_mut(&key).expect("worker");
             let message = proto::CoordinatorMessage {
-                kind: Some(coordinator_message::Kind::Task(queued.task.clone())),
+                kind: Some(coordinator_message::Kind::Task(task.task.clone())),
             };
             if session.outbox.send(Ok(message)).is_err() {
                 // The stream is closing; `leave` will follow. Put the task back.
                 session.free = 0;
-                let run = queued.task.run_id.clone();
-                self.queues
-                    .entry(run.clone())
-                    .or_default()
-                    .push_front(queued);
-                if !self.turns.contains(&run) {
-                    self.turns.push_front(run);
-                }
+                self.requeue(id);
                 continue;
             }
             session.free -= 1;
-            self.leases.insert(
-                queued.task.task_id,
-                Lease {
-                    worker: key,
-                    queued,
-                    dispatched: Instant::now(),
-                },
-            );
+            task.attempts += 1;
+            task.leases.push(Lease {
+                worker: key,
+                dispatched: Instant::now(),
+            });
         }
     }
 
-    /// The next task in round-robin order over runs.
-    fn next_task(&mut self) -> Option<Queued> {
+    /// The next queued task id in round-robin order over runs.
+    fn next_task(&mut self) -> Option<u64> {
         while let Some(run) = self.turns.pop_front() {
             let Some(queue) = self.queues.get_mut(&run) else {
                 continue;
             };
-            let Some(task) = queue.pop_front() else {
+            let Some(id) = queue.pop_front() else {
                 continue;
             };
             if queue.is_empty() {
@@ -301,7 +400,7 @@ impl State {
             } else {
                 self.turns.push_back(run);
             }
-            return Some(task);
+            return Some(id);
         }
         None
     }
@@ -319,9 +418,9 @@ mod tests {
         }
     }
 
-    fn dispatched(
-        rx: &mut mpsc::UnboundedReceiver<Result<proto::CoordinatorMessage, Status>>,
-    ) -> Vec<proto::Task> {
+    type Inbox = mpsc::UnboundedReceiver<Result<proto::CoordinatorMessage, Status>>;
+
+    fn dispatched(rx: &mut Inbox) -> Vec<proto::Task> {
         let mut tasks = Vec::new();
         while let Ok(Ok(message)) = rx.try_recv() {
             if let Some(coordinator_message::Kind::Task(task)) = message.kind {
@@ -331,15 +430,27 @@ mod tests {
         tasks
     }
 
+    fn worker(scheduler: &Scheduler, name: &str, slots: u32) -> (u64, Inbox) {
+        let (outbox, inbox) = mpsc::unbounded_channel();
+        let (key, _) = scheduler.join(name, "test", slots, outbox);
+        scheduler.grant(key, slots);
+        (key, inbox)
+    }
+
+    fn result(id: u64) -> proto::TaskResult {
+        proto::TaskResult {
+            task_id: id,
+            result: Some(task_result::Result::Outcome(proto::Outcome::default())),
+        }
+    }
+
     #[test]
     fn runs_take_turns_for_free_slots() {
-        let scheduler = Scheduler::new();
+        let scheduler = Scheduler::new(Duration::from_secs(10));
         let (reply, _results) = mpsc::unbounded_channel();
         scheduler.submit("big", (0..8).map(|k| task("big", k)).collect(), &reply);
         scheduler.submit("small", vec![task("small", 0)], &reply);
-        let (outbox, mut inbox) = mpsc::unbounded_channel();
-        let (worker, _) = scheduler.join("w", "test", 4, outbox);
-        scheduler.grant(worker, 4);
+        let (_, mut inbox) = worker(&scheduler, "w", 4);
         let runs: Vec<String> = dispatched(&mut inbox)
             .into_iter()
             .map(|t| t.run_id)
@@ -349,31 +460,47 @@ mod tests {
 
     #[test]
     fn a_lost_worker_s_tasks_are_issued_again_and_stray_results_ignored() {
-        let scheduler = Scheduler::new();
+        let scheduler = Scheduler::new(Duration::from_secs(10));
         let (reply, mut results) = mpsc::unbounded_channel();
         scheduler.submit("run", vec![task("run", 0)], &reply);
-        let (outbox, mut first_inbox) = mpsc::unbounded_channel();
-        let (first, _) = scheduler.join("first", "test", 1, outbox);
-        scheduler.grant(first, 1);
+        let (first, mut first_inbox) = worker(&scheduler, "first", 1);
         let issued = dispatched(&mut first_inbox);
         assert_eq!(issued.len(), 1);
         scheduler.leave(first);
 
-        let (outbox, mut second_inbox) = mpsc::unbounded_channel();
-        let (second, _) = scheduler.join("second", "test", 1, outbox);
-        scheduler.grant(second, 1);
+        let (second, mut second_inbox) = worker(&scheduler, "second", 1);
         let again = dispatched(&mut second_inbox);
         assert_eq!(again[0].task_id, issued[0].task_id);
 
-        let result = |id| proto::TaskResult {
-            task_id: id,
-            result: Some(task_result::Result::Outcome(proto::Outcome::default())),
-        };
         scheduler.complete(first, result(again[0].task_id)); // not held: ignored
         assert!(results.try_recv().is_err());
         scheduler.complete(second, result(again[0].task_id));
-        assert_eq!(results.try_recv().unwrap().worker, "second");
+        let evaluated = results.try_recv().unwrap();
+        assert_eq!(
+            (evaluated.worker.as_str(), evaluated.attempts),
+            ("second", 2)
+        );
         scheduler.complete(second, result(again[0].task_id)); // duplicate: ignored
+        assert!(results.try_recv().is_err());
+    }
+
+    #[test]
+    fn a_silent_worker_s_late_result_counts_once_if_first() {
+        let scheduler = Scheduler::new(Duration::from_millis(10));
+        let (reply, mut results) = mpsc::unbounded_channel();
+        scheduler.submit("run", vec![task("run", 0)], &reply);
+        let (sleepy, mut sleepy_inbox) = worker(&scheduler, "sleepy", 1);
+        let issued = dispatched(&mut sleepy_inbox);
+        std::thread::sleep(Duration::from_millis(20));
+        let (awake, mut awake_inbox) = worker(&scheduler, "awake", 1);
+        scheduler.expire_silent();
+        let again = dispatched(&mut awake_inbox);
+        assert_eq!(again[0].task_id, issued[0].task_id);
+        // The silent worker wakes and answers first: its result wins, the other is dropped.
+        scheduler.touch(sleepy);
+        scheduler.complete(sleepy, result(issued[0].task_id));
+        scheduler.complete(awake, result(issued[0].task_id));
+        assert_eq!(results.try_recv().unwrap().worker, "sleepy");
         assert!(results.try_recv().is_err());
     }
 }

@@ -14,7 +14,8 @@ use trot_proto::{self as proto, RunState};
 use trot_worker::Gait;
 
 /// The schema, one migration per version; `PRAGMA user_version` says how many have run.
-const MIGRATIONS: &[&str] = &[r#"
+const MIGRATIONS: &[&str] = &[
+    r#"
 CREATE TABLE runs (
     id            TEXT PRIMARY KEY,
     created_unix  REAL NOT NULL,
@@ -61,7 +62,11 @@ CREATE TABLE evaluations (
     waited_s         REAL NOT NULL,
     PRIMARY KEY (run_id, round, candidate)
 );
-"#];
+"#,
+    r#"
+ALTER TABLE evaluations ADD COLUMN attempts INTEGER NOT NULL DEFAULT 1;
+"#,
+];
 
 /// One evaluation as committed with its round.
 pub struct EvaluationRow {
@@ -70,6 +75,8 @@ pub struct EvaluationRow {
     pub result: Result<proto::Outcome, String>,
     pub worker: String,
     pub waited_s: f64,
+    /// Times the task was issued before this result.
+    pub attempts: u32,
 }
 
 pub struct Store {
@@ -178,7 +185,7 @@ impl Store {
             };
             tx.execute(
                 "INSERT INTO evaluations VALUES
-                 (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)",
+                 (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16)",
                 params![
                     id,
                     record.round,
@@ -195,6 +202,7 @@ impl Store {
                     outcome.map(|o| o.wall_time_s),
                     e.worker,
                     e.waited_s,
+                    e.attempts,
                 ],
             )?;
         }
@@ -339,6 +347,7 @@ mod tests {
                 }),
                 worker: "w".into(),
                 waited_s: 0.0,
+                attempts: 1,
             };
             store.commit_round("r1", &record, &gait, &[row]).unwrap();
         }

@@ -21,7 +21,7 @@ use tonic::transport::Channel;
 use trot_proto::worker_service_client::WorkerServiceClient;
 use trot_proto::{self as proto, coordinator_message, worker_message};
 
-/// Time between heartbeats on an open stream.
+/// Time between heartbeats when the coordinator does not say.
 const HEARTBEAT: Duration = Duration::from_secs(2);
 const FIRST_RETRY: Duration = Duration::from_millis(100);
 const LAST_RETRY: Duration = Duration::from_secs(5);
@@ -105,18 +105,24 @@ async fn serve_one_connection(
         .await
         .map_err(classify)?
         .into_inner();
-    match inbox.message().await.map_err(classify)? {
+    let heartbeat = match inbox.message().await.map_err(classify)? {
         Some(proto::CoordinatorMessage {
             kind: Some(coordinator_message::Kind::Welcome(welcome)),
-        }) => tracing::info!("joined as {}", welcome.worker_id),
+        }) => {
+            tracing::info!("joined as {}", welcome.worker_id);
+            match welcome.heartbeat_interval_ms {
+                0 => HEARTBEAT,
+                ms => Duration::from_millis(u64::from(ms)),
+            }
+        }
         _ => return Err(Lost("no welcome from the coordinator".into())),
-    }
+    };
     send(worker_message::Kind::WorkRequest(proto::WorkRequest {
         slots: config.slots,
     }))?;
 
     let (results, mut results_rx) = async_mpsc::unbounded_channel::<proto::TaskResult>();
-    let mut heartbeat = tokio::time::interval(HEARTBEAT);
+    let mut heartbeat = tokio::time::interval(heartbeat);
     loop {
         tokio::select! {
             message = inbox.message() => {

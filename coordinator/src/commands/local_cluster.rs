@@ -6,6 +6,9 @@ use std::path::Path;
 use tokio::process::{Child, Command};
 use trot_coordinator::service::Coordinator;
 
+/// Local workers are processes on this machine; 10 s of silence means one is stuck.
+const LEASE_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(10);
+
 pub struct LocalCluster {
     pub url: String,
     stop: tokio::sync::oneshot::Sender<()>,
@@ -20,7 +23,7 @@ impl LocalCluster {
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await?;
         let url = format!("http://{}", listener.local_addr()?);
         let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
-        let coordinator = Coordinator::open(data)?;
+        let coordinator = Coordinator::open(data, LEASE_TIMEOUT)?;
         let server = tokio::spawn(trot_coordinator::server::serve(
             listener,
             coordinator,

@@ -29,21 +29,37 @@ pub struct Coordinator {
 impl Coordinator {
     /// Opens the coordinator kept in the folder `data` (made if missing): its store
     /// (`trot.sqlite`) and unpacked bundles (`bundles/`). Every run is loaded; unfinished ones
-    /// resume from their last committed round. Call within a tokio runtime.
-    pub fn open(data: &Path) -> anyhow::Result<Arc<Coordinator>> {
+    /// resume from their last committed round. Workers silent for `lease_timeout` lose their
+    /// leases. Call within a tokio runtime.
+    pub fn open(
+        data: &Path,
+        lease_timeout: std::time::Duration,
+    ) -> anyhow::Result<Arc<Coordinator>> {
         std::fs::create_dir_all(data).with_context(|| format!("creating {}", data.display()))?;
         let path = data.join("trot.sqlite");
         let store =
             Store::open(&path).with_context(|| format!("opening the store {}", path.display()))?;
         let coordinator = Arc::new(Coordinator {
             runs: Runs::default(),
-            scheduler: Arc::new(Scheduler::new()),
+            scheduler: Arc::new(Scheduler::new(lease_timeout)),
             bundles: BundleStore::new(data.join("bundles")),
             store: Arc::new(store),
         });
         for run in coordinator.store.load_runs()? {
             coordinator.restore(run)?;
         }
+        let scheduler = Arc::downgrade(&coordinator.scheduler);
+        let period = coordinator.scheduler.heartbeat_interval();
+        tokio::spawn(async move {
+            let mut tick = tokio::time::interval(period);
+            loop {
+                tick.tick().await;
+                let Some(scheduler) = scheduler.upgrade() else {
+                    return;
+                };
+                scheduler.expire_silent();
+            }
+        });
         Ok(coordinator)
     }
 

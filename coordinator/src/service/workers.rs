@@ -58,11 +58,15 @@ impl WorkerService for Workers {
                 kind: Some(coordinator_message::Kind::Welcome(proto::Welcome {
                     worker_id: id.clone(),
                     protocol_version: trot_proto::PROTOCOL_VERSION,
+                    heartbeat_interval_ms: scheduler.heartbeat_interval().as_millis() as u32,
                 })),
             }))
             .ok();
         tokio::spawn(async move {
             while let Some(message) = incoming.next().await {
+                if message.is_ok() {
+                    scheduler.touch(key);
+                }
                 match message.map(|m| m.kind) {
                     Ok(Some(worker_message::Kind::WorkRequest(request))) => {
                         scheduler.grant(key, request.slots)
