@@ -155,3 +155,18 @@ fn sigterm_stops_coordinator_and_workers_cleanly() {
     assert_eq!(cluster.terminate_coordinator(), Some(0));
     assert_eq!(cluster.worker_exit_code(0), Some(0));
 }
+
+#[test]
+fn a_task_failing_on_every_worker_fails_its_run_with_their_messages() {
+    let mut cluster = Cluster::start(0);
+    // Workers that cannot store the robot they are sent.
+    for _ in 0..3 {
+        cluster.add_worker_with(&["--cache", "/dev/null/cache"]);
+    }
+    let id = cluster.create_run(&["--evaluations", "2", "--candidates", "2", "--duration", "1"]);
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(run["state"], "failed", "{run}");
+    let error = run["error"].as_str().unwrap();
+    assert!(error.contains("failed on 3 workers in turn"), "{error}");
+    assert!(error.contains("test-worker-"), "{error}");
+}

@@ -133,6 +133,11 @@ impl Cluster {
 
     /// Starts one more worker of one slot; returns its index.
     pub fn add_worker(&mut self) -> usize {
+        self.add_worker_with(&[])
+    }
+
+    /// The same, with extra `trot worker` arguments.
+    pub fn add_worker_with(&mut self, extra: &[&str]) -> usize {
         let index = self.workers.len();
         let child = Command::new(trot_binary())
             .args([
@@ -144,6 +149,7 @@ impl Cluster {
                 "--name",
             ])
             .arg(format!("test-worker-{index}"))
+            .args(extra)
             .stderr(std::process::Stdio::null())
             .spawn()
             .expect("starting a worker");

@@ -37,6 +37,8 @@ pub struct Runner {
 
 enum Stop {
     Cancelled,
+    /// A task could not be evaluated by any worker.
+    Failed(String),
 }
 
 /// When a round started and what its mutation and selection took.
@@ -52,6 +54,7 @@ impl Runner {
         let (state, error) = match self.climb().await {
             Ok(()) => (RunState::Succeeded, String::new()),
             Err(Ok(Stop::Cancelled)) => (RunState::Cancelled, String::new()),
+            Err(Ok(Stop::Failed(error))) => (RunState::Failed, error),
             Err(Err(error)) => (RunState::Failed, error),
         };
         self.scheduler.cancel(&self.run.id);
@@ -173,10 +176,18 @@ impl Runner {
             }
         }
         self.run.update(|r| r.waiting_for_workers = false);
-        Ok(done
+        let done: Vec<Evaluated> = done
             .into_iter()
             .map(|e| e.expect("every candidate"))
-            .collect())
+            .collect();
+        if let Some(lost) = done.iter().find(|e| e.given_up) {
+            let error = lost.result.clone().err().unwrap_or_default();
+            let candidate = lost.candidate;
+            return Err(Stop::Failed(format!(
+                "candidate {candidate} of round {round} {error}"
+            )));
+        }
+        Ok(done)
     }
 
     /// Commits a finished round `(round, best so far, round's best, improved)` to the store,

@@ -11,7 +11,9 @@
 //! silent worker keeps its leases until its stream goes: if it wakes up, its late result is
 //! accepted if it comes first. The first result for a task wins; any later one, and any result
 //! for a task the worker does not hold, is ignored and logged. Evaluation is deterministic, so
-//! a re-issued task yields the same fitness.
+//! a re-issued task yields the same fitness. A failure that is the worker's own (it could not
+//! load the robot, it crashed) sends the task to another worker; after [`MAX_WORKER_FAULTS`]
+//! such failures the task is given up, with every worker's message, and its run fails.
 
 use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::sync::Mutex;
@@ -19,6 +21,9 @@ use std::time::{Duration, Instant};
 use tokio::sync::mpsc;
 use tonic::Status;
 use trot_proto::{self as proto, coordinator_message, task_result};
+
+/// Worker faults after which a task is given up.
+pub const MAX_WORKER_FAULTS: usize = 3;
 
 /// What the scheduler sends down a worker's stream.
 pub type Outbox = mpsc::UnboundedSender<Result<proto::CoordinatorMessage, Status>>;
@@ -29,8 +34,10 @@ pub struct Evaluated {
     pub candidate: u32,
     pub result: Result<proto::Outcome, String>,
     pub worker: String,
-    /// Times the task was issued (1 unless a worker was lost or fell silent).
+    /// Times the task was issued (1 unless a worker was lost, fell silent or failed).
     pub attempts: u32,
+    /// The task was given up after failing on several workers: its run cannot go on.
+    pub given_up: bool,
     /// Time from queueing to the dispatch that produced the result.
     pub waited: Duration,
     pub dispatched: Instant,
@@ -49,6 +56,8 @@ struct Outstanding {
     queued: Instant,
     attempts: u32,
     leases: Vec<Lease>,
+    /// Messages of the workers' own failures on this task.
+    faults: Vec<String>,
 }
 
 struct Session {
@@ -120,6 +129,7 @@ impl Scheduler {
                     queued: now,
                     attempts: 0,
                     leases: Vec::new(),
+                    faults: Vec::new(),
                 },
             );
             state
@@ -223,12 +233,34 @@ impl Scheduler {
             );
             return;
         }
+        let name = state
+            .workers
+            .get(&worker)
+            .map(|s| s.name.clone())
+            .unwrap_or_default();
+        if result.worker_fault {
+            let task = state.tasks.get_mut(&result.task_id).expect("held task");
+            let error = match &result.result {
+                Some(task_result::Result::Error(error)) => error.clone(),
+                _ => "unknown worker failure".into(),
+            };
+            tracing::warn!(worker = %name, task = result.task_id, "worker failed a task: {error}");
+            task.faults.push(format!("{name}: {error}"));
+            task.leases.retain(|l| l.worker != worker);
+            if task.faults.len() < MAX_WORKER_FAULTS {
+                if task.leases.is_empty() {
+                    state.requeue(result.task_id);
+                }
+                state.dispatch();
+                return;
+            }
+        }
         let task = state.tasks.remove(&result.task_id).expect("held task");
-        let lease = task
+        let dispatched = task
             .leases
             .iter()
             .find(|l| l.worker == worker)
-            .expect("lease");
+            .map_or_else(Instant::now, |l| l.dispatched);
         let name = match state.workers.get_mut(&worker) {
             Some(session) => {
                 session.evaluations += 1;
@@ -236,7 +268,13 @@ impl Scheduler {
             }
             None => String::new(),
         };
+        let given_up = result.worker_fault;
         let outcome = match result.result {
+            _ if given_up => Err(format!(
+                "failed on {} workers in turn: {}",
+                task.faults.len(),
+                task.faults.join("; ")
+            )),
             Some(task_result::Result::Outcome(outcome)) => Ok(outcome),
             Some(task_result::Result::Error(error)) => Err(error),
             None => Err("the worker sent an empty result".into()),
@@ -246,8 +284,9 @@ impl Scheduler {
             result: outcome,
             worker: name,
             attempts: task.attempts,
-            waited: lease.dispatched.saturating_duration_since(task.queued),
-            dispatched: lease.dispatched,
+            given_up,
+            waited: dispatched.saturating_duration_since(task.queued),
+            dispatched,
             finished: Instant::now(),
         };
         // A cancelled run has dropped its receiver: the result goes nowhere, harmlessly.
@@ -441,7 +480,36 @@ mod tests {
         proto::TaskResult {
             task_id: id,
             result: Some(task_result::Result::Outcome(proto::Outcome::default())),
+            worker_fault: false,
         }
+    }
+
+    #[test]
+    fn a_task_failing_on_several_workers_is_given_up_with_their_messages() {
+        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let (reply, mut results) = mpsc::unbounded_channel();
+        scheduler.submit("run", vec![task("run", 0)], &reply);
+        for attempt in 0..MAX_WORKER_FAULTS {
+            let (key, mut inbox) = worker(&scheduler, &format!("w{attempt}"), 1);
+            let issued = dispatched(&mut inbox);
+            assert_eq!(issued.len(), 1, "attempt {attempt}");
+            assert!(results.try_recv().is_err());
+            scheduler.complete(
+                key,
+                proto::TaskResult {
+                    task_id: issued[0].task_id,
+                    result: Some(task_result::Result::Error("no robot".into())),
+                    worker_fault: true,
+                },
+            );
+        }
+        let evaluated = results.try_recv().unwrap();
+        assert!(evaluated.given_up);
+        let message = evaluated.result.unwrap_err();
+        assert!(
+            message.contains("failed on 3 workers") && message.contains("w2: no robot"),
+            "{message}"
+        );
     }
 
     #[test]

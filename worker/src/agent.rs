@@ -239,12 +239,12 @@ impl SimulationPool {
                             .expect("cancelled set")
                             .remove(&job.task.task_id);
                         let result = if skip {
-                            proto::TaskResult {
-                                task_id: job.task.task_id,
-                                result: Some(proto::task_result::Result::Error("cancelled".into())),
-                            }
+                            failure(job.task.task_id, "cancelled".into(), false)
                         } else {
-                            simulate(&job)
+                            let run = std::panic::AssertUnwindSafe(|| simulate(&job));
+                            std::panic::catch_unwind(run).unwrap_or_else(|_| {
+                                failure(job.task.task_id, "the simulation panicked".into(), true)
+                            })
                         };
                         job.reply.send(result).ok();
                     }
@@ -273,22 +273,33 @@ impl SimulationPool {
 
 /// Simulates one task; a failure of any kind becomes the task's error, never a fitness.
 fn simulate(job: &Job) -> proto::TaskResult {
-    use proto::task_result::Result as Outcome;
     let task = &job.task;
-    let outcome = match &job.model {
-        Err(error) => Outcome::Error(error.clone()),
-        Ok(model) => {
-            let gait: Gait = task.gait.clone().unwrap_or_default().into();
-            let settings = task.settings.unwrap_or_default().into();
-            match run_episode(model, &gait, &settings) {
-                Ok(outcome) if outcome.fitness.is_finite() => Outcome::Outcome(outcome.into()),
-                Ok(outcome) => Outcome::Error(format!("non-finite fitness {}", outcome.fitness)),
-                Err(error) => Outcome::Error(error.to_string()),
-            }
-        }
+    let model = match &job.model {
+        Err(error) => return failure(task.task_id, error.clone(), true),
+        Ok(model) => model,
     };
+    let gait: Gait = task.gait.clone().unwrap_or_default().into();
+    let settings = task.settings.unwrap_or_default().into();
+    match run_episode(model, &gait, &settings) {
+        Ok(outcome) if outcome.fitness.is_finite() => proto::TaskResult {
+            task_id: task.task_id,
+            result: Some(proto::task_result::Result::Outcome(outcome.into())),
+            worker_fault: false,
+        },
+        Ok(outcome) => failure(
+            task.task_id,
+            format!("non-finite fitness {}", outcome.fitness),
+            false,
+        ),
+        Err(error) => failure(task.task_id, error.to_string(), false),
+    }
+}
+
+/// A failed task: the candidate's fault (it diverged) or, if `worker_fault`, this worker's.
+fn failure(task_id: u64, error: String, worker_fault: bool) -> proto::TaskResult {
     proto::TaskResult {
-        task_id: task.task_id,
-        result: Some(outcome),
+        task_id,
+        result: Some(proto::task_result::Result::Error(error)),
+        worker_fault,
     }
 }
