@@ -52,6 +52,10 @@ pub struct CoordinatorUrl {
     /// The coordinator's URL.
     #[arg(long, default_value = "http://127.0.0.1:50051")]
     pub coordinator: String,
+    /// File holding the bearer token to present (default: the TROT_CLIENT_TOKEN variable for
+    /// client commands, TROT_WORKER_TOKEN for `trot worker`, if set).
+    #[arg(long)]
+    pub token_file: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -65,6 +69,19 @@ pub struct CoordinatorArgs {
     /// Seconds a worker may stay silent (no heartbeat) before its tasks are issued again.
     #[arg(long, default_value_t = 10.0)]
     pub lease_timeout: f64,
+    /// File holding the token workers must present (default: the TROT_WORKER_TOKEN variable).
+    #[arg(long)]
+    pub worker_token_file: Option<PathBuf>,
+    /// File holding the token clients must present (default: the TROT_CLIENT_TOKEN variable).
+    #[arg(long)]
+    pub client_token_file: Option<PathBuf>,
+    /// Listen on a non-loopback address without TLS: anyone who reaches the port may submit
+    /// and read runs, and tokens travel in clear text.
+    #[arg(long)]
+    pub insecure: bool,
+    /// Most runs that may be unfinished at once.
+    #[arg(long, default_value_t = 1000)]
+    pub max_runs: usize,
 }
 
 #[derive(Debug, Args)]
@@ -287,5 +304,14 @@ impl EpisodeArgs {
             settle: self.settle,
             step_hz: self.step_hz,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_command_line_is_well_formed() {
+        use clap::CommandFactory;
+        super::Cli::command().debug_assert();
     }
 }

@@ -3,6 +3,8 @@
 //! - 0: success;
 //! - 1: the command failed while running (a simulation diverged, a file could not be written);
 //! - 2: the command line itself is wrong (clap's usage errors);
+//! - 4: the coordinator did not let the call in (UNAUTHENTICATED, PERMISSION_DENIED) or is
+//!   full (RESOURCE_EXHAUSTED);
 //! - 3: an input was refused (a robot bundle, a gait, a setting, a run spec, an unknown run
 //!   id): nothing was run or changed.
 
@@ -13,6 +15,7 @@ use trot_worker::{BundleError, GaitError};
 pub const SUCCESS: ExitCode = ExitCode::SUCCESS;
 pub const FAILURE: u8 = 1;
 pub const INVALID_INPUT: u8 = 3;
+pub const REFUSED: u8 = 4;
 
 /// An input the user gave that was refused, for errors not already typed by the worker crate.
 #[derive(Debug, thiserror::Error)]
@@ -35,5 +38,21 @@ pub fn code_for(error: &anyhow::Error) -> ExitCode {
                 Some(EpisodeError::Gait(_) | EpisodeError::Setting { .. })
             )
     });
-    ExitCode::from(if invalid { INVALID_INPUT } else { FAILURE })
+    let refused = error.chain().any(|cause| {
+        cause.downcast_ref::<tonic::Status>().is_some_and(|status| {
+            matches!(
+                status.code(),
+                tonic::Code::Unauthenticated
+                    | tonic::Code::PermissionDenied
+                    | tonic::Code::ResourceExhausted
+            )
+        })
+    });
+    ExitCode::from(if refused {
+        REFUSED
+    } else if invalid {
+        INVALID_INPUT
+    } else {
+        FAILURE
+    })
 }

@@ -8,16 +8,27 @@ use std::future::Future;
 use std::sync::Arc;
 use tokio::net::TcpListener;
 use tokio_stream::wrappers::TcpListenerStream;
+use tonic::service::interceptor::InterceptedService;
+use trot_proto::auth::RequireToken;
 use trot_proto::trot_service_server::TrotServiceServer;
 use trot_proto::worker_service_server::WorkerServiceServer;
 
 /// Largest message accepted (bytes): a robot bundle and its envelope.
 pub const MAX_MESSAGE_BYTES: usize = trot_worker::pack::MAX_BUNDLE_BYTES + (1 << 20);
 
-/// Serves `coordinator` on `listener` until `shutdown` resolves.
+/// The bearer tokens each service requires (none: open).
+#[derive(Debug, Clone, Default)]
+pub struct Tokens {
+    pub worker: Option<String>,
+    pub client: Option<String>,
+}
+
+/// Serves `coordinator` on `listener` until `shutdown` resolves. Health and reflection stay
+/// open, for probes and tools; the worker and client services require their tokens.
 pub async fn serve(
     listener: TcpListener,
     coordinator: Arc<Coordinator>,
+    tokens: Tokens,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> anyhow::Result<()> {
     let (health, health_service) = tonic_health::server::health_reporter();
@@ -37,8 +48,14 @@ pub async fn serve(
     tonic::transport::Server::builder()
         .add_service(health_service)
         .add_service(reflection)
-        .add_service(clients)
-        .add_service(workers)
+        .add_service(InterceptedService::new(
+            clients,
+            RequireToken(tokens.client),
+        ))
+        .add_service(InterceptedService::new(
+            workers,
+            RequireToken(tokens.worker),
+        ))
         .serve_with_incoming_shutdown(TcpListenerStream::new(listener), shutdown)
         .await?;
     Ok(())

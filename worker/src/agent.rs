@@ -17,8 +17,12 @@ use std::sync::{Arc, Mutex, mpsc};
 use std::time::Duration;
 use tokio::sync::mpsc as async_mpsc;
 use tokio_stream::wrappers::UnboundedReceiverStream;
+use tonic::service::interceptor::InterceptedService;
 use tonic::transport::Channel;
+use trot_proto::auth::PresentToken;
 use trot_proto::worker_service_client::WorkerServiceClient;
+
+type Client = WorkerServiceClient<InterceptedService<Channel, PresentToken>>;
 use trot_proto::{self as proto, coordinator_message, worker_message};
 
 /// Time between heartbeats when the coordinator does not say.
@@ -34,6 +38,8 @@ pub struct WorkerConfig {
     pub slots: u32,
     /// Where fetched bundles are unpacked.
     pub cache: PathBuf,
+    /// The bearer token the coordinator requires of workers, if any.
+    pub token: Option<String>,
 }
 
 /// Runs the worker until `shutdown` resolves; reconnects whenever the stream is lost. Fails
@@ -84,10 +90,14 @@ async fn serve_one_connection(
     pool: &SimulationPool,
     models: &Models,
 ) -> Result<(), SessionError> {
-    let mut client = WorkerServiceClient::connect(config.coordinator.clone())
+    let channel = tonic::transport::Endpoint::from_shared(config.coordinator.clone())
+        .map_err(|e| Refused(format!("bad coordinator URL {}: {e}", config.coordinator)))?
+        .connect()
         .await
-        .map_err(|e| Lost(e.to_string()))?
-        .max_decoding_message_size(crate::pack::MAX_BUNDLE_BYTES + (1 << 20));
+        .map_err(|e| Lost(e.to_string()))?;
+    let mut client =
+        WorkerServiceClient::with_interceptor(channel, PresentToken(config.token.clone()))
+            .max_decoding_message_size(crate::pack::MAX_BUNDLE_BYTES + (1 << 20));
     let (outbox, outbox_rx) = async_mpsc::unbounded_channel();
     let send = |kind| {
         outbox
@@ -147,9 +157,9 @@ async fn serve_one_connection(
 
 fn classify(status: tonic::Status) -> SessionError {
     match status.code() {
-        tonic::Code::FailedPrecondition | tonic::Code::InvalidArgument => {
-            Refused(status.message().to_string())
-        }
+        tonic::Code::FailedPrecondition
+        | tonic::Code::InvalidArgument
+        | tonic::Code::Unauthenticated => Refused(status.message().to_string()),
         _ => Lost(status.to_string()),
     }
 }
@@ -169,11 +179,7 @@ impl Models {
     }
 
     /// The model of bundle `hash`, or why it could not be had (sent back as the task's error).
-    async fn get(
-        &self,
-        client: &mut WorkerServiceClient<Channel>,
-        hash: &str,
-    ) -> Result<Arc<RobotModel>, String> {
+    async fn get(&self, client: &mut Client, hash: &str) -> Result<Arc<RobotModel>, String> {
         if let Some(model) = self.loaded.lock().expect("model cache").get(hash) {
             return Ok(model.clone());
         }

@@ -75,14 +75,15 @@ async fn timed_run(
 ) -> anyhow::Result<(proto::Run, f64)> {
     let request = client::create_request(spec)?;
     let started = Instant::now();
-    let run = connect(&cluster.url)
+    let coordinator = CoordinatorUrl {
+        coordinator: cluster.url.clone(),
+        token_file: None,
+    };
+    let run = connect(&coordinator)
         .await?
         .create_run(request)
         .await?
         .into_inner();
-    let coordinator = CoordinatorUrl {
-        coordinator: cluster.url.clone(),
-    };
     let run = super::run::watch(&coordinator, &run.id).await?;
     anyhow::ensure!(
         run.state() == proto::RunState::Succeeded,

@@ -1,18 +1,34 @@
 //! What client commands share: dialling the coordinator, packing the robot, showing runs.
 
-use crate::cli::{MutationRuleArg, RunSpecArgs};
+use crate::cli::{CoordinatorUrl, MutationRuleArg, RunSpecArgs};
+use crate::exit::InvalidInput;
 use anyhow::Context;
 use std::fmt::Write;
+use tonic::service::interceptor::InterceptedService;
 use tonic::transport::Channel;
+use trot_proto::auth::{CLIENT_TOKEN_ENV, PresentToken, read_token};
 use trot_proto::trot_service_client::TrotServiceClient;
 use trot_proto::{self as proto, MutationRule, RunState};
 use trot_worker::{PackedBundle, RobotBundle};
 
-pub async fn connect(url: &str) -> anyhow::Result<TrotServiceClient<Channel>> {
-    let client = TrotServiceClient::connect(url.to_string())
+pub type Client = TrotServiceClient<InterceptedService<Channel, PresentToken>>;
+
+/// Dials the coordinator at `coordinator.coordinator`, presenting the client token (from
+/// `--token-file` or `TROT_CLIENT_TOKEN`) if there is one.
+pub async fn connect(coordinator: &CoordinatorUrl) -> anyhow::Result<Client> {
+    let url = &coordinator.coordinator;
+    let token =
+        read_token(coordinator.token_file.as_deref(), CLIENT_TOKEN_ENV).map_err(InvalidInput)?;
+    let channel = tonic::transport::Endpoint::from_shared(url.clone())
+        .map_err(|e| InvalidInput(format!("--coordinator {url}: {e}")))?
+        .connect()
         .await
         .with_context(|| format!("no coordinator at {url}"))?;
-    Ok(client.max_decoding_message_size(trot_coordinator::server::MAX_MESSAGE_BYTES))
+    Ok(
+        TrotServiceClient::with_interceptor(channel, PresentToken(token))
+            .max_decoding_message_size(trot_coordinator::server::MAX_MESSAGE_BYTES)
+            .max_encoding_message_size(trot_coordinator::server::MAX_MESSAGE_BYTES),
+    )
 }
 
 /// The create request for `spec`: the robot is loaded and packed here, so the coordinator

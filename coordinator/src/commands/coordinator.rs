@@ -1,8 +1,11 @@
 //! `trot coordinator`: serve the cluster until Ctrl-C or SIGTERM.
 
 use crate::cli::CoordinatorArgs;
+use crate::exit::InvalidInput;
 use anyhow::Context;
+use trot_coordinator::server::Tokens;
 use trot_coordinator::service::Coordinator;
+use trot_proto::auth::{CLIENT_TOKEN_ENV, WORKER_TOKEN_ENV, read_token};
 
 pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
     let listener = tokio::net::TcpListener::bind(&args.listen)
@@ -21,6 +24,23 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
         .into());
     }
     let lease_timeout = std::time::Duration::from_secs_f64(args.lease_timeout);
-    let coordinator = Coordinator::open(&args.data, lease_timeout)?;
-    trot_coordinator::server::serve(listener, coordinator, super::shutdown_signal()).await
+    let tokens = Tokens {
+        worker: read_token(args.worker_token_file.as_deref(), WORKER_TOKEN_ENV)
+            .map_err(InvalidInput)?,
+        client: read_token(args.client_token_file.as_deref(), CLIENT_TOKEN_ENV)
+            .map_err(InvalidInput)?,
+    };
+    if !address.ip().is_loopback() {
+        if !args.insecure {
+            return Err(InvalidInput(format!(
+                "refusing to listen on {address}, which is not a loopback address, without TLS \
+                 (not yet supported): anyone reaching it could submit and read runs. Pass \
+                 --insecure to accept that, on a network you trust"
+            ))
+            .into());
+        }
+        eprintln!("warning: listening on {address} without TLS (--insecure)");
+    }
+    let coordinator = Coordinator::open(&args.data, lease_timeout, args.max_runs)?;
+    trot_coordinator::server::serve(listener, coordinator, tokens, super::shutdown_signal()).await
 }

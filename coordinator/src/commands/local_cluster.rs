@@ -9,6 +9,9 @@ use trot_coordinator::service::Coordinator;
 /// Local workers are processes on this machine; 10 s of silence means one is stuck.
 const LEASE_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(10);
 
+/// Runs a local cluster may hold unfinished at once.
+const MAX_RUNS: usize = 1000;
+
 pub struct LocalCluster {
     pub url: String,
     stop: tokio::sync::oneshot::Sender<()>,
@@ -23,10 +26,11 @@ impl LocalCluster {
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await?;
         let url = format!("http://{}", listener.local_addr()?);
         let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
-        let coordinator = Coordinator::open(data, LEASE_TIMEOUT)?;
+        let coordinator = Coordinator::open(data, LEASE_TIMEOUT, MAX_RUNS)?;
         let server = tokio::spawn(trot_coordinator::server::serve(
             listener,
             coordinator,
+            trot_coordinator::server::Tokens::default(),
             async {
                 stopped.await.ok();
             },

@@ -14,7 +14,7 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
             json,
         } => {
             let request = client::create_request(spec)?;
-            let run = connect(&coordinator.coordinator)
+            let run = connect(coordinator)
                 .await?
                 .create_run(request)
                 .await?
@@ -44,7 +44,7 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
             }
         }
         RunCommand::List { coordinator, json } => {
-            let runs = connect(&coordinator.coordinator)
+            let runs = connect(coordinator)
                 .await?
                 .list_runs(ListRunsRequest {})
                 .await?
@@ -79,7 +79,7 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
             super::print(&describe(&run)?)
         }
         RunCommand::Cancel { id, coordinator } => {
-            let run = connect(&coordinator.coordinator)
+            let run = connect(coordinator)
                 .await?
                 .cancel_run(proto::GetRunRequest { id: id.clone() })
                 .await?
@@ -102,7 +102,7 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
 }
 
 async fn get(coordinator: &CoordinatorUrl, id: &str) -> anyhow::Result<proto::Run> {
-    Ok(connect(&coordinator.coordinator)
+    Ok(connect(coordinator)
         .await?
         .get_run(proto::GetRunRequest { id: id.to_string() })
         .await?
@@ -111,7 +111,7 @@ async fn get(coordinator: &CoordinatorUrl, id: &str) -> anyhow::Result<proto::Ru
 
 /// Follows a run with a progress bar until it ends; returns its final status.
 pub async fn watch(coordinator: &CoordinatorUrl, id: &str) -> anyhow::Result<proto::Run> {
-    let mut events = connect(&coordinator.coordinator)
+    let mut events = connect(coordinator)
         .await?
         .watch_run(proto::GetRunRequest { id: id.to_string() })
         .await?
@@ -146,7 +146,7 @@ pub async fn watch(coordinator: &CoordinatorUrl, id: &str) -> anyhow::Result<pro
 }
 
 pub async fn workers(coordinator: &CoordinatorUrl, json: bool) -> anyhow::Result<()> {
-    let workers = connect(&coordinator.coordinator)
+    let workers = connect(coordinator)
         .await?
         .list_workers(ListWorkersRequest {})
         .await?

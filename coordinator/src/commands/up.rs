@@ -28,14 +28,15 @@ async fn climb(
     request: trot_proto::CreateRunRequest,
     args: &UpArgs,
 ) -> anyhow::Result<()> {
-    let run = client::connect(url)
+    let coordinator = CoordinatorUrl {
+        coordinator: url.to_string(),
+        token_file: None,
+    };
+    let run = client::connect(&coordinator)
         .await?
         .create_run(request)
         .await?
         .into_inner();
-    let coordinator = CoordinatorUrl {
-        coordinator: url.to_string(),
-    };
     let run = super::run::watch(&coordinator, &run.id).await?;
     let out = args.out.join(&run.id);
     client::write_results(&run, &out)?;

@@ -25,11 +25,17 @@ pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
         "trot worker '{name}' with {slots} slots, dialling {}",
         args.coordinator.coordinator
     );
+    let token = trot_proto::auth::read_token(
+        args.coordinator.token_file.as_deref(),
+        trot_proto::auth::WORKER_TOKEN_ENV,
+    )
+    .map_err(crate::exit::InvalidInput)?;
     let config = WorkerConfig {
         coordinator: args.coordinator.coordinator.clone(),
         name,
         slots,
         cache,
+        token,
     };
     agent::run(config, super::shutdown_signal())
         .await

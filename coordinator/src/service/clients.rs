@@ -42,6 +42,20 @@ impl TrotService for Clients {
             .spec
             .ok_or_else(|| Status::invalid_argument("spec: missing"))?;
         let mutation = spec::check(&spec)?;
+        let unfinished = self
+            .coordinator
+            .runs
+            .list()
+            .iter()
+            .filter(|r| !is_finished(&r.status()))
+            .count();
+        if unfinished >= self.coordinator.max_runs {
+            return Err(Status::resource_exhausted(format!(
+                "{unfinished} runs are unfinished, the most this coordinator takes \
+                 (--max-runs {}): wait for some to end or cancel them",
+                self.coordinator.max_runs
+            )));
+        }
         let bundle = request
             .bundle
             .ok_or_else(|| Status::invalid_argument("bundle: missing (the robot's files)"))?;

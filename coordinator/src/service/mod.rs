@@ -24,6 +24,8 @@ pub struct Coordinator {
     pub scheduler: Arc<Scheduler>,
     pub bundles: BundleStore,
     pub store: Arc<Store>,
+    /// Most runs that may be unfinished at once.
+    pub max_runs: usize,
 }
 
 impl Coordinator {
@@ -34,6 +36,7 @@ impl Coordinator {
     pub fn open(
         data: &Path,
         lease_timeout: std::time::Duration,
+        max_runs: usize,
     ) -> anyhow::Result<Arc<Coordinator>> {
         std::fs::create_dir_all(data).with_context(|| format!("creating {}", data.display()))?;
         let path = data.join("trot.sqlite");
@@ -44,6 +47,7 @@ impl Coordinator {
             scheduler: Arc::new(Scheduler::new(lease_timeout)),
             bundles: BundleStore::new(data.join("bundles")),
             store: Arc::new(store),
+            max_runs,
         });
         for run in coordinator.store.load_runs()? {
             coordinator.restore(run)?;

@@ -1,0 +1,106 @@
+//! Bearer tokens: one for workers, one for clients. A coordinator given a token refuses calls
+//! to that service without `authorization: Bearer TOKEN` (UNAUTHENTICATED, nothing changes).
+//! Tokens are read from a file or the environment, never from the command line alone, where
+//! other users of the machine could read them in the process list.
+
+use std::path::Path;
+use tonic::metadata::MetadataValue;
+use tonic::service::Interceptor;
+use tonic::{Request, Status};
+
+pub const WORKER_TOKEN_ENV: &str = "TROT_WORKER_TOKEN";
+pub const CLIENT_TOKEN_ENV: &str = "TROT_CLIENT_TOKEN";
+
+/// The token from `file` if given, else from the environment variable `env`, if set.
+pub fn read_token(file: Option<&Path>, env: &str) -> Result<Option<String>, String> {
+    let token = match file {
+        Some(file) => Some(
+            std::fs::read_to_string(file)
+                .map_err(|e| format!("reading the token file {}: {e}", file.display()))?,
+        ),
+        None => std::env::var(env).ok(),
+    };
+    let token = token
+        .map(|t| t.trim().to_string())
+        .filter(|t| !t.is_empty());
+    if token
+        .as_ref()
+        .is_some_and(|t| !t.chars().all(|c| c.is_ascii_graphic()))
+    {
+        return Err("the token must be printable ASCII without spaces".into());
+    }
+    Ok(token)
+}
+
+/// Server side: checks the bearer token, if one is required.
+#[derive(Clone)]
+pub struct RequireToken(pub Option<String>);
+
+impl Interceptor for RequireToken {
+    fn call(&mut self, request: Request<()>) -> Result<Request<()>, Status> {
+        let Some(expected) = &self.0 else {
+            return Ok(request);
+        };
+        let presented = request
+            .metadata()
+            .get("authorization")
+            .and_then(|v| v.to_str().ok())
+            .and_then(|v| v.strip_prefix("Bearer "));
+        match presented {
+            Some(token) if same(token.as_bytes(), expected.as_bytes()) => Ok(request),
+            Some(_) => Err(Status::unauthenticated("wrong bearer token")),
+            None => Err(Status::unauthenticated("a bearer token is required")),
+        }
+    }
+}
+
+/// Compares without stopping at the first difference, so timing says nothing about the token.
+fn same(a: &[u8], b: &[u8]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
+}
+
+/// Client side: presents the bearer token, if there is one.
+#[derive(Clone)]
+pub struct PresentToken(pub Option<String>);
+
+impl Interceptor for PresentToken {
+    fn call(&mut self, mut request: Request<()>) -> Result<Request<()>, Status> {
+        if let Some(token) = &self.0 {
+            let value = MetadataValue::try_from(format!("Bearer {token}"))
+                .map_err(|_| Status::invalid_argument("the token is not a valid header value"))?;
+            request.metadata_mut().insert("authorization", value);
+        }
+        Ok(request)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn call(required: Option<&str>, presented: Option<&str>) -> Result<(), tonic::Code> {
+        let mut request = Request::new(());
+        PresentToken(presented.map(str::to_string))
+            .call(Request::new(()))
+            .map(|r| request = r)
+            .unwrap();
+        RequireToken(required.map(str::to_string))
+            .call(request)
+            .map(|_| ())
+            .map_err(|s| s.code())
+    }
+
+    #[test]
+    fn tokens_are_checked_only_where_required() {
+        assert_eq!(call(None, None), Ok(()));
+        assert_eq!(call(Some("s3cret"), Some("s3cret")), Ok(()));
+        assert_eq!(
+            call(Some("s3cret"), Some("guess")),
+            Err(tonic::Code::Unauthenticated)
+        );
+        assert_eq!(
+            call(Some("s3cret"), None),
+            Err(tonic::Code::Unauthenticated)
+        );
+    }
+}

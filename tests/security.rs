@@ -1,0 +1,98 @@
+//! Who may talk to a coordinator: bearer tokens for workers and clients (an unauthenticated
+//! call is refused and changes nothing), no listening beyond loopback without being told
+//! `--insecure`, and a cap on unfinished runs.
+
+use std::time::Duration;
+use trot_tests::{Cluster, TempDir, json_of, trot};
+
+fn refused_with(output: &std::process::Output, code: i32, needle: &str) {
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(code), "{stderr}");
+    assert!(stderr.contains(needle), "no '{needle}' in {stderr}");
+}
+
+#[test]
+fn tokens_keep_out_workers_and_clients_without_them() {
+    let secrets = TempDir::new("tokens");
+    let file = |name: &str, token: &str| {
+        let path = secrets.0.join(name);
+        std::fs::write(&path, format!("{token}\n")).unwrap();
+        path.to_string_lossy().into_owned()
+    };
+    let (workers, clients, wrong) = (
+        file("w", "worker-s3cret"),
+        file("c", "client-s3cret"),
+        file("x", "guess"),
+    );
+    let mut cluster = Cluster::start_with(
+        0,
+        &[
+            "--worker-token-file",
+            &workers,
+            "--client-token-file",
+            &clients,
+        ],
+    );
+    cluster.add_worker_with(&["--token-file", &workers]);
+    let intruder = cluster.add_worker();
+
+    let spec = [
+        "run",
+        "create",
+        "--evaluations",
+        "2",
+        "--candidates",
+        "2",
+        "--duration",
+        "1",
+    ];
+    refused_with(&cluster.client(&spec), 4, "a bearer token is required");
+    let mut with_wrong = spec.to_vec();
+    with_wrong.extend(["--token-file", &wrong]);
+    refused_with(&cluster.client(&with_wrong), 4, "wrong bearer token");
+    refused_with(
+        &cluster.client(&["run", "list"]),
+        4,
+        "a bearer token is required",
+    );
+
+    let mut allowed = spec.to_vec();
+    allowed.extend(["--token-file", &clients]);
+    let output = cluster.client(&allowed);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let id = String::from_utf8(output.stdout).unwrap().trim().to_string();
+    let finished = (0..400).any(|_| {
+        std::thread::sleep(Duration::from_millis(25));
+        let run =
+            json_of(&cluster.client(&["run", "get", &id, "--json", "--token-file", &clients]));
+        run["state"] == "succeeded"
+    });
+    assert!(finished, "the run did not finish");
+    let runs = json_of(&cluster.client(&["run", "list", "--json", "--token-file", &clients]));
+    assert_eq!(runs.as_array().unwrap().len(), 1, "{runs}");
+    let listed = json_of(&cluster.client(&["workers", "--json", "--token-file", &clients]));
+    assert_eq!(listed.as_array().unwrap().len(), 1, "{listed}");
+    assert_eq!(listed[0]["name"], "test-worker-0");
+    // The worker without a token was refused and gave up, rather than retrying for ever.
+    assert_ne!(cluster.worker_exit_code(intruder), Some(0));
+}
+
+#[test]
+fn a_coordinator_does_not_listen_beyond_loopback_unless_told() {
+    let data = TempDir::new("open");
+    let data = data.0.to_str().unwrap();
+    let output = trot(&["coordinator", "--listen", "0.0.0.0:0", "--data", data]);
+    refused_with(&output, 3, "not a loopback address");
+}
+
+#[test]
+fn unfinished_runs_are_capped() {
+    let cluster = Cluster::start_with(0, &["--max-runs", "1"]);
+    cluster.create_run(&["--evaluations", "2", "--candidates", "2"]);
+    let output = cluster.client(&["run", "create", "--evaluations", "2", "--candidates", "2"]);
+    refused_with(&output, 4, "--max-runs 1");
+}
