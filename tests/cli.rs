@@ -2,7 +2,8 @@
 //! robots shown, bad input refused with exit code 3 and a message naming what is wrong.
 
 use serde_json::Value;
-use trot_tests::{assert_refused, json_of, paper_robot, trot};
+mod support;
+use support::{assert_refused, json_of, paper_robot, trot};
 
 /// The outcome of `trot eval ... --json`, without the wall time (the one field that varies).
 fn outcome_of(args: &[&str]) -> Value {
@@ -52,7 +53,7 @@ fn a_gait_file_round_trips_through_eval() {
         "--json",
     ]));
     let file: Value = serde_json::from_str(
-        &std::fs::read_to_string(trot_tests::repo_root().join("robots/trotbot/example-gait.json"))
+        &std::fs::read_to_string(support::repo_root().join("robots/trotbot/example-gait.json"))
             .unwrap(),
     )
     .unwrap();

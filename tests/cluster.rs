@@ -4,7 +4,8 @@
 
 use serde_json::Value;
 use std::time::Duration;
-use trot_tests::{Cluster, TempDir, assert_refused, json_of, trot};
+mod support;
+use support::{Cluster, TempDir, assert_refused, json_of, trot};
 
 const PATIENCE: Duration = Duration::from_secs(120);
 

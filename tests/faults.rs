@@ -5,7 +5,8 @@
 
 use serde_json::Value;
 use std::time::Duration;
-use trot_tests::Cluster;
+mod support;
+use support::Cluster;
 
 const PATIENCE: Duration = Duration::from_secs(120);
 const SPEC: [&str; 8] = [

@@ -19,7 +19,8 @@ use tonic_reflection::pb::v1::server_reflection_client::ServerReflectionClient;
 use tonic_reflection::pb::v1::server_reflection_request::MessageRequest;
 use tonic_reflection::pb::v1::server_reflection_response::MessageResponse;
 use tonic_reflection::pb::v1::{ServerReflectionRequest, ServerReflectionResponse};
-use trot_tests::Cluster;
+mod support;
+use support::Cluster;
 
 #[test]
 fn a_generic_client_reads_a_run_through_reflection() {

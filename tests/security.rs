@@ -3,7 +3,8 @@
 //! `--insecure`, and a cap on unfinished runs.
 
 use std::time::Duration;
-use trot_tests::{Cluster, TempDir, json_of, trot};
+mod support;
+use support::{Cluster, TempDir, json_of, trot};
 
 fn refused_with(output: &std::process::Output, code: i32, needle: &str) {
     let stderr = String::from_utf8_lossy(&output.stderr);
@@ -95,4 +96,67 @@ fn unfinished_runs_are_capped() {
     cluster.create_run(&["--evaluations", "2", "--candidates", "2"]);
     let output = cluster.client(&["run", "create", "--evaluations", "2", "--candidates", "2"]);
     refused_with(&output, 4, "--max-runs 1");
+}
+
+/// A CA, and a certificate it signed for 127.0.0.1 and localhost, as PEM files in `dir`;
+/// returns (ca, cert, key) paths.
+fn certificates(dir: &std::path::Path) -> (String, String, String) {
+    use rcgen::{BasicConstraints, CertificateParams, IsCa, Issuer, KeyPair};
+    let ca_key = KeyPair::generate().unwrap();
+    let mut ca_params = CertificateParams::new(Vec::<String>::new()).unwrap();
+    ca_params.is_ca = IsCa::Ca(BasicConstraints::Unconstrained);
+    let ca_cert = ca_params.self_signed(&ca_key).unwrap();
+    let issuer = Issuer::new(ca_params, ca_key);
+    let key = KeyPair::generate().unwrap();
+    let params =
+        CertificateParams::new(vec!["127.0.0.1".to_string(), "localhost".to_string()]).unwrap();
+    let cert = params.signed_by(&key, &issuer).unwrap();
+    let write = |name: &str, pem: String| {
+        let path = dir.join(name);
+        std::fs::write(&path, pem).unwrap();
+        path.to_string_lossy().into_owned()
+    };
+    (
+        write("ca.pem", ca_cert.pem()),
+        write("cert.pem", cert.pem()),
+        write("key.pem", key.serialize_pem()),
+    )
+}
+
+#[test]
+fn tls_carries_a_run_and_clients_verify_the_coordinator() {
+    let files = TempDir::new("tls");
+    let (ca, cert, key) = certificates(&files.0);
+    let mut cluster = Cluster::start_with(0, &["--tls-cert", &cert, "--tls-key", &key]);
+    cluster.url = cluster.url.replace("http://", "https://");
+    cluster.add_worker_with(&["--tls-ca", &ca]);
+    let output = cluster.client(&[
+        "run",
+        "create",
+        "--evaluations",
+        "2",
+        "--candidates",
+        "2",
+        "--duration",
+        "1",
+        "--tls-ca",
+        &ca,
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let id = String::from_utf8(output.stdout).unwrap().trim().to_string();
+    let finished = (0..400).any(|_| {
+        std::thread::sleep(Duration::from_millis(25));
+        json_of(&cluster.client(&["run", "get", &id, "--json", "--tls-ca", &ca]))["state"]
+            == "succeeded"
+    });
+    assert!(finished, "the run did not finish over TLS");
+    // Without the CA the coordinator's certificate cannot be verified; plain text is refused.
+    assert_ne!(cluster.client(&["run", "list"]).status.code(), Some(0));
+    let plain = cluster.url.replace("https://", "http://");
+    let output = trot(&["run", "list", "--coordinator", &plain]);
+    assert_ne!(output.status.code(), Some(0));
 }

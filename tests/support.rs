@@ -1,25 +1,17 @@
 //! Support for the end-to-end tests: the real `trot` binary, and where the robots are.
 //!
-//! The binary is built by cargo itself (through escargot) in the same profile as the tests,
-//! so `cargo test --release` runs the release build it has just compiled.
+//! The tests are the coordinator package's integration tests (its Cargo.toml points here), so
+//! cargo builds the very `trot` binary under test, in the tests' profile, and says where it
+//! is (`CARGO_BIN_EXE_trot`).
+
+#![allow(dead_code)] // each test file uses its own subset
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::OnceLock;
 
 /// The path of the `trot` binary, built once per test process.
 pub fn trot_binary() -> &'static Path {
-    static BINARY: OnceLock<PathBuf> = OnceLock::new();
-    BINARY.get_or_init(|| {
-        escargot::CargoBuild::new()
-            .package("trot-coordinator")
-            .bin("trot")
-            .current_release()
-            .run()
-            .expect("building the trot binary")
-            .path()
-            .to_path_buf()
-    })
+    Path::new(env!("CARGO_BIN_EXE_trot"))
 }
 
 /// Runs `trot` with `args` from the repository root and returns what it did.

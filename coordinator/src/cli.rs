@@ -56,6 +56,37 @@ pub struct CoordinatorUrl {
     /// client commands, TROT_WORKER_TOKEN for `trot worker`, if set).
     #[arg(long)]
     pub token_file: Option<PathBuf>,
+    /// For an https:// coordinator: the CA certificate (PEM) to verify it with (default: the
+    /// system's roots).
+    #[arg(long)]
+    pub tls_ca: Option<PathBuf>,
+    /// A client certificate (PEM) to present, for coordinators that require one.
+    #[arg(long, requires = "tls_key")]
+    pub tls_cert: Option<PathBuf>,
+    /// The key (PEM) of --tls-cert.
+    #[arg(long, requires = "tls_cert")]
+    pub tls_key: Option<PathBuf>,
+}
+
+impl CoordinatorUrl {
+    /// A local coordinator, dialled without token or TLS.
+    pub fn local(url: &str) -> CoordinatorUrl {
+        CoordinatorUrl {
+            coordinator: url.to_string(),
+            token_file: None,
+            tls_ca: None,
+            tls_cert: None,
+            tls_key: None,
+        }
+    }
+
+    pub fn tls(&self) -> trot_proto::dial::ClientTls {
+        trot_proto::dial::ClientTls {
+            ca: self.tls_ca.clone(),
+            cert: self.tls_cert.clone(),
+            key: self.tls_key.clone(),
+        }
+    }
 }
 
 #[derive(Debug, Args)]
@@ -75,8 +106,17 @@ pub struct CoordinatorArgs {
     /// File holding the token clients must present (default: the TROT_CLIENT_TOKEN variable).
     #[arg(long)]
     pub client_token_file: Option<PathBuf>,
-    /// Listen on a non-loopback address without TLS: anyone who reaches the port may submit
-    /// and read runs, and tokens travel in clear text.
+    /// Serve TLS with this certificate (PEM; with --tls-key).
+    #[arg(long, requires = "tls_key")]
+    pub tls_cert: Option<PathBuf>,
+    /// The private key (PEM) of --tls-cert.
+    #[arg(long, requires = "tls_cert")]
+    pub tls_key: Option<PathBuf>,
+    /// Require client certificates signed by this CA (PEM), from workers and clients alike.
+    #[arg(long, requires = "tls_cert")]
+    pub tls_client_ca: Option<PathBuf>,
+    /// Listen on a non-loopback address without TLS and both tokens: anyone who reaches the
+    /// port may then submit and read runs, or read tokens on the wire.
     #[arg(long)]
     pub insecure: bool,
     /// Most runs that may be unfinished at once.

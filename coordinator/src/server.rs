@@ -9,6 +9,7 @@ use std::sync::Arc;
 use tokio::net::TcpListener;
 use tokio_stream::wrappers::TcpListenerStream;
 use tonic::service::interceptor::InterceptedService;
+use tonic::transport::{Certificate, Identity, ServerTlsConfig};
 use trot_proto::auth::RequireToken;
 use trot_proto::trot_service_server::TrotServiceServer;
 use trot_proto::worker_service_server::WorkerServiceServer;
@@ -23,14 +24,43 @@ pub struct Tokens {
     pub client: Option<String>,
 }
 
+/// Who may talk to the coordinator: tokens, and TLS if configured.
+#[derive(Debug, Clone, Default)]
+pub struct Security {
+    pub tokens: Tokens,
+    pub tls: Option<ServerTlsConfig>,
+}
+
+/// The TLS configuration for a certificate and key (PEM files) and, to require client
+/// certificates, the CA that signs them.
+pub fn tls_config(
+    cert: &std::path::Path,
+    key: &std::path::Path,
+    client_ca: Option<&std::path::Path>,
+) -> anyhow::Result<ServerTlsConfig> {
+    let read = |path: &std::path::Path, what: &str| {
+        std::fs::read(path)
+            .map_err(|e| anyhow::anyhow!("reading the {what} {}: {e}", path.display()))
+    };
+    let mut config = ServerTlsConfig::new().identity(Identity::from_pem(
+        read(cert, "TLS certificate")?,
+        read(key, "TLS key")?,
+    ));
+    if let Some(ca) = client_ca {
+        config = config.client_ca_root(Certificate::from_pem(read(ca, "client CA certificate")?));
+    }
+    Ok(config)
+}
+
 /// Serves `coordinator` on `listener` until `shutdown` resolves. Health and reflection stay
 /// open, for probes and tools; the worker and client services require their tokens.
 pub async fn serve(
     listener: TcpListener,
     coordinator: Arc<Coordinator>,
-    tokens: Tokens,
+    security: Security,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> anyhow::Result<()> {
+    let tokens = security.tokens;
     let (health, health_service) = tonic_health::server::health_reporter();
     health.set_serving::<TrotServiceServer<Clients>>().await;
     health.set_serving::<WorkerServiceServer<Workers>>().await;
@@ -45,7 +75,11 @@ pub async fn serve(
     let workers = WorkerServiceServer::new(Workers { coordinator })
         .max_decoding_message_size(MAX_MESSAGE_BYTES)
         .max_encoding_message_size(MAX_MESSAGE_BYTES);
-    tonic::transport::Server::builder()
+    let mut builder = tonic::transport::Server::builder();
+    if let Some(tls) = security.tls {
+        builder = builder.tls_config(tls)?;
+    }
+    builder
         .add_service(health_service)
         .add_service(reflection)
         .add_service(InterceptedService::new(

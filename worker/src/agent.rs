@@ -40,6 +40,8 @@ pub struct WorkerConfig {
     pub cache: PathBuf,
     /// The bearer token the coordinator requires of workers, if any.
     pub token: Option<String>,
+    /// TLS files, for an `https://` coordinator.
+    pub tls: trot_proto::dial::ClientTls,
 }
 
 /// Runs the worker until `shutdown` resolves; reconnects whenever the stream is lost. Fails
@@ -90,11 +92,12 @@ async fn serve_one_connection(
     pool: &SimulationPool,
     models: &Models,
 ) -> Result<(), SessionError> {
-    let channel = tonic::transport::Endpoint::from_shared(config.coordinator.clone())
-        .map_err(|e| Refused(format!("bad coordinator URL {}: {e}", config.coordinator)))?
-        .connect()
+    let channel = trot_proto::dial::dial(&config.coordinator, &config.tls)
         .await
-        .map_err(|e| Lost(e.to_string()))?;
+        .map_err(|e| match e {
+            trot_proto::dial::DialError::Invalid(message) => Refused(message),
+            trot_proto::dial::DialError::Unreachable(message) => Lost(message),
+        })?;
     let mut client =
         WorkerServiceClient::with_interceptor(channel, PresentToken(config.token.clone()))
             .max_decoding_message_size(crate::pack::MAX_BUNDLE_BYTES + (1 << 20));

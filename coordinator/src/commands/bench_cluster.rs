@@ -75,10 +75,7 @@ async fn timed_run(
 ) -> anyhow::Result<(proto::Run, f64)> {
     let request = client::create_request(spec)?;
     let started = Instant::now();
-    let coordinator = CoordinatorUrl {
-        coordinator: cluster.url.clone(),
-        token_file: None,
-    };
+    let coordinator = CoordinatorUrl::local(&cluster.url);
     let run = connect(&coordinator)
         .await?
         .create_run(request)

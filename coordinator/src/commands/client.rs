@@ -7,6 +7,7 @@ use std::fmt::Write;
 use tonic::service::interceptor::InterceptedService;
 use tonic::transport::Channel;
 use trot_proto::auth::{CLIENT_TOKEN_ENV, PresentToken, read_token};
+use trot_proto::dial::{DialError, dial};
 use trot_proto::trot_service_client::TrotServiceClient;
 use trot_proto::{self as proto, MutationRule, RunState};
 use trot_worker::{PackedBundle, RobotBundle};
@@ -19,11 +20,10 @@ pub async fn connect(coordinator: &CoordinatorUrl) -> anyhow::Result<Client> {
     let url = &coordinator.coordinator;
     let token =
         read_token(coordinator.token_file.as_deref(), CLIENT_TOKEN_ENV).map_err(InvalidInput)?;
-    let channel = tonic::transport::Endpoint::from_shared(url.clone())
-        .map_err(|e| InvalidInput(format!("--coordinator {url}: {e}")))?
-        .connect()
-        .await
-        .with_context(|| format!("no coordinator at {url}"))?;
+    let channel = dial(url, &coordinator.tls()).await.map_err(|e| match e {
+        DialError::Invalid(message) => anyhow::Error::new(InvalidInput(message)),
+        DialError::Unreachable(message) => anyhow::anyhow!(message),
+    })?;
     Ok(
         TrotServiceClient::with_interceptor(channel, PresentToken(token))
             .max_decoding_message_size(trot_coordinator::server::MAX_MESSAGE_BYTES)

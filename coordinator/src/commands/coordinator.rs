@@ -3,7 +3,7 @@
 use crate::cli::CoordinatorArgs;
 use crate::exit::InvalidInput;
 use anyhow::Context;
-use trot_coordinator::server::Tokens;
+use trot_coordinator::server::{Security, Tokens};
 use trot_coordinator::service::Coordinator;
 use trot_proto::auth::{CLIENT_TOKEN_ENV, WORKER_TOKEN_ENV, read_token};
 
@@ -30,17 +30,32 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
         client: read_token(args.client_token_file.as_deref(), CLIENT_TOKEN_ENV)
             .map_err(InvalidInput)?,
     };
-    if !address.ip().is_loopback() {
+    let tls = match (&args.tls_cert, &args.tls_key) {
+        (Some(cert), Some(key)) => Some(
+            trot_coordinator::server::tls_config(cert, key, args.tls_client_ca.as_deref())
+                .map_err(|e| InvalidInput(e.to_string()))?,
+        ),
+        _ => None,
+    };
+    let protected = tls.is_some() && tokens.worker.is_some() && tokens.client.is_some();
+    if !address.ip().is_loopback() && !protected {
         if !args.insecure {
             return Err(InvalidInput(format!(
                 "refusing to listen on {address}, which is not a loopback address, without TLS \
-                 (not yet supported): anyone reaching it could submit and read runs. Pass \
-                 --insecure to accept that, on a network you trust"
+                 (--tls-cert, --tls-key) and both tokens (worker and client): anyone reaching \
+                 it could submit and read runs. Pass --insecure to accept that, on a network \
+                 you trust"
             ))
             .into());
         }
-        eprintln!("warning: listening on {address} without TLS (--insecure)");
+        eprintln!("warning: listening on {address} without TLS and tokens (--insecure)");
     }
     let coordinator = Coordinator::open(&args.data, lease_timeout, args.max_runs)?;
-    trot_coordinator::server::serve(listener, coordinator, tokens, super::shutdown_signal()).await
+    trot_coordinator::server::serve(
+        listener,
+        coordinator,
+        Security { tokens, tls },
+        super::shutdown_signal(),
+    )
+    .await
 }

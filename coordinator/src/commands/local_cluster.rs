@@ -30,7 +30,7 @@ impl LocalCluster {
         let server = tokio::spawn(trot_coordinator::server::serve(
             listener,
             coordinator,
-            trot_coordinator::server::Tokens::default(),
+            trot_coordinator::server::Security::default(),
             async {
                 stopped.await.ok();
             },

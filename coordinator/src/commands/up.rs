@@ -28,10 +28,7 @@ async fn climb(
     request: trot_proto::CreateRunRequest,
     args: &UpArgs,
 ) -> anyhow::Result<()> {
-    let coordinator = CoordinatorUrl {
-        coordinator: url.to_string(),
-        token_file: None,
-    };
+    let coordinator = CoordinatorUrl::local(url);
     let run = client::connect(&coordinator)
         .await?
         .create_run(request)

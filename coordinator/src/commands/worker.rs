@@ -36,6 +36,7 @@ pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
         slots,
         cache,
         token,
+        tls: args.coordinator.tls(),
     };
     agent::run(config, super::shutdown_signal())
         .await
