@@ -2,29 +2,11 @@
 //! processes dialling it, and the `trot` client commands. A run's result must not depend on
 //! how many workers evaluate it, and a bad request must be refused before anything changes.
 
-use serde_json::Value;
 use std::time::Duration;
 mod support;
-use support::{Cluster, TempDir, assert_refused, json_of, trot};
+use support::{Cluster, TempDir, assert_refused, json_of, results_of, trot};
 
 const PATIENCE: Duration = Duration::from_secs(120);
-
-/// The parts of a run's status that the determinism contract covers.
-fn results_of(run: &Value) -> (Value, Vec<(Value, Value, Value)>) {
-    let rounds = run["rounds"]
-        .as_array()
-        .expect("rounds")
-        .iter()
-        .map(|r| {
-            (
-                r["best_fitness"].clone(),
-                r["round_best"].clone(),
-                r["improved"].clone(),
-            )
-        })
-        .collect();
-    (run["best_gait"].clone(), rounds)
-}
 
 #[test]
 fn a_finished_run_s_best_gait_re_evaluates_to_exactly_its_fitness() {

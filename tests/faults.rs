@@ -6,7 +6,7 @@
 use serde_json::Value;
 use std::time::Duration;
 mod support;
-use support::Cluster;
+use support::{Cluster, results_of};
 
 const PATIENCE: Duration = Duration::from_secs(120);
 const SPEC: [&str; 8] = [
@@ -19,26 +19,6 @@ const SPEC: [&str; 8] = [
     "--duration",
     "5",
 ];
-
-fn results_of(run: &Value) -> (Value, Value, Vec<(Value, Value, Value)>) {
-    let rounds = run["rounds"]
-        .as_array()
-        .expect("rounds")
-        .iter()
-        .map(|r| {
-            (
-                r["best_fitness"].clone(),
-                r["round_best"].clone(),
-                r["improved"].clone(),
-            )
-        })
-        .collect();
-    (
-        run["best_gait"].clone(),
-        run["best_fitness"].clone(),
-        rounds,
-    )
-}
 
 #[test]
 fn a_coordinator_killed_mid_run_resumes_to_the_same_result() {

@@ -53,6 +53,34 @@ pub fn assert_refused(output: &Output, needles: &[&str]) {
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
 
+/// What the determinism contract covers in a run's status (`trot run get --json`): the best
+/// gait and fitness, and each round's best so far, round best and whether it improved.
+pub type RunResults = (
+    serde_json::Value,
+    serde_json::Value,
+    Vec<(serde_json::Value, serde_json::Value, serde_json::Value)>,
+);
+
+pub fn results_of(run: &serde_json::Value) -> RunResults {
+    let rounds = run["rounds"]
+        .as_array()
+        .expect("rounds")
+        .iter()
+        .map(|r| {
+            (
+                r["best_fitness"].clone(),
+                r["round_best"].clone(),
+                r["improved"].clone(),
+            )
+        })
+        .collect();
+    (
+        run["best_gait"].clone(),
+        run["best_fitness"].clone(),
+        rounds,
+    )
+}
+
 /// Stdout as JSON, or a panic that shows stderr.
 pub fn json_of(output: &Output) -> serde_json::Value {
     assert!(
