@@ -1,7 +1,8 @@
 //! Faults, with real processes: a coordinator killed with SIGKILL in the middle of a run and
 //! started again on the same data folder resumes the run from its last committed round;
 //! workers killed, hung (SIGSTOP until their leases expire, then SIGCONT) or all replaced;
-//! SIGTERM. In every case the run ends exactly as an undisturbed one.
+//! SIGTERM. In every case the run ends exactly as an undisturbed one, and the store holds every
+//! round and every evaluation exactly once.
 
 use serde_json::Value;
 use std::time::Duration;
@@ -57,6 +58,9 @@ fn a_coordinator_killed_mid_run_resumes_to_the_same_result() {
     assert_eq!(resumed["evaluations_done"], undisturbed["evaluations_done"]);
     assert_eq!(results_of(&resumed), results_of(&undisturbed));
 
+    // Nothing lost from the store: every round and every evaluation, once each.
+    let episodes = undisturbed["evaluations_done"].as_u64().unwrap();
+    assert_eq!(cluster.stored(&id), (episodes, total + 1));
     cluster.restart_coordinator();
     let after = cluster.run_status(&id);
     assert_eq!(after["state"], "succeeded");
@@ -92,6 +96,13 @@ fn killed_hung_and_replaced_workers_change_nothing() {
     cluster.signal_worker(0, "KILL");
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(results_of(&run), expected, "after a killed worker");
+    let episodes = run["evaluations_done"].as_u64().unwrap();
+    let rounds = run["total_rounds"].as_u64().unwrap() + 1;
+    assert_eq!(
+        cluster.stored(&id),
+        (episodes, rounds),
+        "store after a killed worker"
+    );
 
     // SIGSTOP a worker until its lease expires, then SIGCONT it: its late results are harmless.
     let mut cluster = Cluster::start_with(2, &["--lease-timeout", "0.5"]);
@@ -109,6 +120,11 @@ fn killed_hung_and_replaced_workers_change_nothing() {
     cluster.signal_worker(0, "CONT");
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(results_of(&run), expected, "after a hung worker");
+    assert_eq!(
+        cluster.stored(&id),
+        (episodes, rounds),
+        "store after a hung worker"
+    );
 
     // Kill every worker, then start new ones: the run waits, then goes on.
     let mut cluster = Cluster::start_with(2, &["--lease-timeout", "0.5"]);
@@ -125,6 +141,11 @@ fn killed_hung_and_replaced_workers_change_nothing() {
     cluster.add_worker();
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(results_of(&run), expected, "after replacing every worker");
+    assert_eq!(
+        cluster.stored(&id),
+        (episodes, rounds),
+        "store after replacing every worker"
+    );
 }
 
 #[test]

@@ -177,6 +177,22 @@ impl Cluster {
         index
     }
 
+    /// Counts, in the coordinator's store, the evaluations and rounds committed for run `id`.
+    pub fn stored(&self, id: &str) -> (u64, u64) {
+        let store =
+            rusqlite::Connection::open(self._data.0.join("trot.sqlite")).expect("the store");
+        let count = |table: &str| -> u64 {
+            store
+                .query_row(
+                    &format!("SELECT COUNT(*) FROM {table} WHERE run_id = ?1"),
+                    [id],
+                    |r| r.get::<_, i64>(0),
+                )
+                .expect("a count") as u64
+        };
+        (count("evaluations"), count("rounds"))
+    }
+
     /// Sends `signal` (a `kill` name: KILL, STOP, CONT, TERM) to worker `index`.
     pub fn signal_worker(&mut self, index: usize, signal: &str) {
         send_signal(self.workers[index].id(), signal);
