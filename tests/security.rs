@@ -6,6 +6,18 @@ use std::time::Duration;
 mod support;
 use support::{Cluster, TempDir, json_of, trot};
 
+/// A small run, created with the CLI.
+const CREATE: [&str; 8] = [
+    "run",
+    "create",
+    "--evaluations",
+    "2",
+    "--candidates",
+    "2",
+    "--duration",
+    "1",
+];
+
 fn refused_with(output: &std::process::Output, code: i32, needle: &str) {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(code), "{stderr}");
@@ -37,16 +49,7 @@ fn tokens_keep_out_workers_and_clients_without_them() {
     cluster.add_worker_with(&["--token-file", &workers]);
     let intruder = cluster.add_worker();
 
-    let spec = [
-        "run",
-        "create",
-        "--evaluations",
-        "2",
-        "--candidates",
-        "2",
-        "--duration",
-        "1",
-    ];
+    let spec = CREATE;
     refused_with(&cluster.client(&spec), 4, "a bearer token is required");
     let mut with_wrong = spec.to_vec();
     with_wrong.extend(["--token-file", &wrong]);
@@ -130,18 +133,9 @@ fn tls_carries_a_run_and_clients_verify_the_coordinator() {
     let mut cluster = Cluster::start_with(0, &["--tls-cert", &cert, "--tls-key", &key]);
     cluster.url = cluster.url.replace("http://", "https://");
     cluster.add_worker_with(&["--tls-ca", &ca]);
-    let output = cluster.client(&[
-        "run",
-        "create",
-        "--evaluations",
-        "2",
-        "--candidates",
-        "2",
-        "--duration",
-        "1",
-        "--tls-ca",
-        &ca,
-    ]);
+    let mut create = CREATE.to_vec();
+    create.extend(["--tls-ca", &ca]);
+    let output = cluster.client(&create);
     assert!(
         output.status.success(),
         "{}",
