@@ -110,13 +110,9 @@ fn killed_hung_and_replaced_workers_change_nothing() {
     wait_for_round(&cluster, &id, 2);
     cluster.signal_worker(0, "STOP");
     let before = cluster.run_status(&id)["round"].as_u64().unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
-    // The hung worker's task was issued again: the run went on without it.
-    let during = cluster.run_status(&id)["round"].as_u64().unwrap();
-    assert!(
-        during >= before + 3,
-        "the run stalled behind a hung worker: {before} -> {during}"
-    );
+    // The hung worker's task is issued again once its lease expires: the run goes on without
+    // it (it stays stopped until the run has gone three rounds further, or the test gives up).
+    wait_for_round(&cluster, &id, before + 3);
     cluster.signal_worker(0, "CONT");
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(results_of(&run), expected, "after a hung worker");
