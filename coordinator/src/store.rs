@@ -183,28 +183,28 @@ impl Store {
                 Ok(o) => (Some(o), None),
                 Err(error) => (None, Some(error.as_str())),
             };
-            tx.execute(
+            tx.prepare_cached(
                 "INSERT INTO evaluations VALUES
                  (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16)",
-                params![
-                    id,
-                    record.round,
-                    e.candidate,
-                    serde_json::to_string(&e.gait)?,
-                    outcome.map(|o| o.fitness),
-                    error,
-                    outcome.map(|o| o.lateral_drift),
-                    outcome.map(|o| o.final_height),
-                    outcome.map(|o| o.fell),
-                    outcome.map(|o| o.tracking_rms_deg),
-                    outcome.map(|o| o.tracking_max_deg),
-                    outcome.map(|o| o.steps as i64),
-                    outcome.map(|o| o.wall_time_s),
-                    e.worker,
-                    e.waited_s,
-                    e.attempts,
-                ],
-            )?;
+            )?
+            .execute(params![
+                id,
+                record.round,
+                e.candidate,
+                serde_json::to_string(&e.gait)?,
+                outcome.map(|o| o.fitness),
+                error,
+                outcome.map(|o| o.lateral_drift),
+                outcome.map(|o| o.final_height),
+                outcome.map(|o| o.fell),
+                outcome.map(|o| o.tracking_rms_deg),
+                outcome.map(|o| o.tracking_max_deg),
+                outcome.map(|o| o.steps as i64),
+                outcome.map(|o| o.wall_time_s),
+                e.worker,
+                e.waited_s,
+                e.attempts,
+            ])?;
         }
         tx.execute(
             "UPDATE runs SET state = ?2 WHERE id = ?1",
