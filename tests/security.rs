@@ -3,6 +3,8 @@
 //! `--insecure`, and a cap on unfinished runs.
 
 use std::time::Duration;
+
+const PATIENCE: Duration = Duration::from_secs(120);
 mod support;
 use support::{Cluster, TempDir, json_of, trot};
 
@@ -60,25 +62,12 @@ fn tokens_keep_out_workers_and_clients_without_them() {
         "a bearer token is required",
     );
 
-    let mut allowed = spec.to_vec();
-    allowed.extend(["--token-file", &clients]);
-    let output = cluster.client(&allowed);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let id = String::from_utf8(output.stdout).unwrap().trim().to_string();
-    let finished = (0..400).any(|_| {
-        std::thread::sleep(Duration::from_millis(25));
-        let run =
-            json_of(&cluster.client(&["run", "get", &id, "--json", "--token-file", &clients]));
-        run["state"] == "succeeded"
-    });
-    assert!(finished, "the run did not finish");
-    let runs = json_of(&cluster.client(&["run", "list", "--json", "--token-file", &clients]));
+    cluster.client_args = vec!["--token-file".into(), clients.clone()];
+    let id = cluster.create_run(&CREATE[2..]);
+    assert_eq!(cluster.wait_for_end(&id, PATIENCE)["state"], "succeeded");
+    let runs = json_of(&cluster.client(&["run", "list", "--json"]));
     assert_eq!(runs.as_array().unwrap().len(), 1, "{runs}");
-    let listed = json_of(&cluster.client(&["workers", "--json", "--token-file", &clients]));
+    let listed = json_of(&cluster.client(&["workers", "--json"]));
     assert_eq!(listed.as_array().unwrap().len(), 1, "{listed}");
     assert_eq!(listed[0]["name"], "test-worker-0");
     // The worker without a token was refused and gave up, rather than retrying for ever.
@@ -133,21 +122,10 @@ fn tls_carries_a_run_and_clients_verify_the_coordinator() {
     let mut cluster = Cluster::start_with(0, &["--tls-cert", &cert, "--tls-key", &key]);
     cluster.url = cluster.url.replace("http://", "https://");
     cluster.add_worker_with(&["--tls-ca", &ca]);
-    let mut create = CREATE.to_vec();
-    create.extend(["--tls-ca", &ca]);
-    let output = cluster.client(&create);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let id = String::from_utf8(output.stdout).unwrap().trim().to_string();
-    let finished = (0..400).any(|_| {
-        std::thread::sleep(Duration::from_millis(25));
-        json_of(&cluster.client(&["run", "get", &id, "--json", "--tls-ca", &ca]))["state"]
-            == "succeeded"
-    });
-    assert!(finished, "the run did not finish over TLS");
+    cluster.client_args = vec!["--tls-ca".into(), ca.clone()];
+    let id = cluster.create_run(&CREATE[2..]);
+    assert_eq!(cluster.wait_for_end(&id, PATIENCE)["state"], "succeeded");
+    cluster.client_args.clear();
     // Without the CA the coordinator's certificate cannot be verified; plain text is refused.
     assert_ne!(cluster.client(&["run", "list"]).status.code(), Some(0));
     let plain = cluster.url.replace("https://", "http://");

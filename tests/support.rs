@@ -95,6 +95,8 @@ pub fn json_of(output: &Output) -> serde_json::Value {
 /// process is killed when the cluster is dropped.
 pub struct Cluster {
     pub url: String,
+    /// Appended to every client command (a token file, a CA for TLS).
+    pub client_args: Vec<String>,
     coordinator: std::process::Child,
     workers: Vec<std::process::Child>,
     _data: TempDir,
@@ -132,6 +134,7 @@ impl Cluster {
         let (coordinator, address) = spawn_coordinator("127.0.0.1:0", &data.0, coordinator_args);
         let mut cluster = Cluster {
             url: format!("http://{address}"),
+            client_args: Vec::new(),
             coordinator,
             workers: Vec::new(),
             _data: data,
@@ -218,10 +221,12 @@ impl Cluster {
             .and_then(|status| status.code())
     }
 
-    /// Runs a `trot` client command against this cluster (`--coordinator` is appended).
+    /// Runs a `trot` client command against this cluster (`--coordinator` and `client_args`
+    /// are appended).
     pub fn client(&self, args: &[&str]) -> Output {
         let mut all: Vec<&str> = args.to_vec();
         all.extend(["--coordinator", &self.url]);
+        all.extend(self.client_args.iter().map(String::as_str));
         trot(&all)
     }
 
