@@ -61,21 +61,6 @@ impl From<EpisodeOutcome> for proto::Outcome {
     }
 }
 
-impl From<proto::Outcome> for EpisodeOutcome {
-    fn from(o: proto::Outcome) -> EpisodeOutcome {
-        EpisodeOutcome {
-            fitness: o.fitness,
-            lateral_drift: o.lateral_drift,
-            final_height: o.final_height,
-            fell: o.fell,
-            tracking_rms_deg: o.tracking_rms_deg,
-            tracking_max_deg: o.tracking_max_deg,
-            steps: o.steps,
-            wall_time_s: o.wall_time_s,
-        }
-    }
-}
-
 impl From<&crate::pack::PackedBundle> for proto::Bundle {
     fn from(b: &crate::pack::PackedBundle) -> proto::Bundle {
         proto::Bundle {
