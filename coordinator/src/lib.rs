@@ -6,6 +6,7 @@
 //!   its own RNG stream, the paper's mutation rule and the seed code's, greedy selection.
 //! - [`spec`]: run specifications, checked field by field before anything is created.
 //! - [`run`]: a run's status (state, rounds, best gait, phase times) and its watchers.
+//! - [`study`]: studies, named sets of runs (configurations x seeds) and their status.
 //! - [`runner`]: drives one run through its rounds, a state machine from queued to done.
 //! - [`scheduler`]: the one queue all runs share, served fairly; worker sessions, their free
 //!   slots and the tasks leased to them.
@@ -24,3 +25,4 @@ pub mod server;
 pub mod service;
 pub mod spec;
 pub mod store;
+pub mod study;

@@ -48,8 +48,13 @@ impl RunHandle {
 }
 
 pub fn is_finished(run: &Run) -> bool {
+    has_ended(run.state())
+}
+
+/// Succeeded, failed or cancelled: nothing more will happen.
+pub fn has_ended(state: RunState) -> bool {
     matches!(
-        run.state(),
+        state,
         RunState::Succeeded | RunState::Failed | RunState::Cancelled
     )
 }

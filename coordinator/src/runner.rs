@@ -208,10 +208,10 @@ impl Runner {
         };
         let waiting =
             results.iter().map(|e| e.waited).sum::<Duration>() / results.len().max(1) as u32;
-        let slowest_candidate = results
+        let episode_times = results
             .iter()
-            .filter_map(|e| e.result.as_ref().ok().map(|o| o.wall_time_s))
-            .fold(0.0, f64::max);
+            .filter_map(|e| e.result.as_ref().ok().map(|o| o.wall_time_s));
+        let slowest_candidate = episode_times.clone().fold(0.0, f64::max);
         let times = proto::PhaseTimes {
             mutation: timing.mutation.as_secs_f64(),
             evaluation: evaluation.as_secs_f64(),
@@ -219,6 +219,7 @@ impl Runner {
             waiting: waiting.as_secs_f64(),
             wall: timing.started.elapsed().as_secs_f64(),
             slowest_candidate,
+            episodes: episode_times.sum(),
         };
         let record = proto::RoundRecord {
             round,

@@ -66,7 +66,33 @@ CREATE TABLE evaluations (
     r#"
 ALTER TABLE evaluations ADD COLUMN attempts INTEGER NOT NULL DEFAULT 1;
 "#,
+    r#"
+ALTER TABLE rounds ADD COLUMN episodes_s REAL NOT NULL DEFAULT 0;
+CREATE TABLE studies (
+    id            TEXT PRIMARY KEY,
+    created_unix  REAL NOT NULL,
+    name          TEXT NOT NULL,
+    kind          TEXT NOT NULL,
+    bundle_hash   TEXT NOT NULL,
+    spec          BLOB NOT NULL
+);
+CREATE TABLE study_runs (
+    study_id    TEXT NOT NULL REFERENCES studies(id),
+    run_id      TEXT NOT NULL UNIQUE REFERENCES runs(id),
+    config      INTEGER NOT NULL,
+    seed_index  INTEGER NOT NULL,
+    PRIMARY KEY (study_id, config, seed_index)
+);
+"#,
 ];
+
+/// A study as stored: its id, spec, bundle and runs `(run id, config, seed index)`.
+pub struct StudyRow {
+    pub id: String,
+    pub spec: proto::StudySpec,
+    pub bundle_hash: String,
+    pub runs: Vec<(String, u32, u32)>,
+}
 
 /// One evaluation as committed with its round.
 pub struct EvaluationRow {
@@ -85,6 +111,34 @@ pub struct Store {
 
 fn state_name(state: RunState) -> &'static str {
     state.as_str_name()
+}
+
+fn now_unix() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
+}
+
+fn insert_run(connection: &Connection, run: &proto::Run) -> rusqlite::Result<()> {
+    let spec = run.spec.clone().unwrap_or_default();
+    connection.execute(
+        "INSERT INTO runs (id, created_unix, robot, bundle_hash, evaluations, candidates, seed,
+                           total_rounds, state, spec)
+         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)",
+        params![
+            run.id,
+            now_unix(),
+            spec.robot,
+            run.bundle_hash,
+            spec.evaluations as i64,
+            spec.candidates,
+            spec.seed as i64,
+            run.total_rounds,
+            state_name(run.state()),
+            spec.encode_to_vec(),
+        ],
+    )?;
+    Ok(())
 }
 
 impl Store {
@@ -118,28 +172,61 @@ impl Store {
     }
 
     pub fn insert_run(&self, run: &proto::Run) -> rusqlite::Result<()> {
-        let spec = run.spec.clone().unwrap_or_default();
-        let created = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0.0, |d| d.as_secs_f64());
-        self.lock().execute(
-            "INSERT INTO runs (id, created_unix, robot, bundle_hash, evaluations, candidates, seed,
-                               total_rounds, state, spec)
-             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)",
+        insert_run(&self.lock(), run)
+    }
+
+    /// Records a study and all its runs, all or nothing.
+    pub fn insert_study(&self, study: &StudyRow, runs: &[proto::Run]) -> rusqlite::Result<()> {
+        let mut connection = self.lock();
+        let tx = connection.transaction()?;
+        tx.execute(
+            "INSERT INTO studies VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
             params![
-                run.id,
-                created,
-                spec.robot,
-                run.bundle_hash,
-                spec.evaluations as i64,
-                spec.candidates,
-                spec.seed as i64,
-                run.total_rounds,
-                state_name(run.state()),
-                spec.encode_to_vec(),
+                study.id,
+                now_unix(),
+                study.spec.name,
+                study.spec.kind().as_str_name(),
+                study.bundle_hash,
+                study.spec.encode_to_vec(),
             ],
         )?;
-        Ok(())
+        for run in runs {
+            insert_run(&tx, run)?;
+        }
+        for (run_id, config, seed_index) in &study.runs {
+            tx.execute(
+                "INSERT INTO study_runs VALUES (?1, ?2, ?3, ?4)",
+                params![study.id, run_id, config, seed_index],
+            )?;
+        }
+        tx.commit()
+    }
+
+    /// Every study, in creation order.
+    pub fn load_studies(&self) -> anyhow::Result<Vec<StudyRow>> {
+        let connection = self.lock();
+        let mut studies_query = connection
+            .prepare("SELECT id, bundle_hash, spec FROM studies ORDER BY created_unix, rowid")?;
+        let mut runs_query = connection.prepare(
+            "SELECT run_id, config, seed_index FROM study_runs WHERE study_id = ?1
+             ORDER BY config, seed_index",
+        )?;
+        let rows: Vec<(String, String, Vec<u8>)> = studies_query
+            .query_map([], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)))?
+            .collect::<Result<_, _>>()?;
+        let mut studies = Vec::new();
+        for (id, bundle_hash, spec) in rows {
+            let runs = runs_query
+                .query_map([&id], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)))?
+                .collect::<Result<_, _>>()?;
+            studies.push(StudyRow {
+                id,
+                spec: proto::StudySpec::decode(spec.as_slice())?,
+                bundle_hash,
+                runs,
+            });
+        }
+        Ok(studies)
     }
 
     pub fn set_state(&self, id: &str, state: RunState, error: &str) -> rusqlite::Result<()> {
@@ -162,7 +249,7 @@ impl Store {
         let tx = connection.transaction()?;
         let t = record.times.unwrap_or_default();
         tx.execute(
-            "INSERT INTO rounds VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)",
+            "INSERT INTO rounds VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)",
             params![
                 id,
                 record.round,
@@ -176,6 +263,7 @@ impl Store {
                 t.waiting,
                 t.wall,
                 t.slowest_candidate,
+                t.episodes,
             ],
         )?;
         for e in evaluations {
@@ -223,7 +311,7 @@ impl Store {
         )?;
         let mut rounds_query = connection.prepare(
             "SELECT round, best_fitness, round_best, improved, best_gait, mutation_s,
-                    evaluation_s, selection_s, waiting_s, wall_s, slowest_candidate_s
+                    evaluation_s, selection_s, waiting_s, wall_s, slowest_candidate_s, episodes_s
              FROM rounds WHERE run_id = ?1 ORDER BY round",
         )?;
         let mut evaluated_query = connection.prepare(
@@ -261,6 +349,7 @@ impl Store {
                     waiting: r.get(8)?,
                     wall: r.get(9)?,
                     slowest_candidate: r.get(10)?,
+                    episodes: r.get(11)?,
                 };
                 let record = proto::RoundRecord {
                     round: r.get(0)?,

@@ -1,9 +1,10 @@
-//! `trot.v1.TrotService`: create, get, list, watch and cancel runs; list workers.
+//! `trot.v1.TrotService`: create, get, list, watch and cancel runs; list workers. Its study
+//! calls are in [`super::studies`].
 //!
 //! Every request is checked before anything changes: a bad spec or bundle is
 //! INVALID_ARGUMENT naming the field, an unknown run NOT_FOUND.
 
-use super::Coordinator;
+use super::{Coordinator, studies};
 use crate::run::{RunHandle, is_finished};
 use crate::spec;
 use std::pin::Pin;
@@ -12,9 +13,8 @@ use tokio::sync::mpsc;
 use tokio_stream::Stream;
 use tokio_stream::wrappers::ReceiverStream;
 use tonic::{Request, Response, Status};
+use trot_proto as proto;
 use trot_proto::trot_service_server::TrotService;
-use trot_proto::{self as proto, RunState};
-use trot_worker::PackedBundle;
 
 pub struct Clients {
     pub coordinator: Arc<Coordinator>,
@@ -42,52 +42,15 @@ impl TrotService for Clients {
             .spec
             .ok_or_else(|| Status::invalid_argument("spec: missing"))?;
         let mutation = spec::check(&spec)?;
-        let unfinished = self
-            .coordinator
-            .runs
-            .list()
-            .iter()
-            .filter(|r| !is_finished(&r.status()))
-            .count();
-        if unfinished >= self.coordinator.max_runs {
-            return Err(Status::resource_exhausted(format!(
-                "{unfinished} runs are unfinished, the most this coordinator takes \
-                 (--max-runs {}): wait for some to end or cancel them",
-                self.coordinator.max_runs
-            )));
-        }
-        let bundle = request
-            .bundle
-            .ok_or_else(|| Status::invalid_argument("bundle: missing (the robot's files)"))?;
-        let packed = PackedBundle::from(bundle);
-        packed
-            .check(None)
-            .map_err(|e| Status::invalid_argument(e.to_string()))?;
-        let coordinator = self.coordinator.clone();
-        let (hash, accepted) =
-            tokio::task::spawn_blocking(move || coordinator.bundles.accept(packed))
-                .await
-                .map_err(|e| Status::internal(e.to_string()))?
-                .map_err(|e| Status::invalid_argument(format!("bundle: {e}")))?;
-
-        let rounds = spec::rounds(&spec);
-        let id = uuid::Uuid::new_v4().simple().to_string()[..12].to_string();
-        let run = RunHandle::new(proto::Run {
-            id: id.clone(),
-            spec: Some(spec.clone()),
-            bundle_hash: hash.clone(),
-            state: RunState::Queued as i32,
-            total_rounds: rounds,
-            best_fitness: f64::NEG_INFINITY,
-            ..Default::default()
-        });
+        self.coordinator.check_capacity(1)?;
+        let (hash, accepted) = self.coordinator.accept_bundle(request.bundle).await?;
+        let run = Coordinator::new_run(spec, &hash);
         self.coordinator
             .store
             .insert_run(&run.status())
             .map_err(|e| Status::internal(format!("the store could not record the run: {e}")))?;
-        self.coordinator.runs.insert(run.clone());
-        self.coordinator
-            .start(run.clone(), accepted.bounds.clone(), mutation);
+        self.coordinator.launch(run.clone(), &accepted, mutation);
+        let id = &run.id;
         tracing::info!(run = %id, "run created");
         Ok(Response::new(run.status()))
     }
@@ -149,6 +112,47 @@ impl TrotService for Clients {
                 .map_err(|e| Status::internal(e.to_string()))?;
         }
         Ok(Response::new(run.status()))
+    }
+
+    async fn create_study(
+        &self,
+        request: Request<proto::CreateStudyRequest>,
+    ) -> Result<Response<proto::Study>, Status> {
+        studies::create(&self.coordinator, request.into_inner())
+            .await
+            .map(Response::new)
+    }
+
+    async fn get_study(
+        &self,
+        request: Request<proto::GetStudyRequest>,
+    ) -> Result<Response<proto::Study>, Status> {
+        studies::get(&self.coordinator, &request.into_inner().id).map(Response::new)
+    }
+
+    async fn list_studies(
+        &self,
+        _request: Request<proto::ListStudiesRequest>,
+    ) -> Result<Response<proto::ListStudiesResponse>, Status> {
+        Ok(Response::new(studies::list(&self.coordinator)))
+    }
+
+    type WatchStudyStream = studies::StudyStream;
+
+    async fn watch_study(
+        &self,
+        request: Request<proto::GetStudyRequest>,
+    ) -> Result<Response<Self::WatchStudyStream>, Status> {
+        studies::watch(&self.coordinator, &request.into_inner().id).map(Response::new)
+    }
+
+    async fn cancel_study(
+        &self,
+        request: Request<proto::GetStudyRequest>,
+    ) -> Result<Response<proto::Study>, Status> {
+        studies::cancel(&self.coordinator, &request.into_inner().id)
+            .await
+            .map(Response::new)
     }
 
     async fn list_workers(

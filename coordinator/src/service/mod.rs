@@ -1,26 +1,32 @@
 //! The gRPC services, over the state they share.
 //!
 //! - [`workers`]: `trot.v1.WorkerService`, the workers' stream and bundle fetch;
-//! - [`clients`]: `trot.v1.TrotService`, runs and workers for clients.
+//! - [`clients`]: `trot.v1.TrotService`, runs and workers for clients;
+//! - [`studies`]: its study calls.
 
 pub mod clients;
+pub mod studies;
 pub mod workers;
 
-use crate::bundles::BundleStore;
+use crate::bundles::{Accepted, BundleStore};
 use crate::climb::{Climber, Mutation};
 use crate::run::{RunHandle, Runs, is_finished};
 use crate::runner::Runner;
 use crate::scheduler::Scheduler;
 use crate::spec;
 use crate::store::Store;
+use crate::study::{Member, Studies, StudyRecord};
 use anyhow::Context;
 use std::path::Path;
 use std::sync::Arc;
-use trot_proto as proto;
+use tonic::Status;
+use trot_proto::{self as proto, RunState};
+use trot_worker::PackedBundle;
 
 /// Everything a coordinator holds.
 pub struct Coordinator {
     pub runs: Runs,
+    pub studies: Studies,
     pub scheduler: Arc<Scheduler>,
     pub bundles: BundleStore,
     pub store: Arc<Store>,
@@ -44,6 +50,7 @@ impl Coordinator {
             Store::open(&path).with_context(|| format!("opening the store {}", path.display()))?;
         let coordinator = Arc::new(Coordinator {
             runs: Runs::default(),
+            studies: Studies::default(),
             scheduler: Arc::new(Scheduler::new(lease_timeout)),
             bundles: BundleStore::new(data.join("bundles")),
             store: Arc::new(store),
@@ -51,6 +58,22 @@ impl Coordinator {
         });
         for run in coordinator.store.load_runs()? {
             coordinator.restore(run)?;
+        }
+        for study in coordinator.store.load_studies()? {
+            coordinator.studies.insert(StudyRecord {
+                id: study.id,
+                spec: study.spec,
+                bundle_hash: study.bundle_hash,
+                runs: study
+                    .runs
+                    .into_iter()
+                    .map(|(run_id, config, seed_index)| Member {
+                        run_id,
+                        config,
+                        seed_index,
+                    })
+                    .collect(),
+            });
         }
         let scheduler = Arc::downgrade(&coordinator.scheduler);
         let period = coordinator.scheduler.heartbeat_interval();
@@ -65,6 +88,63 @@ impl Coordinator {
             }
         });
         Ok(coordinator)
+    }
+
+    /// Refuses `more` new runs if they would take the unfinished runs past `max_runs`.
+    #[allow(clippy::result_large_err)]
+    pub fn check_capacity(&self, more: usize) -> Result<(), Status> {
+        let unfinished = self
+            .runs
+            .list()
+            .iter()
+            .filter(|r| !is_finished(&r.status()))
+            .count();
+        if unfinished + more > self.max_runs {
+            return Err(Status::resource_exhausted(format!(
+                "{unfinished} runs are unfinished and {more} more were asked for; this \
+                 coordinator takes at most {} at once (--max-runs): wait for some to end or \
+                 cancel them",
+                self.max_runs
+            )));
+        }
+        Ok(())
+    }
+
+    /// Checks, unpacks and loads a robot bundle sent by a client; returns its hash.
+    pub async fn accept_bundle(
+        self: &Arc<Self>,
+        bundle: Option<proto::Bundle>,
+    ) -> Result<(String, Arc<Accepted>), Status> {
+        let bundle = bundle
+            .ok_or_else(|| Status::invalid_argument("bundle: missing (the robot's files)"))?;
+        let packed = PackedBundle::from(bundle);
+        packed
+            .check(None)
+            .map_err(|e| Status::invalid_argument(e.to_string()))?;
+        let coordinator = self.clone();
+        tokio::task::spawn_blocking(move || coordinator.bundles.accept(packed))
+            .await
+            .map_err(|e| Status::internal(e.to_string()))?
+            .map_err(|e| Status::invalid_argument(format!("bundle: {e}")))
+    }
+
+    /// A new run's first status, under a fresh random id.
+    pub fn new_run(spec: proto::RunSpec, bundle_hash: &str) -> Arc<RunHandle> {
+        RunHandle::new(proto::Run {
+            id: uuid::Uuid::new_v4().simple().to_string()[..12].to_string(),
+            total_rounds: spec::rounds(&spec),
+            spec: Some(spec),
+            bundle_hash: bundle_hash.to_string(),
+            state: RunState::Queued as i32,
+            best_fitness: f64::NEG_INFINITY,
+            ..Default::default()
+        })
+    }
+
+    /// Lists a new run (already in the store) and starts driving it.
+    pub fn launch(&self, run: Arc<RunHandle>, accepted: &Accepted, mutation: Mutation) {
+        self.runs.insert(run.clone());
+        self.start(run, accepted.bounds.clone(), mutation);
     }
 
     /// Starts driving a new or resumed run.

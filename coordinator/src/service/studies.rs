@@ -1,0 +1,136 @@
+//! The study calls of `trot.v1.TrotService`: create a study (all its runs at once, or none),
+//! get, list, watch and cancel it.
+
+use super::Coordinator;
+use crate::run::{has_ended, is_finished};
+use crate::spec;
+use crate::store::StudyRow;
+use crate::study::{self, Member, StudyRecord};
+use std::pin::Pin;
+use std::sync::Arc;
+use tokio::sync::mpsc;
+use tokio_stream::wrappers::{ReceiverStream, WatchStream};
+use tokio_stream::{Stream, StreamExt, StreamMap};
+use tonic::Status;
+use trot_proto as proto;
+
+pub type StudyStream = Pin<Box<dyn Stream<Item = Result<proto::Study, Status>> + Send>>;
+
+fn find(coordinator: &Coordinator, id: &str) -> Result<Arc<StudyRecord>, Status> {
+    coordinator
+        .studies
+        .get(id)
+        .ok_or_else(|| Status::not_found(format!("no study with id '{id}'")))
+}
+
+/// Checks the whole study before anything changes, then records the study and every run in
+/// one transaction, then starts the runs.
+pub async fn create(
+    coordinator: &Arc<Coordinator>,
+    request: proto::CreateStudyRequest,
+) -> Result<proto::Study, Status> {
+    let spec = request
+        .spec
+        .ok_or_else(|| Status::invalid_argument("spec: missing"))?;
+    let (spec, plans) = study::plan(spec)?;
+    coordinator.check_capacity(plans.len())?;
+    let mutation = spec::check(&plans[0].spec)?;
+    let (hash, accepted) = coordinator.accept_bundle(request.bundle).await?;
+    let runs: Vec<_> = plans
+        .iter()
+        .map(|plan| Coordinator::new_run(plan.spec.clone(), &hash))
+        .collect();
+    let record = StudyRecord {
+        id: uuid::Uuid::new_v4().simple().to_string()[..12].to_string(),
+        spec,
+        bundle_hash: hash,
+        runs: plans
+            .iter()
+            .zip(&runs)
+            .map(|(plan, run)| Member {
+                run_id: run.id.clone(),
+                config: plan.config,
+                seed_index: plan.seed_index,
+            })
+            .collect(),
+    };
+    let row = StudyRow {
+        id: record.id.clone(),
+        spec: record.spec.clone(),
+        bundle_hash: record.bundle_hash.clone(),
+        runs: record
+            .runs
+            .iter()
+            .map(|m| (m.run_id.clone(), m.config, m.seed_index))
+            .collect(),
+    };
+    let statuses: Vec<proto::Run> = runs.iter().map(|r| r.status()).collect();
+    coordinator
+        .store
+        .insert_study(&row, &statuses)
+        .map_err(|e| Status::internal(format!("the store could not record the study: {e}")))?;
+    let record = coordinator.studies.insert(record);
+    for run in runs {
+        coordinator.launch(run, &accepted, mutation);
+    }
+    tracing::info!(study = %record.id, runs = record.runs.len(), "study created");
+    Ok(record.status(&coordinator.runs))
+}
+
+pub fn get(coordinator: &Coordinator, id: &str) -> Result<proto::Study, Status> {
+    Ok(find(coordinator, id)?.status(&coordinator.runs))
+}
+
+pub fn list(coordinator: &Coordinator) -> proto::ListStudiesResponse {
+    proto::ListStudiesResponse {
+        studies: coordinator
+            .studies
+            .list()
+            .iter()
+            .map(|s| s.status(&coordinator.runs))
+            .collect(),
+    }
+}
+
+/// Sends the study's status now and whenever one of its runs changes, until all have ended.
+pub fn watch(coordinator: &Arc<Coordinator>, id: &str) -> Result<StudyStream, Status> {
+    let record = find(coordinator, id)?;
+    let mut changes = StreamMap::new();
+    for (i, member) in record.runs.iter().enumerate() {
+        if let Some(run) = coordinator.runs.get(&member.run_id) {
+            changes.insert(i, WatchStream::new(run.subscribe()));
+        }
+    }
+    let coordinator = coordinator.clone();
+    let (events, stream) = mpsc::channel(16);
+    tokio::spawn(async move {
+        loop {
+            let study = record.status(&coordinator.runs);
+            let finished = has_ended(study.state());
+            if events.send(Ok(study)).await.is_err() || finished {
+                return;
+            }
+            if changes.next().await.is_none() {
+                return;
+            }
+        }
+    });
+    Ok(Box::pin(ReceiverStream::new(stream)))
+}
+
+pub async fn cancel(coordinator: &Coordinator, id: &str) -> Result<proto::Study, Status> {
+    let record = find(coordinator, id)?;
+    let runs: Vec<_> = record
+        .runs
+        .iter()
+        .filter_map(|m| coordinator.runs.get(&m.run_id))
+        .filter(|run| run.cancel())
+        .collect();
+    for run in runs {
+        run.subscribe()
+            .wait_for(is_finished)
+            .await
+            .map_err(|e| Status::internal(e.to_string()))?;
+    }
+    Ok(record.status(&coordinator.runs))
+}

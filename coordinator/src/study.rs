@@ -1,0 +1,307 @@
+//! Studies: named sets of runs (configurations x seeds) created in one call and scheduled
+//! together on the shared worker pool, which serves every run fairly.
+//!
+//! A study holds no state of its own beyond its spec and the ids of its runs: its status
+//! (state, progress, waiting for workers) is computed from its runs' statuses whenever it is
+//! read, so it can never disagree with them, and it survives restarts with them.
+//!
+//! The seed rule gives common random numbers: the run for seed index `i` has seed
+//! `first_seed + i` in every configuration, and since the climber draws the initial gait from
+//! the seed alone, paired runs start from the same gait.
+
+use crate::run::{Runs, has_ended, is_finished};
+use crate::spec;
+use std::collections::{BTreeMap, BTreeSet};
+use std::sync::{Arc, Mutex};
+use tonic::Status;
+use trot_proto::{self as proto, RunSpec, RunState, StudyKind};
+
+/// Most configurations in one study.
+pub const MAX_CONFIGS: usize = 64;
+/// Most seeds per configuration.
+pub const MAX_SEEDS: u32 = 1000;
+
+/// A study as the coordinator keeps it: its spec (configurations labelled and completed) and
+/// its runs in (configuration, seed index) order.
+pub struct StudyRecord {
+    pub id: String,
+    pub spec: proto::StudySpec,
+    pub bundle_hash: String,
+    pub runs: Vec<Member>,
+}
+
+#[derive(Clone)]
+pub struct Member {
+    pub run_id: String,
+    pub config: u32,
+    pub seed_index: u32,
+}
+
+/// Checks `spec` field by field and completes it: a configuration's zero evaluations,
+/// candidates or duration mean the base spec's, and each configuration gets its label.
+/// Returns the completed spec and the run spec of every (configuration, seed index).
+#[allow(clippy::result_large_err)]
+pub fn plan(mut spec: proto::StudySpec) -> Result<(proto::StudySpec, Vec<RunPlan>), Status> {
+    let invalid = |message: String| Err(Status::invalid_argument(message));
+    if spec.kind() == StudyKind::Unspecified {
+        return invalid("kind: missing (split, iterations or duration)".into());
+    }
+    if spec.name.trim().is_empty() {
+        return invalid("name: empty".into());
+    }
+    if spec.configs.is_empty() {
+        return invalid("configs: empty; a study needs at least one configuration".into());
+    }
+    if spec.configs.len() > MAX_CONFIGS {
+        return invalid(format!(
+            "configs: {} given, at most {MAX_CONFIGS}",
+            spec.configs.len()
+        ));
+    }
+    if !(1..=MAX_SEEDS).contains(&spec.seeds) {
+        return invalid(format!(
+            "seeds = {}: must be in 1..={MAX_SEEDS}",
+            spec.seeds
+        ));
+    }
+    if spec.first_seed.checked_add(u64::from(spec.seeds)).is_none() {
+        return invalid(format!(
+            "first_seed = {}: first_seed + seeds overflows",
+            spec.first_seed
+        ));
+    }
+    let Some(base) = spec.base.clone() else {
+        return invalid("base: missing (robot, mutation and episode settings)".into());
+    };
+    let kind = spec.kind();
+    let mut seen = BTreeSet::new();
+    let mut plans = Vec::new();
+    for (i, config) in spec.configs.iter_mut().enumerate() {
+        let mut run = base.clone();
+        if config.evaluations > 0 {
+            run.evaluations = config.evaluations;
+        }
+        if config.candidates > 0 {
+            run.candidates = config.candidates;
+        }
+        let mut settings = base.settings.unwrap_or_default();
+        if config.duration > 0.0 {
+            settings.duration = config.duration;
+        }
+        run.settings = Some(settings);
+        config.evaluations = run.evaluations;
+        config.candidates = run.candidates;
+        config.duration = settings.duration;
+        config.label = label(kind, config);
+        spec::check(&run).map_err(|status| {
+            Status::invalid_argument(format!(
+                "configs[{i}] ({}): {}",
+                config.label,
+                status.message()
+            ))
+        })?;
+        let key = (
+            config.evaluations,
+            config.candidates,
+            config.duration.to_bits(),
+        );
+        if !seen.insert(key) {
+            return invalid(format!(
+                "configs[{i}] ({}): a duplicate of an earlier configuration",
+                config.label
+            ));
+        }
+        for seed_index in 0..spec.seeds {
+            let mut run = run.clone();
+            run.seed = spec.first_seed + u64::from(seed_index);
+            plans.push(RunPlan {
+                config: i as u32,
+                seed_index,
+                spec: run,
+            });
+        }
+    }
+    Ok((spec, plans))
+}
+
+/// One run a study asks for.
+pub struct RunPlan {
+    pub config: u32,
+    pub seed_index: u32,
+    pub spec: RunSpec,
+}
+
+/// What tells the configurations of a study of this kind apart.
+fn label(kind: StudyKind, config: &proto::StudyConfig) -> String {
+    let iterations = config.evaluations / u64::from(config.candidates.max(1));
+    match kind {
+        StudyKind::Iterations if config.candidates == 1 => {
+            format!("{} evaluations", config.evaluations)
+        }
+        StudyKind::Iterations => format!("{} evaluations x{}", config.evaluations, iterations),
+        StudyKind::Duration => format!("{} s", config.duration),
+        StudyKind::Split | StudyKind::Unspecified => {
+            format!("{iterations}x{}", config.candidates)
+        }
+    }
+}
+
+impl StudyRecord {
+    /// The study's status from its runs' statuses now.
+    pub fn status(&self, runs: &Runs) -> proto::Study {
+        let mut study = proto::Study {
+            id: self.id.clone(),
+            spec: Some(self.spec.clone()),
+            bundle_hash: self.bundle_hash.clone(),
+            ..Default::default()
+        };
+        for member in &self.runs {
+            let Some(run) = runs.get(&member.run_id).map(|r| r.status()) else {
+                continue;
+            };
+            study.evaluations_done += run.evaluations_done;
+            study.evaluations_total += u64::from(run.total_rounds)
+                * u64::from(run.spec.as_ref().map_or(1, |s| s.candidates))
+                + 1;
+            study.waiting_for_workers |= run.waiting_for_workers && !is_finished(&run);
+            study.runs.push(proto::StudyRun {
+                run_id: member.run_id.clone(),
+                config: member.config,
+                seed_index: member.seed_index,
+                state: run.state,
+                evaluations_done: run.evaluations_done,
+                best_fitness: run.best_fitness,
+            });
+        }
+        study.set_state(overall_state(&study.runs));
+        study
+    }
+}
+
+/// Queued until a run starts; running until all have ended; then failed if any failed,
+/// else cancelled if any was, else succeeded.
+fn overall_state(runs: &[proto::StudyRun]) -> RunState {
+    let states: Vec<RunState> = runs.iter().map(|r| r.state()).collect();
+    if states.iter().all(|s| *s == RunState::Queued) {
+        RunState::Queued
+    } else if !states.iter().copied().all(has_ended) {
+        RunState::Running
+    } else if states.contains(&RunState::Failed) {
+        RunState::Failed
+    } else if states.contains(&RunState::Cancelled) {
+        RunState::Cancelled
+    } else {
+        RunState::Succeeded
+    }
+}
+
+/// Every study of this coordinator, by id, listed in creation order.
+#[derive(Default)]
+pub struct Studies {
+    studies: Mutex<BTreeMap<String, Arc<StudyRecord>>>,
+    order: Mutex<Vec<String>>,
+}
+
+impl Studies {
+    pub fn insert(&self, study: StudyRecord) -> Arc<StudyRecord> {
+        let study = Arc::new(study);
+        self.order.lock().expect("studies").push(study.id.clone());
+        self.studies
+            .lock()
+            .expect("studies")
+            .insert(study.id.clone(), study.clone());
+        study
+    }
+
+    pub fn get(&self, id: &str) -> Option<Arc<StudyRecord>> {
+        self.studies.lock().expect("studies").get(id).cloned()
+    }
+
+    pub fn list(&self) -> Vec<Arc<StudyRecord>> {
+        let studies = self.studies.lock().expect("studies");
+        let order = self.order.lock().expect("studies");
+        order
+            .iter()
+            .filter_map(|id| studies.get(id).cloned())
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use trot_proto::{EpisodeSettings, StudyConfig};
+
+    fn split(candidates: &[u32]) -> proto::StudySpec {
+        let mut spec = proto::StudySpec {
+            name: "split".into(),
+            base: Some(RunSpec {
+                robot: "trotbot".into(),
+                evaluations: 40,
+                candidates: 1,
+                mutation_scale: 0.1,
+                settings: Some(EpisodeSettings {
+                    duration: 1.0,
+                    settle: 0.5,
+                    step_hz: 240.0,
+                }),
+                ..Default::default()
+            }),
+            configs: candidates
+                .iter()
+                .map(|&candidates| StudyConfig {
+                    candidates,
+                    ..Default::default()
+                })
+                .collect(),
+            seeds: 3,
+            first_seed: 10,
+            ..Default::default()
+        };
+        spec.set_kind(StudyKind::Split);
+        spec
+    }
+
+    #[test]
+    fn a_plan_pairs_seeds_across_configurations_and_labels_them() {
+        let (spec, plans) = plan(split(&[1, 2, 4, 8])).unwrap();
+        let labels: Vec<&str> = spec.configs.iter().map(|c| c.label.as_str()).collect();
+        assert_eq!(labels, ["40x1", "20x2", "10x4", "5x8"]);
+        assert_eq!(plans.len(), 12);
+        for plan in &plans {
+            assert_eq!(plan.spec.seed, 10 + u64::from(plan.seed_index));
+            assert_eq!(plan.spec.evaluations, 40);
+        }
+        assert_eq!(plans[11].spec.candidates, 8);
+    }
+
+    #[test]
+    fn bad_studies_are_refused_naming_the_field() {
+        let refusal = |spec| plan(spec).err().expect("a refusal").message().to_string();
+        assert!(refusal(split(&[])).contains("configs: empty"));
+        assert!(refusal(split(&[2, 2])).contains("configs[1] (20x2): a duplicate"));
+        let message = refusal(split(&[1, 3]));
+        assert!(message.contains("configs[1]") && message.contains("not a multiple"));
+        let mut spec = split(&[1]);
+        spec.seeds = 0;
+        assert!(refusal(spec).contains("seeds = 0"));
+        let mut spec = split(&[1]);
+        spec.set_kind(StudyKind::Unspecified);
+        assert!(refusal(spec).contains("kind"));
+    }
+
+    #[test]
+    fn a_study_is_done_only_when_every_run_is() {
+        let run = |state: RunState| proto::StudyRun {
+            state: state as i32,
+            ..Default::default()
+        };
+        use RunState::*;
+        assert_eq!(overall_state(&[run(Queued), run(Queued)]), Queued);
+        assert_eq!(overall_state(&[run(Succeeded), run(Queued)]), Running);
+        assert_eq!(overall_state(&[run(Failed), run(Running)]), Running);
+        assert_eq!(overall_state(&[run(Succeeded), run(Cancelled)]), Cancelled);
+        assert_eq!(overall_state(&[run(Cancelled), run(Failed)]), Failed);
+        assert_eq!(overall_state(&[run(Succeeded), run(Succeeded)]), Succeeded);
+    }
+}
