@@ -90,39 +90,67 @@ fn unfinished_runs_are_capped() {
     refused_with(&output, 4, "--max-runs 1");
 }
 
-/// A CA, and a certificate it signed for 127.0.0.1 and localhost, as PEM files in `dir`;
-/// returns (ca, cert, key) paths.
-fn certificates(dir: &std::path::Path) -> (String, String, String) {
-    use rcgen::{BasicConstraints, CertificateParams, IsCa, Issuer, KeyPair};
+/// PEM files in a folder: a CA, a server certificate it signed for 127.0.0.1 and localhost,
+/// and a client certificate it signed.
+struct Pki {
+    ca: String,
+    cert: String,
+    key: String,
+    client_cert: String,
+    client_key: String,
+}
+
+fn certificates(dir: &std::path::Path) -> Pki {
+    use rcgen::{
+        BasicConstraints, CertificateParams, ExtendedKeyUsagePurpose, IsCa, Issuer, KeyPair,
+    };
     let ca_key = KeyPair::generate().unwrap();
     let mut ca_params = CertificateParams::new(Vec::<String>::new()).unwrap();
     ca_params.is_ca = IsCa::Ca(BasicConstraints::Unconstrained);
     let ca_cert = ca_params.self_signed(&ca_key).unwrap();
     let issuer = Issuer::new(ca_params, ca_key);
-    let key = KeyPair::generate().unwrap();
-    let params =
-        CertificateParams::new(vec!["127.0.0.1".to_string(), "localhost".to_string()]).unwrap();
-    let cert = params.signed_by(&key, &issuer).unwrap();
     let write = |name: &str, pem: String| {
         let path = dir.join(name);
         std::fs::write(&path, pem).unwrap();
         path.to_string_lossy().into_owned()
     };
-    (
-        write("ca.pem", ca_cert.pem()),
-        write("cert.pem", cert.pem()),
-        write("key.pem", key.serialize_pem()),
-    )
+    let signed = |names: Vec<String>, usage: ExtendedKeyUsagePurpose, stem: &str| {
+        let key = KeyPair::generate().unwrap();
+        let mut params = CertificateParams::new(names).unwrap();
+        params.extended_key_usages = vec![usage];
+        let cert = params.signed_by(&key, &issuer).unwrap();
+        (
+            write(&format!("{stem}.pem"), cert.pem()),
+            write(&format!("{stem}-key.pem"), key.serialize_pem()),
+        )
+    };
+    let (cert, key) = signed(
+        vec!["127.0.0.1".into(), "localhost".into()],
+        ExtendedKeyUsagePurpose::ServerAuth,
+        "server",
+    );
+    let (client_cert, client_key) = signed(
+        vec!["trot-client".into()],
+        ExtendedKeyUsagePurpose::ClientAuth,
+        "client",
+    );
+    Pki {
+        ca: write("ca.pem", ca_cert.pem()),
+        cert,
+        key,
+        client_cert,
+        client_key,
+    }
 }
 
 #[test]
 fn tls_carries_a_run_and_clients_verify_the_coordinator() {
     let files = TempDir::new("tls");
-    let (ca, cert, key) = certificates(&files.0);
-    let mut cluster = Cluster::start_with(0, &["--tls-cert", &cert, "--tls-key", &key]);
+    let pki = certificates(&files.0);
+    let mut cluster = Cluster::start_with(0, &["--tls-cert", &pki.cert, "--tls-key", &pki.key]);
     cluster.url = cluster.url.replace("http://", "https://");
-    cluster.add_worker_with(&["--tls-ca", &ca]);
-    cluster.client_args = vec!["--tls-ca".into(), ca.clone()];
+    cluster.add_worker_with(&["--tls-ca", &pki.ca]);
+    cluster.client_args = vec!["--tls-ca".into(), pki.ca.clone()];
     let id = cluster.create_run(&CREATE[2..]);
     assert_eq!(cluster.wait_for_end(&id, PATIENCE)["state"], "succeeded");
     cluster.client_args.clear();
@@ -131,4 +159,46 @@ fn tls_carries_a_run_and_clients_verify_the_coordinator() {
     let plain = cluster.url.replace("https://", "http://");
     let output = trot(&["run", "list", "--coordinator", &plain]);
     assert_ne!(output.status.code(), Some(0));
+}
+
+#[test]
+fn with_client_certificates_required_only_holders_get_in() {
+    let files = TempDir::new("mtls");
+    let pki = certificates(&files.0);
+    let mut cluster = Cluster::start_with(
+        0,
+        &[
+            "--tls-cert",
+            &pki.cert,
+            "--tls-key",
+            &pki.key,
+            "--tls-client-ca",
+            &pki.ca,
+        ],
+    );
+    cluster.url = cluster.url.replace("http://", "https://");
+    let holder = [
+        "--tls-ca",
+        &pki.ca,
+        "--tls-cert",
+        &pki.client_cert,
+        "--tls-key",
+        &pki.client_key,
+    ];
+    cluster.add_worker_with(&holder);
+    cluster.add_worker_with(&["--tls-ca", &pki.ca]);
+    cluster.client_args = vec!["--tls-ca".into(), pki.ca.clone()];
+    assert_ne!(cluster.client(&["run", "list"]).status.code(), Some(0));
+    cluster.client_args = holder.iter().map(|a| a.to_string()).collect();
+    let id = cluster.create_run(&CREATE[2..]);
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(run["state"], "succeeded");
+    assert_eq!(
+        run["workers"],
+        serde_json::json!(["test-worker-0"]),
+        "{run}"
+    );
+    let listed = json_of(&cluster.client(&["workers", "--json"]));
+    // The worker without a certificate never got in (it keeps retrying, as for an outage).
+    assert_eq!(listed.as_array().unwrap().len(), 1, "{listed}");
 }

@@ -180,6 +180,11 @@ impl Cluster {
         index
     }
 
+    /// The coordinator's data folder.
+    pub fn data_folder(&self) -> &Path {
+        &self._data.0
+    }
+
     /// Counts, in the coordinator's store, the evaluations and rounds committed for run `id`.
     pub fn stored(&self, id: &str) -> (u64, u64) {
         let store =

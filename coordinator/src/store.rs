@@ -145,6 +145,11 @@ impl Store {
     /// Opens (or creates) the store at `path` and brings its schema up to date.
     pub fn open(path: &Path) -> anyhow::Result<Store> {
         let connection = Connection::open(path)?;
+        anyhow::ensure!(
+            !connection.is_readonly(rusqlite::MAIN_DB)?,
+            "{} is read-only for this user: the coordinator must write its rounds there",
+            path.display()
+        );
         connection.pragma_update(None, "journal_mode", "WAL")?;
         connection.pragma_update(None, "synchronous", "NORMAL")?;
         connection.pragma_update(None, "foreign_keys", "ON")?;

@@ -12,10 +12,6 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
         .await
         .with_context(|| format!("listening on {}", args.listen))?;
     let address = listener.local_addr()?;
-    eprintln!(
-        "trot coordinator listening on {address} (data in {})",
-        args.data.display()
-    );
     if !(args.lease_timeout.is_finite() && (0.1..=3600.0).contains(&args.lease_timeout)) {
         return Err(crate::exit::InvalidInput(format!(
             "--lease-timeout {}: must be in [0.1, 3600] seconds",
@@ -51,6 +47,11 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
         eprintln!("warning: listening on {address} without TLS and tokens (--insecure)");
     }
     let coordinator = Coordinator::open(&args.data, lease_timeout, args.max_runs)?;
+    // Printed once the store is open and its runs resumed: from here on, calls are answered.
+    eprintln!(
+        "trot coordinator listening on {address} (data in {})",
+        args.data.display()
+    );
     trot_coordinator::server::serve(
         listener,
         coordinator,

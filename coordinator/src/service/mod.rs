@@ -34,6 +34,21 @@ pub struct Coordinator {
     pub max_runs: usize,
 }
 
+/// Refuses a data folder this process cannot write to, before anything is opened in it:
+/// SQLite would otherwise open the store read-only and fail at the first commit.
+fn check_writable(data: &Path) -> anyhow::Result<()> {
+    let probe = data.join(format!(".trot-write-check-{}", std::process::id()));
+    std::fs::write(&probe, b"")
+        .and_then(|()| std::fs::remove_file(&probe))
+        .with_context(|| {
+            format!(
+                "the data folder {} is not writable by this user (the coordinator keeps its \
+                 store and robot bundles there)",
+                data.display()
+            )
+        })
+}
+
 impl Coordinator {
     /// Opens the coordinator kept in the folder `data` (made if missing): its store
     /// (`trot.sqlite`) and unpacked bundles (`bundles/`). Every run is loaded; unfinished ones
@@ -45,6 +60,7 @@ impl Coordinator {
         max_runs: usize,
     ) -> anyhow::Result<Arc<Coordinator>> {
         std::fs::create_dir_all(data).with_context(|| format!("creating {}", data.display()))?;
+        check_writable(data)?;
         let path = data.join("trot.sqlite");
         let store =
             Store::open(&path).with_context(|| format!("opening the store {}", path.display()))?;
@@ -102,9 +118,9 @@ impl Coordinator {
         if unfinished + more > self.max_runs {
             return Err(Status::resource_exhausted(format!(
                 "{unfinished} runs are unfinished and {more} more were asked for; this \
-                 coordinator takes at most {} at once (--max-runs): wait for some to end or \
-                 cancel them",
-                self.max_runs
+                 coordinator takes at most {max} at once (--max-runs {max}): wait for some to end \
+                 or cancel them",
+                max = self.max_runs
             )));
         }
         Ok(())

@@ -1,0 +1,83 @@
+//! A coordinator refuses a store it could not write to, at start and naming the folder or
+//! file, rather than failing at its first commit; and the refusal leaves the store intact.
+//! (Corrupt, foreign and newer stores are refused in the store's unit tests.)
+//!
+//! Permissions do not bind root, so when the tests run as root the refused coordinator runs
+//! as the unprivileged user `nobody` through `setpriv` (util-linux).
+
+use std::os::unix::fs::PermissionsExt;
+use std::path::Path;
+use std::process::{Command, Output};
+mod support;
+use support::{Cluster, trot_binary};
+
+/// `trot` run as a user whom the permissions bind: this user, or `nobody` if this is root.
+/// None if root cannot switch to `nobody` here (no setpriv, or the binary is out of reach).
+fn unprivileged_trot() -> Option<Command> {
+    use std::os::unix::fs::MetadataExt;
+    let root = std::fs::metadata("/proc/self").is_ok_and(|m| m.uid() == 0);
+    if !root {
+        return Some(Command::new(trot_binary()));
+    }
+    let command = || {
+        let mut command = Command::new("setpriv");
+        command
+            .args(["--reuid=65534", "--regid=65534", "--clear-groups", "--"])
+            .arg(trot_binary());
+        command
+    };
+    let usable = command()
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    usable.then(command)
+}
+
+fn coordinator_on(mut trot: Command, data: &Path) -> Output {
+    trot.args(["coordinator", "--listen", "127.0.0.1:0", "--data"])
+        .arg(data)
+        .output()
+        .expect("running the coordinator")
+}
+
+fn chmod(path: &Path, mode: u32) {
+    std::fs::set_permissions(path, std::fs::Permissions::from_mode(mode)).unwrap();
+}
+
+fn assert_refused(output: &Output, needle: &str) {
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_ne!(output.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains(needle), "no '{needle}' in {stderr}");
+}
+
+#[test]
+fn a_data_folder_or_store_it_cannot_write_is_refused_and_left_intact() {
+    let Some(_) = unprivileged_trot() else {
+        eprintln!("skipped: running as root without a way (setpriv) to run trot as nobody");
+        return;
+    };
+    let mut cluster = Cluster::start(0);
+    let id = cluster.create_run(&["--evaluations", "2", "--candidates", "2"]);
+    assert_eq!(cluster.terminate_coordinator(), Some(0));
+    let data = cluster.data_folder().to_path_buf();
+    let store = data.join("trot.sqlite");
+    let before = std::fs::read(&store).unwrap();
+    // Everyone may read and enter, nobody but root may write.
+    chmod(&data, 0o755);
+    chmod(&store, 0o644);
+
+    let output = coordinator_on(unprivileged_trot().unwrap(), &data);
+    assert_refused(&output, "is not writable");
+    assert_refused(&output, &data.display().to_string());
+
+    // A writable folder with a read-only store: SQLite would open it read-only.
+    chmod(&data, 0o777);
+    let output = coordinator_on(unprivileged_trot().unwrap(), &data);
+    assert_refused(&output, "trot.sqlite is read-only");
+
+    assert_eq!(std::fs::read(&store).unwrap(), before, "the store changed");
+    chmod(&data, 0o755);
+    cluster.restart_coordinator();
+    let run = support::json_of(&cluster.client(&["run", "get", &id, "--json"]));
+    assert_eq!(run["state"], "running", "{run}");
+}
