@@ -35,7 +35,11 @@ pub fn code_for(error: &anyhow::Error) -> ExitCode {
             })
             || matches!(
                 cause.downcast_ref::<EpisodeError>(),
-                Some(EpisodeError::Gait(_) | EpisodeError::Setting { .. })
+                Some(
+                    EpisodeError::Gait(_)
+                        | EpisodeError::Setting { .. }
+                        | EpisodeError::TraceArgument { .. }
+                )
             )
     });
     let refused = error.chain().any(|cause| {

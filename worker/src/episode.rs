@@ -86,6 +86,13 @@ pub enum EpisodeError {
         min: f64,
         max: f64,
     },
+    /// A [`crate::trace::record`] argument that cannot be honoured.
+    #[error("trace {field} = {value} is refused: {problem}")]
+    TraceArgument {
+        field: &'static str,
+        value: f64,
+        problem: String,
+    },
     #[error("the simulation diverged at t = {time:.3} s: {what}")]
     Diverged { time: f64, what: String },
 }
@@ -112,6 +119,11 @@ impl EpisodeSettings {
     fn steps(seconds: f64, hz: f64) -> u64 {
         (seconds * hz).round() as u64
     }
+
+    /// Physics steps in the measured window.
+    pub(crate) fn window_steps(&self) -> u64 {
+        Self::steps(self.duration, self.step_hz)
+    }
 }
 
 /// Simulates `gait` on `model`.
@@ -119,6 +131,19 @@ pub fn run_episode(
     model: &RobotModel,
     gait: &Gait,
     settings: &EpisodeSettings,
+) -> Result<EpisodeOutcome, EpisodeError> {
+    simulate(model, gait, settings, |_, _, _| {})
+}
+
+/// The episode loop behind [`run_episode`], which also shows `observe` the world at every
+/// state of the measured window: `observe(step, time, world)` after `step` window steps
+/// (0 to the window's step count), `time` seconds into the window. The observer only reads,
+/// so it cannot change the outcome; [`crate::trace`] records pictures with it.
+pub(crate) fn simulate(
+    model: &RobotModel,
+    gait: &Gait,
+    settings: &EpisodeSettings,
+    mut observe: impl FnMut(u64, f64, &World),
 ) -> Result<EpisodeOutcome, EpisodeError> {
     settings.check()?;
     model.bounds.check(gait)?;
@@ -133,7 +158,8 @@ pub fn run_episode(
     }
 
     let start = world.base_position();
-    let window_steps = EpisodeSettings::steps(settings.duration, settings.step_hz);
+    let window_steps = settings.window_steps();
+    observe(0, 0.0, &world);
     let mut fell = false;
     let mut squared_error_sum = 0.0;
     let mut max_error: f64 = 0.0;
@@ -147,6 +173,7 @@ pub fn run_episode(
             max_error = max_error.max(error);
         }
         fell |= world.base_up_z() < FALLEN_UP_Z;
+        observe(step + 1, t_end, &world);
     }
     let end = world.base_position();
     world.check_all_finite(settings.settle + settings.duration)?;
@@ -166,7 +193,7 @@ pub fn run_episode(
 }
 
 /// An episode's own copy of the model's physics.
-struct World<'m> {
+pub(crate) struct World<'m> {
     model: &'m RobotModel,
     physics: PhysicsWorld,
 }
@@ -230,7 +257,12 @@ impl<'m> World<'m> {
         Ok(())
     }
 
-    fn base_position(&self) -> Vector {
+    pub(crate) fn bodies(&self) -> &RigidBodySet {
+        &self.physics.bodies
+    }
+
+    /// The base's centre of mass, the point whose displacement is the fitness.
+    pub(crate) fn base_position(&self) -> Vector {
         self.physics.bodies[self.model.base].center_of_mass()
     }
 
@@ -241,7 +273,7 @@ impl<'m> World<'m> {
 
     /// The angle of a driven joint: the rotation of body 2's joint frame relative to body 1's,
     /// about the joint axis (the frames' x axis), zero in the URDF's rest pose.
-    fn joint_angle(&self, motor: &crate::model::Motor) -> f64 {
+    pub(crate) fn joint_angle(&self, motor: &crate::model::Motor) -> f64 {
         let Some(joint) = self.physics.impulse_joints.get(motor.joint) else {
             return 0.0;
         };

@@ -17,6 +17,8 @@
 //!   validation and random draws.
 //! - [`episode`]: one evaluation: settle, walk the measured window, measure the distance and the
 //!   metrics that say whether to trust it.
+//! - [`trace`]: one episode recorded for pictures: side views of the robot and every joint's
+//!   angle against time.
 //!
 //! - [`wire`]: conversions between the wire messages and these types.
 //! - [`agent`]: the worker process: dial the coordinator, simulate its candidates on OS
@@ -34,6 +36,7 @@ pub mod hull;
 pub mod manifest;
 pub mod model;
 pub mod pack;
+pub mod trace;
 pub mod urdf;
 pub mod wire;
 

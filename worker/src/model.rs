@@ -238,14 +238,8 @@ impl RobotModel {
             bodies[link.child].set_position(pose, false);
         }
         let lowest = self
-            .colliders
-            .iter()
-            .filter(|(_, c)| c.parent().is_some_and(|p| p != self.ground))
-            .filter_map(|(_, c)| {
-                let body = &bodies[c.parent()?];
-                let pose = *body.position() * *c.position_wrt_parent()?;
-                Some(c.shape().compute_aabb(&pose).mins.z)
-            })
+            .robot_colliders(&bodies)
+            .map(|(c, pose)| c.shape().compute_aabb(&pose).mins.z)
             .fold(Real::MAX, Real::min);
         let lift = INFERRED_SPAWN_CLEARANCE - lowest;
         let lift = if self.auto_height {
@@ -267,6 +261,21 @@ impl RobotModel {
             body.set_position(pose, false);
         }
         bodies
+    }
+
+    /// The robot's colliders (the ground's left out), each with its world pose when the
+    /// bodies are posed as in `bodies`, a copy of the template's set.
+    pub fn robot_colliders<'a>(
+        &'a self,
+        bodies: &'a RigidBodySet,
+    ) -> impl Iterator<Item = (&'a Collider, Pose)> + 'a {
+        self.colliders
+            .iter()
+            .filter(|(_, c)| c.parent().is_some_and(|p| p != self.ground))
+            .filter_map(|(_, c)| {
+                let body = &bodies[c.parent()?];
+                Some((c, *body.position() * *c.position_wrt_parent()?))
+            })
     }
 
     /// Total mass of the robot (kg).

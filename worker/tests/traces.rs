@@ -1,0 +1,171 @@
+//! Traces: one episode recorded for pictures, faithful to the episode it records.
+
+mod common;
+
+use common::trotbot_dir;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use trot_worker::trace::{Trace, record};
+use trot_worker::{EpisodeError, EpisodeSettings, Gait, RobotBundle, RobotModel, run_episode};
+
+fn trotbot() -> RobotModel {
+    RobotModel::build(&RobotBundle::builtin().unwrap()).unwrap()
+}
+
+fn example_gait() -> Gait {
+    let text = std::fs::read_to_string(trotbot_dir().join("example-gait.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+/// Short episodes keep the tests quick.
+fn two_seconds() -> EpisodeSettings {
+    EpisodeSettings {
+        duration: 2.0,
+        ..Default::default()
+    }
+}
+
+fn walk(frames: usize, samples_per_second: f64) -> (RobotModel, Gait, Trace) {
+    let model = trotbot();
+    let gait = example_gait();
+    let trace = record(&model, &gait, &two_seconds(), frames, samples_per_second).unwrap();
+    (model, gait, trace)
+}
+
+fn assert_near(value: f64, expected: f64, tolerance: f64) {
+    assert!(
+        (value - expected).abs() < tolerance,
+        "{value} is not within {tolerance} of {expected}"
+    );
+}
+
+#[test]
+fn the_fitness_is_run_episodes_bit_for_bit() {
+    let model = trotbot();
+    let settings = two_seconds();
+    let random = (0..2).map(|seed| model.bounds.sample(&mut ChaCha8Rng::seed_from_u64(seed)));
+    for gait in random.chain([example_gait()]) {
+        let episode = run_episode(&model, &gait, &settings).unwrap();
+        let trace = record(&model, &gait, &settings, 5, 60.0).unwrap();
+        assert_eq!(trace.fitness.to_bits(), episode.fitness.to_bits());
+    }
+}
+
+#[test]
+fn samples_span_the_window_in_order_and_follow_the_gait() {
+    let (model, gait, trace) = walk(3, 50.0);
+    assert_eq!(trace.robot, "trotbot");
+    let names: Vec<_> = model.bounds.joints.iter().map(|j| j.name.clone()).collect();
+    assert_eq!(trace.joints, names);
+
+    assert_eq!(trace.times.len(), 101, "50 a second over 2 s, both ends");
+    assert_eq!(trace.times[0], 0.0);
+    assert_near(*trace.times.last().unwrap(), 2.0, 1e-9);
+    assert!(trace.times.windows(2).all(|w| w[0] < w[1]));
+    for j in 0..trace.joints.len() {
+        assert_eq!(trace.target_deg[j].len(), trace.times.len());
+        assert_eq!(trace.actual_deg[j].len(), trace.times.len());
+        for (k, &t) in trace.times.iter().enumerate() {
+            assert_eq!(trace.target_deg[j][k], gait.angle(j, t).to_degrees());
+        }
+    }
+}
+
+#[test]
+fn measured_angles_track_the_commanded_ones() {
+    let (model, gait, trace) = walk(2, 240.0);
+    assert_eq!(trace.times.len(), 481, "one sample a step");
+    let mut squared_error_sum = 0.0;
+    for (j, joint) in trace.joints.iter().enumerate() {
+        // The episode's tracking error leaves out the window's start, which it does not step to.
+        let errors: Vec<f64> = trace.target_deg[j][1..]
+            .iter()
+            .zip(&trace.actual_deg[j][1..])
+            .map(|(target, actual)| target - actual)
+            .collect();
+        let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
+        let worst = errors.iter().map(|e| e.abs()).fold(0.0, f64::max);
+        // A brisk gait with foot impacts, as in the episode tests.
+        assert!(
+            rms < 2.5 && worst < 8.0,
+            "{joint}: rms {rms}, worst {worst} degrees"
+        );
+        squared_error_sum += errors.iter().map(|e| e * e).sum::<f64>();
+    }
+    let rms = (squared_error_sum / (480 * trace.joints.len()) as f64).sqrt();
+    let episode = run_episode(&model, &gait, &two_seconds()).unwrap();
+    assert_near(rms, episode.tracking_rms_deg, 1e-9);
+}
+
+#[test]
+fn frames_show_the_robot_on_the_ground_walking_the_fitness() {
+    let (model, _, trace) = walk(5, 10.0);
+    let times: Vec<f64> = trace.frames.iter().map(|f| f.time).collect();
+    assert_eq!(times.len(), 5);
+    for (k, &time) in times.iter().enumerate() {
+        assert_near(time, 0.5 * k as f64, 1e-9);
+    }
+    // The torso, and an upper leg, a lower leg and a foot on each of the four legs.
+    let colliders = model.colliders.len() - 1;
+    assert_eq!(colliders, 13);
+    for frame in &trace.frames {
+        assert_eq!(frame.outlines.len(), colliders);
+        for outline in &frame.outlines {
+            assert!(outline.len() >= 3, "{outline:?}");
+            assert!(outline.iter().flatten().all(|v| v.is_finite()));
+        }
+        assert!(frame.base.iter().all(|v| v.is_finite()));
+        let lowest = frame
+            .outlines
+            .iter()
+            .flatten()
+            .map(|p| p[1])
+            .fold(f64::MAX, f64::min);
+        assert!(
+            (-0.01..0.03).contains(&lowest),
+            "lowest point at {lowest} m"
+        );
+    }
+    let walked = trace.frames[4].base[0] - trace.frames[0].base[0];
+    assert!(trace.fitness > 0.1, "walked only {} m", trace.fitness);
+    assert_near(walked, trace.fitness, 1e-5);
+}
+
+#[test]
+fn bad_arguments_are_refused() {
+    let model = trotbot();
+    let gait = example_gait();
+    let settings = two_seconds();
+    let refused = |frames, rate| match record(&model, &gait, &settings, frames, rate) {
+        Err(EpisodeError::TraceArgument { field, .. }) => field,
+        other => panic!("{frames} frames at {rate} Hz gave {other:?}"),
+    };
+    assert_eq!(refused(0, 10.0), "frames");
+    // 2 s at 240 Hz: 481 moments between steps.
+    assert_eq!(refused(482, 10.0), "frames");
+    for rate in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert_eq!(refused(2, rate), "samples_per_second");
+    }
+    let message = record(&model, &gait, &settings, 0, 1.0)
+        .unwrap_err()
+        .to_string();
+    assert!(message.contains("frames = 0"), "{message}");
+
+    let too_long = EpisodeSettings {
+        duration: 1e9,
+        ..settings
+    };
+    let error = record(&model, &gait, &too_long, 2, 10.0).unwrap_err();
+    assert!(matches!(
+        error,
+        EpisodeError::Setting {
+            field: "duration",
+            ..
+        }
+    ));
+    let mut short = gait.clone();
+    short.offset.pop();
+    let error = record(&model, &short, &settings, 2, 10.0).unwrap_err();
+    assert!(matches!(error, EpisodeError::Gait(_)));
+    assert!(record(&model, &gait, &settings, 481, 1e9).is_ok());
+}
