@@ -298,6 +298,16 @@ pub enum BenchCommand {
     Sim(BenchArgs),
     /// Parallel speed-up, coordinator overhead and (optionally) learning, on a local cluster.
     Cluster(BenchClusterArgs),
+    /// What faults cost on real processes: re-issue after a worker's death or hang, the
+    /// coordinator's memory with 100 runs, and its resume after SIGKILL.
+    Faults(BenchFaultsArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct BenchFaultsArgs {
+    /// Faults of each kind to inject; the figure is their median.
+    #[arg(long, default_value_t = 5)]
+    pub trials: u32,
 }
 
 #[derive(Debug, Args)]

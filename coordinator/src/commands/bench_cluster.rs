@@ -39,7 +39,8 @@ pub async fn run(args: &BenchClusterArgs) -> anyhow::Result<()> {
     super::print(&out)
 }
 
-fn spec(
+/// A run spec with the paper's mutation (scale 0.1).
+pub(super) fn spec(
     robot: &RobotArg,
     evaluations: u64,
     candidates: u32,

@@ -2,6 +2,7 @@
 
 mod bench;
 mod bench_cluster;
+mod bench_faults;
 mod client;
 mod coordinator;
 mod eval;
@@ -24,6 +25,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Bench(BenchCommand::Cluster(args)) => {
             runtime()?.block_on(bench_cluster::run(&args))
         }
+        Command::Bench(BenchCommand::Faults(args)) => runtime()?.block_on(bench_faults::run(&args)),
         Command::Coordinator(args) => runtime()?.block_on(coordinator::run(&args)),
         Command::Worker(args) => runtime()?.block_on(worker::run(&args)),
         Command::Up(args) => runtime()?.block_on(up::run(&args)),
