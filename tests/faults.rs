@@ -4,10 +4,9 @@
 //! SIGTERM. In every case the run ends exactly as an undisturbed one, and the store holds every
 //! round and every evaluation exactly once.
 
-use serde_json::Value;
 use std::time::Duration;
 mod support;
-use support::{Cluster, results_of};
+use support::{Cluster, results_of, undisturbed};
 
 const PATIENCE: Duration = Duration::from_secs(120);
 const SPEC: [&str; 8] = [
@@ -23,12 +22,7 @@ const SPEC: [&str; 8] = [
 
 #[test]
 fn a_coordinator_killed_mid_run_resumes_to_the_same_result() {
-    let undisturbed = {
-        let cluster = Cluster::start(2);
-        let id = cluster.create_run(&SPEC);
-        cluster.wait_for_end(&id, PATIENCE)
-    };
-    assert_eq!(undisturbed["state"], "succeeded");
+    let undisturbed = undisturbed(&[SPEC.to_vec()]).remove(0);
     let total = undisturbed["total_rounds"].as_u64().unwrap();
 
     let mut cluster = Cluster::start(2);
@@ -46,13 +40,22 @@ fn a_coordinator_killed_mid_run_resumes_to_the_same_result() {
         (3..total).contains(&killed_at),
         "killed at round {killed_at} of {total}"
     );
+    let restarted = std::time::Instant::now();
     cluster.restart_coordinator();
     let reloaded = cluster.run_status(&id);
     assert_eq!(
         reloaded["state"], "running",
         "the run did not resume: {reloaded}"
     );
-    assert!(reloaded["round"].as_u64().unwrap() < total);
+    let resumed_from = reloaded["round"].as_u64().unwrap();
+    assert!(resumed_from < total);
+    // A figure, not a check: restart, reload, the workers' reconnection, one more round.
+    cluster.wait_for_round(&id, resumed_from + 1);
+    println!(
+        "resume: killed at round {killed_at}, resumed from round {resumed_from}, next round \
+         committed {:.2} s after the restart began",
+        restarted.elapsed().as_secs_f64()
+    );
     let resumed = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(resumed["state"], "succeeded", "{resumed}");
     assert_eq!(resumed["evaluations_done"], undisturbed["evaluations_done"]);
@@ -67,32 +70,14 @@ fn a_coordinator_killed_mid_run_resumes_to_the_same_result() {
     assert_eq!(results_of(&after), results_of(&undisturbed));
 }
 
-/// The undisturbed result of `SPEC`.
-fn undisturbed() -> Value {
-    let cluster = Cluster::start(2);
-    let id = cluster.create_run(&SPEC);
-    let run = cluster.wait_for_end(&id, PATIENCE);
-    assert_eq!(run["state"], "succeeded");
-    run
-}
-
-/// Waits until run `id` has finished `round` rounds.
-fn wait_for_round(cluster: &Cluster, id: &str, round: u64) {
-    let reached = (0..2000).any(|_| {
-        std::thread::sleep(Duration::from_millis(10));
-        cluster.run_status(id)["round"].as_u64().unwrap() >= round
-    });
-    assert!(reached, "run {id} never reached round {round}");
-}
-
 #[test]
 fn killed_hung_and_replaced_workers_change_nothing() {
-    let expected = results_of(&undisturbed());
+    let expected = results_of(&undisturbed(&[SPEC.to_vec()])[0]);
 
     // SIGKILL a worker mid-run: its leased tasks go to the other.
     let mut cluster = Cluster::start_with(2, &["--lease-timeout", "0.5"]);
     let id = cluster.create_run(&SPEC);
-    wait_for_round(&cluster, &id, 2);
+    cluster.wait_for_round(&id, 2);
     cluster.signal_worker(0, "KILL");
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(results_of(&run), expected, "after a killed worker");
@@ -107,12 +92,12 @@ fn killed_hung_and_replaced_workers_change_nothing() {
     // SIGSTOP a worker until its lease expires, then SIGCONT it: its late results are harmless.
     let mut cluster = Cluster::start_with(2, &["--lease-timeout", "0.5"]);
     let id = cluster.create_run(&SPEC);
-    wait_for_round(&cluster, &id, 2);
+    cluster.wait_for_round(&id, 2);
     cluster.signal_worker(0, "STOP");
     let before = cluster.run_status(&id)["round"].as_u64().unwrap();
     // The hung worker's task is issued again once its lease expires: the run goes on without
     // it (it stays stopped until the run has gone three rounds further, or the test gives up).
-    wait_for_round(&cluster, &id, before + 3);
+    cluster.wait_for_round(&id, before + 3);
     cluster.signal_worker(0, "CONT");
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(results_of(&run), expected, "after a hung worker");
@@ -125,7 +110,7 @@ fn killed_hung_and_replaced_workers_change_nothing() {
     // Kill every worker, then start new ones: the run waits, then goes on.
     let mut cluster = Cluster::start_with(2, &["--lease-timeout", "0.5"]);
     let id = cluster.create_run(&SPEC);
-    wait_for_round(&cluster, &id, 2);
+    cluster.wait_for_round(&id, 2);
     cluster.signal_worker(0, "KILL");
     cluster.signal_worker(1, "KILL");
     let waiting = (0..200).any(|_| {
@@ -148,7 +133,7 @@ fn killed_hung_and_replaced_workers_change_nothing() {
 fn sigterm_stops_coordinator_and_workers_cleanly() {
     let mut cluster = Cluster::start(1);
     let id = cluster.create_run(&SPEC);
-    wait_for_round(&cluster, &id, 2);
+    cluster.wait_for_round(&id, 2);
     cluster.signal_worker(0, "TERM");
     assert_eq!(cluster.terminate_coordinator(), Some(0));
     assert_eq!(cluster.worker_exit_code(0), Some(0));

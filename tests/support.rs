@@ -98,6 +98,8 @@ pub struct Cluster {
     /// Appended to every client command (a token file, a CA for TLS).
     pub client_args: Vec<String>,
     coordinator: std::process::Child,
+    /// The extra `trot coordinator` arguments, kept for restarts.
+    coordinator_args: Vec<String>,
     workers: Vec<std::process::Child>,
     _data: TempDir,
 }
@@ -130,12 +132,18 @@ impl Cluster {
 
     /// The same, with extra `trot coordinator` arguments.
     pub fn start_with(workers: usize, coordinator_args: &[&str]) -> Cluster {
+        Cluster::start_on("127.0.0.1:0", workers, coordinator_args)
+    }
+
+    /// The same, with the coordinator listening on `listen` (an address, port 0 for any).
+    pub fn start_on(listen: &str, workers: usize, coordinator_args: &[&str]) -> Cluster {
         let data = TempDir::new("coordinator");
-        let (coordinator, address) = spawn_coordinator("127.0.0.1:0", &data.0, coordinator_args);
+        let (coordinator, address) = spawn_coordinator(listen, &data.0, coordinator_args);
         let mut cluster = Cluster {
             url: format!("http://{address}"),
             client_args: Vec::new(),
             coordinator,
+            coordinator_args: coordinator_args.iter().map(|a| a.to_string()).collect(),
             workers: Vec::new(),
             _data: data,
         };
@@ -145,12 +153,14 @@ impl Cluster {
         cluster
     }
 
-    /// Kills the coordinator (SIGKILL) and starts a new one on the same address.
+    /// Kills the coordinator (SIGKILL) and starts a new one on the same address, with the same
+    /// arguments.
     pub fn restart_coordinator(&mut self) {
         self.coordinator.kill().ok();
         self.coordinator.wait().ok();
         let address = self.url.trim_start_matches("http://").to_string();
-        let (coordinator, _) = spawn_coordinator(&address, &self._data.0, &[]);
+        let args: Vec<&str> = self.coordinator_args.iter().map(String::as_str).collect();
+        let (coordinator, _) = spawn_coordinator(&address, &self._data.0, &args);
         self.coordinator = coordinator;
     }
 
@@ -161,8 +171,22 @@ impl Cluster {
 
     /// The same, with extra `trot worker` arguments.
     pub fn add_worker_with(&mut self, extra: &[&str]) -> usize {
+        self.add_worker_via(&[], extra)
+    }
+
+    /// The same, started through the command `prefix` (such as `ip netns exec NAME`, which
+    /// must exec the worker so that its process is the worker's).
+    pub fn add_worker_via(&mut self, prefix: &[&str], extra: &[&str]) -> usize {
         let index = self.workers.len();
-        let child = Command::new(trot_binary())
+        let mut command = match prefix.split_first() {
+            Some((program, args)) => {
+                let mut command = Command::new(program);
+                command.args(args).arg(trot_binary());
+                command
+            }
+            None => Command::new(trot_binary()),
+        };
+        let child = command
             .args([
                 "worker",
                 "--coordinator",
@@ -171,7 +195,7 @@ impl Cluster {
                 "1",
                 "--name",
             ])
-            .arg(format!("test-worker-{index}"))
+            .arg(worker_name(index))
             .args(extra)
             .stderr(std::process::Stdio::null())
             .spawn()
@@ -194,6 +218,12 @@ impl Cluster {
                 .expect("a count") as u64
         };
         (count("evaluations"), count("rounds"))
+    }
+
+    /// The workers connected now, as `trot workers --json` prints them.
+    pub fn workers(&self) -> Vec<serde_json::Value> {
+        let list = json_of(&self.client(&["workers", "--json"]));
+        list.as_array().expect("a list of workers").clone()
     }
 
     /// Sends `signal` (a `kill` name: KILL, STOP, CONT, TERM) to worker `index`.
@@ -248,6 +278,15 @@ impl Cluster {
         json_of(&self.client(&["run", "get", id, "--json"]))
     }
 
+    /// Waits until run `id` has finished `round` rounds.
+    pub fn wait_for_round(&self, id: &str, round: u64) {
+        let reached = (0..2000).any(|_| {
+            std::thread::sleep(std::time::Duration::from_millis(10));
+            self.run_status(id)["round"].as_u64().unwrap() >= round
+        });
+        assert!(reached, "run {id} never reached round {round}");
+    }
+
     /// Polls until the run has ended (or `timeout` passes) and returns its final status.
     pub fn wait_for_end(&self, id: &str, timeout: std::time::Duration) -> serde_json::Value {
         let started = std::time::Instant::now();
@@ -264,6 +303,25 @@ impl Cluster {
             std::thread::sleep(std::time::Duration::from_millis(100));
         }
     }
+}
+
+/// The name worker `index` of a cluster joins with.
+pub fn worker_name(index: usize) -> String {
+    format!("test-worker-{index}")
+}
+
+/// The final statuses of runs of `specs` (each the arguments after `run create`), all run at
+/// once on a fresh, undisturbed cluster of two workers: what a disturbed run must equal.
+pub fn undisturbed(specs: &[Vec<&str>]) -> Vec<serde_json::Value> {
+    let cluster = Cluster::start(2);
+    let ids: Vec<String> = specs.iter().map(|spec| cluster.create_run(spec)).collect();
+    ids.iter()
+        .map(|id| {
+            let run = cluster.wait_for_end(id, std::time::Duration::from_secs(120));
+            assert_eq!(run["state"], "succeeded", "undisturbed run: {run}");
+            run
+        })
+        .collect()
 }
 
 fn send_signal(pid: u32, signal: &str) {

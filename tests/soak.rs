@@ -1,0 +1,162 @@
+//! A short soak: one coordinator, eight small runs of different specs created over about 12 s
+//! while workers come and go on a seeded schedule (new ones start; others are killed with
+//! SIGKILL, stopped with SIGTERM, or hung with SIGSTOP until a SIGCONT a few steps later), and
+//! the coordinator itself is killed and restarted once. Then everything is let finish. Every run
+//! must succeed with the history and best gait of an undisturbed run of its spec, and the store
+//! must hold each of its rounds and evaluations exactly once: nothing lost, nothing twice. It
+//! prints the faults it injected (`cargo test --release --test soak -- --nocapture`).
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::time::{Duration, Instant};
+mod support;
+use support::{Cluster, results_of, undisturbed};
+
+const PATIENCE: Duration = Duration::from_secs(120);
+/// The schedule: a new run every other step, one fault (or none) per step, the coordinator
+/// restarted at step 10.
+const SEED: u64 = 2026;
+const STEPS: usize = 32;
+const STEP: Duration = Duration::from_millis(750);
+const MAX_WORKERS: usize = 4;
+const SPECS: [&str; 8] = [
+    "--evaluations 600 --candidates 4 --seed 1 --duration 0.1",
+    "--evaluations 300 --candidates 1 --seed 2 --duration 0.05",
+    "--evaluations 800 --candidates 8 --seed 3 --duration 0.2",
+    "--evaluations 600 --candidates 2 --seed 4 --duration 0.15 --mutation-rule seed-code \
+     --mutation-rate 0.5",
+    "--evaluations 900 --candidates 3 --seed 5 --duration 0.1 --settle 0.2",
+    "--evaluations 600 --candidates 6 --seed 6 --duration 0.05 --mutation-scale 0.2",
+    "--evaluations 500 --candidates 5 --seed 7 --duration 0.2 --step-hz 480",
+    "--evaluations 400 --candidates 2 --seed 8 --duration 0.1",
+];
+
+#[derive(Default)]
+struct Faults {
+    joined: usize,
+    sigkill: usize,
+    sigterm: usize,
+    hung: usize,
+    coordinator_restarts: usize,
+    /// Faults injected while some run was running.
+    in_flight: usize,
+}
+
+impl Faults {
+    fn total(&self) -> usize {
+        self.joined + self.sigkill + self.sigterm + self.hung + self.coordinator_restarts
+    }
+}
+
+#[test]
+fn runs_survive_workers_coming_and_going_and_a_coordinator_restart() {
+    let specs: Vec<Vec<&str>> = SPECS
+        .iter()
+        .map(|s| s.split_whitespace().collect())
+        .collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(SEED);
+    let mut faults = Faults::default();
+    let started = Instant::now();
+    let mut cluster = Cluster::start_with(2, &["--lease-timeout", "0.5"]);
+    // Workers running, and workers hung with the step at which they resume.
+    let mut up: Vec<usize> = vec![0, 1];
+    let mut hung: Vec<(usize, usize)> = Vec::new();
+    let mut ids: Vec<String> = Vec::new();
+    for step in 0..STEPS {
+        if step % 2 == 0 && ids.len() < specs.len() {
+            ids.push(cluster.create_run(&specs[ids.len()]));
+        }
+        hung.retain(|&(worker, resume_at)| {
+            if resume_at > step {
+                return true;
+            }
+            cluster.signal_worker(worker, "CONT");
+            up.push(worker);
+            false
+        });
+        let running = ids
+            .iter()
+            .filter(|id| cluster.run_status(id)["state"] == "running")
+            .count();
+        let before = faults.total();
+        if step == 10 {
+            println!("soak: coordinator killed (SIGKILL) with {running} runs running");
+            cluster.restart_coordinator();
+            faults.coordinator_restarts += 1;
+        } else {
+            // Always one worker left running; at most MAX_WORKERS in all.
+            let action = if up.len() + hung.len() < 2 {
+                0
+            } else {
+                rng.random_range(0..5)
+            };
+            match action {
+                0 if up.len() + hung.len() < MAX_WORKERS => {
+                    up.push(cluster.add_worker());
+                    faults.joined += 1;
+                }
+                1..=3 if up.len() > 1 => {
+                    let worker = up.swap_remove(rng.random_range(0..up.len()));
+                    match action {
+                        1 => {
+                            cluster.signal_worker(worker, "KILL");
+                            faults.sigkill += 1;
+                        }
+                        2 => {
+                            cluster.signal_worker(worker, "TERM");
+                            faults.sigterm += 1;
+                        }
+                        _ => {
+                            cluster.signal_worker(worker, "STOP");
+                            hung.push((worker, step + rng.random_range(2..5)));
+                            faults.hung += 1;
+                        }
+                    }
+                }
+                _ => {} // a quiet step
+            }
+        }
+        if faults.total() > before && running > 0 {
+            faults.in_flight += 1;
+        }
+        std::thread::sleep(STEP);
+    }
+    // Let everything finish: the hung wake up, and two workers at least.
+    for (worker, _) in hung.drain(..) {
+        cluster.signal_worker(worker, "CONT");
+        up.push(worker);
+    }
+    while up.len() < 2 {
+        up.push(cluster.add_worker());
+    }
+    let runs: Vec<_> = ids
+        .iter()
+        .map(|id| (cluster.wait_for_end(id, PATIENCE), cluster.stored(id)))
+        .collect();
+    let soaked = started.elapsed();
+    drop(cluster);
+
+    let expected = undisturbed(&specs);
+    for ((run, stored), (spec, expected)) in runs.iter().zip(SPECS.iter().zip(&expected)) {
+        assert_eq!(run["state"], "succeeded", "{spec}: {run}");
+        assert_eq!(results_of(run), results_of(expected), "{spec}");
+        let episodes = expected["evaluations_done"].as_u64().unwrap();
+        let rounds = expected["total_rounds"].as_u64().unwrap() + 1;
+        assert_eq!(*stored, (episodes, rounds), "{spec}: the store");
+    }
+    let evaluations: u64 = runs.iter().map(|(_, stored)| stored.0).sum();
+    println!(
+        "soak: {} runs, {evaluations} evaluations in {:.1} s (schedule seed {SEED}); faults: {} \
+         workers joined, {} SIGKILL, {} SIGTERM, {} hung (SIGSTOP, SIGCONT 2-4 steps later), {} \
+         coordinator SIGKILL and restart; {} of these {} with a run running",
+        runs.len(),
+        soaked.as_secs_f64(),
+        faults.joined,
+        faults.sigkill,
+        faults.sigterm,
+        faults.hung,
+        faults.coordinator_restarts,
+        faults.in_flight,
+        faults.total()
+    );
+}
