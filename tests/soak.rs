@@ -1,5 +1,5 @@
-//! A short soak: one coordinator, eight small runs of different specs created over about 12 s
-//! while workers come and go on a seeded schedule (new ones start; others are killed with
+//! A short soak: one coordinator, eight small runs of different specs created over 4 s, while
+//! for 12 s workers come and go on a seeded schedule (new ones start; others are killed with
 //! SIGKILL, stopped with SIGTERM, or hung with SIGSTOP until a SIGCONT a few steps later), and
 //! the coordinator itself is killed and restarted once. Then everything is let finish. Every run
 //! must succeed with the history and best gait of an undisturbed run of its spec, and the store
@@ -13,22 +13,23 @@ mod support;
 use support::{Cluster, results_of, undisturbed};
 
 const PATIENCE: Duration = Duration::from_secs(120);
-/// The schedule: a new run every other step, one fault (or none) per step, the coordinator
-/// restarted at step 10.
+/// The schedule: a new run at each of the first eight steps, one fault (or none) per step, the
+/// coordinator restarted at step `RESTART`.
 const SEED: u64 = 2026;
-const STEPS: usize = 32;
-const STEP: Duration = Duration::from_millis(750);
+const STEPS: usize = 24;
+const RESTART: usize = 6;
+const STEP: Duration = Duration::from_millis(500);
 const MAX_WORKERS: usize = 4;
 const SPECS: [&str; 8] = [
-    "--evaluations 600 --candidates 4 --seed 1 --duration 0.1",
-    "--evaluations 300 --candidates 1 --seed 2 --duration 0.05",
-    "--evaluations 800 --candidates 8 --seed 3 --duration 0.2",
-    "--evaluations 600 --candidates 2 --seed 4 --duration 0.15 --mutation-rule seed-code \
+    "--evaluations 900 --candidates 4 --seed 1 --duration 0.1",
+    "--evaluations 450 --candidates 1 --seed 2 --duration 0.05",
+    "--evaluations 1200 --candidates 8 --seed 3 --duration 0.2",
+    "--evaluations 900 --candidates 2 --seed 4 --duration 0.15 --mutation-rule seed-code \
      --mutation-rate 0.5",
-    "--evaluations 900 --candidates 3 --seed 5 --duration 0.1 --settle 0.2",
-    "--evaluations 600 --candidates 6 --seed 6 --duration 0.05 --mutation-scale 0.2",
-    "--evaluations 500 --candidates 5 --seed 7 --duration 0.2 --step-hz 480",
-    "--evaluations 400 --candidates 2 --seed 8 --duration 0.1",
+    "--evaluations 1350 --candidates 3 --seed 5 --duration 0.1 --settle 0.2",
+    "--evaluations 900 --candidates 6 --seed 6 --duration 0.05 --mutation-scale 0.2",
+    "--evaluations 750 --candidates 5 --seed 7 --duration 0.2 --step-hz 480",
+    "--evaluations 600 --candidates 2 --seed 8 --duration 0.1",
 ];
 
 #[derive(Default)]
@@ -63,7 +64,7 @@ fn runs_survive_workers_coming_and_going_and_a_coordinator_restart() {
     let mut hung: Vec<(usize, usize)> = Vec::new();
     let mut ids: Vec<String> = Vec::new();
     for step in 0..STEPS {
-        if step % 2 == 0 && ids.len() < specs.len() {
+        if ids.len() < specs.len() {
             ids.push(cluster.create_run(&specs[ids.len()]));
         }
         hung.retain(|&(worker, resume_at)| {
@@ -79,7 +80,7 @@ fn runs_survive_workers_coming_and_going_and_a_coordinator_restart() {
             .filter(|id| cluster.run_status(id)["state"] == "running")
             .count();
         let before = faults.total();
-        if step == 10 {
+        if step == RESTART {
             println!("soak: coordinator killed (SIGKILL) with {running} runs running");
             cluster.restart_coordinator();
             faults.coordinator_restarts += 1;
