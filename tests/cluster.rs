@@ -118,8 +118,8 @@ fn cancel_stops_a_run_and_frees_its_workers() {
     assert_eq!(cluster.run_status(&id)["round"].as_u64().unwrap(), rounds);
     let short = cluster.create_run(&["--evaluations", "2", "--candidates", "2", "--duration", "1"]);
     assert_eq!(cluster.wait_for_end(&short, PATIENCE)["state"], "succeeded");
-    let workers = json_of(&cluster.client(&["workers", "--json"]));
-    assert_eq!(workers[0]["busy"], 0, "{workers}");
+    let workers = cluster.workers();
+    assert_eq!(workers[0]["busy"], 0, "{workers:?}");
 }
 
 #[test]
@@ -204,8 +204,7 @@ fn a_worker_of_another_protocol_version_is_refused_naming_both() {
         message.contains("version 99") && message.contains("version 1"),
         "{message}"
     );
-    let workers = json_of(&cluster.client(&["workers", "--json"]));
-    assert_eq!(workers, serde_json::json!([]));
+    assert_eq!(cluster.workers(), Vec::<serde_json::Value>::new());
 }
 
 #[test]
