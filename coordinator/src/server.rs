@@ -75,7 +75,9 @@ pub async fn serve(
     let workers = WorkerServiceServer::new(Workers { coordinator })
         .max_decoding_message_size(MAX_MESSAGE_BYTES)
         .max_encoding_message_size(MAX_MESSAGE_BYTES);
-    let mut builder = tonic::transport::Server::builder();
+    let mut builder = tonic::transport::Server::builder()
+        .http2_keepalive_interval(Some(trot_proto::dial::KEEPALIVE_INTERVAL))
+        .http2_keepalive_timeout(Some(trot_proto::dial::KEEPALIVE_TIMEOUT));
     if let Some(tls) = security.tls {
         builder = builder.tls_config(tls)?;
     }

@@ -5,7 +5,14 @@
 //! coordinator asks for one (`cert` and `key`).
 
 use std::path::PathBuf;
+use std::time::Duration;
 use tonic::transport::{Certificate, Channel, ClientTlsConfig, Endpoint, Identity};
+
+/// HTTP/2 pings on every connection, both ways: a peer cut off silently by the network (no
+/// reset, no error) is noticed within interval + timeout, so a worker dials again and the
+/// coordinator drops its session instead of both waiting on TCP's retransmissions.
+pub const KEEPALIVE_INTERVAL: Duration = Duration::from_secs(15);
+pub const KEEPALIVE_TIMEOUT: Duration = Duration::from_secs(10);
 
 /// Files for TLS on the client side.
 #[derive(Debug, Clone, Default)]
@@ -47,6 +54,9 @@ pub async fn dial(url: &str, tls: &ClientTls) -> Result<Channel, DialError> {
         )));
     }
     endpoint
+        .http2_keep_alive_interval(KEEPALIVE_INTERVAL)
+        .keep_alive_timeout(KEEPALIVE_TIMEOUT)
+        .keep_alive_while_idle(true)
         .connect()
         .await
         .map_err(|e| DialError::Unreachable(format!("no coordinator at {url}: {e}")))
