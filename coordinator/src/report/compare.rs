@@ -1,0 +1,390 @@
+//! The study set beside the paper's published figures ([`super::paper`]): configurations
+//! matched to the paper's rows, and statements computed from both about shapes and ratios
+//! (which configuration is best, how time grows), never about metres, since the simulator and
+//! the robot differ.
+
+use super::data::StudyKind;
+use super::paper;
+use super::stats::{Spread, mean};
+use super::summary::{ConfigSummary, StudySummary};
+use super::text::{Table, num, times};
+
+pub struct Comparison {
+    pub table: Table,
+    pub statements: Vec<String>,
+}
+
+pub fn compare(summary: &StudySummary) -> Comparison {
+    match summary.kind {
+        StudyKind::Split => split(summary),
+        StudyKind::Iterations => iterations(summary),
+        StudyKind::Duration => duration(summary),
+    }
+}
+
+/// Whether a ratio says "grows", "shrinks" or "stays flat" (within 10%).
+fn trend(ratio: f64) -> i8 {
+    if ratio > 1.1 {
+        1
+    } else if ratio < 1.0 / 1.1 {
+        -1
+    } else {
+        0
+    }
+}
+
+/// "agrees" when both ratios show the same trend.
+fn verdict(here: Option<f64>, paper: f64) -> &'static str {
+    match here.filter(|h| h.is_finite()) {
+        Some(h) if trend(h) == trend(paper) => "agrees",
+        Some(_) => "differs",
+        None => "cannot tell",
+    }
+}
+
+fn ratio_statement(what: &str, here: Option<f64>, paper: f64) -> String {
+    format!(
+        "{what}: here {}, paper {} ({}).",
+        times(here),
+        times(Some(paper)),
+        verdict(here, paper)
+    )
+}
+
+/// `value(last) / value(first)` over the configurations sorted by `key`, with the two keys.
+fn end_ratio(
+    configs: &[&ConfigSummary],
+    key: impl Fn(&ConfigSummary) -> f64,
+    value: impl Fn(&ConfigSummary) -> Option<f64>,
+) -> Option<(f64, f64, f64)> {
+    let first = configs.iter().min_by(|a, b| key(a).total_cmp(&key(b)))?;
+    let last = configs.iter().max_by(|a, b| key(a).total_cmp(&key(b)))?;
+    Some((key(first), key(last), value(last)? / value(first)?))
+}
+
+/// A value to order by, a missing one last.
+fn lowest_if_none(value: Option<f64>) -> f64 {
+    value.unwrap_or(f64::NEG_INFINITY)
+}
+
+/// The labels ordered by decreasing mean distance, joined with " > ".
+fn ranking<'a>(entries: impl Iterator<Item = (&'a str, f64)>) -> String {
+    let mut entries: Vec<_> = entries.filter(|(_, v)| v.is_finite()).collect();
+    entries.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let labels: Vec<&str> = entries.iter().map(|(l, _)| *l).collect();
+    labels.join(" > ")
+}
+
+fn best_statement(summary: &StudySummary, paper_best: &str) -> String {
+    match summary.best() {
+        Some(best) => format!(
+            "Best configuration here: {} ({:.3} m); paper: {paper_best} ({}).",
+            best.label,
+            best.mean_fitness(),
+            if best.label == paper_best {
+                "agrees"
+            } else {
+                "differs"
+            }
+        ),
+        None => "Every run failed: no configuration to set beside the paper's best.".into(),
+    }
+}
+
+fn split(summary: &StudySummary) -> Comparison {
+    let paper_row = |c: &ConfigSummary| paper::SPLIT.iter().find(|p| p.candidates == c.candidates);
+    let paper_label = |p: &paper::SplitRow| format!("{}x{}", p.iterations, p.candidates);
+    let best_here = summary.best().map(|b| b.mean_fitness());
+    let paper_best = paper::SPLIT
+        .iter()
+        .map(|p| p.best_m)
+        .fold(f64::MIN, f64::max);
+    let mut table = Table::new(&[
+        "config",
+        "distance here / best here",
+        "paper distance / paper best",
+        "time per round here (s)",
+        "paper time per iteration (s)",
+    ]);
+    for c in &summary.configs {
+        let p = paper_row(c);
+        table.rows.push(vec![
+            c.label.clone(),
+            num(best_here.map(|b| c.mean_fitness() / b), 2),
+            num(p.map(|p| p.best_m / paper_best), 2),
+            num(c.mean_round_s, 3),
+            num(p.map(|p| p.s_per_iteration), 3),
+        ]);
+    }
+
+    let paper_best_row = paper::SPLIT
+        .iter()
+        .max_by(|a, b| a.best_m.total_cmp(&b.best_m))
+        .expect("the paper has rows");
+    let matched: Vec<&ConfigSummary> = summary
+        .configs
+        .iter()
+        .filter(|c| paper_row(c).is_some())
+        .collect();
+    let here_order = ranking(matched.iter().map(|c| (c.label.as_str(), c.mean_fitness())));
+    let paper_labels: Vec<(String, f64)> = matched
+        .iter()
+        .filter_map(|c| paper_row(c).map(|p| (paper_label(p), p.best_m)))
+        .collect();
+    let paper_order = ranking(paper_labels.iter().map(|(l, v)| (l.as_str(), *v)));
+    let mut statements = vec![
+        best_statement(summary, &paper_label(paper_best_row)),
+        format!(
+            "Order by mean distance here: {here_order}; paper (one run each): {paper_order} ({}).",
+            if here_order == paper_order {
+                "same order"
+            } else {
+                "different order"
+            }
+        ),
+    ];
+    let candidates = |c: &ConfigSummary| c.candidates as f64;
+    if let Some((from, to, here)) = end_ratio(&matched, candidates, |c| c.mean_round_s) {
+        let p = |m: f64| paper::SPLIT.iter().find(|p| p.candidates as f64 == m);
+        if let (Some(a), Some(b)) = (p(from), p(to)) {
+            statements.push(ratio_statement(
+                &format!(
+                    "Time per round from {from} to {to} candidates (the paper evaluated them one after another, so its time grew with M; here they run in parallel)"
+                ),
+                Some(here),
+                b.s_per_iteration / a.s_per_iteration,
+            ));
+        }
+    }
+    statements.push(evaluation_share(summary));
+    let means: Vec<f64> = summary.configs.iter().map(|c| c.mean_fitness()).collect();
+    let spread = Spread::of(
+        &means
+            .into_iter()
+            .filter(|m| m.is_finite())
+            .collect::<Vec<_>>(),
+    );
+    let paper_low = paper::SPLIT
+        .iter()
+        .map(|p| p.best_m)
+        .fold(f64::MAX, f64::min);
+    statements.push(format!(
+        "Best over worst configuration's mean distance: here {}, paper {}.",
+        times(spread.map(|s| s.max / s.min)),
+        times(Some(paper_best / paper_low)),
+    ));
+    Comparison { table, statements }
+}
+
+/// The share of a round spent evaluating, here and in the paper.
+fn evaluation_share(summary: &StudySummary) -> String {
+    let phases: Vec<[f64; 4]> = summary
+        .configs
+        .iter()
+        .filter_map(|c| c.mean_phase_s.map(|p| p.as_array()))
+        .collect();
+    let total: f64 = phases.iter().flatten().sum();
+    let share = |k: usize| 100.0 * phases.iter().map(|p| p[k]).sum::<f64>() / total;
+    let paper = 100.0 * paper::EVALUATION_S_PER_CANDIDATE
+        / (paper::EVALUATION_S_PER_CANDIDATE + paper::MUTATION_S + paper::SELECTION_S);
+    if total > 0.0 {
+        format!(
+            "Share of a round spent evaluating: here {:.2}% (waiting {:.2}%, mutation {:.4}%, selection {:.4}%); paper {paper:.2}%.",
+            share(1),
+            share(3),
+            share(0),
+            share(2)
+        )
+    } else {
+        format!("No round times were recorded here; the paper spent {paper:.2}% evaluating.")
+    }
+}
+
+fn iterations(summary: &StudySummary) -> Comparison {
+    let paper_row = |c: &ConfigSummary| {
+        paper::ITERATIONS
+            .iter()
+            .find(|p| p.iterations == c.evaluations)
+    };
+    let paper_mean = |p: &paper::IterationsRow| mean(p.best_m.iter().copied());
+    let mut table = Table::new(&[
+        "config",
+        "mean distance here (m)",
+        "paper mean (m)",
+        "paper runs (m)",
+        "wall time here (s)",
+        "paper wall time (s)",
+    ]);
+    for c in &summary.configs {
+        let p = paper_row(c);
+        table.rows.push(vec![
+            c.label.clone(),
+            num(Some(c.mean_fitness()), 3),
+            num(p.and_then(paper_mean), 3),
+            p.map_or("-".into(), |p| format!("{:?}", p.best_m)),
+            num(c.mean_wall_s, 1),
+            num(p.and_then(|p| mean(p.wall_s.iter().copied())), 1),
+        ]);
+    }
+    let matched: Vec<&ConfigSummary> = summary
+        .configs
+        .iter()
+        .filter(|c| paper_row(c).is_some())
+        .collect();
+    let paper_best = paper::ITERATIONS
+        .iter()
+        .max_by(|a, b| lowest_if_none(paper_mean(a)).total_cmp(&lowest_if_none(paper_mean(b))))
+        .expect("the paper has rows");
+    let mut statements = vec![best_statement(
+        summary,
+        &format!("{} evaluations", paper_best.iterations),
+    )];
+    let budget = |c: &ConfigSummary| c.evaluations as f64;
+    let at = |n: f64| paper::ITERATIONS.iter().find(|p| p.iterations as f64 == n);
+    if let Some((from, to, here)) = end_ratio(&matched, budget, |c| {
+        c.final_fitness.as_ref().map(|s| s.mean)
+    }) {
+        if let (Some(a), Some(b)) = (at(from).and_then(paper_mean), at(to).and_then(paper_mean)) {
+            statements.push(ratio_statement(
+                &format!("Mean distance at {to} over {from} evaluations"),
+                Some(here),
+                b / a,
+            ));
+        }
+    }
+    let timed: Vec<&paper::IterationsRow> = paper::ITERATIONS
+        .iter()
+        .filter(|p| !p.wall_s.is_empty())
+        .collect();
+    let wall = |p: &paper::IterationsRow| mean(p.wall_s.iter().copied());
+    if let (Some((from, to, here)), [a, .., b]) = (
+        end_ratio(&matched, budget, |c| c.mean_wall_s),
+        timed.as_slice(),
+    ) {
+        statements.push(format!(
+            "Wall time at {to} over {from} evaluations: here {} for {} the evaluations; paper {} from {} to {} iterations for {} the iterations.",
+            times(Some(here)),
+            times(Some(to / from)),
+            times(wall(b).zip(wall(a)).map(|(b, a)| b / a)),
+            a.iterations,
+            b.iterations,
+            times(Some(b.iterations as f64 / a.iterations as f64)),
+        ));
+    }
+    let monotone = |values: &[f64]| values.windows(2).all(|w| w[1] >= w[0]);
+    let mut here: Vec<(u64, f64)> = summary
+        .configs
+        .iter()
+        .map(|c| (c.evaluations, c.mean_fitness()))
+        .filter(|(_, m)| m.is_finite())
+        .collect();
+    here.sort_by_key(|(n, _)| *n);
+    let here_means: Vec<f64> = here.iter().map(|(_, m)| *m).collect();
+    let paper_means: Vec<f64> = paper::ITERATIONS.iter().filter_map(paper_mean).collect();
+    let yes_no = |b: bool| if b { "yes" } else { "no" };
+    statements.push(format!(
+        "Does the mean distance rise with every larger budget? Here: {}; paper: {}.",
+        yes_no(monotone(&here_means)),
+        yes_no(monotone(&paper_means))
+    ));
+    let variation =
+        |spreads: Vec<Spread>| mean(spreads.iter().filter_map(|s| Some(s.std_dev? / s.mean)));
+    let here_cv = variation(
+        summary
+            .configs
+            .iter()
+            .filter_map(|c| c.final_fitness.clone())
+            .collect(),
+    );
+    let paper_cv = variation(
+        paper::ITERATIONS
+            .iter()
+            .filter_map(|p| Spread::of(p.best_m))
+            .collect(),
+    );
+    statements.push(format!(
+        "Spread between seeds (standard deviation over mean, averaged over configurations): here {}, paper {}.",
+        num(here_cv, 2),
+        num(paper_cv, 2)
+    ));
+    Comparison { table, statements }
+}
+
+fn duration(summary: &StudySummary) -> Comparison {
+    let paper_row = |c: &ConfigSummary| {
+        paper::DURATION
+            .iter()
+            .find(|p| (p.duration_s - c.duration_s).abs() < 1e-9)
+    };
+    let speed = |c: &ConfigSummary| c.speed_m_per_s.as_ref().map(|s| s.mean);
+    let mut table = Table::new(&[
+        "config",
+        "speed here (m/s)",
+        "paper speed (m/s)",
+        "wall time here (s)",
+        "paper wall time (s)",
+    ]);
+    for c in &summary.configs {
+        let p = paper_row(c);
+        table.rows.push(vec![
+            c.label.clone(),
+            num(speed(c), 3),
+            num(p.map(|p| p.speed_m_per_s), 3),
+            num(c.mean_wall_s, 1),
+            num(p.map(|p| p.wall_s), 1),
+        ]);
+    }
+    let matched: Vec<&ConfigSummary> = summary
+        .configs
+        .iter()
+        .filter(|c| paper_row(c).is_some())
+        .collect();
+    let fastest = summary
+        .configs
+        .iter()
+        .filter(|c| speed(c).is_some())
+        .max_by(|a, b| lowest_if_none(speed(a)).total_cmp(&lowest_if_none(speed(b))));
+    let paper_fastest = paper::DURATION
+        .iter()
+        .max_by(|a, b| a.speed_m_per_s.total_cmp(&b.speed_m_per_s))
+        .expect("the paper has rows");
+    let mut statements = vec![match fastest {
+        Some(c) => format!(
+            "Fastest walking here: {} ({:.3} m/s); paper: {} s ({:.3} m/s) ({}).",
+            c.label,
+            speed(c).unwrap_or_default(),
+            paper_fastest.duration_s,
+            paper_fastest.speed_m_per_s,
+            if (c.duration_s - paper_fastest.duration_s).abs() < 1e-9 {
+                "agrees"
+            } else {
+                "differs"
+            }
+        ),
+        None => "Every run failed: no speed to set beside the paper's.".into(),
+    }];
+    let key = |c: &ConfigSummary| c.duration_s;
+    let at = |d: f64| paper::DURATION.iter().find(|p| p.duration_s == d);
+    if let Some((from, to, here)) = end_ratio(&matched, key, speed) {
+        if let (Some(a), Some(b)) = (at(from), at(to)) {
+            statements.push(ratio_statement(
+                &format!("Walking speed at {to} s over {from} s"),
+                Some(here),
+                b.speed_m_per_s / a.speed_m_per_s,
+            ));
+        }
+    }
+    if let Some((from, to, here)) = end_ratio(&matched, key, |c| c.mean_wall_s) {
+        if let (Some(a), Some(b)) = (at(from), at(to)) {
+            statements.push(ratio_statement(
+                &format!(
+                    "Wall time at {to} s over {from} s ({} the duration)",
+                    times(Some(to / from))
+                ),
+                Some(here),
+                b.wall_s / a.wall_s,
+            ));
+        }
+    }
+    Comparison { table, statements }
+}

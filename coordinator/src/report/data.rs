@@ -1,0 +1,89 @@
+//! What a study report is made from: the study, its configurations, their runs (one per seed)
+//! and each run's rounds. The study commands fill these from the coordinator; the report only
+//! reads them.
+
+use serde::Serialize;
+
+/// Which of the paper's questions a study asks, and so which plots its report draws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StudyKind {
+    /// One evaluation budget split into iterations x candidates (the paper's figure 5).
+    Split,
+    /// The number of iterations (the paper's figure 4).
+    Iterations,
+    /// The simulated duration of an episode (the paper's figure 6).
+    Duration,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct StudyData {
+    pub id: String,
+    pub name: String,
+    pub kind: StudyKind,
+    pub robot: String,
+    /// Episodes the cluster could simulate at once while the study ran.
+    pub worker_slots: u32,
+    pub configs: Vec<ConfigData>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ConfigData {
+    /// How the report names it: "250x4", "2000 evaluations", "10 s".
+    pub label: String,
+    pub evaluations: u64,
+    pub candidates: u32,
+    pub duration_s: f64,
+    /// One per seed index.
+    pub runs: Vec<RunData>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct RunData {
+    pub run_id: String,
+    pub seed_index: u32,
+    pub seed: u64,
+    pub state: String,
+    /// Forward distance of the best gait (m); NaN for a run that failed.
+    pub final_fitness: f64,
+    /// The run's wall time on the cluster (s).
+    pub wall_s: f64,
+    /// Sum of every episode's simulation time (s): what one worker would have taken.
+    pub episode_s: f64,
+    pub rounds: Vec<RoundData>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct RoundData {
+    pub round: u32,
+    /// Evaluations done after this round.
+    pub evaluations: u64,
+    pub best_so_far: f64,
+    pub mutation_s: f64,
+    pub evaluation_s: f64,
+    pub selection_s: f64,
+    pub waiting_s: f64,
+    pub wall_s: f64,
+}
+
+impl RunData {
+    /// A run counts in the statistics only if it produced a distance.
+    pub fn succeeded(&self) -> bool {
+        self.final_fitness.is_finite()
+    }
+}
+
+impl RoundData {
+    /// The four phases in the order the plots stack them.
+    pub fn phases(&self) -> [f64; 4] {
+        [
+            self.mutation_s,
+            self.evaluation_s,
+            self.selection_s,
+            self.waiting_s,
+        ]
+    }
+}
+
+/// The names of [`RoundData::phases`], in the same order.
+pub const PHASES: [&str; 4] = ["mutation", "evaluation", "selection", "waiting"];

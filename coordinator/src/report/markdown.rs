@@ -1,0 +1,119 @@
+//! report.md: the headline table, the phase times, the plots that were drawn (PNG embedded,
+//! SVG linked), the best run's filmstrip if given, and the comparison with the paper.
+
+use super::compare::compare;
+use super::data::{PHASES, StudyKind};
+use super::headline;
+use super::plots::Plot;
+use super::summary::StudySummary;
+use super::text::{Table, num};
+use std::fmt::Write;
+
+pub fn report(summary: &StudySummary, plots: &[Plot], film: &[Plot]) -> String {
+    let mut md = String::new();
+    let runs: usize = summary.configs.iter().map(|c| c.runs).sum();
+    // Writing to a String cannot fail.
+    let _ = writeln!(
+        md,
+        "# Study {}\n\nStudy `{}`, a {} study of robot `{}`: {} configurations, {runs} runs, \
+         {} worker slots.\n",
+        summary.name,
+        summary.id,
+        kind_name(summary.kind),
+        summary.robot,
+        summary.configs.len(),
+        summary.worker_slots,
+    );
+    md += "## Results\n\n";
+    md += &headline::table(summary).markdown();
+    md += "\nDistance: the forward distance of each run's best gait, mean over the seeds that \
+           succeeded, ± the half-width of the 95% Student t interval of the mean (none with a \
+           single run). Wall time: mean wall time of a run on the cluster. Speed-up: the summed \
+           episode times (one worker doing everything) over the wall time.\n";
+    md += &failures(summary);
+
+    md += "\n## Time per round by phase\n\n";
+    let mut phases = Table::new(&[
+        "config",
+        "mutation (s)",
+        "evaluation (s)",
+        "selection (s)",
+        "waiting (s)",
+        "round wall time (s)",
+    ]);
+    for c in &summary.configs {
+        let mut row = vec![c.label.clone()];
+        let times = c.mean_phase_s.map(|p| p.as_array());
+        row.extend((0..PHASES.len()).map(|k| num(times.map(|t| t[k]), 6)));
+        row.push(num(c.mean_round_s, 4));
+        phases.rows.push(row);
+    }
+    md += &phases.markdown();
+
+    md += "\n## Plots\n\n";
+    let names: Vec<String> = plots.iter().map(|p| format!("`{}`", p.name)).collect();
+    let _ = writeln!(
+        md,
+        "Drawn for this {} study, each as PNG and SVG in `plots/`: {}.{}\n",
+        kind_name(summary.kind),
+        names.join(", "),
+        if summary.kind == StudyKind::Duration {
+            ""
+        } else {
+            " (Walking speed and compute time against duration are drawn for duration studies only.)"
+        }
+    );
+    embed(&mut md, plots);
+    if !film.is_empty() {
+        md += "## The best run's gait\n\n";
+        embed(&mut md, film);
+    }
+
+    md += "## Beside the paper\n\n\
+           The paper's figures were measured in PyBullet on its own robot, with candidates \
+           evaluated one after another; this study ran on another simulator and robot, with \
+           candidates in parallel. So the comparison is of shapes and ratios, not metres.\n\n";
+    let comparison = compare(summary);
+    md += &comparison.table.markdown();
+    md += "\n";
+    for statement in &comparison.statements {
+        let _ = writeln!(md, "- {statement}");
+    }
+    md += "\n## Files\n\n\
+           - `runs.csv`: one row per run.\n\
+           - `rounds.csv`: one row per round of every run.\n\
+           - `summary.json`: the statistics above, per configuration.\n";
+    md
+}
+
+fn kind_name(kind: StudyKind) -> &'static str {
+    match kind {
+        StudyKind::Split => "split (iterations x candidates)",
+        StudyKind::Iterations => "iterations",
+        StudyKind::Duration => "duration",
+    }
+}
+
+fn failures(summary: &StudySummary) -> String {
+    let failed: Vec<String> = summary
+        .failures()
+        .map(|(config, id)| format!("`{id}` ({config})"))
+        .collect();
+    if failed.is_empty() {
+        return String::new();
+    }
+    format!(
+        "\nFailed runs (no distance), left out of every statistic: {}.\n",
+        failed.join(", ")
+    )
+}
+
+fn embed(md: &mut String, plots: &[Plot]) {
+    for plot in plots {
+        let _ = writeln!(
+            md,
+            "### {}\n\n![{}](plots/{}.png)\n\n[SVG](plots/{}.svg)\n",
+            plot.title, plot.title, plot.name, plot.name
+        );
+    }
+}

@@ -1,0 +1,65 @@
+//! A study's report: from the runs of a study ([`data`]) to a folder of CSV tables, a JSON
+//! summary, plots (SVG and PNG) and a report.md that sets the results beside the paper's.
+//!
+//! Layout:
+//! - [`data`]: what the study commands hand in.
+//! - [`stats`]: mean, spread and the Student t interval.
+//! - [`summary`]: the per-configuration numbers (summary.json), failed runs set apart.
+//! - [`tables`]: runs.csv and rounds.csv.
+//! - [`chart`], [`plots`]: drawing on SVG and PNG, and the study's plots.
+//! - [`paper`], [`compare`]: the paper's figures and the computed comparison with them.
+//! - [`text`], [`headline`], [`markdown`]: tables of text and report.md.
+//! - [`folder`]: writing the output folder whole or not at all.
+
+pub mod chart;
+pub mod compare;
+pub mod data;
+pub mod error;
+pub mod folder;
+pub mod headline;
+pub mod markdown;
+pub mod paper;
+pub mod plots;
+pub mod stats;
+pub mod summary;
+pub mod tables;
+pub mod text;
+
+pub use data::{ConfigData, RoundData, RunData, StudyData, StudyKind};
+pub use error::ReportError;
+
+use error::io;
+use std::path::{Path, PathBuf};
+
+/// What [`write`] made.
+#[derive(Debug, Clone)]
+pub struct Summary {
+    /// The path of report.md.
+    pub report: PathBuf,
+    /// The headline table, aligned for the terminal.
+    pub table: String,
+}
+
+/// Writes `study`'s report into the folder `out` (refused if it exists, unless `force`).
+/// Nothing is left half-written: the folder appears complete or not at all.
+pub fn write(study: &StudyData, out: &Path, force: bool) -> Result<Summary, ReportError> {
+    let summary = summary::summarise(study)?;
+    let staging = folder::Staging::new(out, force)?;
+    let dir = staging.path();
+    tables::write(study, dir)?;
+    let json = dir.join("summary.json");
+    std::fs::write(&json, serde_json::to_string_pretty(&summary)? + "\n").map_err(io(&json))?;
+    let plots_dir = dir.join("plots");
+    std::fs::create_dir(&plots_dir).map_err(io(&plots_dir))?;
+    let plots = plots::draw(study, &summary, &plots_dir)?;
+    let report = dir.join("report.md");
+    std::fs::write(&report, markdown::report(&summary, &plots, &[])).map_err(io(&report))?;
+    let out = staging.finish()?;
+    Ok(Summary {
+        report: out.join("report.md"),
+        table: headline::table(&summary).aligned(),
+    })
+}
+
+#[cfg(test)]
+mod tests;

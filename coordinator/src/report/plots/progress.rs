@@ -1,0 +1,63 @@
+//! Plot 2: best distance so far against evaluations done, one line per configuration (the
+//! mean over its successful seeds), each seed's own line faint behind it.
+
+use crate::report::chart::{self, Draw, Figure};
+use crate::report::data::{ConfigData, RunData, StudyData};
+use crate::report::stats::mean;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+pub const TITLE: &str = "Best distance so far against evaluations";
+
+pub struct Progress<'a>(pub &'a StudyData);
+
+/// The mean best-so-far over the successful seeds at each round that any of them reached,
+/// placed at the evaluations of that round.
+fn mean_curve(config: &ConfigData) -> Vec<(f64, f64)> {
+    let ok: Vec<&RunData> = config.runs.iter().filter(|r| r.succeeded()).collect();
+    let longest = ok.iter().map(|r| r.rounds.len()).max().unwrap_or(0);
+    (0..longest)
+        .filter_map(|k| {
+            let reached = ok.iter().filter_map(|r| r.rounds.get(k));
+            let x = reached.clone().next()?.evaluations as f64;
+            Some((x, mean(reached.map(|r| r.best_so_far))?))
+        })
+        .collect()
+}
+
+fn curve(run: &RunData) -> impl Iterator<Item = (f64, f64)> + Clone + '_ {
+    run.rounds
+        .iter()
+        .map(|r| (r.evaluations as f64, r.best_so_far))
+        .filter(|(_, y)| y.is_finite())
+}
+
+impl Figure for Progress<'_> {
+    fn name(&self) -> String {
+        "best-so-far".into()
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Draw
+    where
+        DB::ErrorType: 'static,
+    {
+        let configs = &self.0.configs;
+        let runs = || configs.iter().flat_map(|c| &c.runs);
+        let x = chart::from_zero(runs().flat_map(curve).map(|(x, _)| x));
+        let y = chart::range_of(runs().flat_map(curve).map(|(_, y)| y));
+        let mut chart = chart::titled(root, TITLE).build_cartesian_2d(x, y)?;
+        chart::axes(&mut chart, "evaluations", "best distance so far (m)").draw()?;
+        for (i, config) in configs.iter().enumerate() {
+            let colour = chart::colour(i);
+            for run in &config.runs {
+                chart.draw_series(LineSeries::new(curve(run), colour.mix(0.25)))?;
+            }
+            let style = colour.stroke_width(3);
+            chart
+                .draw_series(LineSeries::new(mean_curve(config), style))?
+                .label(format!("{} (mean of seeds)", config.label))
+                .legend(chart::line_key(style));
+        }
+        chart::legend(&mut chart, SeriesLabelPosition::LowerRight)
+    }
+}

@@ -1,0 +1,168 @@
+//! The numbers of a study, per configuration: the spread of the final distance over the seeds
+//! that succeeded, wall time against the sequential equivalent, and the time per phase per
+//! round. `summary.json` is this, serialised; the tables, plots and comparison read it too.
+
+use super::data::{ConfigData, RunData, StudyData, StudyKind};
+use super::error::ReportError;
+use super::stats::{Spread, mean};
+use serde::Serialize;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct StudySummary {
+    pub id: String,
+    pub name: String,
+    pub kind: StudyKind,
+    pub robot: String,
+    pub worker_slots: u32,
+    pub configs: Vec<ConfigSummary>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ConfigSummary {
+    pub label: String,
+    pub evaluations: u64,
+    pub candidates: u32,
+    pub duration_s: f64,
+    pub runs: usize,
+    /// Ids of the runs without a distance; they are left out of every statistic below.
+    pub failed: Vec<String>,
+    /// Final distance (m) over the runs that succeeded.
+    pub final_fitness: Option<Spread>,
+    /// Final distance / duration (m/s).
+    pub speed_m_per_s: Option<Spread>,
+    pub seeds: Vec<SeedValue>,
+    pub mean_wall_s: Option<f64>,
+    /// Mean of the summed episode times: the wall time of one worker doing it all.
+    pub mean_sequential_s: Option<f64>,
+    /// mean_sequential_s / mean_wall_s.
+    pub speedup: Option<f64>,
+    /// Mean wall time of a round (s).
+    pub mean_round_s: Option<f64>,
+    /// Mean time of each phase in a round (s).
+    pub mean_phase_s: Option<PhaseTimes>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SeedValue {
+    pub seed_index: u32,
+    pub seed: u64,
+    pub run_id: String,
+    pub state: String,
+    /// None for a failed run.
+    pub final_fitness: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct PhaseTimes {
+    pub mutation: f64,
+    pub evaluation: f64,
+    pub selection: f64,
+    pub waiting: f64,
+}
+
+impl PhaseTimes {
+    pub fn as_array(&self) -> [f64; 4] {
+        [self.mutation, self.evaluation, self.selection, self.waiting]
+    }
+}
+
+/// Summarises `study`, refusing one without configurations or with a configuration without
+/// runs (a report of nothing would only mislead).
+pub fn summarise(study: &StudyData) -> Result<StudySummary, ReportError> {
+    if study.configs.is_empty() {
+        return Err(ReportError::NoConfigs(study.name.clone()));
+    }
+    if let Some(empty) = study.configs.iter().find(|c| c.runs.is_empty()) {
+        return Err(ReportError::NoRuns {
+            study: study.name.clone(),
+            config: empty.label.clone(),
+        });
+    }
+    Ok(StudySummary {
+        id: study.id.clone(),
+        name: study.name.clone(),
+        kind: study.kind,
+        robot: study.robot.clone(),
+        worker_slots: study.worker_slots,
+        configs: study.configs.iter().map(summarise_config).collect(),
+    })
+}
+
+fn summarise_config(config: &ConfigData) -> ConfigSummary {
+    let ok: Vec<&RunData> = config.runs.iter().filter(|r| r.succeeded()).collect();
+    let fitness: Vec<f64> = ok.iter().map(|r| r.final_fitness).collect();
+    let speeds: Vec<f64> = fitness.iter().map(|f| f / config.duration_s).collect();
+    let mean_wall_s = mean(ok.iter().map(|r| r.wall_s));
+    let mean_sequential_s = mean(ok.iter().map(|r| r.episode_s));
+    let rounds = || ok.iter().flat_map(|r| &r.rounds);
+    let phase = |i: usize| mean(rounds().map(|round| round.phases()[i]));
+    let mean_phase_s = phase(0).map(|mutation| PhaseTimes {
+        mutation,
+        evaluation: phase(1).unwrap_or_default(),
+        selection: phase(2).unwrap_or_default(),
+        waiting: phase(3).unwrap_or_default(),
+    });
+    ConfigSummary {
+        label: config.label.clone(),
+        evaluations: config.evaluations,
+        candidates: config.candidates,
+        duration_s: config.duration_s,
+        runs: config.runs.len(),
+        failed: config
+            .runs
+            .iter()
+            .filter(|r| !r.succeeded())
+            .map(|r| r.run_id.clone())
+            .collect(),
+        final_fitness: Spread::of(&fitness),
+        speed_m_per_s: Spread::of(&speeds).filter(|_| config.duration_s > 0.0),
+        seeds: config
+            .runs
+            .iter()
+            .map(|r| SeedValue {
+                seed_index: r.seed_index,
+                seed: r.seed,
+                run_id: r.run_id.clone(),
+                state: r.state.clone(),
+                final_fitness: r.succeeded().then_some(r.final_fitness),
+            })
+            .collect(),
+        mean_wall_s,
+        mean_sequential_s,
+        speedup: mean_sequential_s
+            .zip(mean_wall_s)
+            .filter(|&(_, wall)| wall > 0.0)
+            .map(|(sequential, wall)| sequential / wall),
+        mean_round_s: mean(rounds().map(|round| round.wall_s)),
+        mean_phase_s,
+    }
+}
+
+impl StudySummary {
+    /// The configuration with the highest mean distance, if any run succeeded.
+    pub fn best(&self) -> Option<&ConfigSummary> {
+        self.configs
+            .iter()
+            .filter(|c| c.final_fitness.is_some())
+            .max_by(|a, b| a.mean_fitness().total_cmp(&b.mean_fitness()))
+    }
+
+    /// Every failed run, as (configuration, run id).
+    pub fn failures(&self) -> impl Iterator<Item = (&str, &str)> {
+        self.configs
+            .iter()
+            .flat_map(|c| c.failed.iter().map(|id| (c.label.as_str(), id.as_str())))
+    }
+}
+
+impl ConfigSummary {
+    /// Mean wall time and mean sequential equivalent (s), the two times plots set side by side.
+    pub fn times(&self) -> [Option<f64>; 2] {
+        [self.mean_wall_s, self.mean_sequential_s]
+    }
+
+    /// Mean final distance, NaN when every run failed.
+    pub fn mean_fitness(&self) -> f64 {
+        self.final_fitness.as_ref().map_or(f64::NAN, |s| s.mean)
+    }
+}

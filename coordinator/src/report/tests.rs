@@ -1,0 +1,303 @@
+//! Reports written for synthetic studies: every file there, images that decode and show
+//! something, refusals that leave everything as it was, failed runs set apart.
+
+use super::*;
+use std::path::Path;
+
+/// A study of `kind` with three seeds for each of four configurations; the first seed of the
+/// second configuration failed.
+fn study(kind: StudyKind) -> StudyData {
+    let shapes = [
+        (1000, 1, 10.0),
+        (500, 2, 5.0),
+        (250, 4, 2.5),
+        (125, 8, 1.25),
+    ];
+    let configs = shapes
+        .iter()
+        .enumerate()
+        .map(|(i, &(iterations, candidates, duration_s))| {
+            let evaluations = iterations * candidates;
+            let label = match kind {
+                StudyKind::Split => format!("{iterations}x{candidates}"),
+                StudyKind::Iterations => format!("{} evaluations", 4000 / (i + 1)),
+                StudyKind::Duration => format!("{duration_s} s"),
+            };
+            let runs = (0..3)
+                .map(|seed| run(i, seed, iterations, candidates))
+                .collect();
+            ConfigData {
+                label,
+                evaluations: match kind {
+                    StudyKind::Iterations => 4000 / (i as u64 + 1),
+                    _ => evaluations as u64,
+                },
+                candidates,
+                duration_s,
+                runs,
+            }
+        })
+        .collect();
+    StudyData {
+        id: "s-1".into(),
+        name: "synthetic".into(),
+        kind,
+        robot: "trotbot".into(),
+        worker_slots: 4,
+        configs,
+    }
+}
+
+fn run(config: usize, seed: u32, iterations: u32, candidates: u32) -> RunData {
+    let top = 2.0 - 0.2 * config as f64 + 0.1 * seed as f64;
+    let rounds = (1..=iterations.min(50))
+        .map(|r| RoundData {
+            round: r,
+            evaluations: (r * candidates) as u64,
+            best_so_far: top * r as f64 / iterations.min(50) as f64,
+            mutation_s: 2e-5,
+            evaluation_s: 0.05 * candidates as f64 / 4.0_f64.min(candidates as f64),
+            selection_s: 3e-6,
+            waiting_s: 0.002,
+            wall_s: 0.06,
+        })
+        .collect();
+    let failed = config == 1 && seed == 0;
+    RunData {
+        run_id: format!("r-{config}-{seed}"),
+        seed_index: seed,
+        seed: 100 + seed as u64,
+        state: if failed { "failed" } else { "done" }.into(),
+        final_fitness: if failed { f64::NAN } else { top },
+        wall_s: 30.0 + config as f64,
+        episode_s: 100.0,
+        rounds,
+    }
+}
+
+fn read(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// A PNG that decodes to the size drawn and is not a blank page.
+fn assert_png(path: &Path) {
+    let image = image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgb8();
+    assert!(
+        image.width() >= 800 && image.height() >= 500,
+        "{}",
+        path.display()
+    );
+    let inked = image.pixels().filter(|p| p.0 != [255, 255, 255]).count();
+    let share = inked as f64 / (image.width() * image.height()) as f64;
+    assert!(share > 0.01, "{} is nearly blank ({share})", path.display());
+}
+
+fn written(kind: StudyKind) -> (tempfile::TempDir, std::path::PathBuf, Summary) {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("report");
+    let summary = write(&study(kind), &out, false).unwrap();
+    (root, out, summary)
+}
+
+#[test]
+fn a_report_has_every_file_and_its_plots_draw() {
+    for kind in [StudyKind::Split, StudyKind::Iterations, StudyKind::Duration] {
+        let (_root, out, summary) = written(kind);
+        assert_eq!(summary.report, out.join("report.md"));
+        for file in ["runs.csv", "rounds.csv", "summary.json", "report.md"] {
+            assert!(out.join(file).is_file(), "{kind:?}: no {file}");
+        }
+        let mut names = vec!["final-distance", "best-so-far", "wall-time", "phases"];
+        if kind == StudyKind::Duration {
+            names.push("duration");
+        }
+        let report = read(&out.join("report.md"));
+        for name in &names {
+            assert_png(&out.join(format!("plots/{name}.png")));
+            assert!(
+                report.contains(&format!("(plots/{name}.png)")),
+                "{name} not embedded"
+            );
+        }
+        let drawn = std::fs::read_dir(out.join("plots")).unwrap().count();
+        assert_eq!(drawn, 2 * names.len(), "{kind:?}: plots drawn");
+    }
+}
+
+#[test]
+fn svgs_carry_their_titles_and_axis_labels() {
+    let (_root, out, _) = written(StudyKind::Duration);
+    for (name, texts) in [
+        (
+            "final-distance",
+            &[
+                "Final distance per configuration",
+                "final distance (m)",
+                "configuration",
+                "mean, 95% interval",
+            ][..],
+        ),
+        (
+            "best-so-far",
+            &[
+                "Best distance so far against evaluations",
+                "evaluations",
+                "best distance so far (m)",
+                "10 s (mean of seeds)",
+            ],
+        ),
+        (
+            "wall-time",
+            &[
+                "Wall time against the sequential equivalent",
+                "time per run (s)",
+                "sequential equivalent",
+            ],
+        ),
+        (
+            "phases",
+            &[
+                "Time per round by phase",
+                "mean time per round (s)",
+                "evaluation",
+                "waiting",
+            ],
+        ),
+        (
+            "duration",
+            &[
+                "Walking speed and compute time",
+                "walking speed (m/s)",
+                "episode duration (s)",
+                "mean time per run (s)",
+            ],
+        ),
+    ] {
+        let svg = read(&out.join(format!("plots/{name}.svg")));
+        for text in texts {
+            assert!(svg.contains(text), "{name}.svg lacks '{text}'");
+        }
+    }
+}
+
+#[test]
+fn tables_and_summary_hold_every_run() {
+    let (_root, out, summary) = written(StudyKind::Split);
+    let runs = read(&out.join("runs.csv"));
+    let mut lines = runs.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "config,seed_index,seed,run_id,state,failed,final_fitness_m,evaluations,candidates,\
+         duration_s,rounds,wall_s,sequential_s,mutation_s,evaluation_s,selection_s,waiting_s"
+    );
+    assert_eq!(lines.count(), 12);
+    assert!(runs.contains("500x2,0,100,r-1-0,failed,true,,1000,2,"));
+    let rounds = read(&out.join("rounds.csv"));
+    assert!(rounds.starts_with("config,seed_index,run_id,round,evaluations,best_so_far_m,"));
+    assert_eq!(rounds.lines().count(), 1 + 12 * 50);
+
+    let json: serde_json::Value = serde_json::from_str(&read(&out.join("summary.json"))).unwrap();
+    let first = &json["configs"][0];
+    assert_eq!(first["label"], "1000x1");
+    assert_eq!(first["final_fitness"]["n"], 3);
+    let mean = first["final_fitness"]["mean"].as_f64().unwrap();
+    assert!((mean - 2.1).abs() < 1e-12);
+    let half = first["final_fitness"]["ci95_half"].as_f64().unwrap();
+    assert!((half - 4.302653 * 0.1 / 3f64.sqrt()).abs() < 1e-6);
+    assert_eq!(first["seeds"].as_array().unwrap().len(), 3);
+    assert!((first["speedup"].as_f64().unwrap() - 100.0 / 30.0).abs() < 1e-12);
+    assert!(summary.table.starts_with("config"));
+    assert!(summary.table.contains("2.100 ± 0.248"), "{}", summary.table);
+}
+
+#[test]
+fn a_failed_run_is_shown_and_left_out_of_the_statistics() {
+    let (_root, out, summary) = written(StudyKind::Split);
+    let json: serde_json::Value = serde_json::from_str(&read(&out.join("summary.json"))).unwrap();
+    let second = &json["configs"][1];
+    assert_eq!(second["failed"], serde_json::json!(["r-1-0"]));
+    assert_eq!(second["final_fitness"]["n"], 2);
+    assert_eq!(second["seeds"][0]["final_fitness"], serde_json::Value::Null);
+    assert!(
+        summary.table.contains("failed, 1.900, 2.000"),
+        "{}",
+        summary.table
+    );
+    let report = read(&out.join("report.md"));
+    assert!(
+        report.contains("Failed runs (no distance), left out of every statistic: `r-1-0` (500x2)")
+    );
+}
+
+#[test]
+fn every_run_failing_still_writes_a_report() {
+    let mut all_failed = study(StudyKind::Split);
+    for run in all_failed.configs.iter_mut().flat_map(|c| &mut c.runs) {
+        run.final_fitness = f64::NAN;
+    }
+    let root = tempfile::tempdir().unwrap();
+    let summary = write(&all_failed, &root.path().join("r"), false).unwrap();
+    assert!(summary.table.contains("all runs failed"));
+    let report = read(&summary.report);
+    assert!(report.contains("Every run failed"));
+}
+
+#[test]
+fn an_existing_folder_is_refused_and_left_untouched() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("report");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("mine.txt"), "keep me").unwrap();
+    let error = write(&study(StudyKind::Split), &out, false).unwrap_err();
+    assert!(matches!(error, ReportError::Exists(_)));
+    assert!(error.to_string().contains("--force"), "{error}");
+    assert_eq!(read(&out.join("mine.txt")), "keep me");
+    assert_eq!(std::fs::read_dir(&out).unwrap().count(), 1);
+    assert_eq!(std::fs::read_dir(root.path()).unwrap().count(), 1);
+
+    write(&study(StudyKind::Split), &out, true).unwrap();
+    assert!(!out.join("mine.txt").exists() && out.join("report.md").exists());
+}
+
+#[test]
+fn empty_studies_are_refused_with_a_clear_error() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("report");
+    let mut empty = study(StudyKind::Split);
+    empty.configs.clear();
+    let error = write(&empty, &out, false).unwrap_err();
+    assert_eq!(
+        error.to_string(),
+        "study synthetic has no configurations: nothing to report"
+    );
+
+    let mut no_runs = study(StudyKind::Split);
+    no_runs.configs[2].runs.clear();
+    let error = write(&no_runs, &out, false).unwrap_err();
+    assert_eq!(
+        error.to_string(),
+        "configuration 250x4 of study synthetic has no runs: nothing to report"
+    );
+    assert!(error.is_refusal());
+    assert!(!out.exists());
+}
+
+#[test]
+fn the_comparison_is_computed_from_both_sides() {
+    let (_root, out, _) = written(StudyKind::Split);
+    let report = read(&out.join("report.md"));
+    assert!(report.contains("Best configuration here: 1000x1 (2.100 m); paper: 1000x1 (agrees)."));
+    // Rounds here take the same time at every M; the paper's grew 1.868 / 0.223 = 8.38x.
+    assert!(report.contains("Time per round from 1 to 8 candidates"));
+    assert!(
+        report.contains("here 1.00x, paper 8.38x (differs)"),
+        "{report}"
+    );
+
+    let (_root, out, _) = written(StudyKind::Duration);
+    let report = read(&out.join("report.md"));
+    assert!(report.contains("Fastest walking here: 1.25 s"), "{report}");
+    assert!(report.contains("paper: 1.25 s (0.274 m/s) (agrees)"));
+}
