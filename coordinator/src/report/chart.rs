@@ -179,6 +179,15 @@ where
     Ok(())
 }
 
+/// The area under a figure's title, for figures made of several charts.
+pub fn headed<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+) -> Result<DrawingArea<DB, Shift>, DrawingAreaErrorKind<DB::ErrorType>> {
+    root.margin(10, 0, 0, 0)
+        .titled(title, ("sans-serif", CAPTION))
+}
+
 /// A chart builder with the title and the room the axis labels need.
 pub fn titled<'a, 'b, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,

@@ -9,14 +9,18 @@
 //! - [`chart`], [`plots`]: drawing on SVG and PNG, and the study's plots.
 //! - [`paper`], [`compare`]: the paper's figures and the computed comparison with them.
 //! - [`text`], [`headline`], [`markdown`]: tables of text and report.md.
+//! - [`filmstrip`], [`joints`]: drawings of one episode's trace, for `trot render` and for
+//!   a study's best gait.
 //! - [`folder`]: writing the output folder whole or not at all.
 
 pub mod chart;
 pub mod compare;
 pub mod data;
 pub mod error;
+pub mod filmstrip;
 pub mod folder;
 pub mod headline;
+pub mod joints;
 pub mod markdown;
 pub mod paper;
 pub mod plots;
@@ -24,9 +28,12 @@ pub mod stats;
 pub mod summary;
 pub mod tables;
 pub mod text;
+pub mod trace;
 
 pub use data::{ConfigData, RoundData, RunData, StudyData, StudyKind};
 pub use error::ReportError;
+pub use plots::Plot;
+pub use trace::Trace;
 
 use error::io;
 use std::path::{Path, PathBuf};
@@ -41,8 +48,14 @@ pub struct Summary {
 }
 
 /// Writes `study`'s report into the folder `out` (refused if it exists, unless `force`).
-/// Nothing is left half-written: the folder appears complete or not at all.
-pub fn write(study: &StudyData, out: &Path, force: bool) -> Result<Summary, ReportError> {
+/// Nothing is left half-written: the folder appears complete or not at all. With `film` (the
+/// trace of the best run's gait), its filmstrip and joint angles are drawn and shown too.
+pub fn write(
+    study: &StudyData,
+    out: &Path,
+    force: bool,
+    film: Option<&Trace>,
+) -> Result<Summary, ReportError> {
     let summary = summary::summarise(study)?;
     let staging = folder::Staging::new(out, force)?;
     let dir = staging.path();
@@ -52,13 +65,32 @@ pub fn write(study: &StudyData, out: &Path, force: bool) -> Result<Summary, Repo
     let plots_dir = dir.join("plots");
     std::fs::create_dir(&plots_dir).map_err(io(&plots_dir))?;
     let plots = plots::draw(study, &summary, &plots_dir)?;
+    let film = match film {
+        Some(trace) => draw_trace(trace, &plots_dir)?,
+        None => Vec::new(),
+    };
     let report = dir.join("report.md");
-    std::fs::write(&report, markdown::report(&summary, &plots, &[])).map_err(io(&report))?;
+    std::fs::write(&report, markdown::report(&summary, &plots, &film)).map_err(io(&report))?;
     let out = staging.finish()?;
     Ok(Summary {
         report: out.join("report.md"),
         table: headline::table(&summary).aligned(),
     })
+}
+
+/// Draws `trace`'s filmstrip (when it has frames) and joint angles, as SVG and PNG, into the
+/// existing folder `dir`.
+pub fn draw_trace(trace: &Trace, dir: &Path) -> Result<Vec<Plot>, ReportError> {
+    let mut drawn = Vec::new();
+    if !trace.frames.is_empty() {
+        drawn.push(plots::plot(
+            &filmstrip::Filmstrip(trace),
+            dir,
+            filmstrip::TITLE,
+        )?);
+    }
+    drawn.push(plots::plot(&joints::Joints(trace), dir, joints::TITLE)?);
+    Ok(drawn)
 }
 
 #[cfg(test)]

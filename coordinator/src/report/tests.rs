@@ -3,6 +3,7 @@
 
 use super::*;
 use std::path::Path;
+use trace::Frame;
 
 /// A study of `kind` with three seeds for each of four configurations; the first seed of the
 /// second configuration failed.
@@ -97,7 +98,7 @@ fn assert_png(path: &Path) {
 fn written(kind: StudyKind) -> (tempfile::TempDir, std::path::PathBuf, Summary) {
     let root = tempfile::tempdir().unwrap();
     let out = root.path().join("report");
-    let summary = write(&study(kind), &out, false).unwrap();
+    let summary = write(&study(kind), &out, false, None).unwrap();
     (root, out, summary)
 }
 
@@ -238,7 +239,7 @@ fn every_run_failing_still_writes_a_report() {
         run.final_fitness = f64::NAN;
     }
     let root = tempfile::tempdir().unwrap();
-    let summary = write(&all_failed, &root.path().join("r"), false).unwrap();
+    let summary = write(&all_failed, &root.path().join("r"), false, None).unwrap();
     assert!(summary.table.contains("all runs failed"));
     let report = read(&summary.report);
     assert!(report.contains("Every run failed"));
@@ -250,14 +251,14 @@ fn an_existing_folder_is_refused_and_left_untouched() {
     let out = root.path().join("report");
     std::fs::create_dir(&out).unwrap();
     std::fs::write(out.join("mine.txt"), "keep me").unwrap();
-    let error = write(&study(StudyKind::Split), &out, false).unwrap_err();
+    let error = write(&study(StudyKind::Split), &out, false, None).unwrap_err();
     assert!(matches!(error, ReportError::Exists(_)));
     assert!(error.to_string().contains("--force"), "{error}");
     assert_eq!(read(&out.join("mine.txt")), "keep me");
     assert_eq!(std::fs::read_dir(&out).unwrap().count(), 1);
     assert_eq!(std::fs::read_dir(root.path()).unwrap().count(), 1);
 
-    write(&study(StudyKind::Split), &out, true).unwrap();
+    write(&study(StudyKind::Split), &out, true, None).unwrap();
     assert!(!out.join("mine.txt").exists() && out.join("report.md").exists());
 }
 
@@ -267,7 +268,7 @@ fn empty_studies_are_refused_with_a_clear_error() {
     let out = root.path().join("report");
     let mut empty = study(StudyKind::Split);
     empty.configs.clear();
-    let error = write(&empty, &out, false).unwrap_err();
+    let error = write(&empty, &out, false, None).unwrap_err();
     assert_eq!(
         error.to_string(),
         "study synthetic has no configurations: nothing to report"
@@ -275,7 +276,7 @@ fn empty_studies_are_refused_with_a_clear_error() {
 
     let mut no_runs = study(StudyKind::Split);
     no_runs.configs[2].runs.clear();
-    let error = write(&no_runs, &out, false).unwrap_err();
+    let error = write(&no_runs, &out, false, None).unwrap_err();
     assert_eq!(
         error.to_string(),
         "configuration 250x4 of study synthetic has no runs: nothing to report"
@@ -300,4 +301,109 @@ fn the_comparison_is_computed_from_both_sides() {
     let report = read(&out.join("report.md"));
     assert!(report.contains("Fastest walking here: 1.25 s"), "{report}");
     assert!(report.contains("paper: 1.25 s (0.274 m/s) (agrees)"));
+}
+
+/// A trace of a box with four legs walking 0.5 m in 2 s: eight joints, six frames.
+fn trace() -> Trace {
+    let times: Vec<f64> = (0..=200).map(|i| i as f64 / 100.0).collect();
+    let joints: Vec<String> = (0..8).map(|j| format!("joint_{j}")).collect();
+    let wave = |j: usize, lag: f64| -> Vec<f64> {
+        times
+            .iter()
+            .map(|t| 10.0 * (6.0 * t + j as f64 - lag).sin())
+            .collect()
+    };
+    let frames = (0..6)
+        .map(|k| {
+            let time = k as f64 * 0.4;
+            let x = 0.25 * time;
+            let body = vec![
+                [x - 0.15, 0.12],
+                [x + 0.15, 0.12],
+                [x + 0.15, 0.2],
+                [x - 0.15, 0.2],
+            ];
+            let leg = |dx: f64| {
+                vec![
+                    [x + dx, 0.12],
+                    [x + dx + 0.02, 0.12],
+                    [x + dx + 0.03, 0.0],
+                    [x + dx + 0.01, 0.0],
+                ]
+            };
+            Frame {
+                time,
+                outlines: vec![body, leg(-0.14), leg(0.1)],
+                base: [x, 0.16],
+            }
+        })
+        .collect();
+    Trace {
+        robot: "boxbot".into(),
+        target_deg: (0..8).map(|j| wave(j, 0.0)).collect(),
+        actual_deg: (0..8).map(|j| wave(j, 0.2)).collect(),
+        joints,
+        times,
+        frames,
+        fitness: 0.5,
+    }
+}
+
+#[test]
+fn a_trace_draws_its_filmstrip_and_joint_angles() {
+    let dir = tempfile::tempdir().unwrap();
+    let drawn = draw_trace(&trace(), dir.path()).unwrap();
+    let names: Vec<&str> = drawn.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(names, ["filmstrip", "joints"]);
+    for (name, texts) in [
+        (
+            "filmstrip",
+            &[
+                "Filmstrip: boxbot walks 0.500 m in 2.00 s",
+                "t = 0.00 s",
+                "t = 2.00 s",
+                "forward (m)",
+                "up (m)",
+            ][..],
+        ),
+        (
+            "joints",
+            &[
+                "Joint angles: boxbot",
+                "joint_0",
+                "joint_7",
+                "time (s)",
+                "angle (deg)",
+                "commanded",
+                "measured",
+            ],
+        ),
+    ] {
+        assert_png(&dir.path().join(format!("{name}.png")));
+        let svg = read(&dir.path().join(format!("{name}.svg")));
+        for text in texts {
+            assert!(svg.contains(text), "{name}.svg lacks '{text}'");
+        }
+    }
+}
+
+#[test]
+fn a_trace_without_frames_draws_only_the_joints() {
+    let mut still = trace();
+    still.frames.clear();
+    let dir = tempfile::tempdir().unwrap();
+    let drawn = draw_trace(&still, dir.path()).unwrap();
+    assert_eq!(drawn.len(), 1);
+    assert_eq!(drawn[0].name, "joints");
+}
+
+#[test]
+fn a_report_shows_the_best_gait_when_given_its_trace() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("report");
+    let summary = write(&study(StudyKind::Split), &out, false, Some(&trace())).unwrap();
+    let report = read(&summary.report);
+    assert!(report.contains("## The best run's gait"));
+    assert!(report.contains("(plots/filmstrip.png)") && report.contains("(plots/joints.png)"));
+    assert_png(&out.join("plots/filmstrip.png"));
 }

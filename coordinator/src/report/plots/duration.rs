@@ -24,7 +24,7 @@ impl Figure for Duration<'_> {
         DB::ErrorType: 'static,
     {
         let configs = &self.0.configs;
-        let root = root.titled(TITLE, ("sans-serif", chart::CAPTION))?;
+        let root = chart::headed(root, TITLE)?;
         let (left, right) = root.split_horizontally(700);
         let x = chart::range_of(configs.iter().map(|c| c.duration_s));
 

@@ -38,7 +38,12 @@ pub fn draw(
     Ok(plots)
 }
 
-fn plot(figure: &impl super::chart::Figure, dir: &Path, title: &str) -> Result<Plot, ReportError> {
+/// Draws `figure` into `dir` and names it.
+pub(super) fn plot(
+    figure: &impl super::chart::Figure,
+    dir: &Path,
+    title: &str,
+) -> Result<Plot, ReportError> {
     Ok(Plot {
         name: save(figure, dir)?,
         title: title.to_string(),

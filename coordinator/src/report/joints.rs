@@ -1,0 +1,72 @@
+//! Every joint's commanded and measured angle against time over one episode, a panel per
+//! joint: how closely the motors follow the gait.
+
+use super::chart::{self, Draw, Figure};
+use super::trace::Trace;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+pub const TITLE: &str = "Joint angles";
+const COLUMNS: usize = 2;
+const ROW: u32 = 260;
+
+pub struct Joints<'a>(pub &'a Trace);
+
+impl Joints<'_> {
+    fn rows(&self) -> usize {
+        self.0.joints.len().div_ceil(COLUMNS).max(1)
+    }
+}
+
+impl Figure for Joints<'_> {
+    fn name(&self) -> String {
+        "joints".into()
+    }
+
+    fn size(&self) -> (u32, u32) {
+        (1400, 50 + self.rows() as u32 * ROW)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Draw
+    where
+        DB::ErrorType: 'static,
+    {
+        let trace = self.0;
+        let title = format!("{TITLE}: {}, commanded and measured", trace.robot);
+        let root = chart::headed(root, &title)?;
+        let panels = root.split_evenly((self.rows(), COLUMNS));
+        let time = chart::range_of(trace.times.iter().copied());
+        for (j, (name, panel)) in trace.joints.iter().zip(&panels).enumerate() {
+            let series = [
+                ("commanded", trace.target_deg.get(j), chart::colour(0)),
+                ("measured", trace.actual_deg.get(j), chart::colour(1)),
+            ];
+            let angles = series
+                .iter()
+                .flat_map(|(_, s, _)| s.iter().flat_map(|v| v.iter().copied()));
+            let mut chart = ChartBuilder::on(panel)
+                .caption(name, ("sans-serif", chart::AXIS))
+                .margin(10)
+                .x_label_area_size(44)
+                .y_label_area_size(64)
+                .build_cartesian_2d(time.clone(), chart::range_of(angles))?;
+            chart::axes(&mut chart, "time (s)", "angle (deg)")
+                .y_labels(5)
+                .draw()?;
+            for (label, samples, colour) in series {
+                let points = trace
+                    .times
+                    .iter()
+                    .copied()
+                    .zip(samples.into_iter().flatten().copied());
+                let style = colour.stroke_width(2);
+                chart
+                    .draw_series(LineSeries::new(points, style))?
+                    .label(label)
+                    .legend(chart::line_key(style));
+            }
+            chart::legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        }
+        Ok(())
+    }
+}
