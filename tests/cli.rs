@@ -1,5 +1,6 @@
 //! The `trot` command line, run as real processes: evaluation reproducible across processes,
-//! robots shown, bad input refused with exit code 3 and a message naming what is wrong.
+//! robots shown, gaits rendered to pictures, bad input refused with exit code 3 and a message
+//! naming what is wrong.
 
 use serde_json::Value;
 mod support;
@@ -144,6 +145,63 @@ fn bad_input_is_refused_with_a_clear_message() {
     );
     assert_refused(&trot(&["robot", "show", &urdf]), &["bad.urdf", "'b'"]);
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn render_draws_a_gait_and_refuses_an_existing_folder() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("render");
+    let out_arg = out.to_str().unwrap();
+    let render = |extra: &[&str]| {
+        let mut args = vec![
+            "render",
+            "--robot",
+            "robots/trotbot",
+            "--gait",
+            "robots/trotbot/example-gait.json",
+            "--out",
+            out_arg,
+            "--duration",
+            "1",
+        ];
+        args.extend_from_slice(extra);
+        trot(&args)
+    };
+    let output = render(&[]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let text = String::from_utf8(output.stdout).unwrap();
+    assert!(
+        text.contains("trotbot walked") && text.contains("filmstrip.svg"),
+        "{text}"
+    );
+    for name in ["filmstrip", "joints"] {
+        let png = image::open(out.join(format!("{name}.png"))).unwrap();
+        assert!(png.width() >= 800 && png.height() >= 300, "{name}.png");
+        let svg = std::fs::read_to_string(out.join(format!("{name}.svg"))).unwrap();
+        assert!(svg.contains("trotbot"), "{name}.svg");
+    }
+    let trace: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("trace.json")).unwrap()).unwrap();
+    assert_eq!(trace["frames"].as_array().unwrap().len(), 8);
+    assert_eq!(trace["joints"].as_array().unwrap().len(), 8);
+
+    let before = std::fs::read(out.join("joints.png")).unwrap();
+    assert_refused(&render(&[]), &["already exists", "--force"]);
+    assert_eq!(std::fs::read(out.join("joints.png")).unwrap(), before);
+    assert!(render(&["--force", "--frames", "3"]).status.success());
+    let trace: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("trace.json")).unwrap()).unwrap();
+    assert_eq!(trace["frames"].as_array().unwrap().len(), 3);
+    assert_refused(&render(&["--force", "--frames", "0"]), &["frames"]);
+    assert_eq!(
+        std::fs::read_dir(root.path()).unwrap().count(),
+        1,
+        "a partial folder was left"
+    );
 }
 
 #[test]

@@ -19,6 +19,9 @@ pub struct Cli {
 pub enum Command {
     /// Simulate one gait on a robot and print the distance walked and the metrics.
     Eval(EvalArgs),
+    /// Simulate one gait and draw it: the robot from the side at regular moments (a
+    /// filmstrip) and every joint's commanded and measured angle against time.
+    Render(RenderArgs),
     /// Inspect robot bundles.
     #[command(subcommand)]
     Robot(RobotCommand),
@@ -257,6 +260,30 @@ pub struct EvalArgs {
     /// Print the gait, settings and outcome as JSON.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub robot: RobotArg,
+    /// The gait to draw, as JSON (as `trot eval --gait` reads it).
+    #[arg(long)]
+    pub gait: PathBuf,
+    /// Folder to write filmstrip.svg/.png, joints.svg/.png and trace.json into; refused if it
+    /// exists, unless --force.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Replace --out if it exists.
+    #[arg(long)]
+    pub force: bool,
+    /// Side views in the filmstrip, evenly spaced over the window (its start and end included).
+    #[arg(long, default_value_t = 8)]
+    pub frames: usize,
+    /// Joint angle samples per simulated second.
+    #[arg(long, default_value_t = 60.0)]
+    pub samples_per_second: f64,
+    #[command(flatten)]
+    pub episode: EpisodeArgs,
 }
 
 #[derive(Debug, Clone, Args)]

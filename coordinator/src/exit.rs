@@ -6,9 +6,10 @@
 //! - 4: the coordinator did not let the call in (UNAUTHENTICATED, PERMISSION_DENIED) or is
 //!   full (RESOURCE_EXHAUSTED);
 //! - 3: an input was refused (a robot bundle, a gait, a setting, a run spec, an unknown run
-//!   id): nothing was run or changed.
+//!   id, an output folder that exists): nothing was run or changed.
 
 use std::process::ExitCode;
+use trot_coordinator::report::ReportError;
 use trot_worker::episode::EpisodeError;
 use trot_worker::{BundleError, GaitError};
 
@@ -27,6 +28,9 @@ pub fn code_for(error: &anyhow::Error) -> ExitCode {
         cause.is::<BundleError>()
             || cause.is::<GaitError>()
             || cause.is::<InvalidInput>()
+            || cause
+                .downcast_ref::<ReportError>()
+                .is_some_and(ReportError::is_refusal)
             || cause.downcast_ref::<tonic::Status>().is_some_and(|status| {
                 matches!(
                     status.code(),

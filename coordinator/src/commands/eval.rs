@@ -1,23 +1,16 @@
 //! `trot eval`: simulate one gait and print the fitness and the metrics.
 
 use crate::cli::EvalArgs;
-use crate::exit::InvalidInput;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde_json::json;
 use std::fmt::Write;
-use trot_worker::{Gait, run_episode};
+use trot_worker::run_episode;
 
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let (_, model) = super::load_model(&args.robot.robot)?;
     let (gait, origin) = match &args.gait {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| InvalidInput(format!("gait {}: {e}", path.display())))?;
-            let gait: Gait = serde_json::from_str(&text)
-                .map_err(|e| InvalidInput(format!("gait {}: {e}", path.display())))?;
-            (gait, format!("{}", path.display()))
-        }
+        Some(path) => (super::read_gait(path)?, format!("{}", path.display())),
         None => (
             model
                 .bounds

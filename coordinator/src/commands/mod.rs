@@ -6,19 +6,22 @@ mod client;
 mod coordinator;
 mod eval;
 mod local_cluster;
+mod render;
 mod robot;
 mod run;
 mod up;
 mod worker;
 
 use crate::cli::{BenchCommand, Command, RobotCommand};
+use crate::exit::InvalidInput;
 use std::io::Write;
 use std::path::Path;
-use trot_worker::{RobotBundle, RobotModel};
+use trot_worker::{Gait, RobotBundle, RobotModel};
 
 pub fn run(command: Command) -> anyhow::Result<()> {
     match command {
         Command::Eval(args) => eval::run(&args),
+        Command::Render(args) => render::run(&args),
         Command::Robot(RobotCommand::Show { robot, json }) => robot::show(&robot, json),
         Command::Bench(BenchCommand::Sim(args)) => bench::run(&args),
         Command::Bench(BenchCommand::Cluster(args)) => {
@@ -68,4 +71,12 @@ fn load_model(path: &Path) -> anyhow::Result<(RobotBundle, RobotModel)> {
     let bundle = RobotBundle::load(path)?;
     let model = RobotModel::build(&bundle)?;
     Ok((bundle, model))
+}
+
+/// Reads a gait file (JSON, as `trot run results` writes it), refusing a missing or malformed
+/// one as invalid input.
+fn read_gait(path: &Path) -> anyhow::Result<Gait> {
+    let refused = |e: &dyn std::fmt::Display| InvalidInput(format!("gait {}: {e}", path.display()));
+    let text = std::fs::read_to_string(path).map_err(|e| refused(&e))?;
+    Ok(serde_json::from_str(&text).map_err(|e| refused(&e))?)
 }

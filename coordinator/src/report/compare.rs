@@ -62,6 +62,11 @@ fn end_ratio(
     Some((key(first), key(last), value(last)? / value(first)?))
 }
 
+/// The paper's `value` at key `to` over its value at `from`, if it has both.
+fn paper_ratio(from: f64, to: f64, value: impl Fn(f64) -> Option<f64>) -> Option<f64> {
+    Some(value(to)? / value(from)?)
+}
+
 /// A value to order by, a missing one last.
 fn lowest_if_none(value: Option<f64>) -> f64 {
     value.unwrap_or(f64::NEG_INFINITY)
@@ -144,17 +149,17 @@ fn split(summary: &StudySummary) -> Comparison {
         ),
     ];
     let candidates = |c: &ConfigSummary| c.candidates as f64;
-    if let Some((from, to, here)) = end_ratio(&matched, candidates, |c| c.mean_round_s) {
-        let p = |m: f64| paper::SPLIT.iter().find(|p| p.candidates as f64 == m);
-        if let (Some(a), Some(b)) = (p(from), p(to)) {
-            statements.push(ratio_statement(
-                &format!(
-                    "Time per round from {from} to {to} candidates (the paper evaluated them one after another, so its time grew with M; here they run in parallel)"
-                ),
-                Some(here),
-                b.s_per_iteration / a.s_per_iteration,
-            ));
-        }
+    let at = |m: f64| paper::SPLIT.iter().find(|p| p.candidates as f64 == m);
+    if let Some((from, to, here)) = end_ratio(&matched, candidates, |c| c.mean_round_s)
+        && let Some(paper) = paper_ratio(from, to, |m| at(m).map(|p| p.s_per_iteration))
+    {
+        statements.push(ratio_statement(
+            &format!(
+                "Time per round from {from} to {to} candidates (the paper evaluated them one after another, so its time grew with M; here they run in parallel)"
+            ),
+            Some(here),
+            paper,
+        ));
     }
     statements.push(evaluation_share(summary));
     let means: Vec<f64> = summary.configs.iter().map(|c| c.mean_fitness()).collect();
@@ -243,14 +248,13 @@ fn iterations(summary: &StudySummary) -> Comparison {
     let at = |n: f64| paper::ITERATIONS.iter().find(|p| p.iterations as f64 == n);
     if let Some((from, to, here)) = end_ratio(&matched, budget, |c| {
         c.final_fitness.as_ref().map(|s| s.mean)
-    }) {
-        if let (Some(a), Some(b)) = (at(from).and_then(paper_mean), at(to).and_then(paper_mean)) {
-            statements.push(ratio_statement(
-                &format!("Mean distance at {to} over {from} evaluations"),
-                Some(here),
-                b / a,
-            ));
-        }
+    }) && let Some(paper) = paper_ratio(from, to, |n| at(n).and_then(paper_mean))
+    {
+        statements.push(ratio_statement(
+            &format!("Mean distance at {to} over {from} evaluations"),
+            Some(here),
+            paper,
+        ));
     }
     let timed: Vec<&paper::IterationsRow> = paper::ITERATIONS
         .iter()
@@ -365,26 +369,24 @@ fn duration(summary: &StudySummary) -> Comparison {
     }];
     let key = |c: &ConfigSummary| c.duration_s;
     let at = |d: f64| paper::DURATION.iter().find(|p| p.duration_s == d);
-    if let Some((from, to, here)) = end_ratio(&matched, key, speed) {
-        if let (Some(a), Some(b)) = (at(from), at(to)) {
-            statements.push(ratio_statement(
-                &format!("Walking speed at {to} s over {from} s"),
-                Some(here),
-                b.speed_m_per_s / a.speed_m_per_s,
-            ));
-        }
+    if let Some((from, to, here)) = end_ratio(&matched, key, speed)
+        && let Some(paper) = paper_ratio(from, to, |d| at(d).map(|p| p.speed_m_per_s))
+    {
+        statements.push(ratio_statement(
+            &format!("Walking speed at {to} s over {from} s"),
+            Some(here),
+            paper,
+        ));
     }
-    if let Some((from, to, here)) = end_ratio(&matched, key, |c| c.mean_wall_s) {
-        if let (Some(a), Some(b)) = (at(from), at(to)) {
-            statements.push(ratio_statement(
-                &format!(
-                    "Wall time at {to} s over {from} s ({} the duration)",
-                    times(Some(to / from))
-                ),
-                Some(here),
-                b.wall_s / a.wall_s,
-            ));
-        }
+    if let Some((from, to, here)) = end_ratio(&matched, key, |c| c.mean_wall_s)
+        && let Some(paper) = paper_ratio(from, to, |d| at(d).map(|p| p.wall_s))
+    {
+        let longer = times(Some(to / from));
+        statements.push(ratio_statement(
+            &format!("Wall time at {to} s over {from} s ({longer} the duration)"),
+            Some(here),
+            paper,
+        ));
     }
     Comparison { table, statements }
 }

@@ -4,9 +4,9 @@
 //! position in metres below, so the progress reads from the axes.
 
 use super::chart::{self, Draw, Figure};
-use super::trace::{Frame, Trace};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use trot_worker::trace::{Frame, Trace};
 
 pub const TITLE: &str = "Filmstrip";
 const PANEL: u32 = 300;
@@ -86,7 +86,7 @@ impl Figure for Filmstrip<'_> {
                 .y_label_area_size(if i % columns == 0 { 50 } else { 20 })
                 .build_cartesian_2d(x.clone(), window.bottom..window.top)?;
             let mut axes = chart::axes(&mut chart, "forward (m)", "up (m)");
-            axes.x_labels(3).y_labels(4).disable_mesh();
+            axes.x_labels(4).y_labels(4).disable_mesh();
             if i % columns != 0 {
                 axes.y_desc("").y_label_formatter(&|_| String::new());
             }

@@ -2,9 +2,9 @@
 //! joint: how closely the motors follow the gait.
 
 use super::chart::{self, Draw, Figure};
-use super::trace::Trace;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use trot_worker::trace::Trace;
 
 pub const TITLE: &str = "Joint angles";
 const COLUMNS: usize = 2;

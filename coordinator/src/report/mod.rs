@@ -28,12 +28,11 @@ pub mod stats;
 pub mod summary;
 pub mod tables;
 pub mod text;
-pub mod trace;
 
 pub use data::{ConfigData, RoundData, RunData, StudyData, StudyKind};
 pub use error::ReportError;
 pub use plots::Plot;
-pub use trace::Trace;
+pub use trot_worker::trace::Trace;
 
 use error::io;
 use std::path::{Path, PathBuf};

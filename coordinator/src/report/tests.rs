@@ -3,7 +3,7 @@
 
 use super::*;
 use std::path::Path;
-use trace::Frame;
+use trot_worker::trace::Frame;
 
 /// A study of `kind` with three seeds for each of four configurations; the first seed of the
 /// second configuration failed.
