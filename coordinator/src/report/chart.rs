@@ -22,7 +22,9 @@ pub const SIZE: (u32, u32) = (1000, 600);
 /// A figure that can draw itself on any backend.
 pub trait Figure {
     /// The file name, without extension.
-    fn name(&self) -> String;
+    const NAME: &'static str;
+    /// What it shows (its caption starts with this).
+    const TITLE: &'static str;
     fn size(&self) -> (u32, u32) {
         SIZE
     }
@@ -31,11 +33,18 @@ pub trait Figure {
         DB::ErrorType: 'static;
 }
 
-/// Draws `figure` as `NAME.svg` and `NAME.png` in `dir`; returns NAME.
-pub fn save(figure: &impl Figure, dir: &Path) -> Result<String, ReportError> {
-    let name = figure.name();
+/// A figure that was drawn: its file name (without extension) and what it shows.
+#[derive(Debug, Clone)]
+pub struct Plot {
+    pub name: String,
+    pub title: String,
+}
+
+/// Draws `figure` as `NAME.svg` and `NAME.png` in `dir`.
+pub fn save<F: Figure>(figure: &F, dir: &Path) -> Result<Plot, ReportError> {
+    let name = F::NAME;
     let failed = |e: Box<dyn std::error::Error>| ReportError::Plot {
-        name: name.clone(),
+        name: name.to_string(),
         message: e.to_string(),
     };
     register_fonts().map_err(failed)?;
@@ -43,7 +52,10 @@ pub fn save(figure: &impl Figure, dir: &Path) -> Result<String, ReportError> {
     present(figure, SVGBackend::new(&svg, figure.size())).map_err(failed)?;
     let png = dir.join(format!("{name}.png"));
     present(figure, BitMapBackend::new(&png, figure.size())).map_err(failed)?;
-    Ok(name)
+    Ok(Plot {
+        name: name.to_string(),
+        title: F::TITLE.to_string(),
+    })
 }
 
 fn present<DB: DrawingBackend>(figure: &impl Figure, backend: DB) -> Draw
@@ -220,4 +232,24 @@ where
         .label_style(("sans-serif", LABEL))
         .axis_desc_style(("sans-serif", AXIS));
     mesh
+}
+
+/// A chart of one category per configuration along x (named by `labels`) against `y`, its
+/// axes drawn.
+pub fn by_category<'a, DB: DrawingBackend>(
+    root: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    labels: &[String],
+    y: Range<f64>,
+    y_desc: &str,
+) -> Result<ChartContext<'a, DB, Cartesian2d<Categories, RangedCoordf64>>, Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    let mut chart = titled(root, title).build_cartesian_2d(Categories(labels.len()), y)?;
+    axes(&mut chart, "configuration", y_desc)
+        .disable_x_mesh()
+        .x_label_formatter(&|x| category_label(labels, *x))
+        .draw()?;
+    Ok(chart)
 }

@@ -67,6 +67,24 @@ fn paper_ratio(from: f64, to: f64, value: impl Fn(f64) -> Option<f64>) -> Option
     Some(value(to)? / value(from)?)
 }
 
+/// The table beside the paper: a row per configuration, made by `cells` from it and the
+/// paper's row that `find` matches to it; and the configurations the paper has a row for.
+fn beside<'a, P: Copy>(
+    summary: &'a StudySummary,
+    header: &[&str],
+    find: impl Fn(&ConfigSummary) -> Option<P>,
+    cells: impl Fn(&ConfigSummary, Option<P>) -> Vec<String>,
+) -> (Table, Vec<&'a ConfigSummary>) {
+    let mut table = Table::new(header);
+    table.rows = summary.configs.iter().map(|c| cells(c, find(c))).collect();
+    let matched = summary
+        .configs
+        .iter()
+        .filter(|c| find(c).is_some())
+        .collect();
+    (table, matched)
+}
+
 /// A value to order by, a missing one last.
 fn lowest_if_none(value: Option<f64>) -> f64 {
     value.unwrap_or(f64::NEG_INFINITY)
@@ -104,33 +122,31 @@ fn split(summary: &StudySummary) -> Comparison {
         .iter()
         .map(|p| p.best_m)
         .fold(f64::MIN, f64::max);
-    let mut table = Table::new(&[
-        "config",
-        "distance here / best here",
-        "paper distance / paper best",
-        "time per round here (s)",
-        "paper time per iteration (s)",
-    ]);
-    for c in &summary.configs {
-        let p = paper_row(c);
-        table.rows.push(vec![
-            c.label.clone(),
-            num(best_here.map(|b| c.mean_fitness() / b), 2),
-            num(p.map(|p| p.best_m / paper_best), 2),
-            num(c.mean_round_s, 3),
-            num(p.map(|p| p.s_per_iteration), 3),
-        ]);
-    }
+    let (table, matched) = beside(
+        summary,
+        &[
+            "config",
+            "distance here / best here",
+            "paper distance / paper best",
+            "time per round here (s)",
+            "paper time per iteration (s)",
+        ],
+        paper_row,
+        |c, p| {
+            vec![
+                c.label.clone(),
+                num(best_here.map(|b| c.mean_fitness() / b), 2),
+                num(p.map(|p| p.best_m / paper_best), 2),
+                num(c.mean_round_s, 3),
+                num(p.map(|p| p.s_per_iteration), 3),
+            ]
+        },
+    );
 
     let paper_best_row = paper::SPLIT
         .iter()
         .max_by(|a, b| a.best_m.total_cmp(&b.best_m))
         .expect("the paper has rows");
-    let matched: Vec<&ConfigSummary> = summary
-        .configs
-        .iter()
-        .filter(|c| paper_row(c).is_some())
-        .collect();
     let here_order = ranking(matched.iter().map(|c| (c.label.as_str(), c.mean_fitness())));
     let paper_labels: Vec<(String, f64)> = matched
         .iter()
@@ -212,30 +228,28 @@ fn iterations(summary: &StudySummary) -> Comparison {
             .find(|p| p.iterations == c.evaluations)
     };
     let paper_mean = |p: &paper::IterationsRow| mean(p.best_m.iter().copied());
-    let mut table = Table::new(&[
-        "config",
-        "mean distance here (m)",
-        "paper mean (m)",
-        "paper runs (m)",
-        "wall time here (s)",
-        "paper wall time (s)",
-    ]);
-    for c in &summary.configs {
-        let p = paper_row(c);
-        table.rows.push(vec![
-            c.label.clone(),
-            num(Some(c.mean_fitness()), 3),
-            num(p.and_then(paper_mean), 3),
-            p.map_or("-".into(), |p| format!("{:?}", p.best_m)),
-            num(c.mean_wall_s, 1),
-            num(p.and_then(|p| mean(p.wall_s.iter().copied())), 1),
-        ]);
-    }
-    let matched: Vec<&ConfigSummary> = summary
-        .configs
-        .iter()
-        .filter(|c| paper_row(c).is_some())
-        .collect();
+    let (table, matched) = beside(
+        summary,
+        &[
+            "config",
+            "mean distance here (m)",
+            "paper mean (m)",
+            "paper runs (m)",
+            "wall time here (s)",
+            "paper wall time (s)",
+        ],
+        paper_row,
+        |c, p| {
+            vec![
+                c.label.clone(),
+                num(Some(c.mean_fitness()), 3),
+                num(p.and_then(paper_mean), 3),
+                p.map_or("-".into(), |p| format!("{:?}", p.best_m)),
+                num(c.mean_wall_s, 1),
+                num(p.and_then(|p| mean(p.wall_s.iter().copied())), 1),
+            ]
+        },
+    );
     let paper_best = paper::ITERATIONS
         .iter()
         .max_by(|a, b| lowest_if_none(paper_mean(a)).total_cmp(&lowest_if_none(paper_mean(b))))
@@ -321,28 +335,26 @@ fn duration(summary: &StudySummary) -> Comparison {
             .find(|p| (p.duration_s - c.duration_s).abs() < 1e-9)
     };
     let speed = |c: &ConfigSummary| c.speed_m_per_s.as_ref().map(|s| s.mean);
-    let mut table = Table::new(&[
-        "config",
-        "speed here (m/s)",
-        "paper speed (m/s)",
-        "wall time here (s)",
-        "paper wall time (s)",
-    ]);
-    for c in &summary.configs {
-        let p = paper_row(c);
-        table.rows.push(vec![
-            c.label.clone(),
-            num(speed(c), 3),
-            num(p.map(|p| p.speed_m_per_s), 3),
-            num(c.mean_wall_s, 1),
-            num(p.map(|p| p.wall_s), 1),
-        ]);
-    }
-    let matched: Vec<&ConfigSummary> = summary
-        .configs
-        .iter()
-        .filter(|c| paper_row(c).is_some())
-        .collect();
+    let (table, matched) = beside(
+        summary,
+        &[
+            "config",
+            "speed here (m/s)",
+            "paper speed (m/s)",
+            "wall time here (s)",
+            "paper wall time (s)",
+        ],
+        paper_row,
+        |c, p| {
+            vec![
+                c.label.clone(),
+                num(speed(c), 3),
+                num(p.map(|p| p.speed_m_per_s), 3),
+                num(c.mean_wall_s, 1),
+                num(p.map(|p| p.wall_s), 1),
+            ]
+        },
+    );
     let fastest = summary
         .configs
         .iter()

@@ -8,7 +8,6 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use trot_worker::trace::{Frame, Trace};
 
-pub const TITLE: &str = "Filmstrip";
 const PANEL: u32 = 300;
 const COLUMNS: usize = 4;
 
@@ -50,9 +49,8 @@ impl Filmstrip<'_> {
 }
 
 impl Figure for Filmstrip<'_> {
-    fn name(&self) -> String {
-        "filmstrip".into()
-    }
+    const NAME: &'static str = "filmstrip";
+    const TITLE: &'static str = "Filmstrip";
 
     fn size(&self) -> (u32, u32) {
         let columns = self.0.frames.len().clamp(1, COLUMNS) as u32;
@@ -65,7 +63,8 @@ impl Figure for Filmstrip<'_> {
     {
         let trace = self.0;
         let title = format!(
-            "{TITLE}: {} walks {:.3} m in {:.2} s",
+            "{}: {} walks {:.3} m in {:.2} s",
+            Self::TITLE,
             trace.robot,
             trace.fitness,
             trace.times.last().copied().unwrap_or_default()

@@ -6,7 +6,6 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use trot_worker::trace::Trace;
 
-pub const TITLE: &str = "Joint angles";
 const COLUMNS: usize = 2;
 const ROW: u32 = 260;
 
@@ -19,9 +18,8 @@ impl Joints<'_> {
 }
 
 impl Figure for Joints<'_> {
-    fn name(&self) -> String {
-        "joints".into()
-    }
+    const NAME: &'static str = "joints";
+    const TITLE: &'static str = "Joint angles";
 
     fn size(&self) -> (u32, u32) {
         (1400, 50 + self.rows() as u32 * ROW)
@@ -32,7 +30,7 @@ impl Figure for Joints<'_> {
         DB::ErrorType: 'static,
     {
         let trace = self.0;
-        let title = format!("{TITLE}: {}, commanded and measured", trace.robot);
+        let title = format!("{}: {}, commanded and measured", Self::TITLE, trace.robot);
         let root = chart::headed(root, &title)?;
         let panels = root.split_evenly((self.rows(), COLUMNS));
         let time = chart::range_of(trace.times.iter().copied());

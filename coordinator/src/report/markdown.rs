@@ -1,10 +1,10 @@
 //! report.md: the headline table, the phase times, the plots that were drawn (PNG embedded,
 //! SVG linked), the best run's filmstrip if given, and the comparison with the paper.
 
+use super::chart::Plot;
 use super::compare::compare;
 use super::data::{PHASES, StudyKind};
 use super::headline;
-use super::plots::Plot;
 use super::summary::StudySummary;
 use super::text::{Table, num};
 use std::fmt::Write;

@@ -29,9 +29,9 @@ pub mod summary;
 pub mod tables;
 pub mod text;
 
+pub use chart::Plot;
 pub use data::{ConfigData, RoundData, RunData, StudyData, StudyKind};
 pub use error::ReportError;
-pub use plots::Plot;
 pub use trot_worker::trace::Trace;
 
 use error::io;
@@ -82,13 +82,9 @@ pub fn write(
 pub fn draw_trace(trace: &Trace, dir: &Path) -> Result<Vec<Plot>, ReportError> {
     let mut drawn = Vec::new();
     if !trace.frames.is_empty() {
-        drawn.push(plots::plot(
-            &filmstrip::Filmstrip(trace),
-            dir,
-            filmstrip::TITLE,
-        )?);
+        drawn.push(chart::save(&filmstrip::Filmstrip(trace), dir)?);
     }
-    drawn.push(plots::plot(&joints::Joints(trace), dir, joints::TITLE)?);
+    drawn.push(chart::save(&joints::Joints(trace), dir)?);
     Ok(drawn)
 }
 

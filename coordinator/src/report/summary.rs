@@ -147,6 +147,11 @@ impl StudySummary {
             .max_by(|a, b| a.mean_fitness().total_cmp(&b.mean_fitness()))
     }
 
+    /// The configurations' labels, in order.
+    pub fn labels(&self) -> Vec<String> {
+        self.configs.iter().map(|c| c.label.clone()).collect()
+    }
+
     /// Every failed run, as (configuration, run id).
     pub fn failures(&self) -> impl Iterator<Item = (&str, &str)> {
         self.configs

@@ -6,21 +6,18 @@ use crate::report::summary::StudySummary;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-pub const TITLE: &str = "Final distance per configuration";
-
 pub struct Distance<'a>(pub &'a StudySummary);
 
 impl Figure for Distance<'_> {
-    fn name(&self) -> String {
-        "final-distance".into()
-    }
+    const NAME: &'static str = "final-distance";
+    const TITLE: &'static str = "Final distance per configuration";
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Draw
     where
         DB::ErrorType: 'static,
     {
         let configs = &self.0.configs;
-        let labels: Vec<String> = configs.iter().map(|c| c.label.clone()).collect();
+        let labels = self.0.labels();
         let values = configs.iter().flat_map(|c| {
             let interval = c.final_fitness.as_ref().map(|s| s.ci95());
             let seeds = c.seeds.iter().filter_map(|s| s.final_fitness);
@@ -28,13 +25,7 @@ impl Figure for Distance<'_> {
         });
         let y = chart::range_of(values);
         let bottom = y.start;
-        let mut chart =
-            chart::titled(root, TITLE).build_cartesian_2d(chart::Categories(configs.len()), y)?;
-        chart::axes(&mut chart, "configuration", "final distance (m)")
-            .disable_x_mesh()
-            .x_label_formatter(&|x| chart::category_label(&labels, *x))
-            .draw()?;
-
+        let mut chart = chart::by_category(root, Self::TITLE, &labels, y, "final distance (m)")?;
         let seed_style = chart::colour(0).stroke_width(2);
         let seeds = configs.iter().enumerate().flat_map(|(i, c)| {
             c.seeds

@@ -6,14 +6,11 @@ use crate::report::summary::StudySummary;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-pub const TITLE: &str = "Walking speed and compute time against episode duration";
-
 pub struct Duration<'a>(pub &'a StudySummary);
 
 impl Figure for Duration<'_> {
-    fn name(&self) -> String {
-        "duration".into()
-    }
+    const NAME: &'static str = "duration";
+    const TITLE: &'static str = "Walking speed and compute time against episode duration";
 
     fn size(&self) -> (u32, u32) {
         (1400, 600)
@@ -24,7 +21,7 @@ impl Figure for Duration<'_> {
         DB::ErrorType: 'static,
     {
         let configs = &self.0.configs;
-        let root = chart::headed(root, TITLE)?;
+        let root = chart::headed(root, Self::TITLE)?;
         let (left, right) = root.split_horizontally(700);
         let x = chart::range_of(configs.iter().map(|c| c.duration_s));
 

@@ -7,32 +7,25 @@ use crate::report::summary::StudySummary;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-pub const TITLE: &str = "Time per round by phase";
-
 pub struct Phases<'a>(pub &'a StudySummary);
 
 impl Figure for Phases<'_> {
-    fn name(&self) -> String {
-        "phases".into()
-    }
+    const NAME: &'static str = "phases";
+    const TITLE: &'static str = "Time per round by phase";
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Draw
     where
         DB::ErrorType: 'static,
     {
         let configs = &self.0.configs;
-        let labels: Vec<String> = configs.iter().map(|c| c.label.clone()).collect();
+        let labels = self.0.labels();
         let phases: Vec<[f64; 4]> = configs
             .iter()
             .map(|c| c.mean_phase_s.map_or([0.0; 4], |p| p.as_array()))
             .collect();
         let y = chart::from_zero(phases.iter().map(|p| p.iter().sum::<f64>() * 1.15));
         let mut chart =
-            chart::titled(root, TITLE).build_cartesian_2d(chart::Categories(configs.len()), y)?;
-        chart::axes(&mut chart, "configuration", "mean time per round (s)")
-            .disable_x_mesh()
-            .x_label_formatter(&|x| chart::category_label(&labels, *x))
-            .draw()?;
+            chart::by_category(root, Self::TITLE, &labels, y, "mean time per round (s)")?;
         for (k, phase) in PHASES.iter().enumerate() {
             let style = chart::colour(k + 2).filled();
             let rects = phases.iter().enumerate().map(|(i, p)| {

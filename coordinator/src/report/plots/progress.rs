@@ -7,8 +7,6 @@ use crate::report::stats::mean;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-pub const TITLE: &str = "Best distance so far against evaluations";
-
 pub struct Progress<'a>(pub &'a StudyData);
 
 /// The mean best-so-far over the successful seeds at each round that any of them reached,
@@ -33,9 +31,8 @@ fn curve(run: &RunData) -> impl Iterator<Item = (f64, f64)> + Clone + '_ {
 }
 
 impl Figure for Progress<'_> {
-    fn name(&self) -> String {
-        "best-so-far".into()
-    }
+    const NAME: &'static str = "best-so-far";
+    const TITLE: &'static str = "Best distance so far against evaluations";
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Draw
     where
@@ -45,7 +42,7 @@ impl Figure for Progress<'_> {
         let runs = || configs.iter().flat_map(|c| &c.runs);
         let x = chart::from_zero(runs().flat_map(curve).map(|(x, _)| x));
         let y = chart::range_of(runs().flat_map(curve).map(|(_, y)| y));
-        let mut chart = chart::titled(root, TITLE).build_cartesian_2d(x, y)?;
+        let mut chart = chart::titled(root, Self::TITLE).build_cartesian_2d(x, y)?;
         chart::axes(&mut chart, "evaluations", "best distance so far (m)").draw()?;
         for (i, config) in configs.iter().enumerate() {
             let colour = chart::colour(i);

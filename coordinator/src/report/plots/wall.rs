@@ -7,21 +7,18 @@ use crate::report::summary::StudySummary;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-pub const TITLE: &str = "Wall time against the sequential equivalent";
-
 pub struct Wall<'a>(pub &'a StudySummary);
 
 impl Figure for Wall<'_> {
-    fn name(&self) -> String {
-        "wall-time".into()
-    }
+    const NAME: &'static str = "wall-time";
+    const TITLE: &'static str = "Wall time against the sequential equivalent";
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Draw
     where
         DB::ErrorType: 'static,
     {
         let configs = &self.0.configs;
-        let labels: Vec<String> = configs.iter().map(|c| c.label.clone()).collect();
+        let labels = self.0.labels();
         let y = chart::from_zero(
             configs
                 .iter()
@@ -30,13 +27,8 @@ impl Figure for Wall<'_> {
                 // Headroom for the speed-ups and the legend above the bars.
                 .map(|v| v * 1.35),
         );
-        let title = format!("{TITLE} ({} worker slots)", self.0.worker_slots);
-        let mut chart =
-            chart::titled(root, &title).build_cartesian_2d(chart::Categories(configs.len()), y)?;
-        chart::axes(&mut chart, "configuration", "time per run (s)")
-            .disable_x_mesh()
-            .x_label_formatter(&|x| chart::category_label(&labels, *x))
-            .draw()?;
+        let title = format!("{} ({} worker slots)", Self::TITLE, self.0.worker_slots);
+        let mut chart = chart::by_category(root, &title, &labels, y, "time per run (s)")?;
         let bars = [
             ("cluster wall time", -0.36, chart::colour(0)),
             (
