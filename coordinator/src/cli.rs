@@ -29,8 +29,12 @@ pub enum Command {
     Coordinator(CoordinatorArgs),
     /// Join a coordinator and simulate the candidates it hands out.
     Worker(WorkerArgs),
-    /// Run a hill-climb on a local cluster: a coordinator plus worker processes.
+    /// The main job: the paper's split study (iterations x candidates) on a local cluster, at a
+    /// budget of a few minutes (or full size with --full), ending with its report.
     Up(UpArgs),
+    /// Run a study (configurations x seeds) and write its report; inspect studies.
+    #[command(subcommand)]
+    Study(StudyCommand),
     /// Create, inspect, watch and cancel runs on a coordinator.
     #[command(subcommand)]
     Run(RunCommand),
@@ -52,6 +56,13 @@ pub struct CoordinatorUrl {
     /// The coordinator's URL.
     #[arg(long, default_value = "http://127.0.0.1:50051")]
     pub coordinator: String,
+    #[command(flatten)]
+    pub credentials: Credentials,
+}
+
+/// How a client or worker proves itself to a coordinator and checks it.
+#[derive(Debug, Clone, Default, Args)]
+pub struct Credentials {
     /// File holding the bearer token to present (default: the TROT_CLIENT_TOKEN variable for
     /// client commands, TROT_WORKER_TOKEN for `trot worker`, if set).
     #[arg(long)]
@@ -73,13 +84,12 @@ impl CoordinatorUrl {
     pub fn local(url: &str) -> CoordinatorUrl {
         CoordinatorUrl {
             coordinator: url.to_string(),
-            token_file: None,
-            tls_ca: None,
-            tls_cert: None,
-            tls_key: None,
+            credentials: Credentials::default(),
         }
     }
+}
 
+impl Credentials {
     pub fn tls(&self) -> trot_proto::dial::ClientTls {
         trot_proto::dial::ClientTls {
             ca: self.tls_ca.clone(),
@@ -141,14 +151,128 @@ pub struct WorkerArgs {
 
 #[derive(Debug, Args)]
 pub struct UpArgs {
-    /// Local worker processes to start (one slot each).
+    /// The full-size study: 1000 evaluations and 5 seeds (instead of 400 and 3).
+    #[arg(long)]
+    pub full: bool,
+    #[command(flatten)]
+    pub study: StudyArgs,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum StudyCommand {
+    /// One budget split into iterations x candidates (the paper's figure 5).
+    Split {
+        /// The evaluation budget of every run; a multiple of every candidate count.
+        #[arg(long, default_value_t = 1000)]
+        evaluations: u64,
+        /// Candidates per round, one configuration each (comma-separated).
+        #[arg(long, value_delimiter = ',', default_values_t = [1, 2, 4, 8])]
+        candidates: Vec<u32>,
+        #[command(flatten)]
+        study: StudyArgs,
+    },
+    /// Budgets of different sizes (the paper's figure 4).
+    Iterations {
+        /// Evaluation budgets, one configuration each (comma-separated).
+        #[arg(long, value_delimiter = ',', default_values_t = [250, 500, 1000, 2000])]
+        evaluations: Vec<u64>,
+        /// Candidates per round in every configuration.
+        #[arg(long, default_value_t = 1)]
+        candidates: u32,
+        #[command(flatten)]
+        study: StudyArgs,
+    },
+    /// Simulated durations, compared by walking speed (the paper's figure 6).
+    Duration {
+        /// Measured seconds per episode, one configuration each (comma-separated).
+        #[arg(long, value_delimiter = ',', default_values_t = [1.25, 2.5, 5.0, 10.0, 20.0])]
+        durations: Vec<f64>,
+        /// The evaluation budget of every run.
+        #[arg(long, default_value_t = 500)]
+        evaluations: u64,
+        /// Candidates per round in every configuration.
+        #[arg(long, default_value_t = 1)]
+        candidates: u32,
+        #[command(flatten)]
+        study: StudyArgs,
+    },
+    /// Print a study's status.
+    Get {
+        id: String,
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+        /// Print as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List the coordinator's studies.
+    List {
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+    },
+    /// Follow a study until all its runs end.
+    Watch {
+        id: String,
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+    },
+    /// Cancel every unfinished run of a study.
+    Cancel {
+        id: String,
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+    },
+    /// Write a finished study's report (CSV, JSON, plots, report.md).
+    Report {
+        id: String,
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+        #[command(flatten)]
+        out: ReportOut,
+        /// The study's robot, for the filmstrip of its best gait (skipped if this is not it).
+        #[command(flatten)]
+        robot: RobotArg,
+    },
+}
+
+/// What every study command shares: where it runs, the robot, seeds, mutation and episodes.
+#[derive(Debug, Args)]
+pub struct StudyArgs {
+    /// A remote coordinator to run the study on; without it, a local cluster is started.
+    #[arg(long)]
+    pub coordinator: Option<String>,
+    #[command(flatten)]
+    pub credentials: Credentials,
+    /// Local worker processes to start (one slot each) when no --coordinator is given.
     #[arg(long, default_value_t = 2)]
     pub workers: u32,
     #[command(flatten)]
-    pub run: RunSpecArgs,
-    /// Where to write the results (a folder per run is made inside).
-    #[arg(long, default_value = "trot-results")]
-    pub out: PathBuf,
+    pub robot: RobotArg,
+    /// Runs per configuration (default: 5; `trot up`: 3, or 5 with --full).
+    #[arg(long)]
+    pub seeds: Option<u32>,
+    /// Seed of the first run of every configuration; seed index i uses first-seed + i.
+    #[arg(long, default_value_t = 1)]
+    pub first_seed: u64,
+    /// The study's name (default: its kind).
+    #[arg(long)]
+    pub name: Option<String>,
+    #[command(flatten)]
+    pub out: ReportOut,
+    #[command(flatten)]
+    pub mutation: MutationArgs,
+    #[command(flatten)]
+    pub episode: EpisodeArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct ReportOut {
+    /// Folder for the report (default: trot-results/<kind>-<study id>); it must not exist.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Replace --out if it exists.
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -164,6 +288,14 @@ pub struct RunSpecArgs {
     /// Seed of every random draw of the run.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    #[command(flatten)]
+    pub mutation: MutationArgs,
+    #[command(flatten)]
+    pub episode: EpisodeArgs,
+}
+
+#[derive(Debug, Clone, Copy, Args)]
+pub struct MutationArgs {
     /// Mutation scale eps.
     #[arg(long, default_value_t = 0.1)]
     pub mutation_scale: f64,
@@ -173,8 +305,6 @@ pub struct RunSpecArgs {
     /// Per-parameter mutation probability of the seed code's rule.
     #[arg(long, default_value_t = 0.9)]
     pub mutation_rate: f64,
-    #[command(flatten)]
-    pub episode: EpisodeArgs,
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]

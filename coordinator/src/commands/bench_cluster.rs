@@ -12,7 +12,8 @@
 use super::client::{self, connect};
 use super::local_cluster::LocalCluster;
 use crate::cli::{
-    BenchClusterArgs, CoordinatorUrl, EpisodeArgs, MutationRuleArg, RobotArg, RunSpecArgs,
+    BenchClusterArgs, CoordinatorUrl, EpisodeArgs, MutationArgs, MutationRuleArg, RobotArg,
+    RunSpecArgs,
 };
 use std::fmt::Write;
 use std::time::Instant;
@@ -53,9 +54,11 @@ fn spec(
         evaluations,
         candidates,
         seed,
-        mutation_scale: 0.1,
-        mutation_rule: MutationRuleArg::Paper,
-        mutation_rate: 0.9,
+        mutation: MutationArgs {
+            mutation_scale: 0.1,
+            mutation_rule: MutationRuleArg::Paper,
+            mutation_rate: 0.9,
+        },
         episode,
     }
 }

@@ -1,6 +1,8 @@
 //! What client commands share: dialling the coordinator, packing the robot, showing runs.
 
-use crate::cli::{CoordinatorUrl, MutationRuleArg, RunSpecArgs};
+use crate::cli::{
+    CoordinatorUrl, EpisodeArgs, MutationArgs, MutationRuleArg, RobotArg, RunSpecArgs,
+};
 use crate::exit::InvalidInput;
 use anyhow::Context;
 use std::fmt::Write;
@@ -18,9 +20,10 @@ pub type Client = TrotServiceClient<InterceptedService<Channel, PresentToken>>;
 /// `--token-file` or `TROT_CLIENT_TOKEN`) if there is one.
 pub async fn connect(coordinator: &CoordinatorUrl) -> anyhow::Result<Client> {
     let url = &coordinator.coordinator;
+    let credentials = &coordinator.credentials;
     let token =
-        read_token(coordinator.token_file.as_deref(), CLIENT_TOKEN_ENV).map_err(InvalidInput)?;
-    let channel = dial(url, &coordinator.tls()).await.map_err(|e| match e {
+        read_token(credentials.token_file.as_deref(), CLIENT_TOKEN_ENV).map_err(InvalidInput)?;
+    let channel = dial(url, &credentials.tls()).await.map_err(|e| match e {
         DialError::Invalid(message) => anyhow::Error::new(InvalidInput(message)),
         DialError::Unreachable(message) => anyhow::anyhow!(message),
     })?;
@@ -34,29 +37,44 @@ pub async fn connect(coordinator: &CoordinatorUrl) -> anyhow::Result<Client> {
 /// The create request for `spec`: the robot is loaded and packed here, so the coordinator
 /// can be on another machine.
 pub fn create_request(spec: &RunSpecArgs) -> anyhow::Result<proto::CreateRunRequest> {
-    let bundle = RobotBundle::load(&spec.robot.robot)?;
-    let packed = PackedBundle::pack(&bundle)?;
-    let mutation_rule = match spec.mutation_rule {
-        MutationRuleArg::Paper => MutationRule::Paper,
-        MutationRuleArg::SeedCode => MutationRule::SeedCode,
-    };
+    let (base, bundle) = base_spec(&spec.robot, &spec.mutation, &spec.episode)?;
     Ok(proto::CreateRunRequest {
         spec: Some(proto::RunSpec {
-            robot: bundle.name.clone(),
             evaluations: spec.evaluations,
             candidates: spec.candidates,
             seed: spec.seed,
-            mutation_scale: spec.mutation_scale,
-            mutation_rule: mutation_rule as i32,
-            mutation_rate: spec.mutation_rate,
-            settings: Some(spec.episode.settings().into()),
+            ..base
         }),
-        bundle: Some((&packed).into()),
+        bundle: Some(bundle),
     })
 }
 
-pub fn state_name(run: &proto::Run) -> &'static str {
-    match run.state() {
+/// The robot loaded and packed, and a spec with its name, the mutation and the episode
+/// settings (the budget and seed left at zero).
+pub fn base_spec(
+    robot: &RobotArg,
+    mutation: &MutationArgs,
+    episode: &EpisodeArgs,
+) -> anyhow::Result<(proto::RunSpec, proto::Bundle)> {
+    let bundle = RobotBundle::load(&robot.robot)?;
+    let packed = PackedBundle::pack(&bundle)?;
+    let mutation_rule = match mutation.mutation_rule {
+        MutationRuleArg::Paper => MutationRule::Paper,
+        MutationRuleArg::SeedCode => MutationRule::SeedCode,
+    };
+    let spec = proto::RunSpec {
+        robot: bundle.name.clone(),
+        mutation_scale: mutation.mutation_scale,
+        mutation_rule: mutation_rule as i32,
+        mutation_rate: mutation.mutation_rate,
+        settings: Some(episode.settings().into()),
+        ..Default::default()
+    };
+    Ok((spec, (&packed).into()))
+}
+
+pub fn state_name(state: RunState) -> &'static str {
+    match state {
         RunState::Unspecified => "unknown",
         RunState::Queued => "queued",
         RunState::Running => "running",
@@ -87,7 +105,7 @@ pub fn describe(run: &proto::Run) -> Result<String, std::fmt::Error> {
     } else {
         ""
     };
-    writeln!(out, "state         {}{waiting}", state_name(run))?;
+    writeln!(out, "state         {}{waiting}", state_name(run.state()))?;
     writeln!(
         out,
         "progress      round {} of {}, {} evaluations done",
@@ -176,7 +194,7 @@ pub fn run_json(run: &proto::Run) -> serde_json::Value {
         .collect();
     serde_json::json!({
         "id": run.id,
-        "state": state_name(run),
+        "state": state_name(run.state()),
         "robot": spec.robot,
         "bundle_hash": run.bundle_hash,
         "spec": {"evaluations": spec.evaluations, "candidates": spec.candidates, "seed": spec.seed,

@@ -8,6 +8,8 @@ mod eval;
 mod local_cluster;
 mod robot;
 mod run;
+mod study;
+mod study_report;
 mod up;
 mod worker;
 
@@ -28,6 +30,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Worker(args) => runtime()?.block_on(worker::run(&args)),
         Command::Up(args) => runtime()?.block_on(up::run(&args)),
         Command::Run(command) => runtime()?.block_on(run::run(&command)),
+        Command::Study(command) => runtime()?.block_on(study::run(&command)),
         Command::Workers { coordinator, json } => {
             runtime()?.block_on(run::workers(&coordinator, json))
         }

@@ -61,7 +61,7 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
                     out,
                     "{:<13} {:<11} {:<12} {:>4}/{:<5} {}",
                     run.id,
-                    state_name(run),
+                    state_name(run.state()),
                     run.spec.as_ref().map_or("", |s| s.robot.as_str()),
                     run.round,
                     run.total_rounds,
@@ -84,7 +84,7 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
                 .cancel_run(proto::GetRunRequest { id: id.clone() })
                 .await?
                 .into_inner();
-            super::print(&format!("{} {}\n", run.id, state_name(&run)))
+            super::print(&format!("{} {}\n", run.id, state_name(run.state())))
         }
         RunCommand::Results {
             id,

@@ -26,7 +26,7 @@ pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
         args.coordinator.coordinator
     );
     let token = trot_proto::auth::read_token(
-        args.coordinator.token_file.as_deref(),
+        args.coordinator.credentials.token_file.as_deref(),
         trot_proto::auth::WORKER_TOKEN_ENV,
     )
     .map_err(crate::exit::InvalidInput)?;
@@ -36,7 +36,7 @@ pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
         slots,
         cache,
         token,
-        tls: args.coordinator.tls(),
+        tls: args.coordinator.credentials.tls(),
     };
     agent::run(config, super::shutdown_signal())
         .await

@@ -1,0 +1,104 @@
+//! A finished study's report: every run's status fetched from the coordinator, turned into
+//! the report's data, with the filmstrip of the study's best gait when the robot at hand is
+//! the study's own.
+
+use super::client::{Client, state_name};
+use crate::cli::RobotArg;
+use crate::exit::InvalidInput;
+use std::path::Path;
+use trot_coordinator::report::{self, ConfigData, RoundData, RunData, StudyData};
+use trot_proto::{self as proto, StudyKind};
+use trot_worker::{PackedBundle, RobotBundle};
+
+/// Fetches the study's runs, writes the report into `out`, and returns what to print: the
+/// headline table and where the report is.
+pub async fn write(
+    client: &mut Client,
+    study: &proto::Study,
+    out: &Path,
+    force: bool,
+    robot: &RobotArg,
+) -> anyhow::Result<String> {
+    let data = gather(client, study).await?;
+    let film = film(study, &data, robot)?;
+    let summary = report::write(&data, out, force, film.as_ref()).map_err(|e| match e {
+        report::ReportError::Exists(_) => anyhow::Error::new(InvalidInput(e.to_string())),
+        other => other.into(),
+    })?;
+    Ok(format!(
+        "{}\nreport: {}\n",
+        summary.headline,
+        summary.report.display()
+    ))
+}
+
+async fn gather(client: &mut Client, study: &proto::Study) -> anyhow::Result<StudyData> {
+    let spec = study.spec.clone().unwrap_or_default();
+    let mut configs: Vec<ConfigData> = spec
+        .configs
+        .iter()
+        .map(|c| ConfigData {
+            label: c.label.clone(),
+            evaluations: c.evaluations,
+            candidates: c.candidates,
+            duration_s: c.duration,
+            runs: Vec::new(),
+        })
+        .collect();
+    for member in &study.runs {
+        let run = client
+            .get_run(proto::GetRunRequest {
+                id: member.run_id.clone(),
+            })
+            .await?
+            .into_inner();
+        let config = configs
+            .get_mut(member.config as usize)
+            .ok_or_else(|| anyhow::anyhow!("run {} has no configuration", run.id))?;
+        config.runs.push(run_data(&run, member.seed_index));
+    }
+    Ok(StudyData {
+        id: study.id.clone(),
+        name: spec.name.clone(),
+        kind: match spec.kind() {
+            StudyKind::Iterations => report::StudyKind::Iterations,
+            StudyKind::Duration => report::StudyKind::Duration,
+            StudyKind::Split | StudyKind::Unspecified => report::StudyKind::Split,
+        },
+        robot: spec.base.map(|b| b.robot).unwrap_or_default(),
+        worker_slots: 0,
+        configs,
+    })
+}
+
+fn run_data(run: &proto::Run, seed_index: u32) -> RunData {
+    let candidates = u64::from(run.spec.as_ref().map_or(1, |s| s.candidates));
+    let rounds: Vec<RoundData> = run
+        .rounds
+        .iter()
+        .map(|r| {
+            let t = r.times.unwrap_or_default();
+            RoundData {
+                round: r.round,
+                evaluations: 1 + u64::from(r.round) * candidates,
+                best_so_far: r.best_fitness,
+                mutation_s: t.mutation,
+                evaluation_s: t.evaluation,
+                selection_s: t.selection,
+                waiting_s: t.waiting,
+                wall_s: t.wall,
+            }
+        })
+        .collect();
+    let times = run.rounds.iter().filter_map(|r| r.times);
+    RunData {
+        run_id: run.id.clone(),
+        seed_index,
+        seed: run.spec.as_ref().map_or(0, |s| s.seed),
+        state: state_name(run.state()).to_string(),
+        final_fitness: run.best_fitness,
+        wall_s: times.clone().map(|t| t.wall).sum(),
+        episode_s: times.map(|t| t.episodes).sum(),
+        rounds,
+    }
+}
