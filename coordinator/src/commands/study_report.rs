@@ -8,7 +8,8 @@ use crate::exit::InvalidInput;
 use std::path::Path;
 use trot_coordinator::report::{self, ConfigData, RoundData, RunData, StudyData};
 use trot_proto::{self as proto, StudyKind};
-use trot_worker::{PackedBundle, RobotBundle};
+use trot_worker::trace::Trace;
+use trot_worker::{EpisodeSettings, Gait, PackedBundle, RobotBundle, RobotModel};
 
 /// Fetches the study's runs, writes the report into `out`, and returns what to print: the
 /// headline table and where the report is.
@@ -19,20 +20,35 @@ pub async fn write(
     force: bool,
     robot: &RobotArg,
 ) -> anyhow::Result<String> {
-    let data = gather(client, study).await?;
-    let film = film(study, &data, robot)?;
+    let (data, best) = gather(client, study).await?;
+    let film = match best {
+        Some(best) => film(study, &best, robot)?,
+        None => None,
+    };
     let summary = report::write(&data, out, force, film.as_ref()).map_err(|e| match e {
         report::ReportError::Exists(_) => anyhow::Error::new(InvalidInput(e.to_string())),
         other => other.into(),
     })?;
     Ok(format!(
         "{}\nreport: {}\n",
-        summary.headline,
+        summary.table,
         summary.report.display()
     ))
 }
 
-async fn gather(client: &mut Client, study: &proto::Study) -> anyhow::Result<StudyData> {
+/// The study's best run: its id, fitness, best gait and episode settings.
+struct Best {
+    run_id: String,
+    fitness: f64,
+    gait: Gait,
+    settings: EpisodeSettings,
+}
+
+/// The report's data from every run of `study`, and its best run.
+async fn gather(
+    client: &mut Client,
+    study: &proto::Study,
+) -> anyhow::Result<(StudyData, Option<Best>)> {
     let spec = study.spec.clone().unwrap_or_default();
     let mut configs: Vec<ConfigData> = spec
         .configs
@@ -45,6 +61,7 @@ async fn gather(client: &mut Client, study: &proto::Study) -> anyhow::Result<Stu
             runs: Vec::new(),
         })
         .collect();
+    let mut best: Option<Best> = None;
     for member in &study.runs {
         let run = client
             .get_run(proto::GetRunRequest {
@@ -56,8 +73,27 @@ async fn gather(client: &mut Client, study: &proto::Study) -> anyhow::Result<Stu
             .get_mut(member.config as usize)
             .ok_or_else(|| anyhow::anyhow!("run {} has no configuration", run.id))?;
         config.runs.push(run_data(&run, member.seed_index));
+        let better = best.as_ref().is_none_or(|b: &Best| run.best_fitness > b.fitness);
+        if let (true, Some(gait), Some(spec)) = (better, &run.best_gait, &run.spec)
+            && run.best_fitness.is_finite()
+        {
+            best = Some(Best {
+                run_id: run.id.clone(),
+                fitness: run.best_fitness,
+                gait: gait.clone().into(),
+                settings: spec.settings.unwrap_or_default().into(),
+            });
+        }
     }
-    Ok(StudyData {
+    let worker_slots = client
+        .list_workers(proto::ListWorkersRequest {})
+        .await?
+        .into_inner()
+        .workers
+        .iter()
+        .map(|w| w.slots)
+        .sum();
+    let data = StudyData {
         id: study.id.clone(),
         name: spec.name.clone(),
         kind: match spec.kind() {
@@ -66,9 +102,44 @@ async fn gather(client: &mut Client, study: &proto::Study) -> anyhow::Result<Stu
             StudyKind::Split | StudyKind::Unspecified => report::StudyKind::Split,
         },
         robot: spec.base.map(|b| b.robot).unwrap_or_default(),
-        worker_slots: 0,
+        worker_slots,
         configs,
-    })
+    };
+    Ok((data, best))
+}
+
+/// Frames in the filmstrip of the best gait, and joint-angle samples per second.
+const FRAMES: usize = 8;
+const SAMPLES_PER_SECOND: f64 = 60.0;
+
+/// The trace of the best run's gait, replayed on `robot` if it is the study's own robot
+/// (same bundle hash); else None, and a note saying why.
+fn film(study: &proto::Study, best: &Best, robot: &RobotArg) -> anyhow::Result<Option<Trace>> {
+    let bundle = RobotBundle::load(&robot.robot)?;
+    if PackedBundle::pack(&bundle)?.hash() != study.bundle_hash {
+        eprintln!(
+            "note: no filmstrip: {} is not the robot study {} ran (pass it with --robot)",
+            robot.robot.display(),
+            study.id
+        );
+        return Ok(None);
+    }
+    let model = RobotModel::build(&bundle)?;
+    let trace = trot_worker::trace::record(
+        &model,
+        &best.gait,
+        &best.settings,
+        FRAMES,
+        SAMPLES_PER_SECOND,
+    )?;
+    if trace.fitness != best.fitness {
+        eprintln!(
+            "warning: run {}'s best gait replays to {} m here, not the {} m it scored: this \
+             machine does not reproduce the workers' simulation",
+            best.run_id, trace.fitness, best.fitness
+        );
+    }
+    Ok(Some(trace))
 }
 
 fn run_data(run: &proto::Run, seed_index: u32) -> RunData {

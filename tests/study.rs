@@ -1,0 +1,226 @@
+//! Studies end to end on real processes: `trot study split` on a coordinator with workers
+//! writes a complete report, its configurations start from the same initial gait per seed
+//! index, the study outlives a coordinator restart; a local-cluster study; and bad studies
+//! (duplicates, budgets that do not divide, an existing output folder, an unknown id) are
+//! refused with nothing created or overwritten. Budgets are tiny: the report's contents are
+//! checked in the report module's own tests.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::Duration;
+mod support;
+use support::{Cluster, TempDir, assert_refused, json_of, trot_binary};
+
+/// A split study of three configurations, two seeds, short episodes.
+const SPLIT: [&str; 10] = [
+    "study",
+    "split",
+    "--evaluations",
+    "8",
+    "--candidates",
+    "1,2,4",
+    "--seeds",
+    "2",
+    "--duration",
+    "0.5",
+];
+
+fn study_id(stderr: &[u8]) -> String {
+    let stderr = String::from_utf8_lossy(stderr);
+    stderr
+        .lines()
+        .find_map(|l| l.strip_prefix("study ")?.split_whitespace().next())
+        .unwrap_or_else(|| panic!("no study id in: {stderr}"))
+        .to_string()
+}
+
+fn files_in(folder: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(folder)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn a_split_study_runs_on_the_cluster_writes_its_report_and_outlives_a_restart() {
+    let mut cluster = Cluster::start(2);
+    let out = TempDir::new("study-report");
+    let report = out.0.join("report");
+    let mut args = SPLIT.to_vec();
+    args.extend(["--out", report.to_str().unwrap()]);
+    let output = cluster.client(&args);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    for label in ["8x1", "4x2", "2x4", "report:"] {
+        assert!(stdout.contains(label), "no {label} in {stdout}");
+    }
+    let id = study_id(&output.stderr);
+    for file in ["report.md", "rounds.csv", "runs.csv", "summary.json", "plots"] {
+        assert!(files_in(&report).contains(&file.to_string()), "no {file}");
+    }
+    let plots = files_in(&report.join("plots"));
+    assert!(plots.iter().any(|p| p.ends_with(".svg")), "{plots:?}");
+    assert!(plots.iter().any(|p| p.ends_with(".png")), "{plots:?}");
+    assert!(plots.iter().any(|p| p.contains("filmstrip")), "{plots:?}");
+    let runs_csv = std::fs::read_to_string(report.join("runs.csv")).unwrap();
+    assert_eq!(runs_csv.lines().count(), 1 + 6, "{runs_csv}");
+
+    let study = json_of(&cluster.client(&["study", "get", &id, "--json"]));
+    assert_eq!(study["state"], "succeeded", "{study}");
+    assert_eq!(study["evaluations_done"], study["evaluations_total"]);
+    assert_eq!(study["runs"].as_array().unwrap().len(), 6);
+    // Common random numbers: one initial gait per seed index, whatever the configuration.
+    let initial = |run: &serde_json::Value| {
+        let status = cluster.run_status(run["id"].as_str().unwrap());
+        status["rounds"][0]["best_fitness"].clone()
+    };
+    for seed_index in 0..2 {
+        let firsts: Vec<_> = study["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|r| r["seed_index"] == seed_index)
+            .map(initial)
+            .collect();
+        assert_eq!(firsts.len(), 3);
+        assert!(firsts.iter().all(|f| *f == firsts[0]), "{firsts:?}");
+    }
+
+    // The same folder again is refused and left as it was; --force replaces it.
+    let before = std::fs::read(report.join("report.md")).unwrap();
+    let again = cluster.client(&[
+        "study",
+        "report",
+        &id,
+        "--out",
+        report.to_str().unwrap(),
+    ]);
+    assert_refused(&again, &["exists", "--force"]);
+    assert_eq!(std::fs::read(report.join("report.md")).unwrap(), before);
+
+    cluster.restart_coordinator();
+    let after = json_of(&cluster.client(&["study", "get", &id, "--json"]));
+    assert_eq!(after, study);
+    let forced = cluster.client(&[
+        "study",
+        "report",
+        &id,
+        "--out",
+        report.to_str().unwrap(),
+        "--force",
+    ]);
+    assert!(
+        forced.status.success(),
+        "{}",
+        String::from_utf8_lossy(&forced.stderr)
+    );
+}
+
+#[test]
+fn bad_studies_are_refused_and_create_nothing() {
+    let cluster = Cluster::start(0);
+    let refused = |extra: &[&str], needles: &[&str]| {
+        let mut args = SPLIT.to_vec();
+        args.truncate(2);
+        args.extend_from_slice(extra);
+        assert_refused(&cluster.client(&args), needles);
+    };
+    refused(
+        &["--candidates", "2,2", "--evaluations", "8"],
+        &["configs[1] (4x2)", "duplicate"],
+    );
+    refused(
+        &["--candidates", "1,3", "--evaluations", "8"],
+        &["configs[1]", "not a multiple of candidates = 3", "try 6 or 9"],
+    );
+    refused(&["--seeds", "0"], &["seeds = 0"]);
+    let output = cluster.client(&["study", "get", "nope"]);
+    assert_ne!(output.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("no study with id 'nope'"));
+    let empty = cluster.client(&["study", "duration", "--durations", ""]);
+    assert_ne!(empty.status.code(), Some(0));
+    assert_eq!(
+        json_of(&cluster.client(&["run", "list", "--json"])),
+        serde_json::json!([])
+    );
+    let existing = TempDir::new("study-exists");
+    let mut args = SPLIT.to_vec();
+    args.extend(["--out", existing.0.to_str().unwrap()]);
+    assert_refused(&cluster.client(&args), &["exists", "--force"]);
+    assert_eq!(
+        json_of(&cluster.client(&["run", "list", "--json"])),
+        serde_json::json!([])
+    );
+}
+
+#[test]
+fn a_study_waits_for_workers_and_cancelling_it_ends_every_run() {
+    let cluster = Cluster::start(0);
+    let mut follower = Command::new(trot_binary())
+        .args(SPLIT)
+        .args(["--coordinator", &cluster.url])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let id = loop {
+        let listed = String::from_utf8(cluster.client(&["study", "list"]).stdout).unwrap();
+        if let Some(line) = listed.lines().nth(1) {
+            break line.split_whitespace().next().unwrap().to_string();
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let waiting = loop {
+        let study = json_of(&cluster.client(&["study", "get", &id, "--json"]));
+        if study["waiting_for_workers"] == true {
+            break study;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert_eq!(waiting["evaluations_done"], 0);
+    let cancelled = cluster.client(&["study", "cancel", &id]);
+    assert!(String::from_utf8_lossy(&cancelled.stdout).contains("cancelled"));
+    let output = follower.wait_with_output().unwrap();
+    assert_ne!(output.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("ended cancelled"));
+    let study = json_of(&cluster.client(&["study", "get", &id, "--json"]));
+    for run in study["runs"].as_array().unwrap() {
+        assert_eq!(run["state"], "cancelled", "{study}");
+    }
+}
+
+#[test]
+fn a_study_on_a_local_cluster_needs_nothing_but_the_binary() {
+    let folder = TempDir::new("study-local");
+    let output = Command::new(trot_binary())
+        .args([
+            "study",
+            "iterations",
+            "--evaluations",
+            "2,4",
+            "--seeds",
+            "1",
+            "--workers",
+            "1",
+            "--duration",
+            "0.5",
+            "--out",
+            "report",
+        ])
+        .current_dir(&folder.0)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(folder.0.join("report/report.md").exists());
+    assert!(folder.0.join("trot-results/data/trot.sqlite").exists());
+}
