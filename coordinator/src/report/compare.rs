@@ -98,13 +98,19 @@ fn ranking<'a>(entries: impl Iterator<Item = (&'a str, f64)>) -> String {
     labels.join(" > ")
 }
 
-fn best_statement(summary: &StudySummary, paper_best: &str) -> String {
+/// The best configuration here beside the paper's (`paper_best` names it, `is_paper_best`
+/// recognises a configuration of the same setting).
+fn best_statement(
+    summary: &StudySummary,
+    paper_best: &str,
+    is_paper_best: impl Fn(&ConfigSummary) -> bool,
+) -> String {
     match summary.best() {
         Some(best) => format!(
             "Best configuration here: {} ({:.3} m); paper: {paper_best} ({}).",
             best.label,
             best.mean_fitness(),
-            if best.label == paper_best {
+            if is_paper_best(best) {
                 "agrees"
             } else {
                 "differs"
@@ -154,7 +160,9 @@ fn split(summary: &StudySummary) -> Comparison {
         .collect();
     let paper_order = ranking(paper_labels.iter().map(|(l, v)| (l.as_str(), *v)));
     let mut statements = vec![
-        best_statement(summary, &paper_label(paper_best_row)),
+        best_statement(summary, &paper_label(paper_best_row), |c| {
+            c.candidates == paper_best_row.candidates
+        }),
         format!(
             "Order by mean distance here: {here_order}; paper (one run each): {paper_order} ({}).",
             if here_order == paper_order {
@@ -257,6 +265,7 @@ fn iterations(summary: &StudySummary) -> Comparison {
     let mut statements = vec![best_statement(
         summary,
         &format!("{} evaluations", paper_best.iterations),
+        |c| c.evaluations == paper_best.iterations,
     )];
     let budget = |c: &ConfigSummary| c.evaluations as f64;
     let at = |n: f64| paper::ITERATIONS.iter().find(|p| p.iterations as f64 == n);

@@ -2,7 +2,7 @@
 //! that succeeded, wall time against the sequential equivalent, and the time per phase per
 //! round. `summary.json` is this, serialised; the tables, plots and comparison read it too.
 
-use super::data::{ConfigData, RunData, StudyData, StudyKind};
+use super::data::{ConfigData, RoundData, RunData, StudyData, StudyKind};
 use super::error::ReportError;
 use super::stats::{Spread, mean};
 use serde::Serialize;
@@ -94,13 +94,13 @@ fn summarise_config(config: &ConfigData) -> ConfigSummary {
     let speeds: Vec<f64> = fitness.iter().map(|f| f / config.duration_s).collect();
     let mean_wall_s = mean(ok.iter().map(|r| r.wall_s));
     let mean_sequential_s = mean(ok.iter().map(|r| r.episode_s));
-    let rounds = || ok.iter().flat_map(|r| &r.rounds);
-    let phase = |i: usize| mean(rounds().map(|round| round.phases()[i]));
-    let mean_phase_s = phase(0).map(|mutation| PhaseTimes {
+    let rounds: Vec<&RoundData> = ok.iter().flat_map(|r| &r.rounds).collect();
+    let per_round = |k: usize| mean(rounds.iter().map(|r| r.phases()[k]));
+    let mean_phase_s = per_round(0).map(|mutation| PhaseTimes {
         mutation,
-        evaluation: phase(1).unwrap_or_default(),
-        selection: phase(2).unwrap_or_default(),
-        waiting: phase(3).unwrap_or_default(),
+        evaluation: per_round(1).unwrap_or_default(),
+        selection: per_round(2).unwrap_or_default(),
+        waiting: per_round(3).unwrap_or_default(),
     });
     ConfigSummary {
         label: config.label.clone(),
@@ -133,7 +133,7 @@ fn summarise_config(config: &ConfigData) -> ConfigSummary {
             .zip(mean_wall_s)
             .filter(|&(_, wall)| wall > 0.0)
             .map(|(sequential, wall)| sequential / wall),
-        mean_round_s: mean(rounds().map(|round| round.wall_s)),
+        mean_round_s: mean(rounds.iter().map(|r| r.wall_s)),
         mean_phase_s,
     }
 }

@@ -129,6 +129,16 @@ fn a_report_has_every_file_and_its_plots_draw() {
 
 #[test]
 fn svgs_carry_their_titles_and_axis_labels() {
+    let (_root, out, _) = written(StudyKind::Iterations);
+    let report = read(&out.join("report.md"));
+    assert!(
+        report.contains("paper: 4000 evaluations (agrees)"),
+        "{report}"
+    );
+    // The paper's mean at 500 iterations (1.379 m) beats 250's, but 2000's (1.709) falls
+    // just short of 1000's (1.7093).
+    assert!(report.contains("rise with every larger budget? Here: yes; paper: no."));
+
     let (_root, out, _) = written(StudyKind::Duration);
     for (name, texts) in [
         (
@@ -296,6 +306,16 @@ fn the_comparison_is_computed_from_both_sides() {
         report.contains("here 1.00x, paper 8.38x (differs)"),
         "{report}"
     );
+
+    let (_root, out, _) = written(StudyKind::Iterations);
+    let report = read(&out.join("report.md"));
+    assert!(
+        report.contains("paper: 4000 evaluations (agrees)"),
+        "{report}"
+    );
+    // The paper's mean at 500 iterations (1.379 m) beats 250's, but 2000's (1.709) falls
+    // just short of 1000's (1.7093).
+    assert!(report.contains("rise with every larger budget? Here: yes; paper: no."));
 
     let (_root, out, _) = written(StudyKind::Duration);
     let report = read(&out.join("report.md"));
