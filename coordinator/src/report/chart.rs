@@ -120,7 +120,7 @@ impl Ranged for Categories {
 }
 
 /// The label of the category at tick `x`.
-pub fn category_label(labels: &[String], x: f64) -> String {
+fn category_label(labels: &[String], x: f64) -> String {
     labels
         .get(x.round().max(0.0) as usize)
         .cloned()

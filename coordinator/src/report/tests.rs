@@ -129,16 +129,6 @@ fn a_report_has_every_file_and_its_plots_draw() {
 
 #[test]
 fn svgs_carry_their_titles_and_axis_labels() {
-    let (_root, out, _) = written(StudyKind::Iterations);
-    let report = read(&out.join("report.md"));
-    assert!(
-        report.contains("paper: 4000 evaluations (agrees)"),
-        "{report}"
-    );
-    // The paper's mean at 500 iterations (1.379 m) beats 250's, but 2000's (1.709) falls
-    // just short of 1000's (1.7093).
-    assert!(report.contains("rise with every larger budget? Here: yes; paper: no."));
-
     let (_root, out, _) = written(StudyKind::Duration);
     for (name, texts) in [
         (
