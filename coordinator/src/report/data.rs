@@ -16,7 +16,7 @@ pub enum StudyKind {
     Duration,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone)]
 pub struct StudyData {
     pub id: String,
     pub name: String,
@@ -27,7 +27,7 @@ pub struct StudyData {
     pub configs: Vec<ConfigData>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone)]
 pub struct ConfigData {
     /// How the report names it: "250x4", "2000 evaluations", "10 s".
     pub label: String,
@@ -38,7 +38,7 @@ pub struct ConfigData {
     pub runs: Vec<RunData>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone)]
 pub struct RunData {
     pub run_id: String,
     pub seed_index: u32,
@@ -53,7 +53,7 @@ pub struct RunData {
     pub rounds: Vec<RoundData>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone)]
 pub struct RoundData {
     pub round: u32,
     /// Evaluations done after this round.
