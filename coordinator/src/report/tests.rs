@@ -297,6 +297,16 @@ fn the_comparison_is_computed_from_both_sides() {
         "{report}"
     );
 
+    let (_root, out, _) = written(StudyKind::Iterations);
+    let report = read(&out.join("report.md"));
+    assert!(
+        report.contains("paper: 4000 evaluations (agrees)"),
+        "{report}"
+    );
+    // The paper's mean at 500 iterations (1.379 m) beats 250's, but 2000's (1.709) falls
+    // just short of 1000's (1.7093).
+    assert!(report.contains("rise with every larger budget? Here: yes; paper: no."));
+
     let (_root, out, _) = written(StudyKind::Duration);
     let report = read(&out.join("report.md"));
     assert!(report.contains("Fastest walking here: 1.25 s"), "{report}");
