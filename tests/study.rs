@@ -61,7 +61,13 @@ fn a_split_study_runs_on_the_cluster_writes_its_report_and_outlives_a_restart() 
         assert!(stdout.contains(label), "no {label} in {stdout}");
     }
     let id = study_id(&output.stderr);
-    for file in ["report.md", "rounds.csv", "runs.csv", "summary.json", "plots"] {
+    for file in [
+        "report.md",
+        "rounds.csv",
+        "runs.csv",
+        "summary.json",
+        "plots",
+    ] {
         assert!(files_in(&report).contains(&file.to_string()), "no {file}");
     }
     let plots = files_in(&report.join("plots"));
@@ -94,13 +100,7 @@ fn a_split_study_runs_on_the_cluster_writes_its_report_and_outlives_a_restart() 
 
     // The same folder again is refused and left as it was; --force replaces it.
     let before = std::fs::read(report.join("report.md")).unwrap();
-    let again = cluster.client(&[
-        "study",
-        "report",
-        &id,
-        "--out",
-        report.to_str().unwrap(),
-    ]);
+    let again = cluster.client(&["study", "report", &id, "--out", report.to_str().unwrap()]);
     assert_refused(&again, &["exists", "--force"]);
     assert_eq!(std::fs::read(report.join("report.md")).unwrap(), before);
 
@@ -137,7 +137,11 @@ fn bad_studies_are_refused_and_create_nothing() {
     );
     refused(
         &["--candidates", "1,3", "--evaluations", "8"],
-        &["configs[1]", "not a multiple of candidates = 3", "try 6 or 9"],
+        &[
+            "configs[1]",
+            "not a multiple of candidates = 3",
+            "try 6 or 9",
+        ],
     );
     refused(&["--seeds", "0"], &["seeds = 0"]);
     let output = cluster.client(&["study", "get", "nope"]);

@@ -73,7 +73,9 @@ async fn gather(
             .get_mut(member.config as usize)
             .ok_or_else(|| anyhow::anyhow!("run {} has no configuration", run.id))?;
         config.runs.push(run_data(&run, member.seed_index));
-        let better = best.as_ref().is_none_or(|b: &Best| run.best_fitness > b.fitness);
+        let better = best
+            .as_ref()
+            .is_none_or(|b: &Best| run.best_fitness > b.fitness);
         if let (true, Some(gait), Some(spec)) = (better, &run.best_gait, &run.spec)
             && run.best_fitness.is_finite()
         {

@@ -1,6 +1,7 @@
 //! The headline table: per configuration the mean final distance with its 95% half-interval,
-//! every seed's distance (failed runs marked), the mean wall time and the speed-up over the
-//! sequential equivalent. report.md shows it as Markdown, the terminal aligned.
+//! every seed's distance (failed runs marked), a run's mean wall time on the shared cluster and
+//! its sequential equivalent; under it, the study's speed-up. report.md shows it as Markdown,
+//! the terminal aligned.
 
 use super::summary::{ConfigSummary, StudySummary};
 use super::text::{Table, num, times};
@@ -11,7 +12,7 @@ pub fn table(summary: &StudySummary) -> Table {
         "distance (m), mean ± 95%",
         "seeds (m)",
         "wall time (s)",
-        "speed-up",
+        "sequential (s)",
     ]);
     table.rows = summary.configs.iter().map(row).collect();
     table
@@ -38,6 +39,28 @@ fn row(config: &ConfigSummary) -> Vec<String> {
         distance,
         seeds.join(", "),
         num(config.mean_wall_s, 1),
-        times(config.speedup),
+        num(config.mean_sequential_s, 1),
     ]
+}
+
+/// The study's speed-up in a sentence. The slots are those connected when the report was
+/// written; 0 (none connected any more) leaves the bound out.
+pub fn cluster_line(summary: &StudySummary) -> String {
+    let cluster = &summary.cluster;
+    let slots = match summary.worker_slots {
+        0 => String::new(),
+        n => format!("'s {n} worker slots"),
+    };
+    let bound = match summary.worker_slots {
+        0 => String::new(),
+        n => format!(" (at most {n}x)"),
+    };
+    format!(
+        "All {} runs: {:.1} s on the cluster{slots} for {:.1} s of episodes, a speed-up of {} \
+         over one worker{bound}.",
+        summary.configs.iter().map(|c| c.runs).sum::<usize>(),
+        cluster.wall_s,
+        cluster.sequential_s,
+        times(cluster.speedup),
+    )
 }

@@ -28,8 +28,11 @@ pub fn report(summary: &StudySummary, plots: &[Plot], film: &[Plot]) -> String {
     md += &headline::table(summary).markdown();
     md += "\nDistance: the forward distance of each run's best gait, mean over the seeds that \
            succeeded, ± the half-width of the 95% Student t interval of the mean (none with a \
-           single run). Wall time: mean wall time of a run on the cluster. Speed-up: the summed \
-           episode times (one worker doing everything) over the wall time.\n";
+           single run). Wall time: mean wall time of a run on the cluster, which its runs share side \
+           by side (so it includes turns behind the other runs). Sequential: a run's summed \
+           episode times, what one worker would have needed.\n\n";
+    md += &headline::cluster_line(summary);
+    md += "\n";
     md += &failures(summary);
 
     md += "\n## Time per round by phase\n\n";

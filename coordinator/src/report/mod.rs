@@ -42,7 +42,7 @@ use std::path::{Path, PathBuf};
 pub struct Summary {
     /// The path of report.md.
     pub report: PathBuf,
-    /// The headline table, aligned for the terminal.
+    /// The headline table, aligned for the terminal, and the study's speed-up.
     pub table: String,
 }
 
@@ -73,7 +73,11 @@ pub fn write(
     let out = staging.finish()?;
     Ok(Summary {
         report: out.join("report.md"),
-        table: headline::table(&summary).aligned(),
+        table: format!(
+            "{}\n{}\n",
+            headline::table(&summary).aligned().trim_end(),
+            headline::cluster_line(&summary)
+        ),
     })
 }
 

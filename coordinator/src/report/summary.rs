@@ -1,6 +1,11 @@
 //! The numbers of a study, per configuration: the spread of the final distance over the seeds
 //! that succeeded, wall time against the sequential equivalent, and the time per phase per
-//! round. `summary.json` is this, serialised; the tables, plots and comparison read it too.
+//! round; and for the whole study, its parallel speed-up. `summary.json` is this, serialised;
+//! the tables, plots and comparison read it too.
+//!
+//! The speed-up is the study's, not a configuration's: the runs of a study share the cluster's
+//! slots side by side, so one run's wall time includes its turns behind the others and says
+//! nothing about parallelism on its own.
 
 use super::data::{ConfigData, RoundData, RunData, StudyData, StudyKind};
 use super::error::ReportError;
@@ -15,6 +20,18 @@ pub struct StudySummary {
     pub robot: String,
     pub worker_slots: u32,
     pub configs: Vec<ConfigSummary>,
+    pub cluster: ClusterUse,
+}
+
+/// What the study as a whole took on the cluster.
+#[derive(Debug, Clone, Serialize)]
+pub struct ClusterUse {
+    /// The longest run's wall time (s): the runs start together, so it is the study's.
+    pub wall_s: f64,
+    /// Every episode's simulation time, summed (s): one worker doing it all.
+    pub sequential_s: f64,
+    /// sequential_s / wall_s: at most the number of worker slots.
+    pub speedup: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -34,8 +51,6 @@ pub struct ConfigSummary {
     pub mean_wall_s: Option<f64>,
     /// Mean of the summed episode times: the wall time of one worker doing it all.
     pub mean_sequential_s: Option<f64>,
-    /// mean_sequential_s / mean_wall_s.
-    pub speedup: Option<f64>,
     /// Mean wall time of a round (s).
     pub mean_round_s: Option<f64>,
     /// Mean time of each phase in a round (s).
@@ -85,7 +100,19 @@ pub fn summarise(study: &StudyData) -> Result<StudySummary, ReportError> {
         robot: study.robot.clone(),
         worker_slots: study.worker_slots,
         configs: study.configs.iter().map(summarise_config).collect(),
+        cluster: cluster_use(study),
     })
+}
+
+fn cluster_use(study: &StudyData) -> ClusterUse {
+    let runs = study.configs.iter().flat_map(|c| &c.runs);
+    let wall_s = runs.clone().map(|r| r.wall_s).fold(0.0, f64::max);
+    let sequential_s = runs.map(|r| r.episode_s).sum();
+    ClusterUse {
+        wall_s,
+        sequential_s,
+        speedup: (wall_s > 0.0).then(|| sequential_s / wall_s),
+    }
 }
 
 fn summarise_config(config: &ConfigData) -> ConfigSummary {
@@ -129,10 +156,6 @@ fn summarise_config(config: &ConfigData) -> ConfigSummary {
             .collect(),
         mean_wall_s,
         mean_sequential_s,
-        speedup: mean_sequential_s
-            .zip(mean_wall_s)
-            .filter(|&(_, wall)| wall > 0.0)
-            .map(|(sequential, wall)| sequential / wall),
         mean_round_s: mean(rounds.iter().map(|r| r.wall_s)),
         mean_phase_s,
     }

@@ -208,7 +208,12 @@ fn tables_and_summary_hold_every_run() {
     let half = first["final_fitness"]["ci95_half"].as_f64().unwrap();
     assert!((half - 4.302653 * 0.1 / 3f64.sqrt()).abs() < 1e-6);
     assert_eq!(first["seeds"].as_array().unwrap().len(), 3);
-    assert!((first["speedup"].as_f64().unwrap() - 100.0 / 30.0).abs() < 1e-12);
+    let cluster = &json["cluster"];
+    let (wall, sequential) = (
+        cluster["wall_s"].as_f64().unwrap(),
+        cluster["sequential_s"].as_f64().unwrap(),
+    );
+    assert!((cluster["speedup"].as_f64().unwrap() - sequential / wall).abs() < 1e-12);
     assert!(summary.table.starts_with("config"));
     assert!(summary.table.contains("2.100 ± 0.248"), "{}", summary.table);
 }

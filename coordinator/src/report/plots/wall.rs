@@ -1,9 +1,10 @@
 //! Plot 3: each configuration's mean wall time on the cluster beside its sequential
-//! equivalent (the summed episode times: one worker doing everything), with the speed-up the
-//! paper could only assume written above.
+//! equivalent (the summed episode times: one worker doing everything), with the study's
+//! speed-up, which the paper could only assume, in the title.
 
 use crate::report::chart::{self, Draw, Figure};
 use crate::report::summary::StudySummary;
+use crate::report::text::times;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -24,10 +25,14 @@ impl Figure for Wall<'_> {
                 .iter()
                 .flat_map(|c| c.times())
                 .flatten()
-                // Headroom for the speed-ups and the legend above the bars.
+                // Headroom for the legend above the bars.
                 .map(|v| v * 1.35),
         );
-        let title = format!("{} ({} worker slots)", Self::TITLE, self.0.worker_slots);
+        let title = format!(
+            "{}: study speed-up {}",
+            Self::TITLE,
+            times(self.0.cluster.speedup)
+        );
         let mut chart = chart::by_category(root, &title, &labels, y, "time per run (s)")?;
         let bars = [
             ("cluster wall time", -0.36, chart::colour(0)),
@@ -49,15 +54,6 @@ impl Figure for Wall<'_> {
                 .label(label)
                 .legend(chart::box_key(style));
         }
-        let speedups = configs.iter().enumerate().filter_map(|(i, c)| {
-            let top = c.mean_wall_s?.max(c.mean_sequential_s?);
-            Some(Text::new(
-                format!("{:.2}x", c.speedup?),
-                (i as f64 - 0.1, top * 1.06),
-                ("sans-serif", chart::AXIS),
-            ))
-        });
-        chart.draw_series(speedups)?;
         chart::legend(&mut chart, SeriesLabelPosition::UpperLeft)
     }
 }
