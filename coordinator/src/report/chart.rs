@@ -127,7 +127,8 @@ fn category_label(labels: &[String], x: f64) -> String {
         .unwrap_or_default()
 }
 
-/// A range holding every finite value, padded by 8%; (0, 1) when there is none.
+/// A range holding every finite value, padded by 8% below and 30% above (the legends sit in
+/// the upper corners, clear of the data); (0, 1) when there is none.
 pub fn range_of(values: impl IntoIterator<Item = f64>) -> Range<f64> {
     let (lo, hi) = values
         .into_iter()
@@ -143,7 +144,7 @@ pub fn range_of(values: impl IntoIterator<Item = f64>) -> Range<f64> {
     } else {
         lo.abs().max(1.0) * 0.1
     };
-    lo - pad..hi + pad
+    lo - pad..hi + pad * 3.75
 }
 
 /// A range from zero to past the largest value, for bars.

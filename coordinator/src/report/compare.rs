@@ -179,7 +179,8 @@ fn split(summary: &StudySummary) -> Comparison {
     {
         statements.push(ratio_statement(
             &format!(
-                "Time per round from {from} to {to} candidates (the paper evaluated them one after another, so its time grew with M; here they run in parallel)"
+                "Time per round from {from} to {to} candidates (the paper evaluated them one after another, so its time grew with M; here a round's candidates run in parallel, but the study's runs share the cluster's slots side by side, so a run's round still takes time in proportion to its candidates, and the parallel speed-up shows in the study as a whole: {})",
+                times(summary.cluster.speedup)
             ),
             Some(here),
             paper,

@@ -1,6 +1,7 @@
 //! Plot 3: each configuration's mean wall time on the cluster beside its sequential
 //! equivalent (the summed episode times: one worker doing everything), with the study's
-//! speed-up, which the paper could only assume, in the title.
+//! speed-up, which the paper could only assume, in the title and as a last pair of bars: the
+//! whole study's wall time beside every episode's time summed.
 
 use crate::report::chart::{self, Draw, Figure};
 use crate::report::summary::StudySummary;
@@ -18,12 +19,21 @@ impl Figure for Wall<'_> {
     where
         DB::ErrorType: 'static,
     {
-        let configs = &self.0.configs;
-        let labels = self.0.labels();
+        // One pair of bars per configuration (a mean run), then one for the whole study.
+        let cluster = &self.0.cluster;
+        let pairs: Vec<[Option<f64>; 2]> = self
+            .0
+            .configs
+            .iter()
+            .map(|c| c.times())
+            .chain([[Some(cluster.wall_s), Some(cluster.sequential_s)]])
+            .collect();
+        let mut labels = self.0.labels();
+        labels.push("whole study".into());
         let y = chart::from_zero(
-            configs
+            pairs
                 .iter()
-                .flat_map(|c| c.times())
+                .flatten()
                 .flatten()
                 // Headroom for the legend above the bars.
                 .map(|v| v * 1.35),
@@ -33,7 +43,8 @@ impl Figure for Wall<'_> {
             Self::TITLE,
             times(self.0.cluster.speedup)
         );
-        let mut chart = chart::by_category(root, &title, &labels, y, "time per run (s)")?;
+        let mut chart =
+            chart::by_category(root, &title, &labels, y, "time (s): a run, or the study")?;
         let bars = [
             ("cluster wall time", -0.36, chart::colour(0)),
             (
@@ -44,8 +55,8 @@ impl Figure for Wall<'_> {
         ];
         for (series, (label, offset, colour)) in bars.into_iter().enumerate() {
             let style = colour.filled();
-            let rects = configs.iter().enumerate().filter_map(|(i, c)| {
-                let value = c.times()[series]?;
+            let rects = pairs.iter().enumerate().filter_map(|(i, pair)| {
+                let value = pair[series]?;
                 let left = i as f64 + offset;
                 Some(Rectangle::new([(left, 0.0), (left + 0.34, value)], style))
             });
