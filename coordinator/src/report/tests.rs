@@ -153,8 +153,9 @@ fn svgs_carry_their_titles_and_axis_labels() {
             "wall-time",
             &[
                 "Wall time against the sequential equivalent",
-                "time per run (s)",
+                "time (s): a run, or the study",
                 "sequential equivalent",
+                "whole study",
             ],
         ),
         (
