@@ -166,7 +166,7 @@ fn bad_studies_are_refused_and_create_nothing() {
 #[test]
 fn a_study_waits_for_workers_and_cancelling_it_ends_every_run() {
     let cluster = Cluster::start(0);
-    let mut follower = Command::new(trot_binary())
+    let follower = Command::new(trot_binary())
         .args(SPLIT)
         .args(["--coordinator", &cluster.url])
         .stdout(Stdio::null())

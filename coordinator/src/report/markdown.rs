@@ -16,13 +16,16 @@ pub fn report(summary: &StudySummary, plots: &[Plot], film: &[Plot]) -> String {
     let _ = writeln!(
         md,
         "# Study {}\n\nStudy `{}`, a {} study of robot `{}`: {} configurations, {runs} runs, \
-         {} worker slots.\n",
+         {}.\n",
         summary.name,
         summary.id,
         kind_name(summary.kind),
         summary.robot,
         summary.configs.len(),
-        summary.worker_slots,
+        match summary.worker_slots {
+            0 => "no worker connected when the report was written".to_string(),
+            n => format!("{n} worker slots connected when the report was written"),
+        },
     );
     md += "## Results\n\n";
     md += &headline::table(summary).markdown();
