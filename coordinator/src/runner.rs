@@ -5,10 +5,9 @@
 //! farther. Each round's record carries the best fitness so far and the time of each phase.
 //! A candidate whose evaluation failed (a diverged simulation) cannot win its round; if the
 //! initial gait fails, the run fails with the worker's message. Each round is committed to
-//! the store before it shows in the status; the commit of round r runs once round r + 1's
-//! candidates are queued, so it overlaps their simulation. A resumed run starts after its last
-//! committed round, and since candidates depend only on the seed, the round, the index and
-//! the best gait, it ends exactly as an uninterrupted run would.
+//! the store before it shows in the status; a resumed run starts after its last committed
+//! round, and since candidates depend only on the seed, the round, the index and the best
+//! gait, it ends exactly as an uninterrupted run would.
 
 use crate::climb::{self, Climber};
 use crate::run::RunHandle;
@@ -40,19 +39,6 @@ enum Stop {
     Cancelled,
     /// A task could not be evaluated by any worker.
     Failed(String),
-}
-
-/// A round's results on their way to the runner.
-struct Submitted {
-    results: mpsc::UnboundedReceiver<Evaluated>,
-    count: usize,
-}
-
-/// A round finished but not yet committed.
-struct Finished {
-    record: proto::RoundRecord,
-    best: Gait,
-    rows: Vec<EvaluationRow>,
 }
 
 /// When a round started and what its mutation and selection took.
@@ -91,20 +77,13 @@ impl Runner {
                 (1, best, fitness)
             }
         };
-        // Round r is committed once round r + 1's candidates are out, so the commit overlaps
-        // their simulation instead of delaying it.
-        let mut uncommitted: Option<Finished> = None;
         for round in first..=self.rounds {
             let round_started = Instant::now();
             let candidates: Vec<Gait> = (0..self.spec.candidates)
                 .map(|k| self.climber.candidate(&best, round, k))
                 .collect();
             let mutation = round_started.elapsed();
-            let results = self.submit(round, candidates.clone());
-            if let Some(finished) = uncommitted.take() {
-                self.commit(finished).map_err(Err)?;
-            }
-            let results = self.collect(round, results).await.map_err(Ok)?;
+            let results = self.evaluate(round, candidates.clone()).await.map_err(Ok)?;
             let started = Instant::now();
             let fitness: Vec<Option<f64>> = results
                 .iter()
@@ -126,12 +105,10 @@ impl Runner {
                 selection: started.elapsed(),
             };
             let record = (round, best_fitness, round_best, winner.is_some());
-            uncommitted = Some(Self::finish(record, &best, &candidates, &results, timing));
+            self.record(record, &best, &candidates, &results, timing)
+                .map_err(Err)?;
         }
-        match uncommitted {
-            Some(finished) => self.commit(finished).map_err(Err),
-            None => Ok(()),
-        }
+        Ok(())
     }
 
     /// Round 0: the initial gait, evaluated alone.
@@ -150,26 +127,20 @@ impl Runner {
             Err(error) => return Err(Err(format!("the initial gait failed: {error}"))),
         };
         let candidates = [initial.clone()];
-        let finished = Self::finish(
+        self.record(
             (0, fitness, fitness, true),
             &initial,
             &candidates,
             &results,
             timing,
-        );
-        self.commit(finished).map_err(Err)?;
+        )
+        .map_err(Err)?;
         Ok((initial, fitness))
     }
 
     /// Queues one round's gaits and waits for all their results, in candidate order.
     async fn evaluate(&self, round: u32, gaits: Vec<Gait>) -> Result<Vec<Evaluated>, Stop> {
-        let results = self.submit(round, gaits);
-        self.collect(round, results).await
-    }
-
-    /// Queues one round's gaits; their results arrive on the returned channel.
-    fn submit(&self, round: u32, gaits: Vec<Gait>) -> Submitted {
-        let (reply, results) = mpsc::unbounded_channel();
+        let (reply, mut results) = mpsc::unbounded_channel();
         let tasks = gaits
             .into_iter()
             .enumerate()
@@ -185,12 +156,6 @@ impl Runner {
             .collect::<Vec<_>>();
         let count = tasks.len();
         self.scheduler.submit(&self.run.id, tasks, &reply);
-        Submitted { results, count }
-    }
-
-    /// Waits for every result of a submitted round, in candidate order.
-    async fn collect(&self, round: u32, submitted: Submitted) -> Result<Vec<Evaluated>, Stop> {
-        let Submitted { mut results, count } = submitted;
         let mut cancelled = self.run.cancelled();
         let mut done: Vec<Option<Evaluated>> = vec![None; count];
         let mut remaining = count;
@@ -225,15 +190,16 @@ impl Runner {
         Ok(done)
     }
 
-    /// A finished round `(round, best so far, round's best, improved)` as it will be
-    /// committed: its record (times taken now, at its end), best gait and evaluations.
-    fn finish(
+    /// Commits a finished round `(round, best so far, round's best, improved)` to the store,
+    /// then shows it in the run's status.
+    fn record(
+        &self,
         (round, best_fitness, round_best, improved): (u32, f64, f64, bool),
         best: &Gait,
         candidates: &[Gait],
         results: &[Evaluated],
         timing: Timing,
-    ) -> Finished {
+    ) -> Result<(), String> {
         let first = results.iter().map(|e| e.dispatched).min();
         let last = results.iter().map(|e| e.finished).max();
         let evaluation = match (first, last) {
@@ -273,28 +239,17 @@ impl Runner {
                 attempts: e.attempts,
             })
             .collect();
-        Finished {
-            record,
-            best: best.clone(),
-            rows,
-        }
-    }
-
-    /// Commits a finished round to the store, then shows it in the run's status.
-    fn commit(&self, finished: Finished) -> Result<(), String> {
-        let Finished { record, best, rows } = finished;
-        let round = record.round;
         self.store
-            .commit_round(&self.run.id, &record, &best, &rows)
+            .commit_round(&self.run.id, &record, best, &rows)
             .map_err(|e| format!("the store could not commit round {round}: {e}"))?;
         self.run.update(|r| {
             r.round = round;
-            r.evaluations_done += rows.len() as u64;
-            r.best_fitness = record.best_fitness;
-            r.best_gait = Some(best.into());
+            r.evaluations_done += results.len() as u64;
+            r.best_fitness = best_fitness;
+            r.best_gait = Some(best.clone().into());
             r.rounds.push(record);
             let mut workers: BTreeSet<String> = r.workers.drain(..).collect();
-            workers.extend(rows.into_iter().map(|e| e.worker));
+            workers.extend(results.iter().map(|e| e.worker.clone()));
             r.workers = workers.into_iter().collect();
         });
         Ok(())
