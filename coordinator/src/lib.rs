@@ -8,6 +8,7 @@
 //! - [`run`]: a run's status (state, rounds, best gait, phase times) and its watchers.
 //! - [`study`]: studies, named sets of runs (configurations x seeds) and their status.
 //! - [`runner`]: drives one run through its rounds, a state machine from queued to done.
+//! - [`registry`]: runs and studies by id, in creation order.
 //! - [`scheduler`]: the one queue all runs share, served fairly; worker sessions, their free
 //!   slots and the tasks leased to them.
 //! - [`store`]: the SQLite file that keeps runs, rounds and evaluations across restarts.
@@ -20,6 +21,7 @@
 
 pub mod bundles;
 pub mod climb;
+pub mod registry;
 pub mod report;
 pub mod run;
 pub mod runner;

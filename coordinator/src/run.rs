@@ -1,8 +1,8 @@
 //! Runs as the coordinator keeps them: a status (the wire's `Run`) behind a watch channel, so
 //! that clients read it at any time and watchers wake at every round, and a cancel signal.
 
-use std::collections::BTreeMap;
-use std::sync::{Arc, Mutex};
+use crate::registry::Registry;
+use std::sync::Arc;
 use tokio::sync::watch;
 use trot_proto::{Run, RunState};
 
@@ -60,28 +60,4 @@ pub fn has_ended(state: RunState) -> bool {
 }
 
 /// Every run of this coordinator, by id, listed in creation order.
-#[derive(Default)]
-pub struct Runs {
-    runs: Mutex<BTreeMap<String, Arc<RunHandle>>>,
-    order: Mutex<Vec<String>>,
-}
-
-impl Runs {
-    pub fn insert(&self, run: Arc<RunHandle>) {
-        self.order.lock().expect("runs").push(run.id.clone());
-        self.runs.lock().expect("runs").insert(run.id.clone(), run);
-    }
-
-    pub fn get(&self, id: &str) -> Option<Arc<RunHandle>> {
-        self.runs.lock().expect("runs").get(id).cloned()
-    }
-
-    pub fn list(&self) -> Vec<Arc<RunHandle>> {
-        let runs = self.runs.lock().expect("runs");
-        let order = self.order.lock().expect("runs");
-        order
-            .iter()
-            .filter_map(|id| runs.get(id).cloned())
-            .collect()
-    }
-}
+pub type Runs = Registry<RunHandle>;

@@ -9,10 +9,10 @@
 //! `first_seed + i` in every configuration, and since the climber draws the initial gait from
 //! the seed alone, paired runs start from the same gait.
 
+use crate::registry::Registry;
 use crate::run::{Runs, has_ended, is_finished};
 use crate::spec;
-use std::collections::{BTreeMap, BTreeSet};
-use std::sync::{Arc, Mutex};
+use std::collections::BTreeSet;
 use tonic::Status;
 use trot_proto::{self as proto, RunSpec, RunState, StudyKind};
 
@@ -196,36 +196,7 @@ fn overall_state(runs: &[proto::StudyRun]) -> RunState {
 }
 
 /// Every study of this coordinator, by id, listed in creation order.
-#[derive(Default)]
-pub struct Studies {
-    studies: Mutex<BTreeMap<String, Arc<StudyRecord>>>,
-    order: Mutex<Vec<String>>,
-}
-
-impl Studies {
-    pub fn insert(&self, study: StudyRecord) -> Arc<StudyRecord> {
-        let study = Arc::new(study);
-        self.order.lock().expect("studies").push(study.id.clone());
-        self.studies
-            .lock()
-            .expect("studies")
-            .insert(study.id.clone(), study.clone());
-        study
-    }
-
-    pub fn get(&self, id: &str) -> Option<Arc<StudyRecord>> {
-        self.studies.lock().expect("studies").get(id).cloned()
-    }
-
-    pub fn list(&self) -> Vec<Arc<StudyRecord>> {
-        let studies = self.studies.lock().expect("studies");
-        let order = self.order.lock().expect("studies");
-        order
-            .iter()
-            .filter_map(|id| studies.get(id).cloned())
-            .collect()
-    }
-}
+pub type Studies = Registry<StudyRecord>;
 
 #[cfg(test)]
 mod tests {

@@ -76,7 +76,7 @@ impl Coordinator {
             coordinator.restore(run)?;
         }
         for study in coordinator.store.load_studies()? {
-            coordinator.studies.insert(StudyRecord {
+            let record = Arc::new(StudyRecord {
                 id: study.id,
                 spec: study.spec,
                 bundle_hash: study.bundle_hash,
@@ -90,6 +90,7 @@ impl Coordinator {
                     })
                     .collect(),
             });
+            coordinator.studies.insert(&record.id, record.clone());
         }
         let scheduler = Arc::downgrade(&coordinator.scheduler);
         let period = coordinator.scheduler.heartbeat_interval();
@@ -159,7 +160,7 @@ impl Coordinator {
 
     /// Lists a new run (already in the store) and starts driving it.
     pub fn launch(&self, run: Arc<RunHandle>, accepted: &Accepted, mutation: Mutation) {
-        self.runs.insert(run.clone());
+        self.runs.insert(&run.id, run.clone());
         self.start(run, accepted.bounds.clone(), mutation);
     }
 
@@ -191,7 +192,7 @@ impl Coordinator {
 
     fn restore(&self, run: proto::Run) -> anyhow::Result<()> {
         let handle = RunHandle::new(run.clone());
-        self.runs.insert(handle.clone());
+        self.runs.insert(&handle.id, handle.clone());
         if is_finished(&run) {
             return Ok(());
         }

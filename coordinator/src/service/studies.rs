@@ -69,7 +69,8 @@ pub async fn create(
         .store
         .insert_study(&row, &statuses)
         .map_err(|e| Status::internal(format!("the store could not record the study: {e}")))?;
-    let record = coordinator.studies.insert(record);
+    let record = Arc::new(record);
+    coordinator.studies.insert(&record.id, record.clone());
     for run in runs {
         coordinator.launch(run, &accepted, mutation);
     }
