@@ -127,8 +127,7 @@ fn category_label(labels: &[String], x: f64) -> String {
         .unwrap_or_default()
 }
 
-/// A range holding every finite value, padded by 8% below and 30% above (the legends sit in
-/// the upper corners, clear of the data); (0, 1) when there is none.
+/// A range holding every finite value, padded by 8%; (0, 1) when there is none.
 pub fn range_of(values: impl IntoIterator<Item = f64>) -> Range<f64> {
     let (lo, hi) = values
         .into_iter()
@@ -144,7 +143,12 @@ pub fn range_of(values: impl IntoIterator<Item = f64>) -> Range<f64> {
     } else {
         lo.abs().max(1.0) * 0.1
     };
-    lo - pad..hi + pad * 3.75
+    lo - pad..hi + pad
+}
+
+/// `range` with room above its values for a legend in an upper corner.
+pub fn headroom(range: Range<f64>) -> Range<f64> {
+    range.start..range.end + (range.end - range.start) * 0.25
 }
 
 /// A range from zero to past the largest value, for bars.

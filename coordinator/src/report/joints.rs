@@ -47,7 +47,7 @@ impl Figure for Joints<'_> {
                 .margin(10)
                 .x_label_area_size(44)
                 .y_label_area_size(64)
-                .build_cartesian_2d(time.clone(), chart::range_of(angles))?;
+                .build_cartesian_2d(time.clone(), chart::headroom(chart::range_of(angles)))?;
             chart::axes(&mut chart, "time (s)", "angle (deg)")
                 .y_labels(5)
                 .draw()?;

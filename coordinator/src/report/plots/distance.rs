@@ -23,7 +23,7 @@ impl Figure for Distance<'_> {
             let seeds = c.seeds.iter().filter_map(|s| s.final_fitness);
             seeds.chain(interval.into_iter().flat_map(|(lo, hi)| [lo, hi]))
         });
-        let y = chart::range_of(values);
+        let y = chart::headroom(chart::range_of(values));
         let bottom = y.start;
         let mut chart = chart::by_category(root, Self::TITLE, &labels, y, "final distance (m)")?;
         let seed_style = chart::colour(0).stroke_width(2);

@@ -32,7 +32,7 @@ impl Figure for Duration<'_> {
                     .filter_map(move |s| Some((c.duration_s, s.final_fitness? / c.duration_s)))
             })
         };
-        let y = chart::range_of(speeds().map(|(_, v)| v));
+        let y = chart::headroom(chart::range_of(speeds().map(|(_, v)| v)));
         let mut chart = chart::titled(&left, "Walking speed").build_cartesian_2d(x.clone(), y)?;
         chart::axes(&mut chart, "episode duration (s)", "walking speed (m/s)").draw()?;
         let seed_style = chart::colour(0).stroke_width(2);
@@ -51,7 +51,9 @@ impl Figure for Duration<'_> {
         chart::legend(&mut chart, SeriesLabelPosition::UpperRight)?;
 
         let times = [("cluster wall time", 0), ("sequential equivalent", 1)];
-        let y = chart::from_zero(configs.iter().flat_map(|c| c.times()).flatten());
+        let y = chart::headroom(chart::from_zero(
+            configs.iter().flat_map(|c| c.times()).flatten(),
+        ));
         let mut chart = chart::titled(&right, "Compute time").build_cartesian_2d(x, y)?;
         chart::axes(&mut chart, "episode duration (s)", "mean time per run (s)").draw()?;
         for (label, series) in times {

@@ -41,7 +41,7 @@ impl Figure for Progress<'_> {
         let configs = &self.0.configs;
         let runs = || configs.iter().flat_map(|c| &c.runs);
         let x = chart::from_zero(runs().flat_map(curve).map(|(x, _)| x));
-        let y = chart::range_of(runs().flat_map(curve).map(|(_, y)| y));
+        let y = chart::headroom(chart::range_of(runs().flat_map(curve).map(|(_, y)| y)));
         let mut chart = chart::titled(root, Self::TITLE).build_cartesian_2d(x, y)?;
         chart::axes(&mut chart, "evaluations", "best distance so far (m)").draw()?;
         for (i, config) in configs.iter().enumerate() {
