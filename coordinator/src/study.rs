@@ -138,7 +138,10 @@ fn label(kind: StudyKind, config: &proto::StudyConfig) -> String {
         StudyKind::Iterations if config.candidates == 1 => {
             format!("{} evaluations", config.evaluations)
         }
-        StudyKind::Iterations => format!("{} evaluations x{}", config.evaluations, iterations),
+        StudyKind::Iterations => format!(
+            "{} evaluations ({iterations}x{})",
+            config.evaluations, config.candidates
+        ),
         StudyKind::Duration => format!("{} s", config.duration),
         StudyKind::Split | StudyKind::Unspecified => {
             format!("{iterations}x{}", config.candidates)
@@ -244,6 +247,16 @@ mod tests {
             assert_eq!(plan.spec.evaluations, 40);
         }
         assert_eq!(plans[11].spec.candidates, 8);
+
+        let mut iterations = split(&[1, 4]);
+        iterations.set_kind(StudyKind::Iterations);
+        let (spec, _) = plan(iterations).unwrap();
+        let labels: Vec<&str> = spec.configs.iter().map(|c| c.label.as_str()).collect();
+        assert_eq!(labels, ["40 evaluations", "40 evaluations (10x4)"]);
+        let mut durations = split(&[1]);
+        durations.set_kind(StudyKind::Duration);
+        durations.configs[0].duration = 2.5;
+        assert_eq!(plan(durations).unwrap().0.configs[0].label, "2.5 s");
     }
 
     #[test]
