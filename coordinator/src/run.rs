@@ -25,6 +25,11 @@ impl RunHandle {
         self.status.borrow().clone()
     }
 
+    /// Reads the status in place, for a field or two without copying every round.
+    pub fn peek<R>(&self, read: impl FnOnce(&Run) -> R) -> R {
+        read(&self.status.borrow())
+    }
+
     pub fn update(&self, change: impl FnOnce(&mut Run)) {
         self.status.send_modify(change);
     }
@@ -35,7 +40,7 @@ impl RunHandle {
 
     /// Asks the run to stop; returns false if it had already ended.
     pub fn cancel(&self) -> bool {
-        if is_finished(&self.status()) {
+        if self.peek(is_finished) {
             return false;
         }
         self.cancel.send_replace(true);

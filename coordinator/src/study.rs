@@ -159,22 +159,27 @@ impl StudyRecord {
             ..Default::default()
         };
         for member in &self.runs {
-            let Some(run) = runs.get(&member.run_id).map(|r| r.status()) else {
+            let Some(handle) = runs.get(&member.run_id) else {
                 continue;
             };
-            study.evaluations_done += run.evaluations_done;
-            study.evaluations_total += u64::from(run.total_rounds)
-                * u64::from(run.spec.as_ref().map_or(1, |s| s.candidates))
-                + 1;
-            study.waiting_for_workers |= run.waiting_for_workers && !is_finished(&run);
-            study.runs.push(proto::StudyRun {
-                run_id: member.run_id.clone(),
-                config: member.config,
-                seed_index: member.seed_index,
-                state: run.state,
-                evaluations_done: run.evaluations_done,
-                best_fitness: run.best_fitness,
+            let (entry, total, waiting) = handle.peek(|run| {
+                let candidates = u64::from(run.spec.as_ref().map_or(1, |s| s.candidates));
+                let total = u64::from(run.total_rounds) * candidates + 1;
+                let waiting = run.waiting_for_workers && !is_finished(run);
+                let entry = proto::StudyRun {
+                    run_id: member.run_id.clone(),
+                    config: member.config,
+                    seed_index: member.seed_index,
+                    state: run.state,
+                    evaluations_done: run.evaluations_done,
+                    best_fitness: run.best_fitness,
+                };
+                (entry, total, waiting)
             });
+            study.evaluations_done += entry.evaluations_done;
+            study.evaluations_total += total;
+            study.waiting_for_workers |= waiting;
+            study.runs.push(entry);
         }
         study.set_state(overall_state(&study.runs));
         study

@@ -114,7 +114,7 @@ impl Coordinator {
             .runs
             .list()
             .iter()
-            .filter(|r| !is_finished(&r.status()))
+            .filter(|r| !r.peek(is_finished))
             .count();
         if unfinished + more > self.max_runs {
             return Err(Status::resource_exhausted(format!(
