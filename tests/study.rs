@@ -1,6 +1,7 @@
 //! Studies end to end on real processes: `trot study split` on a coordinator with workers
 //! writes a complete report, its configurations start from the same initial gait per seed
-//! index, the study outlives a coordinator restart; a local-cluster study; and bad studies
+//! index, the study outlives a coordinator restart, and one SIGKILLed mid-study finishes as if
+//! undisturbed, its follower carrying on; a local-cluster study; and bad studies
 //! (duplicates, budgets that do not divide, an existing output folder, an unknown id) are
 //! refused with nothing created or overwritten. Budgets are tiny: the report's contents are
 //! checked in the report module's own tests.
@@ -9,7 +10,7 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 mod support;
-use support::{Cluster, TempDir, assert_refused, json_of, trot_binary};
+use support::{Cluster, TempDir, assert_refused, json_of, results_of, trot_binary, undisturbed};
 
 /// A split study of three configurations, two seeds, short episodes.
 const SPLIT: [&str; 10] = [
@@ -196,6 +197,89 @@ fn a_study_waits_for_workers_and_cancelling_it_ends_every_run() {
     let study = json_of(&cluster.client(&["study", "get", &id, "--json"]));
     for run in study["runs"].as_array().unwrap() {
         assert_eq!(run["state"], "cancelled", "{study}");
+    }
+}
+
+#[test]
+fn a_study_whose_coordinator_is_killed_mid_study_ends_as_if_undisturbed() {
+    let mut cluster = Cluster::start(2);
+    let out = TempDir::new("study-killed");
+    let report = out.0.join("report");
+    let study = [
+        "study",
+        "split",
+        "--evaluations",
+        "24",
+        "--candidates",
+        "1,4",
+        "--seeds",
+        "1",
+        "--duration",
+        "10",
+    ];
+    let follower = Command::new(trot_binary())
+        .args(study)
+        .args(["--coordinator", &cluster.url, "--out"])
+        .arg(&report)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let id = loop {
+        let listed = String::from_utf8(cluster.client(&["study", "list"]).stdout).unwrap();
+        if let Some(line) = listed.lines().nth(1) {
+            break line.split_whitespace().next().unwrap().to_string();
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let runs = loop {
+        let status = json_of(&cluster.client(&["study", "get", &id, "--json"]));
+        if status["evaluations_done"].as_u64().unwrap() >= 10 {
+            assert_eq!(status["state"], "running", "killed too late: {status}");
+            break status["runs"].as_array().unwrap().clone();
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    cluster.restart_coordinator();
+    let output = follower.wait_with_output().unwrap();
+    assert!(
+        output.status.success(),
+        "the follower gave up: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(report.join("report.md").exists());
+    let references = undisturbed(&[
+        vec![
+            "--evaluations",
+            "24",
+            "--candidates",
+            "1",
+            "--seed",
+            "1",
+            "--duration",
+            "10",
+        ],
+        vec![
+            "--evaluations",
+            "24",
+            "--candidates",
+            "4",
+            "--seed",
+            "1",
+            "--duration",
+            "10",
+        ],
+    ]);
+    for (run, reference) in runs.iter().zip(&references) {
+        let id = run["id"].as_str().unwrap();
+        let status = cluster.run_status(id);
+        assert_eq!(results_of(&status), results_of(reference), "run {id}");
+        let rounds = status["total_rounds"].as_u64().unwrap() + 1;
+        assert_eq!(
+            cluster.stored(id),
+            (25, rounds),
+            "run {id}: stored once each"
+        );
     }
 }
 

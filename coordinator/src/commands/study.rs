@@ -1,6 +1,6 @@
 //! `trot study ...` and the study behind `trot up`: create a study on a remote coordinator or
-//! on a local cluster, follow it with a progress bar, then write its report; inspect, watch
-//! and cancel studies.
+//! on a local cluster, follow it with a progress bar (through restarts of the coordinator),
+//! then write its report; inspect, watch and cancel studies.
 
 use super::client::{self, Client, connect, state_name};
 use super::local_cluster::LocalCluster;
@@ -10,6 +10,8 @@ use crate::exit::InvalidInput;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+use tonic::{Code, Status};
 use trot_coordinator::run::has_ended;
 use trot_proto::{self as proto, RunState, StudyConfig, StudyKind};
 
@@ -254,12 +256,14 @@ async fn get(client: &mut Client, id: &str) -> anyhow::Result<proto::Study> {
         .into_inner())
 }
 
-/// Follows a study with a progress bar over its evaluations until every run has ended.
+/// How long `follow` keeps calling a coordinator that went away: one restarted on its data
+/// folder resumes the study, and the progress bar carries on.
+const RECONNECT_PATIENCE: Duration = Duration::from_secs(120);
+const RECONNECT_PAUSE: Duration = Duration::from_millis(500);
+
+/// Follows a study with a progress bar over its evaluations until every run has ended,
+/// through restarts of its coordinator.
 async fn follow(client: &mut Client, id: &str) -> anyhow::Result<proto::Study> {
-    let mut events = client
-        .watch_study(proto::GetStudyRequest { id: id.to_string() })
-        .await?
-        .into_inner();
     let bar = ProgressBar::new(0);
     bar.set_style(
         ProgressStyle::with_template(
@@ -268,8 +272,49 @@ async fn follow(client: &mut Client, id: &str) -> anyhow::Result<proto::Study> {
         .expect("a valid template")
         .progress_chars("=> "),
     );
-    let mut last = None;
+    let mut last: Option<proto::Study> = None;
+    let mut lost_since: Option<Instant> = None;
+    loop {
+        let outcome = watch_until_lost(client, id, &bar, &mut last, &mut lost_since).await;
+        if last.as_ref().is_some_and(|s| has_ended(s.state())) {
+            break;
+        }
+        let lost = match outcome {
+            Ok(()) => Status::unavailable("the study's stream ended before the study"),
+            Err(status) if is_outage(&status) => status,
+            Err(status) => return Err(status.into()),
+        };
+        let since = *lost_since.get_or_insert_with(Instant::now);
+        if since.elapsed() > RECONNECT_PATIENCE {
+            bar.finish_and_clear();
+            anyhow::bail!(
+                "lost the coordinator for {} s while following study {id} ({}); it keeps \
+                 running there: `trot study watch {id}` once it is back",
+                RECONNECT_PATIENCE.as_secs(),
+                lost.message()
+            );
+        }
+        bar.set_message("coordinator unreachable, retrying");
+        tokio::time::sleep(RECONNECT_PAUSE).await;
+    }
+    bar.finish_and_clear();
+    last.ok_or_else(|| anyhow::anyhow!("the coordinator sent no status for study {id}"))
+}
+
+/// Shows the study's progress until its stream ends (Ok) or breaks (the status).
+async fn watch_until_lost(
+    client: &mut Client,
+    id: &str,
+    bar: &ProgressBar,
+    last: &mut Option<proto::Study>,
+    lost_since: &mut Option<Instant>,
+) -> Result<(), Status> {
+    let mut events = client
+        .watch_study(proto::GetStudyRequest { id: id.to_string() })
+        .await?
+        .into_inner();
     while let Some(study) = events.message().await? {
+        *lost_since = None;
         bar.set_length(study.evaluations_total);
         bar.set_position(study.evaluations_done);
         let ended = study.runs.iter().filter(|r| has_ended(r.state())).count();
@@ -279,10 +324,18 @@ async fn follow(client: &mut Client, id: &str) -> anyhow::Result<proto::Study> {
             ""
         };
         bar.set_message(format!("{ended}/{} runs done{waiting}", study.runs.len()));
-        last = Some(study);
+        *last = Some(study);
     }
-    bar.finish_and_clear();
-    last.ok_or_else(|| anyhow::anyhow!("the coordinator sent no status for study {id}"))
+    Ok(())
+}
+
+/// A status that means the coordinator is away (stopped, restarting, unreachable), not that
+/// the call was wrong.
+fn is_outage(status: &Status) -> bool {
+    matches!(
+        status.code(),
+        Code::Unavailable | Code::Unknown | Code::Internal | Code::Cancelled | Code::Aborted
+    )
 }
 
 pub fn kind_name(kind: StudyKind) -> &'static str {
