@@ -6,7 +6,7 @@
 
 use std::time::Duration;
 mod support;
-use support::{Cluster, results_of, undisturbed};
+use support::{Cluster, results_of, undisturbed, worker_name};
 
 const PATIENCE: Duration = Duration::from_secs(120);
 const SPEC: [&str; 8] = [
@@ -98,6 +98,14 @@ fn killed_hung_and_replaced_workers_change_nothing() {
     // The hung worker's task is issued again once its lease expires: the run goes on without
     // it (it stays stopped until the run has gone three rounds further, or the test gives up).
     cluster.wait_for_round(&id, before + 3);
+    // `trot workers` shows it silent; the other one is not.
+    let workers = cluster.workers();
+    let silent = |name: String| {
+        let worker = workers.iter().find(|w| w["name"] == name.as_str());
+        worker.unwrap_or_else(|| panic!("no {name} in {workers:?}"))["silent"].clone()
+    };
+    assert_eq!(silent(worker_name(0)), true, "{workers:?}");
+    assert_eq!(silent(worker_name(1)), false, "{workers:?}");
     cluster.signal_worker(0, "CONT");
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(results_of(&run), expected, "after a hung worker");

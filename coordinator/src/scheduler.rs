@@ -337,6 +337,8 @@ impl Scheduler {
                 busy: s.slots - s.free,
                 version: s.version.clone(),
                 evaluations: s.evaluations,
+                last_heard_s: s.last_seen.elapsed().as_secs_f64(),
+                silent: s.silent,
             })
             .collect()
     }

@@ -157,18 +157,26 @@ pub async fn workers(coordinator: &CoordinatorUrl, json: bool) -> anyhow::Result
             .iter()
             .map(|w| {
                 serde_json::json!({"id": w.id, "name": w.name, "slots": w.slots, "busy": w.busy,
-                                        "version": w.version, "evaluations": w.evaluations})
+                                        "version": w.version, "evaluations": w.evaluations,
+                                        "last_heard_s": w.last_heard_s, "silent": w.silent})
             })
             .collect();
         return super::print(&format!("{}\n", serde_json::to_string_pretty(&list)?));
     }
-    let mut out =
-        String::from("id                   name                 slots busy evaluations\n");
+    let mut out = String::from(
+        "id                   name                 slots busy evaluations  last heard\n",
+    );
     for w in &workers {
         writeln!(
             out,
-            "{:<20} {:<20} {:>5} {:>4} {:>11}",
-            w.id, w.name, w.slots, w.busy, w.evaluations
+            "{:<20} {:<20} {:>5} {:>4} {:>11}  {:.1} s ago{}",
+            w.id,
+            w.name,
+            w.slots,
+            w.busy,
+            w.evaluations,
+            w.last_heard_s,
+            if w.silent { " (silent)" } else { "" }
         )?;
     }
     super::print(&out)
