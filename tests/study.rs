@@ -35,6 +35,17 @@ fn study_id(stderr: &[u8]) -> String {
         .to_string()
 }
 
+/// The id of the first study `trot study list` shows, once there is one.
+fn first_study(cluster: &Cluster) -> String {
+    loop {
+        let listed = String::from_utf8(cluster.client(&["study", "list"]).stdout).unwrap();
+        if let Some(line) = listed.lines().nth(1) {
+            return line.split_whitespace().next().unwrap().to_string();
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
 fn files_in(folder: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(folder)
         .unwrap()
@@ -174,13 +185,7 @@ fn a_study_waits_for_workers_and_cancelling_it_ends_every_run() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let id = loop {
-        let listed = String::from_utf8(cluster.client(&["study", "list"]).stdout).unwrap();
-        if let Some(line) = listed.lines().nth(1) {
-            break line.split_whitespace().next().unwrap().to_string();
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let id = first_study(&cluster);
     let waiting = loop {
         let study = json_of(&cluster.client(&["study", "get", &id, "--json"]));
         if study["waiting_for_workers"] == true {
@@ -225,13 +230,7 @@ fn a_study_whose_coordinator_is_killed_mid_study_ends_as_if_undisturbed() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let id = loop {
-        let listed = String::from_utf8(cluster.client(&["study", "list"]).stdout).unwrap();
-        if let Some(line) = listed.lines().nth(1) {
-            break line.split_whitespace().next().unwrap().to_string();
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let id = first_study(&cluster);
     let runs = loop {
         let status = json_of(&cluster.client(&["study", "get", &id, "--json"]));
         if status["evaluations_done"].as_u64().unwrap() >= 10 {
@@ -281,6 +280,50 @@ fn a_study_whose_coordinator_is_killed_mid_study_ends_as_if_undisturbed() {
             "run {id}: stored once each"
         );
     }
+}
+
+#[test]
+fn a_failed_study_still_gets_its_report_and_a_cancelled_one_is_refused() {
+    let mut cluster = Cluster::start(0);
+    // Workers that cannot store the robot they are sent: every run fails.
+    for _ in 0..3 {
+        cluster.add_worker_with(&["--cache", "/dev/null/cache"]);
+    }
+    let out = TempDir::new("study-failed");
+    let report = out.0.join("report");
+    let output = cluster.client(&[
+        "study",
+        "split",
+        "--evaluations",
+        "2",
+        "--candidates",
+        "1,2",
+        "--seeds",
+        "1",
+        "--duration",
+        "1",
+        "--out",
+        report.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_ne!(output.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("ended failed"), "{stderr}");
+    let markdown = std::fs::read_to_string(report.join("report.md")).unwrap();
+    assert!(markdown.contains("failed"), "{markdown}");
+
+    let cancelled = Cluster::start(0);
+    let follower = Command::new(trot_binary())
+        .args(SPLIT)
+        .args(["--coordinator", &cancelled.url])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let other = first_study(&cancelled);
+    cancelled.client(&["study", "cancel", &other]);
+    follower.wait_with_output().unwrap();
+    let refused = cancelled.client(&["study", "report", &other, "--out", report.to_str().unwrap()]);
+    assert_refused(&refused, &["is cancelled", "its budget"]);
 }
 
 #[test]

@@ -124,10 +124,10 @@ pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
         } => {
             let mut client = connect(coordinator).await?;
             let study = get(&mut client, id).await?;
-            if !matches!(study.state(), RunState::Succeeded) {
+            if !reportable(study.state()) {
                 return Err(InvalidInput(format!(
-                    "study {id} is {}: a report needs every run finished (watch it with \
-                     `trot study watch {id}`)",
+                    "study {id} is {}: a report needs every run to have run its budget, \
+                     succeeded or failed (watch it with `trot study watch {id}`)",
                     state_name(study.state())
                 ))
                 .into());
@@ -214,17 +214,31 @@ async fn complete(
         study.id
     );
     let study = follow(client, &study.id).await?;
-    if study.state() != RunState::Succeeded {
-        return Err(anyhow::anyhow!(
+    let ended = || {
+        anyhow::anyhow!(
             "study {} ended {}:\n{}",
             study.id,
             state_name(study.state()),
-            describe(&study)?
-        ));
+            describe(&study).unwrap_or_default()
+        )
+    };
+    if !reportable(study.state()) {
+        return Err(ended());
     }
     let folder = report_folder(&args.out, &study)?;
     let text = study_report::write(client, &study, &folder, args.out.force, &args.robot).await?;
-    super::print(&text)
+    super::print(&text)?;
+    // A failed run is shown apart in the report; the command still says the study failed.
+    match study.state() {
+        RunState::Succeeded => Ok(()),
+        _ => Err(ended()),
+    }
+}
+
+/// Every run has ended and none was cancelled, so each ran its budget or failed: the
+/// report's statistics mean what they say.
+fn reportable(state: RunState) -> bool {
+    matches!(state, RunState::Succeeded | RunState::Failed)
 }
 
 fn exists(out: &Path) -> InvalidInput {
