@@ -124,7 +124,7 @@ pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
         } => {
             let mut client = connect(coordinator).await?;
             let study = get(&mut client, id).await?;
-            if !reportable(study.state()) {
+            if !reportable(&study) {
                 return Err(InvalidInput(format!(
                     "study {id} is {}: a report needs every run to have run its budget, \
                      succeeded or failed (watch it with `trot study watch {id}`)",
@@ -222,7 +222,7 @@ async fn complete(
             describe(&study).unwrap_or_default()
         )
     };
-    if !reportable(study.state()) {
+    if !reportable(&study) {
         return Err(ended());
     }
     let folder = report_folder(&args.out, &study)?;
@@ -237,8 +237,8 @@ async fn complete(
 
 /// Every run has ended and none was cancelled, so each ran its budget or failed: the
 /// report's statistics mean what they say.
-fn reportable(state: RunState) -> bool {
-    matches!(state, RunState::Succeeded | RunState::Failed)
+fn reportable(study: &proto::Study) -> bool {
+    has_ended(study.state()) && !study.runs.iter().any(|r| r.state() == RunState::Cancelled)
 }
 
 fn exists(out: &Path) -> InvalidInput {
