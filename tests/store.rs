@@ -1,5 +1,6 @@
 //! A coordinator refuses a store it could not write to, at start and naming the folder or
-//! file, rather than failing at its first commit; and the refusal leaves the store intact.
+//! file, rather than failing at its first commit, and a data folder another coordinator is
+//! using; and the refusal leaves the store intact.
 //! (Corrupt, foreign and newer stores are refused in the store's unit tests.)
 //!
 //! Permissions do not bind root, so when the tests run as root the refused coordinator runs
@@ -80,4 +81,19 @@ fn a_data_folder_or_store_it_cannot_write_is_refused_and_left_intact() {
     cluster.restart_coordinator();
     let run = support::json_of(&cluster.client(&["run", "get", &id, "--json"]));
     assert_eq!(run["state"], "running", "{run}");
+}
+
+#[test]
+fn a_data_folder_in_use_by_another_coordinator_is_refused() {
+    let cluster = Cluster::start(0);
+    let id = cluster.create_run(&["--evaluations", "2", "--candidates", "2"]);
+    let output = Command::new(trot_binary())
+        .args(["coordinator", "--listen", "127.0.0.1:0", "--data"])
+        .arg(cluster.data_folder())
+        .output()
+        .unwrap();
+    assert_refused(&output, "another coordinator is using the data folder");
+    // The first one is unharmed.
+    let run = support::json_of(&cluster.client(&["run", "get", &id, "--json"]));
+    assert_eq!(run["id"], id.as_str());
 }

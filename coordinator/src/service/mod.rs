@@ -32,6 +32,8 @@ pub struct Coordinator {
     pub store: Arc<Store>,
     /// Most runs that may be unfinished at once.
     pub max_runs: usize,
+    /// Held while the coordinator lives: one coordinator per data folder.
+    _lock: std::fs::File,
 }
 
 /// Refuses a data folder this process cannot write to, before anything is opened in it:
@@ -49,6 +51,31 @@ fn check_writable(data: &Path) -> anyhow::Result<()> {
         })
 }
 
+/// Takes the data folder's lock (`DATA/lock`), refusing a folder another coordinator holds:
+/// two would resume the same runs and commit their rounds twice. The operating system drops
+/// the lock when the process ends, however it ends.
+fn lock_folder(data: &Path) -> anyhow::Result<std::fs::File> {
+    let path = data.join("lock");
+    // Opened for reading when it exists: a lock needs no write access to the file.
+    let file = match std::fs::File::open(&path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => std::fs::File::create(&path),
+        opened => opened,
+    }
+    .with_context(|| format!("opening the lock file {}", path.display()))?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => anyhow::bail!(
+            "another coordinator is using the data folder {} (it holds {}): stop it, or give \
+             this one another --data",
+            data.display(),
+            path.display()
+        ),
+        Err(std::fs::TryLockError::Error(e)) => {
+            Err(e).with_context(|| format!("locking {}", path.display()))
+        }
+    }
+}
+
 impl Coordinator {
     /// Opens the coordinator kept in the folder `data` (made if missing): its store
     /// (`trot.sqlite`) and unpacked bundles (`bundles/`). Every run is loaded; unfinished ones
@@ -61,6 +88,7 @@ impl Coordinator {
     ) -> anyhow::Result<Arc<Coordinator>> {
         std::fs::create_dir_all(data).with_context(|| format!("creating {}", data.display()))?;
         check_writable(data)?;
+        let lock = lock_folder(data)?;
         let path = data.join("trot.sqlite");
         let store =
             Store::open(&path).with_context(|| format!("opening the store {}", path.display()))?;
@@ -71,6 +99,7 @@ impl Coordinator {
             bundles: BundleStore::new(data.join("bundles")),
             store: Arc::new(store),
             max_runs,
+            _lock: lock,
         });
         for run in coordinator.store.load_runs()? {
             coordinator.restore(run)?;
