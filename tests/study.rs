@@ -35,6 +35,19 @@ fn study_id(stderr: &[u8]) -> String {
         .to_string()
 }
 
+/// Starts `trot study split` (the SPLIT study) following on `cluster`, stderr piped; returns
+/// it and the study's id.
+fn split_in_background(cluster: &Cluster) -> (std::process::Child, String) {
+    let follower = Command::new(trot_binary())
+        .args(SPLIT)
+        .args(["--coordinator", &cluster.url])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    (follower, first_study(cluster))
+}
+
 /// The id of the first study `trot study list` shows, once there is one.
 fn first_study(cluster: &Cluster) -> String {
     loop {
@@ -178,14 +191,7 @@ fn bad_studies_are_refused_and_create_nothing() {
 #[test]
 fn a_study_waits_for_workers_and_cancelling_it_ends_every_run() {
     let cluster = Cluster::start(0);
-    let follower = Command::new(trot_binary())
-        .args(SPLIT)
-        .args(["--coordinator", &cluster.url])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let id = first_study(&cluster);
+    let (follower, id) = split_in_background(&cluster);
     let waiting = loop {
         let study = json_of(&cluster.client(&["study", "get", &id, "--json"]));
         if study["waiting_for_workers"] == true {
@@ -312,14 +318,7 @@ fn a_failed_study_still_gets_its_report_and_a_cancelled_one_is_refused() {
     assert!(markdown.contains("failed"), "{markdown}");
 
     let cancelled = Cluster::start(0);
-    let follower = Command::new(trot_binary())
-        .args(SPLIT)
-        .args(["--coordinator", &cancelled.url])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let other = first_study(&cancelled);
+    let (follower, other) = split_in_background(&cancelled);
     cancelled.client(&["study", "cancel", &other]);
     follower.wait_with_output().unwrap();
     let refused = cancelled.client(&["study", "report", &other, "--out", report.to_str().unwrap()]);
