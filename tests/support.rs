@@ -1,6 +1,6 @@
 //! Support for the end-to-end tests: the real `trot` binary, and where the robots are.
 //!
-//! The tests are the coordinator package's integration tests (its Cargo.toml points here), so
+//! The tests are the `trot` package's integration tests (its Cargo.toml points here), so
 //! cargo builds the very `trot` binary under test, in the tests' profile, and says where it
 //! is (`CARGO_BIN_EXE_trot`).
 
@@ -24,10 +24,8 @@ pub fn trot(args: &[&str]) -> Output {
 }
 
 pub fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("the tests crate sits in the repository")
-        .to_path_buf()
+    // The tests belong to the `trot` package in coordinator/cli.
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 /// `robots/urdf-assembly` (relative to the repository root) if the paper's robot is present

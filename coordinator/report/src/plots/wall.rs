@@ -3,9 +3,9 @@
 //! speed-up, which the paper could only assume, in the title and as a last pair of bars: the
 //! whole study's wall time beside every episode's time summed.
 
-use crate::report::chart::{self, Draw, Figure};
-use crate::report::summary::StudySummary;
-use crate::report::text::times;
+use crate::chart::{self, Draw, Figure};
+use crate::summary::StudySummary;
+use crate::text::times;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

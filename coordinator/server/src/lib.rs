@@ -14,15 +14,12 @@
 //! - [`store`]: the SQLite file that keeps runs, rounds and evaluations across restarts.
 //! - [`bundles`]: robot bundles by content hash, for workers to fetch.
 //! - [`service`]: the gRPC services (workers' and clients').
-//! - [`report`]: a study's report (CSV, JSON, plots, report.md beside the paper's figures)
-//!   and the drawings of one gait's trace (filmstrip, joint angles) for `trot render`.
 //! - [`server`]: [`server::serve`] runs them all, with health and reflection, on a listener
 //!   until a shutdown signal, so tests start it on port 0.
 
 pub mod bundles;
 pub mod climb;
 pub mod registry;
-pub mod report;
 pub mod run;
 pub mod runner;
 pub mod scheduler;

@@ -1,9 +1,9 @@
 //! Plot 4: the mean time of a round split into its phases (mutation, evaluation, selection,
 //! waiting), stacked, one bar per configuration: the paper's figure 3.
 
-use crate::report::chart::{self, Draw, Figure};
-use crate::report::data::PHASES;
-use crate::report::summary::StudySummary;
+use crate::chart::{self, Draw, Figure};
+use crate::data::PHASES;
+use crate::summary::StudySummary;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

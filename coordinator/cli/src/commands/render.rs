@@ -4,7 +4,7 @@
 
 use crate::cli::RenderArgs;
 use std::fmt::Write;
-use trot_coordinator::report::{draw_trace, folder::Staging};
+use trot_report::{draw_trace, folder::Staging};
 
 pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let (_, model) = super::load_model(&args.robot.robot)?;

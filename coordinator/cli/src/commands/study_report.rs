@@ -6,7 +6,7 @@ use super::client::{Client, state_name};
 use crate::cli::RobotArg;
 use crate::exit::InvalidInput;
 use std::path::Path;
-use trot_coordinator::report::{self, ConfigData, RoundData, RunData, StudyData};
+use trot_report::{ConfigData, RoundData, RunData, StudyData};
 use trot_proto::{self as proto, StudyKind};
 use trot_worker::trace::Trace;
 use trot_worker::{EpisodeSettings, Gait, PackedBundle, RobotBundle, RobotModel};
@@ -25,8 +25,8 @@ pub async fn write(
         Some(best) => film(study, &best, robot)?,
         None => None,
     };
-    let summary = report::write(&data, out, force, film.as_ref()).map_err(|e| match e {
-        report::ReportError::Exists(_) => anyhow::Error::new(InvalidInput(e.to_string())),
+    let summary = trot_report::write(&data, out, force, film.as_ref()).map_err(|e| match e {
+        trot_report::ReportError::Exists(_) => anyhow::Error::new(InvalidInput(e.to_string())),
         other => other.into(),
     })?;
     Ok(format!(
@@ -99,9 +99,9 @@ async fn gather(
         id: study.id.clone(),
         name: spec.name.clone(),
         kind: match spec.kind() {
-            StudyKind::Iterations => report::StudyKind::Iterations,
-            StudyKind::Duration => report::StudyKind::Duration,
-            StudyKind::Split | StudyKind::Unspecified => report::StudyKind::Split,
+            StudyKind::Iterations => trot_report::StudyKind::Iterations,
+            StudyKind::Duration => trot_report::StudyKind::Duration,
+            StudyKind::Split | StudyKind::Unspecified => trot_report::StudyKind::Split,
         },
         robot: spec.base.map(|b| b.robot).unwrap_or_default(),
         worker_slots,

@@ -1,9 +1,9 @@
 //! Plot 2: best distance so far against evaluations done, one line per configuration (the
 //! mean over its successful seeds), each seed's own line faint behind it.
 
-use crate::report::chart::{self, Draw, Figure};
-use crate::report::data::{ConfigData, RunData, StudyData};
-use crate::report::stats::mean;
+use crate::chart::{self, Draw, Figure};
+use crate::data::{ConfigData, RunData, StudyData};
+use crate::stats::mean;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

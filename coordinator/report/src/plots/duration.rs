@@ -1,8 +1,8 @@
 //! Plot 5, for duration studies: walking speed (final distance / duration) and compute time
 //! against the simulated duration, side by side (the paper's figure 6).
 
-use crate::report::chart::{self, Draw, Figure};
-use crate::report::summary::StudySummary;
+use crate::chart::{self, Draw, Figure};
+use crate::summary::StudySummary;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

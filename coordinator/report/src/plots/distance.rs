@@ -1,8 +1,8 @@
 //! Plot 1: the final distance of every configuration, each seed a point, the mean with its
 //! 95% confidence interval beside them, failed runs marked on the axis.
 
-use crate::report::chart::{self, Draw, Figure};
-use crate::report::summary::StudySummary;
+use crate::chart::{self, Draw, Figure};
+use crate::summary::StudySummary;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

@@ -9,7 +9,7 @@
 //!   id, an output folder that exists): nothing was run or changed.
 
 use std::process::ExitCode;
-use trot_coordinator::report::ReportError;
+use trot_report::ReportError;
 use trot_worker::episode::EpisodeError;
 use trot_worker::{BundleError, GaitError};
 
