@@ -6,8 +6,8 @@ use super::client::{Client, state_name};
 use crate::cli::RobotArg;
 use crate::exit::InvalidInput;
 use std::path::Path;
-use trot_report::{ConfigData, RoundData, RunData, StudyData};
 use trot_proto::{self as proto, StudyKind};
+use trot_report::{ConfigData, RoundData, RunData, StudyData};
 use trot_worker::trace::Trace;
 use trot_worker::{EpisodeSettings, Gait, PackedBundle, RobotBundle, RobotModel};
 
