@@ -7,6 +7,7 @@
 //! meshes may be read from. [`RobotBundle::builtin`] is trotbot, the project's own quadruped,
 //! compiled into the binary so that `trot` runs with no files at all.
 
+use crate::bundle_error::BundleError;
 use crate::manifest::Manifest;
 use crate::urdf::{self, CheckedUrdf, MeshFile};
 use std::path::{Path, PathBuf};
@@ -18,31 +19,6 @@ const BUILTIN_MANIFEST: &str = include_str!("../../robots/trotbot/robot.toml");
 pub(crate) const BUILTIN_URDF: &str = include_str!("../../robots/trotbot/trotbot.urdf");
 /// The name `--robot` takes for the built-in robot.
 pub const BUILTIN_NAME: &str = "builtin:trotbot";
-
-#[derive(Debug, thiserror::Error)]
-pub enum BundleError {
-    #[error("{}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-    #[error("{}: {message}", path.display())]
-    Manifest { path: PathBuf, message: String },
-    #[error("{}: {message}", path.display())]
-    Urdf { path: PathBuf, message: String },
-    #[error("mesh '{file}' of link '{link}': {problem}")]
-    Mesh {
-        link: String,
-        file: String,
-        problem: String,
-    },
-    #[error("{}: {problem}", path.display())]
-    NotARobot { path: PathBuf, problem: String },
-    #[error("joint '{joint}': {problem}")]
-    Joint { joint: String, problem: String },
-    #[error("{0}")]
-    Robot(String),
-}
 
 /// Where a bundle's manifest came from.
 #[derive(Debug, Clone, PartialEq)]
@@ -74,10 +50,7 @@ impl RobotBundle {
         if path == Path::new(BUILTIN_NAME) {
             return Self::builtin();
         }
-        let metadata = std::fs::metadata(path).map_err(|source| BundleError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let metadata = std::fs::metadata(path).map_err(BundleError::io(path))?;
         if metadata.is_dir() {
             let manifest = path.join(MANIFEST_FILE);
             if manifest.exists() {
@@ -96,9 +69,9 @@ impl RobotBundle {
     pub fn builtin() -> Result<RobotBundle, BundleError> {
         let origin = PathBuf::from(BUILTIN_NAME);
         let manifest =
-            Manifest::parse(BUILTIN_MANIFEST).map_err(|message| BundleError::Manifest {
+            Manifest::parse(BUILTIN_MANIFEST).map_err(|problem| BundleError::Manifest {
                 path: origin.clone(),
-                message,
+                problem,
             })?;
         let robot = rapier3d_urdf::urdf_rs::read_from_string(BUILTIN_URDF).map_err(|e| {
             BundleError::Urdf {
@@ -111,10 +84,11 @@ impl RobotBundle {
     }
 
     fn from_manifest(manifest_path: &Path) -> Result<RobotBundle, BundleError> {
-        let text = read_text(manifest_path)?;
-        let manifest = Manifest::parse(&text).map_err(|message| BundleError::Manifest {
+        let text =
+            std::fs::read_to_string(manifest_path).map_err(BundleError::io(manifest_path))?;
+        let manifest = Manifest::parse(&text).map_err(|problem| BundleError::Manifest {
             path: manifest_path.to_path_buf(),
-            message,
+            problem,
         })?;
         let folder = canonical(manifest_path.parent().unwrap_or(Path::new(".")))?;
         let urdf_path = canonical(&folder.join(&manifest.urdf))?;
@@ -220,10 +194,7 @@ fn check_driven_joints(manifest: &Manifest, urdf: &CheckedUrdf) -> Result<(), Bu
 }
 
 fn single_urdf_in(folder: &Path) -> Result<PathBuf, BundleError> {
-    let entries = std::fs::read_dir(folder).map_err(|source| BundleError::Io {
-        path: folder.to_path_buf(),
-        source,
-    })?;
+    let entries = std::fs::read_dir(folder).map_err(BundleError::io(folder))?;
     let mut urdfs: Vec<PathBuf> = entries
         .filter_map(|entry| entry.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|e| e == "urdf"))
@@ -242,17 +213,6 @@ fn single_urdf_in(folder: &Path) -> Result<PathBuf, BundleError> {
     }
 }
 
-/// The text of a bundle file; the error names the file.
-pub(crate) fn read_text(path: &Path) -> Result<String, BundleError> {
-    std::fs::read_to_string(path).map_err(|source| BundleError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
-}
-
 fn canonical(path: &Path) -> Result<PathBuf, BundleError> {
-    path.canonicalize().map_err(|source| BundleError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
+    path.canonicalize().map_err(BundleError::io(path))
 }

@@ -7,6 +7,8 @@
 //!   inferred for a bare URDF.
 //! - [`urdf`]: reading a URDF with urdf-rs and refusing broken ones (dangling joints, cycles,
 //!   missing meshes, mesh paths that escape the bundle) before rapier sees them.
+//! - [`bundle_error`]: [`BundleError`], why a bundle was refused, shared by the modules that
+//!   read, check, build and pack bundles.
 //! - [`bundle`]: a robot bundle on disk (a folder, a `robot.toml`, or a bare URDF) or the
 //!   built-in robot, loaded and checked.
 //! - [`hull`]: simplifying the convex hulls that collision meshes become.
@@ -30,6 +32,7 @@
 
 pub mod agent;
 pub mod bundle;
+pub mod bundle_error;
 pub mod episode;
 pub mod gait;
 pub mod hull;
@@ -40,9 +43,10 @@ pub mod trace;
 pub mod urdf;
 pub mod wire;
 
-pub use bundle::{BundleError, RobotBundle};
+pub use bundle::RobotBundle;
+pub use bundle_error::BundleError;
 pub use episode::{EpisodeError, EpisodeOutcome, EpisodeSettings, run_episode};
 pub use gait::{Gait, GaitBounds, GaitError};
-pub use manifest::Manifest;
+pub use manifest::{Manifest, ManifestError};
 pub use model::RobotModel;
 pub use pack::PackedBundle;

@@ -95,6 +95,31 @@ pub struct DrivenJoint {
     pub motor: Option<MotorGains>,
 }
 
+/// Why a manifest was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum ManifestError {
+    /// Not TOML, or not a manifest's shape (an unknown or missing field): toml names it.
+    #[error(transparent)]
+    Syntax(#[from] toml::de::Error),
+    /// A field whose value is out of bounds.
+    #[error("{field} = {value}: must be {rule}")]
+    Field {
+        field: String,
+        value: String,
+        rule: String,
+    },
+}
+
+impl ManifestError {
+    fn field(field: &str, value: impl std::fmt::Display, rule: impl Into<String>) -> Self {
+        ManifestError::Field {
+            field: field.to_string(),
+            value: value.to_string(),
+            rule: rule.into(),
+        }
+    }
+}
+
 /// A revolute or continuous URDF joint, as [`Manifest::infer`] needs to see it.
 pub struct JointInfo<'a> {
     pub name: &'a str,
@@ -142,8 +167,8 @@ impl Default for Contact {
 
 impl Manifest {
     /// Parses and checks a manifest; the error names the offending field.
-    pub fn parse(text: &str) -> Result<Manifest, String> {
-        let manifest: Manifest = toml::from_str(text).map_err(|e| e.to_string())?;
+    pub fn parse(text: &str) -> Result<Manifest, ManifestError> {
+        let manifest: Manifest = toml::from_str(text)?;
         manifest.check()?;
         Ok(manifest)
     }
@@ -189,7 +214,7 @@ impl Manifest {
     }
 
     /// Checks every number; the error names the field and what is allowed.
-    fn check(&self) -> Result<(), String> {
+    fn check(&self) -> Result<(), ManifestError> {
         check_range("omega", self.omega, 0.0)?;
         if let Some(height) = self.spawn.height {
             check_finite("spawn.height", height)?;
@@ -202,16 +227,18 @@ impl Manifest {
             check_finite(&format!("spawn.forward[{i}]"), *v)?;
         }
         if fz != 0.0 || (fx == 0.0 && fy == 0.0) {
-            return Err(format!(
-                "spawn.forward = {:?}: must be a horizontal, non-zero direction (z = 0)",
-                self.spawn.forward
+            return Err(ManifestError::field(
+                "spawn.forward",
+                format!("{:?}", self.spawn.forward),
+                "a horizontal, non-zero direction (z = 0)",
             ));
         }
         self.motor.check("motor")?;
         if !(self.contact.friction.is_finite() && self.contact.friction >= 0.0) {
-            return Err(format!(
-                "contact.friction = {}: must be a finite number >= 0",
-                self.contact.friction
+            return Err(ManifestError::field(
+                "contact.friction",
+                self.contact.friction,
+                "a finite number >= 0",
             ));
         }
         for joint in &self.joints {
@@ -233,15 +260,17 @@ impl Manifest {
 }
 
 impl MotorGains {
-    fn check(&self, at: &str) -> Result<(), String> {
+    fn check(&self, at: &str) -> Result<(), ManifestError> {
         for (field, value) in [
             ("stiffness", self.stiffness),
             ("damping", self.damping),
             ("max_force", self.max_force),
         ] {
             if !(value.is_finite() && value >= 0.0) {
-                return Err(format!(
-                    "{at}.{field} = {value}: must be a finite number >= 0"
+                return Err(ManifestError::field(
+                    &format!("{at}.{field}"),
+                    value,
+                    "a finite number >= 0",
                 ));
             }
         }
@@ -249,23 +278,25 @@ impl MotorGains {
     }
 }
 
-fn check_finite(field: &str, value: f64) -> Result<(), String> {
+fn check_finite(field: &str, value: f64) -> Result<(), ManifestError> {
     if value.is_finite() {
         Ok(())
     } else {
-        Err(format!("{field} = {value}: must be a finite number"))
+        Err(ManifestError::field(field, value, "a finite number"))
     }
 }
 
-fn check_range(field: &str, [min, max]: Range, floor: f64) -> Result<(), String> {
+fn check_range(field: &str, [min, max]: Range, floor: f64) -> Result<(), ManifestError> {
     if !(min.is_finite() && max.is_finite() && min <= max && min >= floor) {
         let floor = if floor.is_finite() {
             format!(" with min >= {floor}")
         } else {
             String::new()
         };
-        return Err(format!(
-            "{field} = [{min}, {max}]: must be finite [min, max] with min <= max{floor}"
+        return Err(ManifestError::field(
+            field,
+            format!("[{min}, {max}]"),
+            format!("finite [min, max] with min <= max{floor}"),
         ));
     }
     Ok(())
@@ -289,16 +320,19 @@ mod tests {
 
     #[test]
     fn bad_fields_are_named() {
+        let refusal = |text: &str| Manifest::parse(text).unwrap_err().to_string();
         let err = Manifest::parse("urdf = 'r.urdf'\nomega = [3, 1]\n").unwrap_err();
-        assert!(err.contains("omega"), "{err}");
-        let err = Manifest::parse("urdf = 'r.urdf'\nspeed = 3\n").unwrap_err();
+        assert!(
+            matches!(&err, ManifestError::Field { field, .. } if field == "omega"),
+            "{err}"
+        );
+        let err = refusal("urdf = 'r.urdf'\nspeed = 3\n");
         assert!(err.contains("speed"), "{err}");
-        let err = Manifest::parse(
+        let err = refusal(
             "urdf = 'r.urdf'\n[[joint]]\nname = 'knee'\namplitude = [-1, 0.5]\noffset = [0, 0]\n",
-        )
-        .unwrap_err();
+        );
         assert!(err.contains("joint 'knee' amplitude"), "{err}");
-        let err = Manifest::parse("urdf = 'r.urdf'\n[spawn]\nforward = [0, 0, 1]\n").unwrap_err();
+        let err = refusal("urdf = 'r.urdf'\n[spawn]\nforward = [0, 0, 1]\n");
         assert!(err.contains("spawn.forward"), "{err}");
     }
 

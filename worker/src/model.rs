@@ -12,7 +12,8 @@
 //! - driven joints get force-based position motors with the manifest's gains, since
 //!   rapier3d-urdf ignores the URDF's effort limits.
 
-use crate::bundle::{BundleError, RobotBundle};
+use crate::bundle::RobotBundle;
+use crate::bundle_error::BundleError;
 use crate::gait::GaitBounds;
 use crate::hull::{self, MAX_HULL_VERTICES};
 use crate::manifest::MotorGains;

@@ -7,7 +7,8 @@
 //! `robots/trotbot` pack alike), and a receiver checks what it got before using it. Unpacked,
 //! it is an ordinary bundle folder that [`RobotBundle::load`] reads.
 
-use crate::bundle::{BUILTIN_URDF, BundleError, MANIFEST_FILE, RobotBundle, read_text};
+use crate::bundle::{BUILTIN_URDF, MANIFEST_FILE, RobotBundle};
+use crate::bundle_error::BundleError;
 use sha2::{Digest, Sha256};
 use std::path::{Component, Path, PathBuf};
 
@@ -37,7 +38,7 @@ impl PackedBundle {
             None => ("trotbot.urdf".to_string(), BUILTIN_URDF.as_bytes().to_vec()),
             Some(_) => (
                 relative(&bundle.urdf_path)?,
-                read_text(&bundle.urdf_path)?.into_bytes(),
+                std::fs::read(&bundle.urdf_path).map_err(BundleError::io(&bundle.urdf_path))?,
             ),
         };
         let mut manifest = bundle.manifest.clone();
@@ -49,10 +50,7 @@ impl PackedBundle {
             (urdf_name, urdf_bytes),
         ];
         for mesh in bundle.meshes() {
-            let bytes = std::fs::read(&mesh.path).map_err(|source| BundleError::Io {
-                path: mesh.path.clone(),
-                source,
-            })?;
+            let bytes = std::fs::read(&mesh.path).map_err(BundleError::io(&mesh.path))?;
             files.push((relative(&mesh.path)?, bytes));
         }
         files.sort();
@@ -117,18 +115,14 @@ impl PackedBundle {
         if folder.join(MANIFEST_FILE).exists() {
             return Ok(folder);
         }
-        let io = |path: &Path| {
-            let path = path.to_path_buf();
-            move |source| BundleError::Io { path, source }
-        };
         // Written beside, then renamed: a folder named by its hash is always complete.
         let staging = cache.join(format!(".{hash}.{}", std::process::id()));
         for (path, content) in &self.files {
             let target = staging.join(path);
             if let Some(parent) = target.parent() {
-                std::fs::create_dir_all(parent).map_err(io(parent))?;
+                std::fs::create_dir_all(parent).map_err(BundleError::io(parent))?;
             }
-            std::fs::write(&target, content).map_err(io(&target))?;
+            std::fs::write(&target, content).map_err(BundleError::io(&target))?;
         }
         match std::fs::rename(&staging, &folder) {
             Ok(()) => Ok(folder),

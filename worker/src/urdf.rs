@@ -5,7 +5,7 @@
 //! checked here, and every collision mesh is resolved to a real file inside the bundle folder.
 //! The checked robot has its mesh file names rewritten to absolute paths.
 
-use crate::bundle::BundleError;
+use crate::bundle_error::BundleError;
 use rapier3d_urdf::urdf_rs::{self, Geometry, JointType, Robot};
 use std::collections::{HashMap, HashSet};
 use std::path::{Component, Path, PathBuf};
@@ -31,7 +31,7 @@ pub struct CheckedUrdf {
 
 /// Reads and checks the URDF at `path`; collision meshes must lie inside `root`.
 pub fn read(path: &Path, root: &Path) -> Result<CheckedUrdf, BundleError> {
-    let text = crate::bundle::read_text(path)?;
+    let text = std::fs::read_to_string(path).map_err(BundleError::io(path))?;
     let robot = urdf_rs::read_from_string(&text).map_err(|e| BundleError::Urdf {
         path: path.to_path_buf(),
         message: e.to_string(),
