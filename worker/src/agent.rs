@@ -1,28 +1,22 @@
-//! The worker process: dial the coordinator, take candidates, simulate them, send distances.
+//! The worker's session with the coordinator: dial, take candidates, send distances back.
 //!
 //! One bidirectional stream per connection: Hello (name, slots, protocol version), then a
-//! work request for every free slot; each task's result frees its slot and asks for the next.
-//! Episodes run on `slots` dedicated OS threads, never on the async runtime, so the stream
-//! (and its heartbeats) stays responsive while every core simulates. Bundles are fetched by
-//! hash once, checked, unpacked into the cache folder, and their models kept in memory. When
-//! the coordinator goes away the worker reconnects with capped exponential backoff.
+//! work request for every free slot; each task's result frees its slot and asks for the next,
+//! and heartbeats go out in between. Each task's robot comes from the bundle cache
+//! (`bundle_cache`: fetched by hash over this connection the first time) and its episode runs
+//! on the simulation threads (`pool`). When the coordinator goes away the worker reconnects with capped
+//! exponential backoff; only a refusal that retrying cannot mend ends it ([`AgentError`]).
 
-use crate::episode::run_episode;
-use crate::model::RobotModel;
+use crate::bundle_cache::BundleCache;
 use crate::pack::PackedBundle;
-use crate::{Gait, RobotBundle};
-use std::collections::{HashMap, HashSet};
+use crate::pool::SimulationPool;
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex, mpsc};
 use std::time::Duration;
 use tokio::sync::mpsc as async_mpsc;
 use tokio_stream::wrappers::UnboundedReceiverStream;
-use tonic::service::interceptor::InterceptedService;
-use tonic::transport::Channel;
 use trot_proto::auth::PresentToken;
+use trot_proto::dial::DialError;
 use trot_proto::worker_service_client::WorkerServiceClient;
-
-type Client = WorkerServiceClient<InterceptedService<Channel, PresentToken>>;
 use trot_proto::{self as proto, coordinator_message, worker_message};
 
 /// Time between heartbeats when the coordinator does not say.
@@ -44,18 +38,33 @@ pub struct WorkerConfig {
     pub tls: trot_proto::dial::ClientTls,
 }
 
+/// Why the worker stopped: what retrying cannot mend.
+#[derive(Debug, thiserror::Error)]
+pub enum AgentError {
+    /// The coordinator's URL or the TLS files are unusable ([`DialError::Invalid`]).
+    #[error(transparent)]
+    Dial(DialError),
+    /// The coordinator turned the worker away: a wrong or missing token, another protocol
+    /// version, a malformed hello.
+    #[error("the coordinator refused this worker")]
+    Refused(#[source] tonic::Status),
+    /// The simulation threads could not be started.
+    #[error("starting the simulation threads")]
+    Threads(#[source] std::io::Error),
+}
+
 /// Runs the worker until `shutdown` resolves; reconnects whenever the stream is lost. Fails
-/// only if the coordinator refuses the worker (a protocol mismatch), which retrying cannot mend.
+/// only on an [`AgentError`], which retrying cannot mend.
 pub async fn run(
     config: WorkerConfig,
     shutdown: impl std::future::Future<Output = ()>,
-) -> Result<(), String> {
-    let pool = SimulationPool::start(config.slots.max(1) as usize);
-    let models = Models::new(config.cache.clone());
+) -> Result<(), AgentError> {
+    let pool = SimulationPool::start(config.slots.max(1) as usize).map_err(AgentError::Threads)?;
+    let bundles = BundleCache::new(config.cache.clone());
     tokio::pin!(shutdown);
     let mut retry = FIRST_RETRY;
     loop {
-        let session = serve_one_connection(&config, &pool, &models);
+        let session = serve_one_connection(&config, &pool, &bundles);
         tokio::select! {
             _ = &mut shutdown => return Ok(()),
             outcome = session => match outcome {
@@ -63,11 +72,9 @@ pub async fn run(
                     tracing::warn!("the coordinator closed the stream; reconnecting");
                     retry = FIRST_RETRY;
                 }
-                Err(Refused(message)) => {
-                    return Err(format!("the coordinator refused this worker: {message}"));
-                }
-                Err(Lost(message)) => {
-                    tracing::warn!("no coordinator at {}: {message}; retrying in {retry:?}", config.coordinator);
+                Err(SessionError::Fatal(error)) => return Err(error),
+                Err(SessionError::Lost(lost)) => {
+                    tracing::warn!(coordinator = %config.coordinator, "{lost}; retrying in {retry:?}");
                 }
             },
         }
@@ -79,25 +86,60 @@ pub async fn run(
     }
 }
 
+/// How one connection ended, if not by the coordinator closing the stream.
 enum SessionError {
-    /// The coordinator said no (a protocol mismatch): retrying cannot help.
-    Refused(String),
-    /// The connection failed or dropped: retry.
-    Lost(String),
+    /// Retrying cannot help: the worker stops.
+    Fatal(AgentError),
+    /// The connection failed or dropped: dial again.
+    Lost(ConnectionLost),
 }
-use SessionError::{Lost, Refused};
+
+/// Why a connection to the coordinator was lost (logged, then dialled again).
+#[derive(Debug, thiserror::Error)]
+enum ConnectionLost {
+    #[error(transparent)]
+    Unreachable(DialError),
+    #[error("the stream broke: {0}")]
+    Stream(tonic::Status),
+    #[error("no welcome from the coordinator")]
+    NoWelcome,
+    #[error("the stream closed")]
+    Closed,
+}
+
+impl From<ConnectionLost> for SessionError {
+    fn from(lost: ConnectionLost) -> SessionError {
+        SessionError::Lost(lost)
+    }
+}
+
+/// A status from the stream: a refusal ends the worker, anything else is a lost connection.
+impl From<tonic::Status> for SessionError {
+    fn from(status: tonic::Status) -> SessionError {
+        match status.code() {
+            tonic::Code::FailedPrecondition
+            | tonic::Code::InvalidArgument
+            | tonic::Code::Unauthenticated => SessionError::Fatal(AgentError::Refused(status)),
+            _ => SessionError::Lost(ConnectionLost::Stream(status)),
+        }
+    }
+}
+
+impl From<DialError> for SessionError {
+    fn from(error: DialError) -> SessionError {
+        match error {
+            DialError::Invalid(_) => SessionError::Fatal(AgentError::Dial(error)),
+            DialError::Unreachable(_) => SessionError::Lost(ConnectionLost::Unreachable(error)),
+        }
+    }
+}
 
 async fn serve_one_connection(
     config: &WorkerConfig,
     pool: &SimulationPool,
-    models: &Models,
+    bundles: &BundleCache,
 ) -> Result<(), SessionError> {
-    let channel = trot_proto::dial::dial(&config.coordinator, &config.tls)
-        .await
-        .map_err(|e| match e {
-            trot_proto::dial::DialError::Invalid(message) => Refused(message),
-            trot_proto::dial::DialError::Unreachable(message) => Lost(message),
-        })?;
+    let channel = trot_proto::dial::dial(&config.coordinator, &config.tls).await?;
     let mut client =
         WorkerServiceClient::with_interceptor(channel, PresentToken(config.token.clone()))
             .max_decoding_message_size(crate::pack::MAX_BUNDLE_BYTES + (1 << 20));
@@ -105,7 +147,7 @@ async fn serve_one_connection(
     let send = |kind| {
         outbox
             .send(proto::WorkerMessage { kind: Some(kind) })
-            .map_err(|_| Lost("stream closed".into()))
+            .map_err(|_| ConnectionLost::Closed)
     };
     send(worker_message::Kind::Hello(proto::Hello {
         name: config.name.clone(),
@@ -115,10 +157,9 @@ async fn serve_one_connection(
     }))?;
     let mut inbox = client
         .attach(UnboundedReceiverStream::new(outbox_rx))
-        .await
-        .map_err(classify)?
+        .await?
         .into_inner();
-    let heartbeat = match inbox.message().await.map_err(classify)? {
+    let heartbeat = match inbox.message().await? {
         Some(proto::CoordinatorMessage {
             kind: Some(coordinator_message::Kind::Welcome(welcome)),
         }) => {
@@ -128,7 +169,7 @@ async fn serve_one_connection(
                 ms => Duration::from_millis(u64::from(ms)),
             }
         }
-        _ => return Err(Lost("no welcome from the coordinator".into())),
+        _ => return Err(ConnectionLost::NoWelcome.into()),
     };
     send(worker_message::Kind::WorkRequest(proto::WorkRequest {
         slots: config.slots,
@@ -139,10 +180,16 @@ async fn serve_one_connection(
     loop {
         tokio::select! {
             message = inbox.message() => {
-                let Some(message) = message.map_err(classify)? else { return Ok(()) };
+                let Some(message) = message? else { return Ok(()) };
                 match message.kind {
                     Some(coordinator_message::Kind::Task(task)) => {
-                        let model = models.get(&mut client, &task.bundle_hash).await;
+                        let hash = &task.bundle_hash;
+                        let fetch = async || {
+                            let request = proto::FetchBundleRequest { hash: hash.clone() };
+                            let bundle = client.fetch_bundle(request).await?.into_inner();
+                            Ok(PackedBundle::from(bundle))
+                        };
+                        let model = bundles.model(hash, fetch).await;
                         pool.submit(task, model, results.clone());
                     }
                     Some(coordinator_message::Kind::Cancel(cancel)) => pool.cancel(&cancel.task_ids),
@@ -155,160 +202,5 @@ async fn serve_one_connection(
             }
             _ = heartbeat.tick() => send(worker_message::Kind::Heartbeat(proto::Heartbeat {}))?,
         }
-    }
-}
-
-fn classify(status: tonic::Status) -> SessionError {
-    match status.code() {
-        tonic::Code::FailedPrecondition
-        | tonic::Code::InvalidArgument
-        | tonic::Code::Unauthenticated => Refused(status.message().to_string()),
-        _ => Lost(status.to_string()),
-    }
-}
-
-/// Robot models by bundle hash: fetched, checked and built once.
-struct Models {
-    cache: PathBuf,
-    loaded: Mutex<HashMap<String, Arc<RobotModel>>>,
-}
-
-impl Models {
-    fn new(cache: PathBuf) -> Models {
-        Models {
-            cache,
-            loaded: Mutex::new(HashMap::new()),
-        }
-    }
-
-    /// The model of bundle `hash`, or why it could not be had (sent back as the task's error).
-    async fn get(&self, client: &mut Client, hash: &str) -> Result<Arc<RobotModel>, String> {
-        if let Some(model) = self.loaded.lock().expect("model cache").get(hash) {
-            return Ok(model.clone());
-        }
-        let folder = self.cache.join(hash);
-        if !folder.join(crate::bundle::MANIFEST_FILE).exists() {
-            let bundle = client
-                .fetch_bundle(proto::FetchBundleRequest { hash: hash.into() })
-                .await
-                .map_err(|e| format!("fetching bundle {hash}: {}", e.message()))?
-                .into_inner();
-            let packed = PackedBundle::from(bundle);
-            packed.check(Some(hash)).map_err(|e| e.to_string())?;
-            std::fs::create_dir_all(&self.cache).map_err(|e| e.to_string())?;
-            packed.unpack(&self.cache).map_err(|e| e.to_string())?;
-        }
-        let model = tokio::task::spawn_blocking(move || {
-            let bundle = RobotBundle::load(&folder)?;
-            RobotModel::build(&bundle)
-        })
-        .await
-        .map_err(|e| e.to_string())?
-        .map_err(|e| e.to_string())?;
-        let model = Arc::new(model);
-        self.loaded
-            .lock()
-            .expect("model cache")
-            .insert(hash.to_string(), model.clone());
-        Ok(model)
-    }
-}
-
-struct Job {
-    task: proto::Task,
-    model: Result<Arc<RobotModel>, String>,
-    reply: async_mpsc::UnboundedSender<proto::TaskResult>,
-}
-
-/// `slots` OS threads taking episodes from one queue.
-struct SimulationPool {
-    jobs: mpsc::Sender<Job>,
-    /// Tasks whose run was cancelled: skipped if they have not started.
-    cancelled: Arc<Mutex<HashSet<u64>>>,
-}
-
-impl SimulationPool {
-    fn start(threads: usize) -> SimulationPool {
-        let (jobs, queue) = mpsc::channel::<Job>();
-        let queue = Arc::new(Mutex::new(queue));
-        let cancelled = Arc::new(Mutex::new(HashSet::new()));
-        for i in 0..threads {
-            let queue = queue.clone();
-            let cancelled = cancelled.clone();
-            std::thread::Builder::new()
-                .name(format!("trot-sim-{i}"))
-                .spawn(move || {
-                    loop {
-                        let job = match queue.lock().expect("job queue").recv() {
-                            Ok(job) => job,
-                            Err(_) => return,
-                        };
-                        let skip = cancelled
-                            .lock()
-                            .expect("cancelled set")
-                            .remove(&job.task.task_id);
-                        let result = if skip {
-                            failure(job.task.task_id, "cancelled".into(), false)
-                        } else {
-                            let run = std::panic::AssertUnwindSafe(|| simulate(&job));
-                            std::panic::catch_unwind(run).unwrap_or_else(|_| {
-                                failure(job.task.task_id, "the simulation panicked".into(), true)
-                            })
-                        };
-                        job.reply.send(result).ok();
-                    }
-                })
-                .expect("spawning a simulation thread");
-        }
-        SimulationPool { jobs, cancelled }
-    }
-
-    fn cancel(&self, task_ids: &[u64]) {
-        self.cancelled
-            .lock()
-            .expect("cancelled set")
-            .extend(task_ids.iter().copied());
-    }
-
-    fn submit(
-        &self,
-        task: proto::Task,
-        model: Result<Arc<RobotModel>, String>,
-        reply: async_mpsc::UnboundedSender<proto::TaskResult>,
-    ) {
-        self.jobs.send(Job { task, model, reply }).ok();
-    }
-}
-
-/// Simulates one task; a failure of any kind becomes the task's error, never a fitness.
-fn simulate(job: &Job) -> proto::TaskResult {
-    let task = &job.task;
-    let model = match &job.model {
-        Err(error) => return failure(task.task_id, error.clone(), true),
-        Ok(model) => model,
-    };
-    let gait: Gait = task.gait.clone().unwrap_or_default().into();
-    let settings = task.settings.unwrap_or_default().into();
-    match run_episode(model, &gait, &settings) {
-        Ok(outcome) if outcome.fitness.is_finite() => proto::TaskResult {
-            task_id: task.task_id,
-            result: Some(proto::task_result::Result::Outcome(outcome.into())),
-            worker_fault: false,
-        },
-        Ok(outcome) => failure(
-            task.task_id,
-            format!("non-finite fitness {}", outcome.fitness),
-            false,
-        ),
-        Err(error) => failure(task.task_id, error.to_string(), false),
-    }
-}
-
-/// A failed task: the candidate's fault (it diverged) or, if `worker_fault`, this worker's.
-fn failure(task_id: u64, error: String, worker_fault: bool) -> proto::TaskResult {
-    proto::TaskResult {
-        task_id,
-        result: Some(proto::task_result::Result::Error(error)),
-        worker_fault,
     }
 }

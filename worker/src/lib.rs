@@ -23,8 +23,10 @@
 //!   angle against time.
 //!
 //! - [`wire`]: conversions between the wire messages and these types.
-//! - [`agent`]: the worker process: dial the coordinator, simulate its candidates on OS
-//!   threads, send the distances back, reconnect when it goes away.
+//! - [`agent`]: the worker process's session with the coordinator: dial, take candidates,
+//!   send the distances back, reconnect when it goes away. It uses two private modules:
+//!   `bundle_cache` (each task's robot model, its bundle fetched by hash once) and `pool` (the
+//!   OS threads, one per slot, that simulate the tasks).
 //!
 //! Determinism: rapier is built with `enhanced-determinism`, and nothing here reads the clock
 //! except to report wall time, so the same robot, gait and settings give the same fitness bit
@@ -33,12 +35,14 @@
 pub mod agent;
 pub mod bundle;
 pub mod bundle_error;
+mod bundle_cache;
 pub mod episode;
 pub mod gait;
 pub mod hull;
 pub mod manifest;
 pub mod model;
 pub mod pack;
+mod pool;
 pub mod trace;
 pub mod urdf;
 pub mod wire;

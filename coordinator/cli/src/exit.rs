@@ -6,10 +6,12 @@
 //! - 4: the coordinator did not let the call in (UNAUTHENTICATED, PERMISSION_DENIED) or is
 //!   full (RESOURCE_EXHAUSTED);
 //! - 3: an input was refused (a robot bundle, a gait, a setting, a run spec, an unknown run
-//!   id, an output folder that exists): nothing was run or changed.
+//!   id, an output folder that exists, a coordinator URL or TLS file that cannot be used):
+//!   nothing was run or changed.
 
 use std::process::ExitCode;
 use trot_report::ReportError;
+use trot_worker::agent::AgentError;
 use trot_worker::episode::EpisodeError;
 use trot_worker::{BundleError, GaitError};
 
@@ -28,6 +30,7 @@ pub fn code_for(error: &anyhow::Error) -> ExitCode {
         cause.is::<BundleError>()
             || cause.is::<GaitError>()
             || cause.is::<InvalidInput>()
+            || matches!(cause.downcast_ref::<AgentError>(), Some(AgentError::Dial(_)))
             || cause
                 .downcast_ref::<ReportError>()
                 .is_some_and(ReportError::is_refusal)

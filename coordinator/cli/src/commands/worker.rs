@@ -38,7 +38,5 @@ pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
         token,
         tls: args.coordinator.credentials.tls(),
     };
-    agent::run(config, super::shutdown_signal())
-        .await
-        .map_err(anyhow::Error::msg)
+    Ok(agent::run(config, super::shutdown_signal()).await?)
 }

@@ -1,0 +1,171 @@
+//! The worker's simulation threads: one OS thread per slot, taking tasks from one queue.
+//!
+//! Episodes run here, never on the async runtime, so the connection to the coordinator (and
+//! its heartbeats) stays responsive while every core simulates. Each task is handed in with
+//! its robot's model (or why the model could not be had) and a channel for its result; every
+//! task gets exactly one result: the episode's outcome, or an error saying whose fault it was.
+//! A panicking episode fails its task and leaves its thread running.
+
+use crate::bundle_cache::BundleFetchError;
+use crate::episode::run_episode;
+use crate::gait::Gait;
+use crate::model::RobotModel;
+use std::collections::HashSet;
+use std::sync::{Arc, Mutex, mpsc};
+use tokio::sync::mpsc as async_mpsc;
+use trot_proto as proto;
+
+/// Where a task's result goes: the connection it came from.
+pub(crate) type ResultSender = async_mpsc::UnboundedSender<proto::TaskResult>;
+
+/// A task waiting for a thread.
+struct Job {
+    task: proto::Task,
+    model: Result<Arc<RobotModel>, BundleFetchError>,
+    reply: ResultSender,
+}
+
+/// `slots` OS threads taking episodes from one queue.
+pub(crate) struct SimulationPool {
+    jobs: mpsc::Sender<Job>,
+    /// Tasks whose run was cancelled: skipped if they have not started.
+    cancelled: Arc<Mutex<HashSet<u64>>>,
+}
+
+impl SimulationPool {
+    /// Starts `threads` simulation threads; they end when the pool is dropped.
+    pub(crate) fn start(threads: usize) -> std::io::Result<SimulationPool> {
+        let (jobs, queue) = mpsc::channel::<Job>();
+        let queue = Arc::new(Mutex::new(queue));
+        let cancelled = Arc::new(Mutex::new(HashSet::new()));
+        for i in 0..threads {
+            let queue = queue.clone();
+            let cancelled = cancelled.clone();
+            std::thread::Builder::new()
+                .name(format!("trot-sim-{i}"))
+                .spawn(move || {
+                    loop {
+                        // The queue's lock is released before the job runs.
+                        let next = queue.lock().expect("job queue").recv();
+                        let Ok(job) = next else { return };
+                        let skip = cancelled
+                            .lock()
+                            .expect("cancelled set")
+                            .remove(&job.task.task_id);
+                        job.reply.send(run_job(&job, skip)).ok();
+                    }
+                })?;
+        }
+        Ok(SimulationPool { jobs, cancelled })
+    }
+
+    /// Queues `task`; its result is sent on `reply`.
+    pub(crate) fn submit(
+        &self,
+        task: proto::Task,
+        model: Result<Arc<RobotModel>, BundleFetchError>,
+        reply: ResultSender,
+    ) {
+        self.jobs.send(Job { task, model, reply }).ok();
+    }
+
+    /// Marks tasks as cancelled: those not started yet are skipped.
+    pub(crate) fn cancel(&self, task_ids: &[u64]) {
+        self.cancelled
+            .lock()
+            .expect("cancelled set")
+            .extend(task_ids.iter().copied());
+    }
+}
+
+/// The result of one job, on its simulation thread: skipped if cancelled, and a panic caught.
+fn run_job(job: &Job, cancelled: bool) -> proto::TaskResult {
+    let task_id = job.task.task_id;
+    if cancelled {
+        return failure(task_id, "cancelled".into(), false);
+    }
+    let run = std::panic::AssertUnwindSafe(|| simulate(job));
+    std::panic::catch_unwind(run)
+        .unwrap_or_else(|_| failure(task_id, "the simulation panicked".into(), true))
+}
+
+/// Simulates one task; a failure of any kind becomes the task's error, never a fitness.
+fn simulate(job: &Job) -> proto::TaskResult {
+    let task = &job.task;
+    let model = match &job.model {
+        Err(error) => return failure(task.task_id, error.to_string(), true),
+        Ok(model) => model,
+    };
+    let gait: Gait = task.gait.clone().unwrap_or_default().into();
+    let settings = task.settings.unwrap_or_default().into();
+    match run_episode(model, &gait, &settings) {
+        Ok(outcome) if outcome.fitness.is_finite() => proto::TaskResult {
+            task_id: task.task_id,
+            result: Some(proto::task_result::Result::Outcome(outcome.into())),
+            worker_fault: false,
+        },
+        Ok(outcome) => failure(
+            task.task_id,
+            format!("non-finite fitness {}", outcome.fitness),
+            false,
+        ),
+        Err(error) => failure(task.task_id, error.to_string(), false),
+    }
+}
+
+/// A failed task: the candidate's fault (it diverged) or, if `worker_fault`, this worker's.
+fn failure(task_id: u64, error: String, worker_fault: bool) -> proto::TaskResult {
+    proto::TaskResult {
+        task_id,
+        result: Some(proto::task_result::Result::Error(error)),
+        worker_fault,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bundle_error::BundleError;
+
+    fn task(task_id: u64) -> proto::Task {
+        proto::Task {
+            task_id,
+            ..Default::default()
+        }
+    }
+
+    fn error_of(result: &proto::TaskResult) -> &str {
+        match &result.result {
+            Some(proto::task_result::Result::Error(error)) => error,
+            other => panic!("expected an error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_task_without_its_model_fails_as_the_worker_s_fault_with_the_reason() {
+        let pool = SimulationPool::start(1).unwrap();
+        let (reply, mut results) = async_mpsc::unbounded_channel();
+        let missing = BundleError::Robot("the robot has no collision shape to stand on".into());
+        pool.submit(task(7), Err(missing.into()), reply);
+        let result = results.blocking_recv().unwrap();
+        assert_eq!(result.task_id, 7);
+        assert!(result.worker_fault);
+        assert_eq!(
+            error_of(&result),
+            "the robot has no collision shape to stand on"
+        );
+    }
+
+    #[test]
+    fn a_cancelled_task_is_skipped_and_not_the_worker_s_fault() {
+        let pool = SimulationPool::start(1).unwrap();
+        let (reply, mut results) = async_mpsc::unbounded_channel();
+        pool.cancel(&[3]);
+        // Even without its model: a cancelled task is not looked at.
+        let missing = BundleError::Robot("no model".into());
+        pool.submit(task(3), Err(missing.into()), reply);
+        let result = results.blocking_recv().unwrap();
+        assert!(!result.worker_fault);
+        assert_eq!(error_of(&result), "cancelled");
+    }
+}
