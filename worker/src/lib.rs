@@ -34,8 +34,8 @@
 
 pub mod agent;
 pub mod bundle;
-pub mod bundle_error;
 mod bundle_cache;
+pub mod bundle_error;
 pub mod episode;
 pub mod gait;
 pub mod hull;

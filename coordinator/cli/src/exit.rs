@@ -30,7 +30,10 @@ pub fn code_for(error: &anyhow::Error) -> ExitCode {
         cause.is::<BundleError>()
             || cause.is::<GaitError>()
             || cause.is::<InvalidInput>()
-            || matches!(cause.downcast_ref::<AgentError>(), Some(AgentError::Dial(_)))
+            || matches!(
+                cause.downcast_ref::<AgentError>(),
+                Some(AgentError::Dial(_))
+            )
             || cause
                 .downcast_ref::<ReportError>()
                 .is_some_and(ReportError::is_refusal)
