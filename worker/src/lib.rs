@@ -7,6 +7,8 @@
 //!   inferred for a bare URDF.
 //! - [`urdf`]: reading a URDF with urdf-rs and refusing broken ones (dangling joints, cycles,
 //!   missing meshes, mesh paths that escape the bundle) before rapier sees them.
+//! - [`bundle_error`]: [`BundleError`], why a bundle was refused, shared by the modules that
+//!   read, check, build and pack bundles.
 //! - [`bundle`]: a robot bundle on disk (a folder, a `robot.toml`, or a bare URDF) or the
 //!   built-in robot, loaded and checked.
 //! - [`hull`]: simplifying the convex hulls that collision meshes become.
@@ -21,8 +23,10 @@
 //!   angle against time.
 //!
 //! - [`wire`]: conversions between the wire messages and these types.
-//! - [`agent`]: the worker process: dial the coordinator, simulate its candidates on OS
-//!   threads, send the distances back, reconnect when it goes away.
+//! - [`agent`]: the worker process's session with the coordinator: dial, take candidates,
+//!   send the distances back, reconnect when it goes away. It uses two private modules:
+//!   `bundle_cache` (each task's robot model, its bundle fetched by hash once) and `pool` (the
+//!   OS threads, one per slot, that simulate the tasks).
 //!
 //! Determinism: rapier is built with `enhanced-determinism`, and nothing here reads the clock
 //! except to report wall time, so the same robot, gait and settings give the same fitness bit
@@ -30,19 +34,23 @@
 
 pub mod agent;
 pub mod bundle;
+mod bundle_cache;
+pub mod bundle_error;
 pub mod episode;
 pub mod gait;
 pub mod hull;
 pub mod manifest;
 pub mod model;
 pub mod pack;
+mod pool;
 pub mod trace;
 pub mod urdf;
 pub mod wire;
 
-pub use bundle::{BundleError, RobotBundle};
+pub use bundle::RobotBundle;
+pub use bundle_error::BundleError;
 pub use episode::{EpisodeError, EpisodeOutcome, EpisodeSettings, run_episode};
 pub use gait::{Gait, GaitBounds, GaitError};
-pub use manifest::Manifest;
+pub use manifest::{Manifest, ManifestError};
 pub use model::RobotModel;
 pub use pack::PackedBundle;
