@@ -5,11 +5,13 @@
 //! Layout:
 //! - [`cli`]: the command line (clap), every command and flag with its help text;
 //! - [`commands`]: one module per command, each taking its parsed arguments;
+//! - [`views`]: what the commands print, as JSON (typed views) and as text;
 //! - [`exit`]: what the process's exit code means.
 
 mod cli;
 mod commands;
 mod exit;
+mod views;
 
 use clap::Parser;
 

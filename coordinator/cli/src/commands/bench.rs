@@ -6,10 +6,10 @@
 //! the robot stays standing.
 
 use crate::cli::BenchArgs;
+use crate::views::bench::{RobotBench, table};
+use crate::views::{KeyOrder, to_json};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use serde::Serialize;
-use std::fmt::Write;
 use std::path::PathBuf;
 use trot_worker::bundle::BUILTIN_NAME;
 use trot_worker::{EpisodeOutcome, Gait, RobotModel, run_episode};
@@ -21,22 +21,6 @@ const PAPER_ROBOT: &str = "robots/urdf-assembly";
 const TIME_TARGETS: [(&str, f64); 2] = [("urdf-assembly", 0.046), ("trotbot", 0.025)];
 /// Largest RMS tracking error (degrees) for physics that can be trusted.
 const TRACKING_TARGET_DEG: f64 = 2.0;
-
-#[derive(Debug, Serialize)]
-struct RobotBench {
-    robot: String,
-    evaluations: usize,
-    median_s: f64,
-    min_s: f64,
-    max_s: f64,
-    target_s: Option<f64>,
-    tracking_rms_median_deg: f64,
-    tracking_rms_max_deg: f64,
-    tracking_target_deg: f64,
-    median_fitness_m: f64,
-    stance_stays_standing: bool,
-    stance_final_height_m: f64,
-}
 
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let robots = if args.robot.is_empty() {
@@ -65,7 +49,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         results.push(summarise(&model, &outcomes, &stance));
     }
     if args.json {
-        super::print(&format!("{}\n", serde_json::to_string_pretty(&results)?))?;
+        super::print(&to_json(&results, KeyOrder::Declared)?)?;
     } else {
         super::print(&table(&results, &settings)?)?;
     }
@@ -122,57 +106,4 @@ fn median(values: &[f64]) -> f64 {
     } else {
         (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0
     }
-}
-
-fn verdict(ok: bool) -> &'static str {
-    if ok { "meets" } else { "MISSES" }
-}
-
-fn table(
-    results: &[RobotBench],
-    settings: &trot_worker::EpisodeSettings,
-) -> Result<String, std::fmt::Error> {
-    let mut out = String::new();
-    writeln!(
-        out,
-        "seconds per evaluation: {} s window, {} s settle, {} Hz, seeded random gaits, one thread",
-        settings.duration, settings.settle, settings.step_hz
-    )?;
-    for r in results {
-        writeln!(out, "\n{} ({} evaluations)", r.robot, r.evaluations)?;
-        let target = match r.target_s {
-            Some(t) => format!("target <= {t:.3} s: {}", verdict(r.median_s <= t)),
-            None => "no target for this robot".into(),
-        };
-        writeln!(
-            out,
-            "  time per evaluation  median {:.4} s (min {:.4}, max {:.4})   {target}",
-            r.median_s, r.min_s, r.max_s
-        )?;
-        writeln!(
-            out,
-            "  tracking error RMS   median {:.2} deg, worst {:.2} deg   target <= {:.1} deg: {}",
-            r.tracking_rms_median_deg,
-            r.tracking_rms_max_deg,
-            r.tracking_target_deg,
-            verdict(r.tracking_rms_max_deg <= r.tracking_target_deg)
-        )?;
-        writeln!(
-            out,
-            "  stance held          {} (base at {:.3} m after the window)   target: stays standing: {}",
-            if r.stance_stays_standing {
-                "standing"
-            } else {
-                "fell"
-            },
-            r.stance_final_height_m,
-            verdict(r.stance_stays_standing)
-        )?;
-        writeln!(
-            out,
-            "  median distance      {:.3} m (random gaits)",
-            r.median_fitness_m
-        )?;
-    }
-    Ok(out)
 }

@@ -1,10 +1,10 @@
 //! `trot eval`: simulate one gait and print the fitness and the metrics.
 
 use crate::cli::EvalArgs;
+use crate::views::eval::EvalView;
+use crate::views::{KeyOrder, to_json};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use serde_json::json;
-use std::fmt::Write;
 use trot_worker::run_episode;
 
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
@@ -20,46 +20,17 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     };
     let settings = args.episode.settings();
     let outcome = run_episode(&model, &gait, &settings)?;
+    let view = EvalView {
+        robot: &model.name,
+        gait: &gait,
+        settings: &settings,
+        outcome: &outcome,
+        driven_joints: model.motors.len(),
+        origin,
+    };
     if args.json {
-        let report = json!({
-            "robot": model.name,
-            "gait": gait,
-            "settings": settings,
-            "outcome": outcome,
-        });
-        return super::print(&format!("{}\n", serde_json::to_string_pretty(&report)?));
+        super::print(&to_json(&view, KeyOrder::Sorted)?)
+    } else {
+        super::print(&view.text()?)
     }
-    let mut out = String::new();
-    writeln!(
-        out,
-        "robot         {} ({} driven joints)",
-        model.name,
-        model.motors.len()
-    )?;
-    writeln!(out, "gait          {origin}")?;
-    writeln!(
-        out,
-        "fitness       {:.4} m forward over {} s ({:.3} m/s)",
-        outcome.fitness,
-        settings.duration,
-        outcome.fitness / settings.duration
-    )?;
-    writeln!(out, "lateral drift {:+.4} m", outcome.lateral_drift)?;
-    writeln!(out, "final height  {:.3} m", outcome.final_height)?;
-    writeln!(
-        out,
-        "fell          {}",
-        if outcome.fell { "yes" } else { "no" }
-    )?;
-    writeln!(
-        out,
-        "tracking      {:.2} deg RMS, {:.2} deg max",
-        outcome.tracking_rms_deg, outcome.tracking_max_deg
-    )?;
-    writeln!(
-        out,
-        "steps         {} in {:.3} s wall time",
-        outcome.steps, outcome.wall_time_s
-    )?;
-    super::print(&out)
 }

@@ -6,12 +6,12 @@ mod bench_faults;
 mod client;
 mod coordinator;
 mod eval;
+mod follow;
 mod local_cluster;
 mod render;
 mod robot;
 mod run;
 mod study;
-mod study_report;
 mod up;
 mod worker;
 

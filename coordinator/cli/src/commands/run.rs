@@ -1,9 +1,13 @@
 //! `trot run ...` and `trot workers`: the client commands.
 
-use super::client::{self, connect, describe, run_json, state_name};
+use super::client::{self, connect};
+use super::follow::follow;
 use crate::cli::{CoordinatorUrl, RunCommand};
-use indicatif::{ProgressBar, ProgressStyle};
-use std::fmt::Write;
+use crate::views::run::{RunView, describe, history_csv, state_name, table};
+use crate::views::worker::{self, WorkerView};
+use crate::views::{KeyOrder, to_json};
+use anyhow::Context;
+use std::path::Path;
 use trot_proto::{self as proto, ListRunsRequest, ListWorkersRequest};
 
 pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
@@ -20,10 +24,7 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
                 .await?
                 .into_inner();
             if *json {
-                super::print(&format!(
-                    "{}\n",
-                    serde_json::to_string_pretty(&run_json(&run))?
-                ))
+                super::print(&to_json(&RunView::from(&run), KeyOrder::Sorted)?)
             } else {
                 super::print(&format!("{}\n", run.id))
             }
@@ -35,10 +36,7 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
         } => {
             let run = get(coordinator, id).await?;
             if *json {
-                super::print(&format!(
-                    "{}\n",
-                    serde_json::to_string_pretty(&run_json(&run))?
-                ))
+                super::print(&to_json(&RunView::from(&run), KeyOrder::Sorted)?)
             } else {
                 super::print(&describe(&run)?)
             }
@@ -51,28 +49,11 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
                 .into_inner()
                 .runs;
             if *json {
-                let runs: Vec<_> = runs.iter().map(run_json).collect();
-                return super::print(&format!("{}\n", serde_json::to_string_pretty(&runs)?));
+                let views: Vec<RunView> = runs.iter().map(RunView::from).collect();
+                super::print(&to_json(&views, KeyOrder::Sorted)?)
+            } else {
+                super::print(&table(&runs)?)
             }
-            let mut out =
-                String::from("id            state       robot        round      best (m)\n");
-            for run in &runs {
-                writeln!(
-                    out,
-                    "{:<13} {:<11} {:<12} {:>4}/{:<5} {}",
-                    run.id,
-                    state_name(run.state()),
-                    run.spec.as_ref().map_or("", |s| s.robot.as_str()),
-                    run.round,
-                    run.total_rounds,
-                    if run.best_fitness.is_finite() {
-                        format!("{:.4}", run.best_fitness)
-                    } else {
-                        "-".into()
-                    }
-                )?;
-            }
-            super::print(&out)
         }
         RunCommand::Watch { id, coordinator } => {
             let run = watch(coordinator, id).await?;
@@ -92,7 +73,7 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
             out,
         } => {
             let run = get(coordinator, id).await?;
-            client::write_results(&run, out)?;
+            write_results(&run, out)?;
             super::print(&format!(
                 "wrote best-gait.json, history.csv and run.json to {}\n",
                 out.display()
@@ -109,40 +90,31 @@ async fn get(coordinator: &CoordinatorUrl, id: &str) -> anyhow::Result<proto::Ru
         .into_inner())
 }
 
-/// Follows a run with a progress bar until it ends; returns its final status.
+/// Follows a run with a progress bar until it ends, through restarts of the coordinator;
+/// returns its final status.
 pub async fn watch(coordinator: &CoordinatorUrl, id: &str) -> anyhow::Result<proto::Run> {
-    let mut events = connect(coordinator)
-        .await?
-        .watch_run(proto::GetRunRequest { id: id.to_string() })
-        .await?
-        .into_inner();
-    let bar = ProgressBar::new(0);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} round {pos}/{len} [{bar:30}] {elapsed_precise} {msg}",
-        )
-        .expect("a valid template")
-        .progress_chars("=> "),
-    );
-    let mut last = None;
-    while let Some(run) = events.message().await? {
-        bar.set_length(u64::from(run.total_rounds));
-        bar.set_position(u64::from(run.round));
-        let best = if run.best_fitness.is_finite() {
-            format!("best {:.4} m", run.best_fitness)
-        } else {
-            String::new()
-        };
-        let waiting = if run.waiting_for_workers {
-            " (waiting for workers)"
-        } else {
-            ""
-        };
-        bar.set_message(format!("{best}{waiting}"));
-        last = Some(run);
-    }
-    bar.finish_and_clear();
-    last.ok_or_else(|| anyhow::anyhow!("the coordinator sent no status for run {id}"))
+    follow(&mut connect(coordinator).await?, id).await
+}
+
+/// Writes best-gait.json (as `trot eval --gait` reads it), history.csv and run.json for
+/// `run` into `out`.
+fn write_results(run: &proto::Run, out: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let gait: trot_worker::Gait = run.best_gait.clone().unwrap_or_default().into();
+    let write = |name: &str, contents: &[u8]| {
+        let path = out.join(name);
+        std::fs::write(&path, contents).with_context(|| format!("writing {}", path.display()))
+    };
+    write(
+        "best-gait.json",
+        (serde_json::to_string_pretty(&gait)? + "\n").as_bytes(),
+    )?;
+    write("history.csv", &history_csv(run)?)?;
+    write(
+        "run.json",
+        to_json(&RunView::from(run), KeyOrder::Sorted)?.as_bytes(),
+    )?;
+    Ok(())
 }
 
 pub async fn workers(coordinator: &CoordinatorUrl, json: bool) -> anyhow::Result<()> {
@@ -153,31 +125,9 @@ pub async fn workers(coordinator: &CoordinatorUrl, json: bool) -> anyhow::Result
         .into_inner()
         .workers;
     if json {
-        let list: Vec<_> = workers
-            .iter()
-            .map(|w| {
-                serde_json::json!({"id": w.id, "name": w.name, "slots": w.slots, "busy": w.busy,
-                                        "version": w.version, "evaluations": w.evaluations,
-                                        "last_heard_s": w.last_heard_s, "silent": w.silent})
-            })
-            .collect();
-        return super::print(&format!("{}\n", serde_json::to_string_pretty(&list)?));
+        let views: Vec<WorkerView> = workers.iter().map(WorkerView::from).collect();
+        super::print(&to_json(&views, KeyOrder::Sorted)?)
+    } else {
+        super::print(&worker::table(&workers)?)
     }
-    let mut out = String::from(
-        "id                   name                 slots busy evaluations  last heard\n",
-    );
-    for w in &workers {
-        writeln!(
-            out,
-            "{:<20} {:<20} {:>5} {:>4} {:>11}  {:.1} s ago{}",
-            w.id,
-            w.name,
-            w.slots,
-            w.busy,
-            w.evaluations,
-            w.last_heard_s,
-            if w.silent { " (silent)" } else { "" }
-        )?;
-    }
-    super::print(&out)
 }

@@ -1,15 +1,53 @@
-//! A finished study's report: every run's status fetched from the coordinator, turned into
-//! the report's data, with the filmstrip of the study's best gait when the robot at hand is
-//! the study's own.
+//! A finished study's report: whether the study can have one, where it goes, and writing it:
+//! every run's status fetched from the coordinator, turned into the report's data, with the
+//! filmstrip of the study's best gait when the robot at hand is the study's own.
 
-use super::client::{Client, state_name};
-use crate::cli::RobotArg;
+use crate::cli::{ReportOut, RobotArg};
+use crate::commands::client::Client;
 use crate::exit::InvalidInput;
-use std::path::Path;
-use trot_proto::{self as proto, StudyKind};
+use crate::views::run::state_name;
+use crate::views::study::kind_name;
+use std::path::{Path, PathBuf};
+use trot_coordinator::run::has_ended;
+use trot_proto::{self as proto, RunState, StudyKind};
 use trot_report::{ConfigData, RoundData, RunData, StudyData};
 use trot_worker::trace::Trace;
 use trot_worker::{EpisodeSettings, Gait, PackedBundle, RobotBundle, RobotModel};
+
+/// Where local clusters keep their store, and reports go by default.
+pub const RESULTS: &str = "trot-results";
+
+/// Every run has ended and none was cancelled, so each ran its budget or failed: the
+/// report's statistics mean what they say.
+pub fn reportable(study: &proto::Study) -> bool {
+    has_ended(study.state()) && !study.runs.iter().any(|r| r.state() == RunState::Cancelled)
+}
+
+/// Refuses `out` if it exists, unless `force`.
+pub fn refuse_existing(out: &Path, force: bool) -> Result<(), InvalidInput> {
+    if out.exists() && !force {
+        return Err(InvalidInput(format!(
+            "{} exists: choose another --out, or add --force to replace it",
+            out.display()
+        )));
+    }
+    Ok(())
+}
+
+/// The report's folder: `--out`, or one named after the study under `RESULTS`; refused if it
+/// exists, unless `--force`.
+pub fn report_folder(out: &ReportOut, study: &proto::Study) -> Result<PathBuf, InvalidInput> {
+    let kind = study
+        .spec
+        .as_ref()
+        .map_or(StudyKind::Unspecified, |s| s.kind());
+    let folder = out
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new(RESULTS).join(format!("{}-{}", kind_name(kind), study.id)));
+    refuse_existing(&folder, out.force)?;
+    Ok(folder)
+}
 
 /// Fetches the study's runs, writes the report into `out`, and returns what to print: the
 /// headline table and where the report is.

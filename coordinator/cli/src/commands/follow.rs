@@ -1,0 +1,179 @@
+//! Following a run or a study to its end with a progress bar, through restarts of its
+//! coordinator: `trot run watch`, `trot study watch` and the commands that wait for what they
+//! created. A coordinator restarted on its data folder resumes what it held, so a lost
+//! stream is opened again, for up to `RECONNECT_PATIENCE`, instead of ending the command.
+
+use super::client::Client;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::time::{Duration, Instant};
+use tonic::{Code, Status, Streaming};
+use trot_coordinator::run::has_ended;
+use trot_proto as proto;
+
+/// How long `follow` keeps calling a coordinator that went away, and how often.
+const RECONNECT_PATIENCE: Duration = Duration::from_secs(120);
+const RECONNECT_PAUSE: Duration = Duration::from_millis(500);
+
+/// What can be followed: a run or a study.
+pub trait Followed: Sized {
+    /// What the commands call it ("run", "study").
+    const NOUN: &'static str;
+    /// The progress bar's template (indicatif's).
+    const BAR: &'static str;
+
+    /// Opens the coordinator's stream of its statuses, the first being the current one.
+    async fn watch(client: &mut Client, id: &str) -> Result<Streaming<Self>, Status>;
+
+    /// Nothing more will happen to it.
+    fn has_ended(&self) -> bool;
+
+    /// Where the bar stands for this status.
+    fn progress(&self) -> Progress;
+}
+
+/// A progress bar's position out of its length, and the words beside it.
+pub struct Progress {
+    pub position: u64,
+    pub length: u64,
+    pub message: String,
+}
+
+impl Followed for proto::Run {
+    const NOUN: &'static str = "run";
+    const BAR: &'static str = "{spinner} round {pos}/{len} [{bar:30}] {elapsed_precise} {msg}";
+
+    async fn watch(client: &mut Client, id: &str) -> Result<Streaming<Self>, Status> {
+        let request = proto::GetRunRequest { id: id.to_string() };
+        Ok(client.watch_run(request).await?.into_inner())
+    }
+
+    fn has_ended(&self) -> bool {
+        has_ended(self.state())
+    }
+
+    fn progress(&self) -> Progress {
+        let best = if self.best_fitness.is_finite() {
+            format!("best {:.4} m", self.best_fitness)
+        } else {
+            String::new()
+        };
+        Progress {
+            position: u64::from(self.round),
+            length: u64::from(self.total_rounds),
+            message: format!("{best}{}", waiting(self.waiting_for_workers)),
+        }
+    }
+}
+
+impl Followed for proto::Study {
+    const NOUN: &'static str = "study";
+    const BAR: &'static str =
+        "{spinner} {pos}/{len} evaluations [{bar:30}] {elapsed_precise} (eta {eta}) {msg}";
+
+    async fn watch(client: &mut Client, id: &str) -> Result<Streaming<Self>, Status> {
+        let request = proto::GetStudyRequest { id: id.to_string() };
+        Ok(client.watch_study(request).await?.into_inner())
+    }
+
+    fn has_ended(&self) -> bool {
+        has_ended(self.state())
+    }
+
+    fn progress(&self) -> Progress {
+        let ended = self.runs.iter().filter(|r| has_ended(r.state())).count();
+        Progress {
+            position: self.evaluations_done,
+            length: self.evaluations_total,
+            message: format!(
+                "{ended}/{} runs done{}",
+                self.runs.len(),
+                waiting(self.waiting_for_workers)
+            ),
+        }
+    }
+}
+
+fn waiting(waiting_for_workers: bool) -> &'static str {
+    if waiting_for_workers {
+        " (waiting for workers)"
+    } else {
+        ""
+    }
+}
+
+/// Follows `id` with a progress bar until it has ended, through restarts of its coordinator;
+/// returns its final status.
+pub async fn follow<F: Followed>(client: &mut Client, id: &str) -> anyhow::Result<F> {
+    let bar = ProgressBar::new(0);
+    bar.set_style(
+        ProgressStyle::with_template(F::BAR)
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    let outcome = follow_with(client, id, &bar).await;
+    bar.finish_and_clear();
+    outcome
+}
+
+async fn follow_with<F: Followed>(
+    client: &mut Client,
+    id: &str,
+    bar: &ProgressBar,
+) -> anyhow::Result<F> {
+    let noun = F::NOUN;
+    let mut last: Option<F> = None;
+    let mut lost_since: Option<Instant> = None;
+    loop {
+        let outcome = show_until_lost(client, id, bar, &mut last, &mut lost_since).await;
+        if let Some(status) = last.take_if(|status| status.has_ended()) {
+            return Ok(status);
+        }
+        let lost = match outcome {
+            Ok(()) => Status::unavailable(format!("the {noun}'s stream ended before the {noun}")),
+            Err(status) if is_outage(&status) => status,
+            Err(status) => return Err(status.into()),
+        };
+        tracing::info!("lost the coordinator while following {noun} {id}: {lost}");
+        let since = *lost_since.get_or_insert_with(Instant::now);
+        if since.elapsed() > RECONNECT_PATIENCE {
+            anyhow::bail!(
+                "lost the coordinator for {} s while following {noun} {id} ({}); it keeps \
+                 running there: `trot {noun} watch {id}` once it is back",
+                RECONNECT_PATIENCE.as_secs(),
+                lost.message()
+            );
+        }
+        bar.set_message("coordinator unreachable, retrying");
+        tokio::time::sleep(RECONNECT_PAUSE).await;
+    }
+}
+
+/// Shows the statuses of one stream until it ends (Ok) or breaks (the status).
+async fn show_until_lost<F: Followed>(
+    client: &mut Client,
+    id: &str,
+    bar: &ProgressBar,
+    last: &mut Option<F>,
+    lost_since: &mut Option<Instant>,
+) -> Result<(), Status> {
+    let mut statuses = F::watch(client, id).await?;
+    tracing::info!("following {} {id}", F::NOUN);
+    while let Some(status) = statuses.message().await? {
+        *lost_since = None;
+        let progress = status.progress();
+        bar.set_length(progress.length);
+        bar.set_position(progress.position);
+        bar.set_message(progress.message);
+        *last = Some(status);
+    }
+    Ok(())
+}
+
+/// A status that means the coordinator is away (stopped, restarting, unreachable), not that
+/// the call was wrong.
+fn is_outage(status: &Status) -> bool {
+    matches!(
+        status.code(),
+        Code::Unavailable | Code::Unknown | Code::Internal | Code::Cancelled | Code::Aborted
+    )
+}

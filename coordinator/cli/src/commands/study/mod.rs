@@ -1,0 +1,127 @@
+//! `trot study ...` (and the study behind `trot up`): [`conduct`] creates a study on a
+//! remote coordinator or a local cluster, follows it and writes its report; the other
+//! commands inspect, follow, cancel and report studies. Following is `commands::follow`'s,
+//! printing `views::study`'s.
+
+mod conduct;
+mod report;
+
+pub use conduct::{DEFAULT_SEEDS, conduct};
+
+use super::client::{Client, connect};
+use super::follow::follow;
+use crate::cli::StudyCommand;
+use crate::exit::InvalidInput;
+use crate::views::run::state_name;
+use crate::views::study::{StudyView, describe, table};
+use crate::views::{KeyOrder, to_json};
+use trot_proto::{self as proto, StudyConfig, StudyKind};
+
+pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
+    match command {
+        StudyCommand::Split {
+            evaluations,
+            candidates,
+            study,
+        } => {
+            let configs = candidates.iter().map(|&candidates| StudyConfig {
+                evaluations: *evaluations,
+                candidates,
+                ..Default::default()
+            });
+            conduct(StudyKind::Split, configs.collect(), study, DEFAULT_SEEDS).await
+        }
+        StudyCommand::Iterations {
+            evaluations,
+            candidates,
+            study,
+        } => {
+            let configs = evaluations.iter().map(|&evaluations| StudyConfig {
+                evaluations,
+                candidates: *candidates,
+                ..Default::default()
+            });
+            conduct(
+                StudyKind::Iterations,
+                configs.collect(),
+                study,
+                DEFAULT_SEEDS,
+            )
+            .await
+        }
+        StudyCommand::Duration {
+            durations,
+            evaluations,
+            candidates,
+            study,
+        } => {
+            let configs = durations.iter().map(|&duration| StudyConfig {
+                evaluations: *evaluations,
+                candidates: *candidates,
+                duration,
+                ..Default::default()
+            });
+            conduct(StudyKind::Duration, configs.collect(), study, DEFAULT_SEEDS).await
+        }
+        StudyCommand::Get {
+            id,
+            coordinator,
+            json,
+        } => {
+            let study = get(&mut connect(coordinator).await?, id).await?;
+            if *json {
+                super::print(&to_json(&StudyView::from(&study), KeyOrder::Sorted)?)
+            } else {
+                super::print(&describe(&study)?)
+            }
+        }
+        StudyCommand::List { coordinator } => {
+            let studies = connect(coordinator)
+                .await?
+                .list_studies(proto::ListStudiesRequest {})
+                .await?
+                .into_inner()
+                .studies;
+            super::print(&table(&studies)?)
+        }
+        StudyCommand::Watch { id, coordinator } => {
+            let study: proto::Study = follow(&mut connect(coordinator).await?, id).await?;
+            super::print(&describe(&study)?)
+        }
+        StudyCommand::Cancel { id, coordinator } => {
+            let study = connect(coordinator)
+                .await?
+                .cancel_study(proto::GetStudyRequest { id: id.clone() })
+                .await?
+                .into_inner();
+            super::print(&format!("{} {}\n", study.id, state_name(study.state())))
+        }
+        StudyCommand::Report {
+            id,
+            coordinator,
+            out,
+            robot,
+        } => {
+            let mut client = connect(coordinator).await?;
+            let study = get(&mut client, id).await?;
+            if !report::reportable(&study) {
+                return Err(InvalidInput(format!(
+                    "study {id} is {}: a report needs every run to have run its budget, \
+                     succeeded or failed (watch it with `trot study watch {id}`)",
+                    state_name(study.state())
+                ))
+                .into());
+            }
+            let folder = report::report_folder(out, &study)?;
+            let text = report::write(&mut client, &study, &folder, out.force, robot).await?;
+            super::print(&text)
+        }
+    }
+}
+
+async fn get(client: &mut Client, id: &str) -> anyhow::Result<proto::Study> {
+    Ok(client
+        .get_study(proto::GetStudyRequest { id: id.to_string() })
+        .await?
+        .into_inner())
+}

@@ -1,0 +1,301 @@
+//! A run as `trot run create/get/list --json` and run.json show it, as `trot run get` and
+//! `trot run list` print it, and its round history as history.csv.
+
+use serde::{Serialize, Serializer};
+use std::fmt::Write;
+use trot_proto::{self as proto, RunState};
+use trot_worker::Gait;
+
+/// A state as every command names it.
+pub fn state_name(state: RunState) -> &'static str {
+    match state {
+        RunState::Unspecified => "unknown",
+        RunState::Queued => "queued",
+        RunState::Running => "running",
+        RunState::Succeeded => "succeeded",
+        RunState::Failed => "failed",
+        RunState::Cancelled => "cancelled",
+    }
+}
+
+/// A run's status, with the best gait in the form `trot eval --gait` reads.
+#[derive(Debug, Serialize)]
+pub struct RunView {
+    id: String,
+    state: &'static str,
+    robot: String,
+    bundle_hash: String,
+    spec: SpecView,
+    round: u32,
+    total_rounds: u32,
+    evaluations_done: u64,
+    /// None until a gait has been evaluated.
+    best_fitness: Option<f64>,
+    best_gait: Gait,
+    workers: Vec<String>,
+    waiting_for_workers: bool,
+    error: String,
+    rounds: Vec<RoundView>,
+}
+
+#[derive(Debug, Serialize)]
+struct SpecView {
+    evaluations: u64,
+    candidates: u32,
+    seed: u64,
+    mutation_scale: f64,
+    /// The rule's name in the wire protocol (`MUTATION_RULE_PAPER`, ...).
+    mutation_rule: &'static str,
+    mutation_rate: f64,
+    settings: SettingsView,
+}
+
+#[derive(Debug, Serialize)]
+struct SettingsView {
+    duration: f64,
+    settle: f64,
+    step_hz: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct RoundView {
+    round: u32,
+    best_fitness: f64,
+    round_best: f64,
+    improved: bool,
+    times: TimesView,
+}
+
+/// What a round took, in seconds.
+#[derive(Debug, Serialize)]
+struct TimesView {
+    mutation: f64,
+    evaluation: f64,
+    selection: f64,
+    waiting: f64,
+    wall: f64,
+    slowest_candidate: f64,
+}
+
+impl From<&proto::Run> for RunView {
+    fn from(run: &proto::Run) -> RunView {
+        let spec = run.spec.clone().unwrap_or_default();
+        let settings = spec.settings.unwrap_or_default();
+        RunView {
+            id: run.id.clone(),
+            state: state_name(run.state()),
+            robot: spec.robot.clone(),
+            bundle_hash: run.bundle_hash.clone(),
+            spec: SpecView {
+                evaluations: spec.evaluations,
+                candidates: spec.candidates,
+                seed: spec.seed,
+                mutation_scale: spec.mutation_scale,
+                mutation_rule: spec.mutation_rule().as_str_name(),
+                mutation_rate: spec.mutation_rate,
+                settings: SettingsView {
+                    duration: settings.duration,
+                    settle: settings.settle,
+                    step_hz: settings.step_hz,
+                },
+            },
+            round: run.round,
+            total_rounds: run.total_rounds,
+            evaluations_done: run.evaluations_done,
+            best_fitness: run.best_fitness.is_finite().then_some(run.best_fitness),
+            best_gait: run.best_gait.clone().unwrap_or_default().into(),
+            workers: run.workers.clone(),
+            waiting_for_workers: run.waiting_for_workers,
+            error: run.error.clone(),
+            rounds: run.rounds.iter().map(RoundView::from).collect(),
+        }
+    }
+}
+
+impl From<&proto::RoundRecord> for RoundView {
+    fn from(round: &proto::RoundRecord) -> RoundView {
+        let t = round.times.unwrap_or_default();
+        RoundView {
+            round: round.round,
+            best_fitness: round.best_fitness,
+            round_best: round.round_best,
+            improved: round.improved,
+            times: TimesView {
+                mutation: t.mutation,
+                evaluation: t.evaluation,
+                selection: t.selection,
+                waiting: t.waiting,
+                wall: t.wall,
+                slowest_candidate: t.slowest_candidate,
+            },
+        }
+    }
+}
+
+/// A run's status as text.
+pub fn describe(run: &proto::Run) -> Result<String, std::fmt::Error> {
+    let mut out = String::new();
+    let spec = run.spec.clone().unwrap_or_default();
+    writeln!(out, "run           {}", run.id)?;
+    writeln!(
+        out,
+        "robot         {} (bundle {})",
+        spec.robot,
+        &run.bundle_hash[..12.min(run.bundle_hash.len())]
+    )?;
+    writeln!(
+        out,
+        "budget        {} evaluations, {} candidates per round, seed {}, mutation scale {}",
+        spec.evaluations, spec.candidates, spec.seed, spec.mutation_scale
+    )?;
+    let waiting = if run.waiting_for_workers {
+        " (waiting for workers)"
+    } else {
+        ""
+    };
+    writeln!(out, "state         {}{waiting}", state_name(run.state()))?;
+    writeln!(
+        out,
+        "progress      round {} of {}, {} evaluations done",
+        run.round, run.total_rounds, run.evaluations_done
+    )?;
+    if run.best_fitness.is_finite() {
+        writeln!(out, "best          {:.4} m", run.best_fitness)?;
+    }
+    if !run.workers.is_empty() {
+        writeln!(out, "workers       {}", run.workers.join(", "))?;
+    }
+    if !run.error.is_empty() {
+        writeln!(out, "error         {}", run.error)?;
+    }
+    if let Some(last) = run.rounds.last() {
+        let t = last.times.unwrap_or_default();
+        writeln!(
+            out,
+            "last round    mutation {:.6} s, evaluation {:.3} s, selection {:.6} s, waiting {:.3} s",
+            t.mutation, t.evaluation, t.selection, t.waiting
+        )?;
+    }
+    Ok(out)
+}
+
+/// Runs as a table: one line each.
+pub fn table(runs: &[proto::Run]) -> Result<String, std::fmt::Error> {
+    let mut out = String::from("id            state       robot        round      best (m)\n");
+    for run in runs {
+        writeln!(
+            out,
+            "{:<13} {:<11} {:<12} {:>4}/{:<5} {}",
+            run.id,
+            state_name(run.state()),
+            run.spec.as_ref().map_or("", |s| s.robot.as_str()),
+            run.round,
+            run.total_rounds,
+            if run.best_fitness.is_finite() {
+                format!("{:.4}", run.best_fitness)
+            } else {
+                "-".into()
+            }
+        )?;
+    }
+    Ok(out)
+}
+
+/// history.csv's header, written even for a run without rounds (serde's header would come
+/// with the first row); it names `HistoryRow`'s fields.
+const HISTORY_HEADER: [&str; 10] = [
+    "round",
+    "best_fitness_m",
+    "round_best_m",
+    "improved",
+    "mutation_s",
+    "evaluation_s",
+    "selection_s",
+    "waiting_s",
+    "wall_s",
+    "slowest_candidate_s",
+];
+
+/// A row of history.csv: one round. Numbers are written as Rust prints them (`{}`: never an
+/// exponent), as the file always had them.
+#[derive(Serialize)]
+struct HistoryRow {
+    round: u32,
+    #[serde(serialize_with = "display")]
+    best_fitness_m: f64,
+    #[serde(serialize_with = "display")]
+    round_best_m: f64,
+    improved: bool,
+    #[serde(serialize_with = "display")]
+    mutation_s: f64,
+    #[serde(serialize_with = "display")]
+    evaluation_s: f64,
+    #[serde(serialize_with = "display")]
+    selection_s: f64,
+    #[serde(serialize_with = "display")]
+    waiting_s: f64,
+    #[serde(serialize_with = "display")]
+    wall_s: f64,
+    #[serde(serialize_with = "display")]
+    slowest_candidate_s: f64,
+}
+
+impl From<&proto::RoundRecord> for HistoryRow {
+    fn from(round: &proto::RoundRecord) -> HistoryRow {
+        let t = round.times.unwrap_or_default();
+        HistoryRow {
+            round: round.round,
+            best_fitness_m: round.best_fitness,
+            round_best_m: round.round_best,
+            improved: round.improved,
+            mutation_s: t.mutation,
+            evaluation_s: t.evaluation,
+            selection_s: t.selection,
+            waiting_s: t.waiting,
+            wall_s: t.wall,
+            slowest_candidate_s: t.slowest_candidate,
+        }
+    }
+}
+
+fn display<S: Serializer>(value: &f64, serializer: S) -> Result<S::Ok, S::Error> {
+    serializer.collect_str(value)
+}
+
+/// The round history as CSV: the header, then one row per round.
+pub fn history_csv(run: &proto::Run) -> Result<Vec<u8>, csv::Error> {
+    let mut writer = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(Vec::new());
+    writer.write_record(HISTORY_HEADER)?;
+    for round in &run.rounds {
+        writer.serialize(HistoryRow::from(round))?;
+    }
+    writer
+        .into_inner()
+        .map_err(|e| csv::Error::from(e.into_error()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_history_header_names_the_row_fields() {
+        let mut writer = csv::Writer::from_writer(Vec::new());
+        writer
+            .serialize(HistoryRow::from(&proto::RoundRecord::default()))
+            .unwrap();
+        let text = String::from_utf8(writer.into_inner().unwrap()).unwrap();
+        assert_eq!(text.lines().next(), Some(HISTORY_HEADER.join(",").as_str()));
+    }
+
+    #[test]
+    fn a_run_without_rounds_has_a_history_of_its_header() {
+        let csv = history_csv(&proto::Run::default()).unwrap();
+        assert_eq!(
+            String::from_utf8(csv).unwrap(),
+            HISTORY_HEADER.join(",") + "\n"
+        );
+    }
+}

@@ -1,0 +1,54 @@
+//! The workers connected to a coordinator, as `trot workers` prints them (`--json` or a
+//! table).
+
+use serde::Serialize;
+use std::fmt::Write;
+use trot_proto as proto;
+
+#[derive(Debug, Serialize)]
+pub struct WorkerView {
+    id: String,
+    name: String,
+    slots: u32,
+    busy: u32,
+    version: String,
+    evaluations: u64,
+    last_heard_s: f64,
+    silent: bool,
+}
+
+impl From<&proto::WorkerInfo> for WorkerView {
+    fn from(worker: &proto::WorkerInfo) -> WorkerView {
+        WorkerView {
+            id: worker.id.clone(),
+            name: worker.name.clone(),
+            slots: worker.slots,
+            busy: worker.busy,
+            version: worker.version.clone(),
+            evaluations: worker.evaluations,
+            last_heard_s: worker.last_heard_s,
+            silent: worker.silent,
+        }
+    }
+}
+
+/// Workers as a table: one line each.
+pub fn table(workers: &[proto::WorkerInfo]) -> Result<String, std::fmt::Error> {
+    let mut out = String::from(
+        "id                   name                 slots busy evaluations  last heard\n",
+    );
+    for w in workers {
+        writeln!(
+            out,
+            "{:<20} {:<20} {:>5} {:>4} {:>11}  {:.1} s ago{}",
+            w.id,
+            w.name,
+            w.slots,
+            w.busy,
+            w.evaluations,
+            w.last_heard_s,
+            if w.silent { " (silent)" } else { "" }
+        )?;
+    }
+    Ok(out)
+}
