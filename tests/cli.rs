@@ -1,10 +1,14 @@
 //! The `trot` command line, run as real processes: evaluation reproducible across processes,
 //! robots shown, gaits rendered to pictures, bad input refused with exit code 3 and a message
-//! naming what is wrong.
+//! naming what is wrong, and `trot run watch` following a run through a restart of its
+//! coordinator.
 
 use serde_json::Value;
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
 mod support;
-use support::{assert_refused, json_of, paper_robot, trot};
+use support::{Cluster, assert_refused, json_of, paper_robot, trot};
 
 /// The outcome of `trot eval ... --json`, without the wall time (the one field that varies).
 fn outcome_of(args: &[&str]) -> Value {
@@ -208,4 +212,72 @@ fn render_draws_a_gait_and_refuses_an_existing_folder() {
 fn usage_errors_exit_with_code_2() {
     let output = trot(&["eval", "--gait", "x.json", "--random-gait"]);
     assert_eq!(output.status.code(), Some(2));
+}
+
+/// How long the restart test waits for each step.
+const FOLLOW_DEADLINE: Duration = Duration::from_secs(300);
+
+#[test]
+fn run_watch_follows_a_run_through_a_coordinator_restart_to_its_end() {
+    let mut cluster = Cluster::start(2);
+    let id = cluster.create_run(&[
+        "--evaluations",
+        "60",
+        "--candidates",
+        "2",
+        "--duration",
+        "10",
+    ]);
+    let mut watch = Command::new(support::trot_binary())
+        .args(["run", "watch", &id, "--coordinator", &cluster.url])
+        .env("RUST_LOG", "trot::commands::follow=info")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let log = lines_of(watch.stderr.take().unwrap());
+    let deadline = Instant::now() + FOLLOW_DEADLINE;
+    let following = |log: &std::sync::mpsc::Receiver<String>| loop {
+        let line = log
+            .recv_timeout(deadline.saturating_duration_since(Instant::now()))
+            .expect("the watch logs that it follows the run");
+        if line.contains(&format!("following run {id}")) {
+            break;
+        }
+    };
+    following(&log);
+    cluster.wait_for_round(&id, 2);
+    assert_eq!(
+        cluster.run_status(&id)["state"],
+        "running",
+        "killed too late"
+    );
+    assert!(watch.try_wait().unwrap().is_none(), "the watch ended early");
+    cluster.restart_coordinator();
+    following(&log);
+    // The log closes when the watch exits.
+    while log
+        .recv_timeout(deadline.saturating_duration_since(Instant::now()))
+        .is_ok()
+    {}
+    assert!(Instant::now() < deadline, "the watch did not end in time");
+    let output = watch.wait_with_output().unwrap();
+    assert_eq!(output.status.code(), Some(0));
+    let shown = String::from_utf8(output.stdout).unwrap();
+    assert!(shown.contains("state         succeeded"), "{shown}");
+    let got = cluster.client(&["run", "get", &id]);
+    assert_eq!(shown, String::from_utf8(got.stdout).unwrap());
+}
+
+/// The lines `pipe` carries, sent by a thread as they come; the channel closes at its end.
+fn lines_of(pipe: impl std::io::Read + Send + 'static) -> std::sync::mpsc::Receiver<String> {
+    let (send, receive) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(pipe).lines().map_while(Result::ok) {
+            if send.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    receive
 }

@@ -110,7 +110,10 @@ fn json_line(name: &str, line: &str) -> String {
         ""
     };
     let newline = if line.ends_with('\n') { "\n" } else { "" };
-    format!("{}\"{key}\": {placeholder}{comma}{newline}", &line[..indent])
+    format!(
+        "{}\"{key}\": {placeholder}{comma}{newline}",
+        &line[..indent]
+    )
 }
 
 /// A history.csv row with its columns of seconds replaced (the header is kept).
@@ -202,7 +205,10 @@ fn capture_run(cluster: &mut Cluster, outputs: &mut Outputs, out: &Path) {
     cluster.add_worker();
     let run = cluster.wait_for_end(&id, Duration::from_secs(120));
     assert_eq!(run["state"], "succeeded", "{run}");
-    outputs.add_stdout("run-get.json", &cluster.client(&["run", "get", &id, "--json"]));
+    outputs.add_stdout(
+        "run-get.json",
+        &cluster.client(&["run", "get", &id, "--json"]),
+    );
     outputs.add_stdout("run-get.txt", &cluster.client(&["run", "get", &id]));
     outputs.add_stdout("run-list.json", &cluster.client(&["run", "list", "--json"]));
     outputs.add_stdout("run-list.txt", &cluster.client(&["run", "list"]));
@@ -254,7 +260,10 @@ fn capture_study(cluster: &Cluster, outputs: &mut Outputs, out: &Path) {
         .iter()
         .enumerate()
     {
-        outputs.id(run["id"].as_str().unwrap(), format!("<study-run-{}>", n + 1));
+        outputs.id(
+            run["id"].as_str().unwrap(),
+            format!("<study-run-{}>", n + 1),
+        );
     }
     outputs.add_stdout("study-get.json", &status);
     outputs.add_stdout("study-get.txt", &cluster.client(&["study", "get", &id]));
