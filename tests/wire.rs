@@ -97,7 +97,7 @@ fn a_request_that_does_not_decode_is_refused_and_creates_nothing() {
 #[test]
 fn a_request_over_the_message_limit_is_refused_and_creates_nothing() {
     let cluster = Cluster::start(0);
-    let limit = trot_coordinator::server::MAX_MESSAGE_BYTES;
+    let limit = trot_proto::limits::MAX_MESSAGE_BYTES;
     // A bundle file (field 2 of CreateRunRequest) padded past the limit, so the request is
     // well-formed but too large.
     let padding = limit + 1024;

@@ -11,8 +11,8 @@ use crate::bundle::{BUILTIN_URDF, BundleError, MANIFEST_FILE, RobotBundle, read_
 use sha2::{Digest, Sha256};
 use std::path::{Component, Path, PathBuf};
 
-/// Largest packed bundle accepted (bytes), so that a bad request cannot exhaust memory.
-pub const MAX_BUNDLE_BYTES: usize = 64 << 20;
+/// Largest packed bundle accepted (bytes): the wire's limit, defined in trot-proto.
+pub use trot_proto::limits::MAX_BUNDLE_BYTES;
 
 /// A bundle's files, sorted by path.
 #[derive(Debug, Clone, PartialEq)]

@@ -11,11 +11,9 @@ use tokio_stream::wrappers::TcpListenerStream;
 use tonic::service::interceptor::InterceptedService;
 use tonic::transport::{Certificate, Identity, ServerTlsConfig};
 use trot_proto::auth::RequireToken;
+use trot_proto::limits::MAX_MESSAGE_BYTES;
 use trot_proto::trot_service_server::TrotServiceServer;
 use trot_proto::worker_service_server::WorkerServiceServer;
-
-/// Largest message accepted (bytes): a robot bundle and its envelope.
-pub const MAX_MESSAGE_BYTES: usize = trot_worker::pack::MAX_BUNDLE_BYTES + (1 << 20);
 
 /// The bearer tokens each service requires (none: open).
 #[derive(Debug, Clone, Default)]

@@ -10,6 +10,7 @@ use tonic::service::interceptor::InterceptedService;
 use tonic::transport::Channel;
 use trot_proto::auth::{CLIENT_TOKEN_ENV, PresentToken, read_token};
 use trot_proto::dial::{DialError, dial};
+use trot_proto::limits::MAX_MESSAGE_BYTES;
 use trot_proto::trot_service_client::TrotServiceClient;
 use trot_proto::{self as proto, MutationRule, RunState};
 use trot_worker::{PackedBundle, RobotBundle};
@@ -29,8 +30,8 @@ pub async fn connect(coordinator: &CoordinatorUrl) -> anyhow::Result<Client> {
     })?;
     Ok(
         TrotServiceClient::with_interceptor(channel, PresentToken(token))
-            .max_decoding_message_size(trot_coordinator::server::MAX_MESSAGE_BYTES)
-            .max_encoding_message_size(trot_coordinator::server::MAX_MESSAGE_BYTES),
+            .max_decoding_message_size(MAX_MESSAGE_BYTES)
+            .max_encoding_message_size(MAX_MESSAGE_BYTES),
     )
 }
 
