@@ -11,14 +11,21 @@
 //! - [`registry`]: runs and studies by id, in creation order.
 //! - [`scheduler`]: the one queue all runs share, served fairly; worker sessions, their free
 //!   slots and the tasks leased to them.
-//! - [`store`]: the SQLite file that keeps runs, rounds and evaluations across restarts.
+//! - [`store`]: the SQLite file that keeps runs, rounds and evaluations across restarts, and
+//!   its append-only schema migrations.
 //! - [`bundles`]: robot bundles by content hash, for workers to fetch.
-//! - [`service`]: the gRPC services (workers' and clients').
+//! - [`data_folder`]: the data folder, checked writable and locked: one coordinator each.
+//! - [`coordinator`]: [`coordinator::Coordinator`], all of the above on a data folder: opened,
+//!   its runs restored and resumed, new ones started, what it cannot take refused.
+//! - [`service`]: the gRPC services (workers' and clients'), where domain errors become
+//!   statuses.
 //! - [`server`]: [`server::serve`] runs them all, with health and reflection, on a listener
 //!   until a shutdown signal, so tests start it on port 0.
 
 pub mod bundles;
 pub mod climb;
+pub mod coordinator;
+pub mod data_folder;
 pub mod registry;
 pub mod run;
 pub mod runner;

@@ -12,7 +12,7 @@
 use crate::climb::{self, Climber};
 use crate::run::RunHandle;
 use crate::scheduler::{Evaluated, Scheduler};
-use crate::store::{EvaluationRow, Store};
+use crate::store::{EvaluationRow, Store, StoreError};
 use std::collections::BTreeSet;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -31,14 +31,56 @@ pub struct Runner {
     pub spec: proto::RunSpec,
     pub bundle_hash: String,
     pub rounds: u32,
-    /// Where a resumed run stands: its last committed round, best gait and best fitness.
-    pub resume: Option<(u32, Gait, f64)>,
+    /// Where a resumed run stands; None for a new run.
+    pub resume: Option<ResumePoint>,
 }
 
+/// Where a resumed run stands: its last committed round and the best gait after it.
+pub struct ResumePoint {
+    pub round: u32,
+    pub best: Gait,
+    pub best_fitness: f64,
+}
+
+/// Why a run stops before its last round.
 enum Stop {
+    /// A client cancelled it.
     Cancelled,
-    /// A task could not be evaluated by any worker.
-    Failed(String),
+    /// It cannot go on.
+    Failed(Failure),
+}
+
+/// What made a run fail; the message is the run's `error`.
+#[derive(Debug, thiserror::Error)]
+enum Failure {
+    /// A task that no worker could evaluate.
+    #[error("candidate {candidate} of round {round} {error}")]
+    GivenUp {
+        candidate: u32,
+        round: u32,
+        error: String,
+    },
+    #[error("the initial gait failed: {0}")]
+    InitialGait(String),
+    #[error("the store could not commit round {round}: {error}")]
+    Commit { round: u32, error: StoreError },
+}
+
+impl From<Failure> for Stop {
+    fn from(failure: Failure) -> Stop {
+        Stop::Failed(failure)
+    }
+}
+
+/// A finished round as its record reports it.
+struct RoundSummary {
+    round: u32,
+    /// The best fitness after the round.
+    best_fitness: f64,
+    /// The best fitness among the round's candidates (-inf if all failed).
+    round_best: f64,
+    /// Whether a candidate replaced the best gait.
+    improved: bool,
 }
 
 /// When a round started and what its mutation and selection took.
@@ -53,9 +95,8 @@ impl Runner {
         self.run.update(|r| r.set_state(RunState::Running));
         let (state, error) = match self.climb().await {
             Ok(()) => (RunState::Succeeded, String::new()),
-            Err(Ok(Stop::Cancelled)) => (RunState::Cancelled, String::new()),
-            Err(Ok(Stop::Failed(error))) => (RunState::Failed, error),
-            Err(Err(error)) => (RunState::Failed, error),
+            Err(Stop::Cancelled) => (RunState::Cancelled, String::new()),
+            Err(Stop::Failed(failure)) => (RunState::Failed, failure.to_string()),
         };
         self.scheduler.cancel(&self.run.id);
         let error = match self.store.set_state(&self.run.id, state, &error) {
@@ -69,9 +110,9 @@ impl Runner {
         });
     }
 
-    async fn climb(&self) -> Result<(), Result<Stop, String>> {
+    async fn climb(&self) -> Result<(), Stop> {
         let (first, mut best, mut best_fitness) = match &self.resume {
-            Some((last, best, fitness)) => (last + 1, best.clone(), *fitness),
+            Some(resume) => (resume.round + 1, resume.best.clone(), resume.best_fitness),
             None => {
                 let (best, fitness) = self.initial_round().await?;
                 (1, best, fitness)
@@ -83,7 +124,7 @@ impl Runner {
                 .map(|k| self.climber.candidate(&best, round, k))
                 .collect();
             let mutation = round_started.elapsed();
-            let results = self.evaluate(round, candidates.clone()).await.map_err(Ok)?;
+            let results = self.evaluate(round, candidates.clone()).await?;
             let started = Instant::now();
             let fitness: Vec<Option<f64>> = results
                 .iter()
@@ -104,19 +145,23 @@ impl Runner {
                 mutation,
                 selection: started.elapsed(),
             };
-            let record = (round, best_fitness, round_best, winner.is_some());
-            self.record(record, &best, &candidates, &results, timing)
-                .map_err(Err)?;
+            let summary = RoundSummary {
+                round,
+                best_fitness,
+                round_best,
+                improved: winner.is_some(),
+            };
+            self.record(summary, &best, &candidates, &results, timing)?;
         }
         Ok(())
     }
 
     /// Round 0: the initial gait, evaluated alone.
-    async fn initial_round(&self) -> Result<(Gait, f64), Result<Stop, String>> {
+    async fn initial_round(&self) -> Result<(Gait, f64), Stop> {
         let started = Instant::now();
         let initial = self.climber.initial();
         let mutation = started.elapsed();
-        let results = self.evaluate(0, vec![initial.clone()]).await.map_err(Ok)?;
+        let results = self.evaluate(0, vec![initial.clone()]).await?;
         let timing = Timing {
             started,
             mutation,
@@ -124,17 +169,15 @@ impl Runner {
         };
         let fitness = match &results[0].result {
             Ok(outcome) => outcome.fitness,
-            Err(error) => return Err(Err(format!("the initial gait failed: {error}"))),
+            Err(error) => return Err(Failure::InitialGait(error.clone()).into()),
         };
-        let candidates = [initial.clone()];
-        self.record(
-            (0, fitness, fitness, true),
-            &initial,
-            &candidates,
-            &results,
-            timing,
-        )
-        .map_err(Err)?;
+        let summary = RoundSummary {
+            round: 0,
+            best_fitness: fitness,
+            round_best: fitness,
+            improved: true,
+        };
+        self.record(summary, &initial, &[initial.clone()], &results, timing)?;
         Ok((initial, fitness))
     }
 
@@ -181,25 +224,31 @@ impl Runner {
             .map(|e| e.expect("every candidate"))
             .collect();
         if let Some(lost) = done.iter().find(|e| e.given_up) {
-            let error = lost.result.clone().err().unwrap_or_default();
-            let candidate = lost.candidate;
-            return Err(Stop::Failed(format!(
-                "candidate {candidate} of round {round} {error}"
-            )));
+            return Err(Failure::GivenUp {
+                candidate: lost.candidate,
+                round,
+                error: lost.result.clone().err().unwrap_or_default(),
+            }
+            .into());
         }
         Ok(done)
     }
 
-    /// Commits a finished round `(round, best so far, round's best, improved)` to the store,
-    /// then shows it in the run's status.
+    /// Commits a finished round to the store, then shows it in the run's status.
     fn record(
         &self,
-        (round, best_fitness, round_best, improved): (u32, f64, f64, bool),
+        summary: RoundSummary,
         best: &Gait,
         candidates: &[Gait],
         results: &[Evaluated],
         timing: Timing,
-    ) -> Result<(), String> {
+    ) -> Result<(), Failure> {
+        let RoundSummary {
+            round,
+            best_fitness,
+            round_best,
+            improved,
+        } = summary;
         let first = results.iter().map(|e| e.dispatched).min();
         let last = results.iter().map(|e| e.finished).max();
         let evaluation = match (first, last) {
@@ -241,7 +290,7 @@ impl Runner {
             .collect();
         self.store
             .commit_round(&self.run.id, &record, best, &rows)
-            .map_err(|e| format!("the store could not commit round {round}: {e}"))?;
+            .map_err(|error| Failure::Commit { round, error })?;
         self.run.update(|r| {
             r.round = round;
             r.evaluations_done += results.len() as u64;

@@ -1,7 +1,7 @@
 //! The coordinator's gRPC server: the worker and client services, standard health and
 //! reflection, on a listener the caller binds, until the caller's shutdown signal.
 
-use crate::service::Coordinator;
+use crate::coordinator::Coordinator;
 use crate::service::clients::Clients;
 use crate::service::workers::Workers;
 use std::future::Future;

@@ -1,12 +1,12 @@
 //! Run specifications: every field checked before a run is created.
 //!
-//! A refused spec gets INVALID_ARGUMENT with a message naming the field and its allowed range,
-//! and nothing is created. The budget rule: `evaluations` counts the candidates after the
-//! initial gait, so a run has `evaluations / candidates` rounds of `candidates` each, and
-//! `evaluations` must be a multiple of `candidates` (no silent rounding).
+//! A refused spec is a [`SpecError`] naming the field and its allowed range (the service
+//! answers it with INVALID_ARGUMENT), and nothing is created. The budget rule: `evaluations`
+//! counts the candidates after the initial gait, so a run has `evaluations / candidates`
+//! rounds of `candidates` each, and `evaluations` must be a multiple of `candidates` (no
+//! silent rounding).
 
 use crate::climb::Mutation;
-use tonic::Status;
 use trot_proto::{MutationRule, RunSpec};
 use trot_worker::episode::{DURATION_RANGE, SETTLE_RANGE, STEP_HZ_RANGE};
 
@@ -14,59 +14,91 @@ pub const MAX_CANDIDATES: u32 = 1024;
 pub const MAX_EVALUATIONS: u64 = 1_000_000;
 pub const MAX_MUTATION_SCALE: f64 = 10.0;
 
+/// A spec field outside its allowed range, named with the range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SpecError {
+    #[error("candidates = {0}: must be in 1..={MAX_CANDIDATES}")]
+    Candidates(u32),
+    #[error(
+        "evaluations = {evaluations}: must be in {candidates}..={MAX_EVALUATIONS} (at least one \
+         round of {candidates} candidates)"
+    )]
+    Evaluations { evaluations: u64, candidates: u64 },
+    #[error(
+        "evaluations = {evaluations} is not a multiple of candidates = {candidates}: a run has \
+         evaluations / candidates whole rounds (try {below} or {above})"
+    )]
+    NotWholeRounds {
+        evaluations: u64,
+        candidates: u64,
+        /// The nearest budgets that are whole rounds.
+        below: u64,
+        above: u64,
+    },
+    #[error("mutation_scale = {0}: must be a number in (0, {MAX_MUTATION_SCALE}]")]
+    MutationScale(f64),
+    #[error("mutation_rate = {0}: the seed code's rule needs a probability in (0, 1]")]
+    MutationRate(f64),
+    #[error("settings: missing (duration, settle, step_hz)")]
+    MissingSettings,
+    #[error("{field} = {value}: must be in [{min}, {max}]")]
+    Setting {
+        field: &'static str,
+        value: f64,
+        min: f64,
+        max: f64,
+    },
+}
+
 /// Checks `spec` and returns the mutation it asks for.
-pub fn check(spec: &RunSpec) -> Result<Mutation, Status> {
-    let invalid = |message: String| Err(Status::invalid_argument(message));
+pub fn check(spec: &RunSpec) -> Result<Mutation, SpecError> {
     if !(1..=MAX_CANDIDATES).contains(&spec.candidates) {
-        return invalid(format!(
-            "candidates = {}: must be in 1..={MAX_CANDIDATES}",
-            spec.candidates
-        ));
+        return Err(SpecError::Candidates(spec.candidates));
     }
-    let m = u64::from(spec.candidates);
-    if !(m..=MAX_EVALUATIONS).contains(&spec.evaluations) {
-        return invalid(format!(
-            "evaluations = {}: must be in {m}..={MAX_EVALUATIONS} (at least one round of {m} candidates)",
-            spec.evaluations
-        ));
+    let candidates = u64::from(spec.candidates);
+    let evaluations = spec.evaluations;
+    if !(candidates..=MAX_EVALUATIONS).contains(&evaluations) {
+        return Err(SpecError::Evaluations {
+            evaluations,
+            candidates,
+        });
     }
-    if !spec.evaluations.is_multiple_of(m) {
-        return invalid(format!(
-            "evaluations = {} is not a multiple of candidates = {m}: a run has evaluations / \
-             candidates whole rounds (try {} or {})",
-            spec.evaluations,
-            spec.evaluations / m * m,
-            (spec.evaluations / m + 1) * m
-        ));
+    if !evaluations.is_multiple_of(candidates) {
+        let below = evaluations / candidates * candidates;
+        return Err(SpecError::NotWholeRounds {
+            evaluations,
+            candidates,
+            below,
+            above: below + candidates,
+        });
     }
     let scale = spec.mutation_scale;
     if !(scale.is_finite() && scale > 0.0 && scale <= MAX_MUTATION_SCALE) {
-        return invalid(format!(
-            "mutation_scale = {scale}: must be a number in (0, {MAX_MUTATION_SCALE}]"
-        ));
+        return Err(SpecError::MutationScale(scale));
     }
     let mutation = match spec.mutation_rule() {
         MutationRule::Unspecified | MutationRule::Paper => Mutation::Paper,
         MutationRule::SeedCode => {
             let rate = spec.mutation_rate;
             if !(rate.is_finite() && rate > 0.0 && rate <= 1.0) {
-                return invalid(format!(
-                    "mutation_rate = {rate}: the seed code's rule needs a probability in (0, 1]"
-                ));
+                return Err(SpecError::MutationRate(rate));
             }
             Mutation::SeedCode { rate }
         }
     };
-    let Some(settings) = spec.settings else {
-        return invalid("settings: missing (duration, settle, step_hz)".into());
-    };
+    let settings = spec.settings.ok_or(SpecError::MissingSettings)?;
     for (field, value, [min, max]) in [
         ("settings.duration", settings.duration, DURATION_RANGE),
         ("settings.settle", settings.settle, SETTLE_RANGE),
         ("settings.step_hz", settings.step_hz, STEP_HZ_RANGE),
     ] {
         if !(value.is_finite() && (min..=max).contains(&value)) {
-            return invalid(format!("{field} = {value}: must be in [{min}, {max}]"));
+            return Err(SpecError::Setting {
+                field,
+                value,
+                min,
+                max,
+            });
         }
     }
     Ok(mutation)
@@ -100,15 +132,59 @@ mod tests {
     }
 
     fn refused(spec: RunSpec) -> String {
-        let status = check(&spec).unwrap_err();
-        assert_eq!(status.code(), tonic::Code::InvalidArgument);
-        status.message().to_string()
+        check(&spec).unwrap_err().to_string()
     }
 
     #[test]
     fn a_good_spec_passes_and_counts_its_rounds() {
         assert_eq!(check(&good()).unwrap(), Mutation::Paper);
         assert_eq!(rounds(&good()), 25);
+    }
+
+    #[test]
+    fn refusals_read_word_for_word_as_clients_see_them() {
+        let cases = [
+            (
+                RunSpec {
+                    evaluations: 2,
+                    ..good()
+                },
+                "evaluations = 2: must be in 4..=1000000 (at least one round of 4 candidates)",
+            ),
+            (
+                RunSpec {
+                    evaluations: 10,
+                    ..good()
+                },
+                "evaluations = 10 is not a multiple of candidates = 4: a run has evaluations / \
+                 candidates whole rounds (try 8 or 12)",
+            ),
+            (
+                RunSpec {
+                    mutation_scale: 11.0,
+                    ..good()
+                },
+                "mutation_scale = 11: must be a number in (0, 10]",
+            ),
+            (
+                RunSpec {
+                    mutation_rule: MutationRule::SeedCode as i32,
+                    mutation_rate: 1.5,
+                    ..good()
+                },
+                "mutation_rate = 1.5: the seed code's rule needs a probability in (0, 1]",
+            ),
+            (
+                RunSpec {
+                    settings: None,
+                    ..good()
+                },
+                "settings: missing (duration, settle, step_hz)",
+            ),
+        ];
+        for (spec, message) in cases {
+            assert_eq!(refused(spec), message);
+        }
     }
 
     #[test]

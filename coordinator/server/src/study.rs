@@ -11,9 +11,8 @@
 
 use crate::registry::Registry;
 use crate::run::{Runs, has_ended, is_finished};
-use crate::spec;
+use crate::spec::{self, SpecError};
 use std::collections::BTreeSet;
-use tonic::Status;
 use trot_proto::{self as proto, RunSpec, RunState, StudyKind};
 
 /// Most configurations in one study.
@@ -37,42 +36,57 @@ pub struct Member {
     pub seed_index: u32,
 }
 
+/// A study refused, naming the field (and, for a configuration, its index and label).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StudyError {
+    #[error("kind: missing (split, iterations or duration)")]
+    MissingKind,
+    #[error("name: empty")]
+    EmptyName,
+    #[error("configs: empty; a study needs at least one configuration")]
+    NoConfigs,
+    #[error("configs: {0} given, at most {MAX_CONFIGS}")]
+    TooManyConfigs(usize),
+    #[error("seeds = {0}: must be in 1..={MAX_SEEDS}")]
+    Seeds(u32),
+    #[error("first_seed = {0}: first_seed + seeds overflows")]
+    SeedOverflow(u64),
+    #[error("base: missing (robot, mutation and episode settings)")]
+    MissingBase,
+    /// A configuration whose run spec is refused.
+    #[error("configs[{index}] ({label}): {error}")]
+    Config {
+        index: usize,
+        label: String,
+        error: SpecError,
+    },
+    #[error("configs[{index}] ({label}): a duplicate of an earlier configuration")]
+    Duplicate { index: usize, label: String },
+}
+
 /// Checks `spec` field by field and completes it: a configuration's zero evaluations,
 /// candidates or duration mean the base spec's, and each configuration gets its label.
 /// Returns the completed spec and the run spec of every (configuration, seed index).
-#[allow(clippy::result_large_err)]
-pub fn plan(mut spec: proto::StudySpec) -> Result<(proto::StudySpec, Vec<RunPlan>), Status> {
-    let invalid = |message: String| Err(Status::invalid_argument(message));
+pub fn plan(mut spec: proto::StudySpec) -> Result<(proto::StudySpec, Vec<RunPlan>), StudyError> {
     if spec.kind() == StudyKind::Unspecified {
-        return invalid("kind: missing (split, iterations or duration)".into());
+        return Err(StudyError::MissingKind);
     }
     if spec.name.trim().is_empty() {
-        return invalid("name: empty".into());
+        return Err(StudyError::EmptyName);
     }
     if spec.configs.is_empty() {
-        return invalid("configs: empty; a study needs at least one configuration".into());
+        return Err(StudyError::NoConfigs);
     }
     if spec.configs.len() > MAX_CONFIGS {
-        return invalid(format!(
-            "configs: {} given, at most {MAX_CONFIGS}",
-            spec.configs.len()
-        ));
+        return Err(StudyError::TooManyConfigs(spec.configs.len()));
     }
     if !(1..=MAX_SEEDS).contains(&spec.seeds) {
-        return invalid(format!(
-            "seeds = {}: must be in 1..={MAX_SEEDS}",
-            spec.seeds
-        ));
+        return Err(StudyError::Seeds(spec.seeds));
     }
     if spec.first_seed.checked_add(u64::from(spec.seeds)).is_none() {
-        return invalid(format!(
-            "first_seed = {}: first_seed + seeds overflows",
-            spec.first_seed
-        ));
+        return Err(StudyError::SeedOverflow(spec.first_seed));
     }
-    let Some(base) = spec.base.clone() else {
-        return invalid("base: missing (robot, mutation and episode settings)".into());
-    };
+    let base = spec.base.clone().ok_or(StudyError::MissingBase)?;
     let kind = spec.kind();
     let mut seen = BTreeSet::new();
     let mut plans = Vec::new();
@@ -93,12 +107,10 @@ pub fn plan(mut spec: proto::StudySpec) -> Result<(proto::StudySpec, Vec<RunPlan
         config.candidates = run.candidates;
         config.duration = settings.duration;
         config.label = label(kind, config);
-        spec::check(&run).map_err(|status| {
-            Status::invalid_argument(format!(
-                "configs[{i}] ({}): {}",
-                config.label,
-                status.message()
-            ))
+        spec::check(&run).map_err(|error| StudyError::Config {
+            index: i,
+            label: config.label.clone(),
+            error,
         })?;
         let key = (
             config.evaluations,
@@ -106,10 +118,10 @@ pub fn plan(mut spec: proto::StudySpec) -> Result<(proto::StudySpec, Vec<RunPlan
             config.duration.to_bits(),
         );
         if !seen.insert(key) {
-            return invalid(format!(
-                "configs[{i}] ({}): a duplicate of an earlier configuration",
-                config.label
-            ));
+            return Err(StudyError::Duplicate {
+                index: i,
+                label: config.label.clone(),
+            });
         }
         for seed_index in 0..spec.seeds {
             let mut run = run.clone();
@@ -266,11 +278,14 @@ mod tests {
 
     #[test]
     fn bad_studies_are_refused_naming_the_field() {
-        let refusal = |spec| plan(spec).err().expect("a refusal").message().to_string();
+        let refusal = |spec| plan(spec).err().expect("a refusal").to_string();
         assert!(refusal(split(&[])).contains("configs: empty"));
         assert!(refusal(split(&[2, 2])).contains("configs[1] (20x2): a duplicate"));
-        let message = refusal(split(&[1, 3]));
-        assert!(message.contains("configs[1]") && message.contains("not a multiple"));
+        assert_eq!(
+            refusal(split(&[1, 3])),
+            "configs[1] (13x3): evaluations = 40 is not a multiple of candidates = 3: a run has \
+             evaluations / candidates whole rounds (try 39 or 42)"
+        );
         let mut spec = split(&[1]);
         spec.seeds = 0;
         assert!(refusal(spec).contains("seeds = 0"));

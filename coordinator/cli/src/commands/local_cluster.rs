@@ -4,7 +4,7 @@
 use anyhow::Context;
 use std::path::Path;
 use tokio::process::{Child, Command};
-use trot_coordinator::service::Coordinator;
+use trot_coordinator::coordinator::Coordinator;
 
 /// Local workers are processes on this machine; 10 s of silence means one is stuck.
 const LEASE_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(10);

@@ -4,7 +4,8 @@
 //! Every request is checked before anything changes: a bad spec or bundle is
 //! INVALID_ARGUMENT naming the field, an unknown run NOT_FOUND.
 
-use super::{Coordinator, studies};
+use super::studies;
+use crate::coordinator::Coordinator;
 use crate::run::{RunHandle, is_finished};
 use crate::spec;
 use std::pin::Pin;

@@ -1,10 +1,9 @@
 //! The study calls of `trot.v1.TrotService`: create a study (all its runs at once, or none),
 //! get, list, watch and cancel it.
 
-use super::Coordinator;
+use crate::coordinator::Coordinator;
 use crate::run::{has_ended, is_finished};
 use crate::spec;
-use crate::store::StudyRow;
 use crate::study::{self, Member, StudyRecord};
 use std::pin::Pin;
 use std::sync::Arc;
@@ -54,20 +53,10 @@ pub async fn create(
             })
             .collect(),
     };
-    let row = StudyRow {
-        id: record.id.clone(),
-        spec: record.spec.clone(),
-        bundle_hash: record.bundle_hash.clone(),
-        runs: record
-            .runs
-            .iter()
-            .map(|m| (m.run_id.clone(), m.config, m.seed_index))
-            .collect(),
-    };
     let statuses: Vec<proto::Run> = runs.iter().map(|r| r.status()).collect();
     coordinator
         .store
-        .insert_study(&row, &statuses)
+        .insert_study(&record, &statuses)
         .map_err(|e| Status::internal(format!("the store could not record the study: {e}")))?;
     let record = Arc::new(record);
     coordinator.studies.insert(&record.id, record.clone());

@@ -4,7 +4,7 @@
 //! refused (FAILED_PRECONDITION, naming both versions) and registers nothing. After Welcome,
 //! the session lives until the stream ends, and then its leased tasks are issued again.
 
-use super::Coordinator;
+use crate::coordinator::Coordinator;
 use std::pin::Pin;
 use std::sync::Arc;
 use tokio::sync::mpsc;

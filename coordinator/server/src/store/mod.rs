@@ -4,94 +4,42 @@
 //! transaction. docs/store.md describes the schema for sqlite3 and pandas users.
 //!
 //! Gaits are stored as JSON (exact: serde_json prints and parses f64 losslessly); specs also as
-//! their protobuf bytes, which is what the coordinator reads back.
+//! their protobuf bytes, which is what the coordinator reads back. The schema's versions are
+//! [`migrations`].
 
+mod migrations;
+
+use crate::study::{Member, StudyRecord};
 use prost::Message;
 use rusqlite::{Connection, OptionalExtension, params};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use trot_proto::{self as proto, RunState};
 use trot_worker::Gait;
 
-/// The schema, one migration per version; `PRAGMA user_version` says how many have run.
-const MIGRATIONS: &[&str] = &[
-    r#"
-CREATE TABLE runs (
-    id            TEXT PRIMARY KEY,
-    created_unix  REAL NOT NULL,
-    robot         TEXT NOT NULL,
-    bundle_hash   TEXT NOT NULL,
-    evaluations   INTEGER NOT NULL,
-    candidates    INTEGER NOT NULL,
-    seed          INTEGER NOT NULL,
-    total_rounds  INTEGER NOT NULL,
-    state         TEXT NOT NULL,
-    error         TEXT NOT NULL DEFAULT '',
-    spec          BLOB NOT NULL
-);
-CREATE TABLE rounds (
-    run_id              TEXT NOT NULL REFERENCES runs(id),
-    round               INTEGER NOT NULL,
-    best_fitness        REAL NOT NULL,
-    round_best          REAL,
-    improved            INTEGER NOT NULL,
-    best_gait           TEXT NOT NULL,
-    mutation_s          REAL NOT NULL,
-    evaluation_s        REAL NOT NULL,
-    selection_s         REAL NOT NULL,
-    waiting_s           REAL NOT NULL,
-    wall_s              REAL NOT NULL,
-    slowest_candidate_s REAL NOT NULL,
-    PRIMARY KEY (run_id, round)
-);
-CREATE TABLE evaluations (
-    run_id           TEXT NOT NULL REFERENCES runs(id),
-    round            INTEGER NOT NULL,
-    candidate        INTEGER NOT NULL,
-    gait             TEXT NOT NULL,
-    fitness          REAL,
-    error            TEXT,
-    lateral_drift    REAL,
-    final_height     REAL,
-    fell             INTEGER,
-    tracking_rms_deg REAL,
-    tracking_max_deg REAL,
-    steps            INTEGER,
-    episode_s        REAL,
-    worker           TEXT NOT NULL,
-    waited_s         REAL NOT NULL,
-    PRIMARY KEY (run_id, round, candidate)
-);
-"#,
-    r#"
-ALTER TABLE evaluations ADD COLUMN attempts INTEGER NOT NULL DEFAULT 1;
-"#,
-    r#"
-ALTER TABLE rounds ADD COLUMN episodes_s REAL NOT NULL DEFAULT 0;
-CREATE TABLE studies (
-    id            TEXT PRIMARY KEY,
-    created_unix  REAL NOT NULL,
-    name          TEXT NOT NULL,
-    kind          TEXT NOT NULL,
-    bundle_hash   TEXT NOT NULL,
-    spec          BLOB NOT NULL
-);
-CREATE TABLE study_runs (
-    study_id    TEXT NOT NULL REFERENCES studies(id),
-    run_id      TEXT NOT NULL UNIQUE REFERENCES runs(id),
-    config      INTEGER NOT NULL,
-    seed_index  INTEGER NOT NULL,
-    PRIMARY KEY (study_id, config, seed_index)
-);
-"#,
-];
-
-/// A study as stored: its id, spec, bundle and runs `(run id, config, seed index)`.
-pub struct StudyRow {
-    pub id: String,
-    pub spec: proto::StudySpec,
-    pub bundle_hash: String,
-    pub runs: Vec<(String, u32, u32)>,
+/// Why the store could not be opened, read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    #[error(transparent)]
+    Sqlite(#[from] rusqlite::Error),
+    #[error(
+        "{} is read-only for this user: the coordinator must write its rounds there",
+        path.display()
+    )]
+    ReadOnly { path: PathBuf },
+    /// A store written by a newer trot, whose schema this one does not know.
+    #[error("{} has schema version {version}; this trot knows up to {known}", path.display())]
+    Newer {
+        path: PathBuf,
+        version: usize,
+        known: usize,
+    },
+    /// A stored spec that does not decode.
+    #[error(transparent)]
+    Decode(#[from] prost::DecodeError),
+    /// A gait that does not convert to or from its stored JSON.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
 }
 
 /// One evaluation as committed with its round.
@@ -143,30 +91,17 @@ fn insert_run(connection: &Connection, run: &proto::Run) -> rusqlite::Result<()>
 
 impl Store {
     /// Opens (or creates) the store at `path` and brings its schema up to date.
-    pub fn open(path: &Path) -> anyhow::Result<Store> {
+    pub fn open(path: &Path) -> Result<Store, StoreError> {
         let connection = Connection::open(path)?;
-        anyhow::ensure!(
-            !connection.is_readonly(rusqlite::MAIN_DB)?,
-            "{} is read-only for this user: the coordinator must write its rounds there",
-            path.display()
-        );
+        if connection.is_readonly(rusqlite::MAIN_DB)? {
+            return Err(StoreError::ReadOnly {
+                path: path.to_path_buf(),
+            });
+        }
         connection.pragma_update(None, "journal_mode", "WAL")?;
         connection.pragma_update(None, "synchronous", "NORMAL")?;
         connection.pragma_update(None, "foreign_keys", "ON")?;
-        let version: i64 = connection.pragma_query_value(None, "user_version", |r| r.get(0))?;
-        let version = version.max(0) as usize;
-        anyhow::ensure!(
-            version <= MIGRATIONS.len(),
-            "{} has schema version {version}; this trot knows up to {}",
-            path.display(),
-            MIGRATIONS.len()
-        );
-        for (i, migration) in MIGRATIONS.iter().enumerate().skip(version) {
-            let tx = connection.unchecked_transaction()?;
-            tx.execute_batch(migration)?;
-            tx.pragma_update(None, "user_version", (i + 1) as i64)?;
-            tx.commit()?;
-        }
+        migrations::migrate(&connection, path)?;
         Ok(Store {
             connection: Mutex::new(connection),
         })
@@ -176,12 +111,12 @@ impl Store {
         self.connection.lock().expect("store connection")
     }
 
-    pub fn insert_run(&self, run: &proto::Run) -> rusqlite::Result<()> {
-        insert_run(&self.lock(), run)
+    pub fn insert_run(&self, run: &proto::Run) -> Result<(), StoreError> {
+        Ok(insert_run(&self.lock(), run)?)
     }
 
     /// Records a study and all its runs, all or nothing.
-    pub fn insert_study(&self, study: &StudyRow, runs: &[proto::Run]) -> rusqlite::Result<()> {
+    pub fn insert_study(&self, study: &StudyRecord, runs: &[proto::Run]) -> Result<(), StoreError> {
         let mut connection = self.lock();
         let tx = connection.transaction()?;
         tx.execute(
@@ -198,17 +133,17 @@ impl Store {
         for run in runs {
             insert_run(&tx, run)?;
         }
-        for (run_id, config, seed_index) in &study.runs {
+        for member in &study.runs {
             tx.execute(
                 "INSERT INTO study_runs VALUES (?1, ?2, ?3, ?4)",
-                params![study.id, run_id, config, seed_index],
+                params![study.id, member.run_id, member.config, member.seed_index],
             )?;
         }
-        tx.commit()
+        Ok(tx.commit()?)
     }
 
     /// Every study, in creation order.
-    pub fn load_studies(&self) -> anyhow::Result<Vec<StudyRow>> {
+    pub fn load_studies(&self) -> Result<Vec<StudyRecord>, StoreError> {
         let connection = self.lock();
         let mut studies_query = connection
             .prepare("SELECT id, bundle_hash, spec FROM studies ORDER BY created_unix, rowid")?;
@@ -222,9 +157,15 @@ impl Store {
         let mut studies = Vec::new();
         for (id, bundle_hash, spec) in rows {
             let runs = runs_query
-                .query_map([&id], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)))?
+                .query_map([&id], |r| {
+                    Ok(Member {
+                        run_id: r.get(0)?,
+                        config: r.get(1)?,
+                        seed_index: r.get(2)?,
+                    })
+                })?
                 .collect::<Result<_, _>>()?;
-            studies.push(StudyRow {
+            studies.push(StudyRecord {
                 id,
                 spec: proto::StudySpec::decode(spec.as_slice())?,
                 bundle_hash,
@@ -234,7 +175,7 @@ impl Store {
         Ok(studies)
     }
 
-    pub fn set_state(&self, id: &str, state: RunState, error: &str) -> rusqlite::Result<()> {
+    pub fn set_state(&self, id: &str, state: RunState, error: &str) -> Result<(), StoreError> {
         self.lock().execute(
             "UPDATE runs SET state = ?2, error = ?3 WHERE id = ?1",
             params![id, state_name(state), error],
@@ -249,7 +190,7 @@ impl Store {
         record: &proto::RoundRecord,
         best: &Gait,
         evaluations: &[EvaluationRow],
-    ) -> anyhow::Result<()> {
+    ) -> Result<(), StoreError> {
         let mut connection = self.lock();
         let tx = connection.transaction()?;
         let t = record.times.unwrap_or_default();
@@ -308,7 +249,7 @@ impl Store {
     }
 
     /// Every run, in creation order, as its status stands at its last committed round.
-    pub fn load_runs(&self) -> anyhow::Result<Vec<proto::Run>> {
+    pub fn load_runs(&self) -> Result<Vec<proto::Run>, StoreError> {
         let connection = self.lock();
         let mut runs_query = connection.prepare(
             "SELECT id, bundle_hash, total_rounds, state, error, spec FROM runs

@@ -1,0 +1,224 @@
+//! The coordinator: everything it holds (runs, studies, the scheduler, bundles, the store) and
+//! its lifecycle on a data folder: open it, restore its runs and resume the unfinished ones,
+//! start new ones, and refuse what it cannot take (more runs than `--max-runs`, a bad bundle)
+//! with a domain error that the services answer as a gRPC status.
+
+use crate::bundles::{Accepted, BundleStore};
+use crate::climb::{Climber, Mutation};
+use crate::data_folder::{DataFolder, FolderError};
+use crate::run::{RunHandle, Runs, is_finished};
+use crate::runner::{ResumePoint, Runner};
+use crate::scheduler::Scheduler;
+use crate::spec::{self, SpecError};
+use crate::store::{Store, StoreError};
+use crate::study::Studies;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use trot_proto::{self as proto, RunState};
+use trot_worker::{BundleError, PackedBundle};
+
+/// Everything a coordinator holds.
+pub struct Coordinator {
+    pub runs: Runs,
+    pub studies: Studies,
+    pub scheduler: Arc<Scheduler>,
+    pub bundles: BundleStore,
+    pub store: Arc<Store>,
+    /// Most runs that may be unfinished at once.
+    pub max_runs: usize,
+    /// Claimed while the coordinator lives: one coordinator per data folder.
+    _folder: DataFolder,
+}
+
+/// Why a coordinator cannot open its data folder.
+#[derive(Debug, thiserror::Error)]
+pub enum OpenError {
+    #[error(transparent)]
+    Folder(#[from] FolderError),
+    #[error("opening the store {}", path.display())]
+    Store { path: PathBuf, source: StoreError },
+    /// The store opened but its runs or studies could not be read.
+    #[error(transparent)]
+    Load(StoreError),
+    /// A stored unfinished run whose spec this coordinator refuses.
+    #[error("run {run}")]
+    Spec { run: String, source: SpecError },
+    /// A stored unfinished run whose robot bundle cannot be reopened.
+    #[error("run {run}: its robot bundle")]
+    Bundle { run: String, source: BundleError },
+}
+
+/// The new runs would take the unfinished ones past `--max-runs`.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "{unfinished} runs are unfinished and {more} more were asked for; this coordinator takes at \
+     most {max} at once (--max-runs {max}): wait for some to end or cancel them"
+)]
+pub struct AtCapacity {
+    pub unfinished: usize,
+    pub more: usize,
+    pub max: usize,
+}
+
+/// A robot bundle sent by a client that the coordinator did not accept.
+#[derive(Debug, thiserror::Error)]
+pub enum BundleRefused {
+    #[error("bundle: missing (the robot's files)")]
+    Missing,
+    /// Its size or paths are wrong (the message names the bundle).
+    #[error("{0}")]
+    Malformed(BundleError),
+    /// It unpacks, but is not a robot that builds.
+    #[error("bundle: {0}")]
+    NotARobot(BundleError),
+    /// The task checking it was lost (the coordinator is shutting down).
+    #[error("{0}")]
+    Interrupted(tokio::task::JoinError),
+}
+
+impl Coordinator {
+    /// Opens the coordinator kept in the folder `data` (made if missing): its store
+    /// (`trot.sqlite`) and unpacked bundles (`bundles/`). Every run is loaded; unfinished ones
+    /// resume from their last committed round. Workers silent for `lease_timeout` lose their
+    /// leases. Call within a tokio runtime.
+    pub fn open(
+        data: &Path,
+        lease_timeout: std::time::Duration,
+        max_runs: usize,
+    ) -> Result<Arc<Coordinator>, OpenError> {
+        let folder = DataFolder::claim(data)?;
+        let path = folder.store();
+        let store = Store::open(&path).map_err(|source| OpenError::Store { path, source })?;
+        let coordinator = Arc::new(Coordinator {
+            runs: Runs::default(),
+            studies: Studies::default(),
+            scheduler: Arc::new(Scheduler::new(lease_timeout)),
+            bundles: BundleStore::new(folder.bundles()),
+            store: Arc::new(store),
+            max_runs,
+            _folder: folder,
+        });
+        for run in coordinator.store.load_runs().map_err(OpenError::Load)? {
+            coordinator.restore(run)?;
+        }
+        for study in coordinator.store.load_studies().map_err(OpenError::Load)? {
+            let study = Arc::new(study);
+            coordinator.studies.insert(&study.id, study.clone());
+        }
+        let scheduler = Arc::downgrade(&coordinator.scheduler);
+        let period = coordinator.scheduler.heartbeat_interval();
+        tokio::spawn(async move {
+            let mut tick = tokio::time::interval(period);
+            loop {
+                tick.tick().await;
+                let Some(scheduler) = scheduler.upgrade() else {
+                    return;
+                };
+                scheduler.expire_silent();
+            }
+        });
+        Ok(coordinator)
+    }
+
+    /// Refuses `more` new runs if they would take the unfinished runs past `max_runs`.
+    pub fn check_capacity(&self, more: usize) -> Result<(), AtCapacity> {
+        let unfinished = self
+            .runs
+            .list()
+            .iter()
+            .filter(|r| !r.peek(is_finished))
+            .count();
+        if unfinished + more > self.max_runs {
+            return Err(AtCapacity {
+                unfinished,
+                more,
+                max: self.max_runs,
+            });
+        }
+        Ok(())
+    }
+
+    /// Checks, unpacks and loads a robot bundle sent by a client; returns its hash.
+    pub async fn accept_bundle(
+        self: &Arc<Self>,
+        bundle: Option<proto::Bundle>,
+    ) -> Result<(String, Arc<Accepted>), BundleRefused> {
+        let packed = PackedBundle::from(bundle.ok_or(BundleRefused::Missing)?);
+        packed.check(None).map_err(BundleRefused::Malformed)?;
+        let coordinator = self.clone();
+        tokio::task::spawn_blocking(move || coordinator.bundles.accept(packed))
+            .await
+            .map_err(BundleRefused::Interrupted)?
+            .map_err(BundleRefused::NotARobot)
+    }
+
+    /// A new run's first status, under a fresh random id.
+    pub fn new_run(spec: proto::RunSpec, bundle_hash: &str) -> Arc<RunHandle> {
+        RunHandle::new(proto::Run {
+            id: uuid::Uuid::new_v4().simple().to_string()[..12].to_string(),
+            total_rounds: spec::rounds(&spec),
+            spec: Some(spec),
+            bundle_hash: bundle_hash.to_string(),
+            state: RunState::Queued as i32,
+            best_fitness: f64::NEG_INFINITY,
+            ..Default::default()
+        })
+    }
+
+    /// Lists a new run (already in the store) and starts driving it.
+    pub fn launch(&self, run: Arc<RunHandle>, accepted: &Accepted, mutation: Mutation) {
+        self.runs.insert(&run.id, run.clone());
+        self.start(run, accepted.bounds.clone(), mutation);
+    }
+
+    /// Starts driving a new or resumed run.
+    fn start(&self, run: Arc<RunHandle>, bounds: trot_worker::GaitBounds, mutation: Mutation) {
+        let status = run.status();
+        let spec = status.spec.clone().unwrap_or_default();
+        let resume = status.rounds.last().map(|last| ResumePoint {
+            round: last.round,
+            best: status.best_gait.clone().unwrap_or_default().into(),
+            best_fitness: last.best_fitness,
+        });
+        let runner = Runner {
+            run,
+            scheduler: self.scheduler.clone(),
+            store: self.store.clone(),
+            climber: Climber {
+                bounds,
+                mutation,
+                scale: spec.mutation_scale,
+                seed: spec.seed,
+            },
+            rounds: spec::rounds(&spec),
+            spec,
+            bundle_hash: status.bundle_hash,
+            resume,
+        };
+        tokio::spawn(runner.drive());
+    }
+
+    /// Lists a stored run and, if it is unfinished, resumes it.
+    fn restore(&self, run: proto::Run) -> Result<(), OpenError> {
+        let handle = RunHandle::new(run.clone());
+        self.runs.insert(&handle.id, handle.clone());
+        if is_finished(&run) {
+            return Ok(());
+        }
+        let spec = run.spec.clone().unwrap_or_default();
+        let mutation = spec::check(&spec).map_err(|source| OpenError::Spec {
+            run: run.id.clone(),
+            source,
+        })?;
+        let accepted =
+            self.bundles
+                .reopen(&run.bundle_hash)
+                .map_err(|source| OpenError::Bundle {
+                    run: run.id.clone(),
+                    source,
+                })?;
+        tracing::info!(run = %run.id, round = run.round, "resuming");
+        self.start(handle, accepted.bounds.clone(), mutation);
+        Ok(())
+    }
+}

@@ -1,0 +1,67 @@
+//! How the coordinator's domain errors reach clients: each becomes one gRPC status, here and
+//! nowhere else. A bad spec, study or bundle is INVALID_ARGUMENT (clients exit 3), a full
+//! coordinator RESOURCE_EXHAUSTED (exit 4); the message is the error's, word for word.
+
+use crate::coordinator::{AtCapacity, BundleRefused};
+use crate::spec::SpecError;
+use crate::study::StudyError;
+use tonic::Status;
+
+impl From<SpecError> for Status {
+    fn from(error: SpecError) -> Status {
+        Status::invalid_argument(error.to_string())
+    }
+}
+
+impl From<StudyError> for Status {
+    fn from(error: StudyError) -> Status {
+        Status::invalid_argument(error.to_string())
+    }
+}
+
+impl From<AtCapacity> for Status {
+    fn from(error: AtCapacity) -> Status {
+        Status::resource_exhausted(error.to_string())
+    }
+}
+
+impl From<BundleRefused> for Status {
+    fn from(error: BundleRefused) -> Status {
+        match error {
+            BundleRefused::Interrupted(_) => Status::internal(error.to_string()),
+            BundleRefused::Missing | BundleRefused::Malformed(_) | BundleRefused::NotARobot(_) => {
+                Status::invalid_argument(error.to_string())
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tonic::Code;
+
+    #[test]
+    fn each_refusal_keeps_its_code_and_its_message() {
+        let spec = Status::from(SpecError::Candidates(0));
+        assert_eq!(spec.code(), Code::InvalidArgument);
+        assert_eq!(spec.message(), "candidates = 0: must be in 1..=1024");
+        let study = Status::from(StudyError::EmptyName);
+        assert_eq!(study.code(), Code::InvalidArgument);
+        assert_eq!(study.message(), "name: empty");
+        let bundle = Status::from(BundleRefused::Missing);
+        assert_eq!(bundle.code(), Code::InvalidArgument);
+        assert_eq!(bundle.message(), "bundle: missing (the robot's files)");
+        let full = Status::from(AtCapacity {
+            unfinished: 2,
+            more: 1,
+            max: 2,
+        });
+        assert_eq!(full.code(), Code::ResourceExhausted);
+        assert_eq!(
+            full.message(),
+            "2 runs are unfinished and 1 more were asked for; this coordinator takes at most 2 \
+             at once (--max-runs 2): wait for some to end or cancel them"
+        );
+    }
+}
