@@ -146,13 +146,121 @@ mod tests {
         }
     }
 
+    /// One parameter's move from a best gait to a candidate.
+    struct Step {
+        kind: Kind,
+        /// The parameter in the best gait, and its bounds.
+        from: f64,
+        bounds: [f64; 2],
+        /// How far it moved; a phase the short way round its range.
+        by: f64,
+    }
+
+    fn steps(c: &Climber, best: &Gait, next: &Gait) -> Vec<Step> {
+        let joints = c.bounds.joints.len();
+        let next = next.to_vector();
+        best.to_vector()
+            .into_iter()
+            .zip(next)
+            .enumerate()
+            .map(|(i, (from, to))| {
+                let (kind, bounds) = c.parameter(i, joints);
+                let period = bounds[1] - bounds[0];
+                let mut by = to - from;
+                if kind == Kind::Phase && by.abs() > period / 2.0 {
+                    by -= period.copysign(by);
+                }
+                Step {
+                    kind,
+                    from,
+                    bounds,
+                    by,
+                }
+            })
+            .collect()
+    }
+
+    /// Candidates of round 1 around one best gait, with a scale small enough that no phase
+    /// step reaches half its range (so that its wrapped step is unambiguous).
+    fn candidates(mutation: Mutation, count: u32) -> (Climber, Vec<Vec<Step>>) {
+        let c = Climber {
+            scale: 0.1,
+            ..climber(mutation)
+        };
+        let best = c.initial();
+        let moves = (0..count)
+            .map(|k| steps(&c, &best, &c.candidate(&best, 1, k)))
+            .collect();
+        (c, moves)
+    }
+
+    /// Rounding in `from + step - from`.
+    const ROUNDING: f64 = 1e-12;
+
     #[test]
     fn the_paper_rule_moves_every_parameter_relatively() {
-        let c = climber(Mutation::Paper);
-        let best = c.initial();
-        let next = c.candidate(&best, 1, 0);
-        for (a, b) in best.to_vector().iter().zip(next.to_vector()) {
-            assert!((a - b).abs() <= 0.5 * a.abs() + 1e-12 || (a - b).abs() > 1.0);
+        let (c, moves) = candidates(Mutation::Paper, 200);
+        let mut widest = vec![0.0_f64; moves[0].len()];
+        for candidate in &moves {
+            for (i, step) in candidate.iter().enumerate() {
+                let limit = c.scale * step.from.abs();
+                assert_ne!(step.by, 0.0, "parameter {i} = {} did not move", step.from);
+                assert!(
+                    step.by.abs() <= limit + ROUNDING,
+                    "parameter {i} = {} moved by {}, more than eps * |x| = {limit}",
+                    step.from,
+                    step.by
+                );
+                widest[i] = widest[i].max(step.by.abs() / limit);
+            }
+        }
+        for (i, widest) in widest.iter().enumerate() {
+            assert!(
+                *widest > 0.9,
+                "parameter {i} never moved by more than {widest} x eps * |x|: its steps do not \
+                 span U(-eps * |x|, +eps * |x|)"
+            );
+        }
+    }
+
+    #[test]
+    fn the_seed_code_rule_moves_a_parameter_at_its_rate_within_its_kind_s_range() {
+        let rate = 0.25;
+        let (c, moves) = candidates(Mutation::SeedCode { rate }, 400);
+        let mut widest = vec![0.0_f64; moves[0].len()];
+        let mut moved = 0;
+        for candidate in &moves {
+            for (i, step) in candidate.iter().enumerate() {
+                if step.by == 0.0 {
+                    continue;
+                }
+                moved += 1;
+                let [lo, hi] = step.bounds;
+                let limit = c.scale
+                    * match step.kind {
+                        Kind::Phase => PI,
+                        Kind::Omega => hi - lo,
+                        Kind::Amplitude | Kind::Offset => step.from.abs(),
+                    };
+                assert!(
+                    step.by.abs() <= limit + ROUNDING,
+                    "parameter {i} = {} moved by {}, more than its kind allows ({limit})",
+                    step.from,
+                    step.by
+                );
+                widest[i] = widest[i].max(step.by.abs() / limit);
+            }
+        }
+        let share = f64::from(moved) / (moves.len() * moves[0].len()) as f64;
+        assert!(
+            (share - rate).abs() < 0.03,
+            "{share} of the parameters moved, at a rate of {rate}"
+        );
+        for (i, widest) in widest.iter().enumerate() {
+            assert!(
+                *widest > 0.8,
+                "parameter {i} never moved by more than {widest} of its kind's range"
+            );
         }
     }
 
