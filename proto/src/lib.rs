@@ -17,5 +17,9 @@ pub mod limits;
 /// The encoded file descriptor set, for gRPC server reflection.
 pub const FILE_DESCRIPTOR_SET: &[u8] = tonic::include_file_descriptor_set!("trot_descriptor");
 
-/// The protocol version a worker announces in its Hello; a coordinator refuses any other.
+/// The protocol version a worker announces in its Hello; a coordinator refuses any other
+/// (FAILED_PRECONDITION, naming both). Its one definition. Bump it with any change to
+/// `trot.proto` that would make peers of different builds misread each other: a field removed,
+/// renumbered or retyped, a field's meaning or unit changed, a message or call a peer must now
+/// send or answer. A field or call old peers may ignore needs no bump (docs/cluster.md).
 pub const PROTOCOL_VERSION: u32 = 1;
