@@ -177,7 +177,13 @@ impl Runner {
             round_best: fitness,
             improved: true,
         };
-        self.record(summary, &initial, &[initial.clone()], &results, timing)?;
+        self.record(
+            summary,
+            &initial,
+            std::slice::from_ref(&initial),
+            &results,
+            timing,
+        )?;
         Ok((initial, fitness))
     }
 

@@ -3,8 +3,8 @@
 use crate::cli::CoordinatorArgs;
 use crate::exit::InvalidInput;
 use anyhow::Context;
-use trot_coordinator::server::{Security, Tokens};
 use trot_coordinator::coordinator::Coordinator;
+use trot_coordinator::server::{Security, Tokens};
 use trot_proto::auth::{CLIENT_TOKEN_ENV, WORKER_TOKEN_ENV, read_token};
 
 pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
