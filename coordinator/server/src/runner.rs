@@ -35,7 +35,9 @@ pub struct Runner {
     pub resume: Option<ResumePoint>,
 }
 
-/// Where a resumed run stands: its last committed round and the best gait after it.
+/// Where a run stands after a committed round: the round and the best gait after it. A
+/// resumed run goes on from its last one, a new run from its initial round.
+#[derive(Clone)]
 pub struct ResumePoint {
     pub round: u32,
     pub best: Gait,
@@ -111,14 +113,12 @@ impl Runner {
     }
 
     async fn climb(&self) -> Result<(), Stop> {
-        let (first, mut best, mut best_fitness) = match &self.resume {
-            Some(resume) => (resume.round + 1, resume.best.clone(), resume.best_fitness),
-            None => {
-                let (best, fitness) = self.initial_round().await?;
-                (1, best, fitness)
-            }
+        let start = match &self.resume {
+            Some(resume) => resume.clone(),
+            None => self.initial_round().await?,
         };
-        for round in first..=self.rounds {
+        let (mut best, mut best_fitness) = (start.best, start.best_fitness);
+        for round in start.round + 1..=self.rounds {
             let round_started = Instant::now();
             let candidates: Vec<Gait> = (0..self.spec.candidates)
                 .map(|k| self.climber.candidate(&best, round, k))
@@ -157,7 +157,7 @@ impl Runner {
     }
 
     /// Round 0: the initial gait, evaluated alone.
-    async fn initial_round(&self) -> Result<(Gait, f64), Stop> {
+    async fn initial_round(&self) -> Result<ResumePoint, Stop> {
         let started = Instant::now();
         let initial = self.climber.initial();
         let mutation = started.elapsed();
@@ -184,7 +184,11 @@ impl Runner {
             &results,
             timing,
         )?;
-        Ok((initial, fitness))
+        Ok(ResumePoint {
+            round: 0,
+            best: initial,
+            best_fitness: fitness,
+        })
     }
 
     /// Queues one round's gaits and waits for all their results, in candidate order.
