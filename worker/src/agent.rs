@@ -142,7 +142,7 @@ async fn serve_one_connection(
     let channel = trot_proto::dial::dial(&config.coordinator, &config.tls).await?;
     let mut client =
         WorkerServiceClient::with_interceptor(channel, PresentToken(config.token.clone()))
-            .max_decoding_message_size(crate::pack::MAX_BUNDLE_BYTES + (1 << 20));
+            .max_decoding_message_size(trot_proto::limits::MAX_MESSAGE_BYTES);
     let (outbox, outbox_rx) = async_mpsc::unbounded_channel();
     let send = |kind| {
         outbox

@@ -13,7 +13,7 @@ use sha2::{Digest, Sha256};
 use std::path::{Component, Path, PathBuf};
 
 /// Largest packed bundle accepted (bytes): the wire's limit, defined in trot-proto.
-pub use trot_proto::limits::MAX_BUNDLE_BYTES;
+use trot_proto::limits::MAX_BUNDLE_BYTES;
 
 /// A bundle's files, sorted by path.
 #[derive(Debug, Clone, PartialEq)]
