@@ -45,7 +45,10 @@ pub enum OpenError {
     Spec { run: String, source: SpecError },
     /// A stored unfinished run whose robot bundle cannot be reopened.
     #[error("run {run}: its robot bundle")]
-    Bundle { run: String, source: BundleError },
+    Bundle {
+        run: String,
+        source: Box<BundleError>,
+    },
 }
 
 /// The new runs would take the unfinished ones past `--max-runs`.
@@ -215,7 +218,7 @@ impl Coordinator {
                 .reopen(&run.bundle_hash)
                 .map_err(|source| OpenError::Bundle {
                     run: run.id.clone(),
-                    source,
+                    source: Box::new(source),
                 })?;
         tracing::info!(run = %run.id, round = run.round, "resuming");
         self.start(handle, accepted.bounds.clone(), mutation);
