@@ -104,10 +104,9 @@ fn the_paper_robot_shows_its_meshes() {
 
 #[test]
 fn bad_input_is_refused_with_a_clear_message() {
-    let dir = std::env::temp_dir().join(format!("trot-cli-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = support::temp_dir();
     let write = |name: &str, text: &str| {
-        let path = dir.join(name);
+        let path = dir.path().join(name);
         std::fs::write(&path, text).unwrap();
         path.to_string_lossy().into_owned()
     };
@@ -144,7 +143,6 @@ fn bad_input_is_refused_with_a_clear_message() {
         "<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/><child link='b'/><axis xyz='0 1 0'/><limit lower='-1' upper='1' effort='1' velocity='1'/></joint></robot>",
     );
     assert_refused(&trot(&["robot", "show", &urdf]), &["bad.urdf", "'b'"]);
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]

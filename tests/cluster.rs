@@ -4,7 +4,7 @@
 
 use std::time::Duration;
 mod support;
-use support::{Cluster, TempDir, assert_refused, json_of, results_of, trot};
+use support::{Cluster, assert_refused, json_of, results_of, temp_dir, trot, wait_until};
 
 const PATIENCE: Duration = Duration::from_secs(120);
 
@@ -27,12 +27,12 @@ fn a_finished_run_s_best_gait_re_evaluates_to_exactly_its_fitness() {
     let times = &run["rounds"][1]["times"];
     assert!(times["evaluation"].as_f64().unwrap() > 0.0, "{times}");
 
-    let out = TempDir::new("results");
-    let written = cluster.client(&["run", "results", &id, "--out", out.0.to_str().unwrap()]);
+    let out = temp_dir();
+    let written = cluster.client(&["run", "results", &id, "--out", out.path().to_str().unwrap()]);
     assert!(written.status.success());
-    let history = std::fs::read_to_string(out.0.join("history.csv")).unwrap();
+    let history = std::fs::read_to_string(out.path().join("history.csv")).unwrap();
     assert_eq!(history.lines().count(), 5, "{history}");
-    let gait = out.0.join("best-gait.json");
+    let gait = out.path().join("best-gait.json");
     let replay = json_of(&trot(&[
         "eval",
         "--gait",
@@ -79,17 +79,14 @@ fn a_run_waits_for_workers_and_a_worker_joining_mid_run_receives_work() {
         "--duration",
         "5",
     ]);
-    let waiting = (0..100).any(|_| {
-        std::thread::sleep(Duration::from_millis(50));
-        cluster.run_status(&id)["waiting_for_workers"] == true
-    });
-    assert!(waiting, "the run never said it was waiting for workers");
+    wait_until(
+        "the run to say it waits for workers",
+        Duration::from_secs(10),
+        || cluster.run_status(&id)["waiting_for_workers"] == true,
+    );
     cluster.add_worker();
-    let started = (0..400).any(|_| {
-        std::thread::sleep(Duration::from_millis(25));
-        cluster.run_status(&id)["round"].as_u64().unwrap() >= 2
-    });
-    assert!(started, "the first worker did not take the run's work");
+    // The first worker takes the run's work.
+    cluster.wait_for_round(&id, 2);
     cluster.add_worker();
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(run["state"], "succeeded", "{run}");
@@ -104,20 +101,27 @@ fn a_run_waits_for_workers_and_a_worker_joining_mid_run_receives_work() {
 fn cancel_stops_a_run_and_frees_its_workers() {
     let cluster = Cluster::start(1);
     let id = cluster.create_run(&["--evaluations", "5000", "--candidates", "1"]);
-    let started = (0..400).any(|_| {
-        std::thread::sleep(Duration::from_millis(25));
-        cluster.run_status(&id)["round"].as_u64().unwrap() >= 1
-    });
-    assert!(started);
+    cluster.wait_for_round(&id, 1);
     let cancelled = cluster.client(&["run", "cancel", &id]);
     assert!(cancelled.status.success());
     let run = cluster.run_status(&id);
     assert_eq!(run["state"], "cancelled");
-    let rounds = run["round"].as_u64().unwrap();
-    std::thread::sleep(Duration::from_millis(300));
-    assert_eq!(cluster.run_status(&id)["round"].as_u64().unwrap(), rounds);
+    let progress = |run: &serde_json::Value| {
+        (
+            run["round"].clone(),
+            run["evaluations_done"].clone(),
+            cluster.stored(&id),
+        )
+    };
+    let at_cancel = progress(&run);
+    // A known event: the only worker evaluates a second run from start to end. Had the
+    // cancelled run still had tasks, they would have been issued to that worker, already
+    // waiting before the second run's: its progress would have moved.
     let short = cluster.create_run(&["--evaluations", "2", "--candidates", "2", "--duration", "1"]);
-    assert_eq!(cluster.wait_for_end(&short, PATIENCE)["state"], "succeeded");
+    let finished = cluster.wait_for_end(&short, PATIENCE);
+    assert_eq!(finished["state"], "succeeded", "{finished}");
+    assert_eq!(finished["workers"], serde_json::json!(["test-worker-0"]));
+    assert_eq!(progress(&cluster.run_status(&id)), at_cancel);
     let workers = cluster.workers();
     assert_eq!(workers[0]["busy"], 0, "{workers:?}");
 }

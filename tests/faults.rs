@@ -6,7 +6,8 @@
 
 use std::time::Duration;
 mod support;
-use support::{Cluster, results_of, undisturbed, worker_name};
+use support::{Cluster, results_of, undisturbed, wait_for, wait_until, worker_name};
+use trot_harness::Signal;
 
 const PATIENCE: Duration = Duration::from_secs(120);
 const SPEC: [&str; 8] = [
@@ -27,15 +28,10 @@ fn a_coordinator_killed_mid_run_resumes_to_the_same_result() {
 
     let mut cluster = Cluster::start(2);
     let id = cluster.create_run(&SPEC);
-    let mut killed_at = 0;
-    for _ in 0..2000 {
+    let killed_at = wait_for("the run to reach round 3", PATIENCE, || {
         let round = cluster.run_status(&id)["round"].as_u64().unwrap();
-        if round >= 3 {
-            killed_at = round;
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
+        (round >= 3).then_some(round)
+    });
     assert!(
         (3..total).contains(&killed_at),
         "killed at round {killed_at} of {total}"
@@ -78,7 +74,7 @@ fn killed_hung_and_replaced_workers_change_nothing() {
     let mut cluster = Cluster::start_with(2, &["--lease-timeout", "0.5"]);
     let id = cluster.create_run(&SPEC);
     cluster.wait_for_round(&id, 2);
-    cluster.signal_worker(0, "KILL");
+    cluster.signal_worker(0, Signal::Kill);
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(results_of(&run), expected, "after a killed worker");
     let episodes = run["evaluations_done"].as_u64().unwrap();
@@ -93,7 +89,7 @@ fn killed_hung_and_replaced_workers_change_nothing() {
     let mut cluster = Cluster::start_with(2, &["--lease-timeout", "0.5"]);
     let id = cluster.create_run(&SPEC);
     cluster.wait_for_round(&id, 2);
-    cluster.signal_worker(0, "STOP");
+    cluster.signal_worker(0, Signal::Stop);
     let before = cluster.run_status(&id)["round"].as_u64().unwrap();
     // The hung worker's task is issued again once its lease expires: the run goes on without
     // it (it stays stopped until the run has gone three rounds further, or the test gives up).
@@ -106,7 +102,7 @@ fn killed_hung_and_replaced_workers_change_nothing() {
     };
     assert_eq!(silent(worker_name(0)), true, "{workers:?}");
     assert_eq!(silent(worker_name(1)), false, "{workers:?}");
-    cluster.signal_worker(0, "CONT");
+    cluster.signal_worker(0, Signal::Cont);
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(results_of(&run), expected, "after a hung worker");
     assert_eq!(
@@ -119,13 +115,13 @@ fn killed_hung_and_replaced_workers_change_nothing() {
     let mut cluster = Cluster::start_with(2, &["--lease-timeout", "0.5"]);
     let id = cluster.create_run(&SPEC);
     cluster.wait_for_round(&id, 2);
-    cluster.signal_worker(0, "KILL");
-    cluster.signal_worker(1, "KILL");
-    let waiting = (0..200).any(|_| {
-        std::thread::sleep(Duration::from_millis(25));
-        cluster.run_status(&id)["waiting_for_workers"] == true
-    });
-    assert!(waiting, "the run did not say it waits for workers");
+    cluster.signal_worker(0, Signal::Kill);
+    cluster.signal_worker(1, Signal::Kill);
+    wait_until(
+        "the run to say it waits for workers",
+        Duration::from_secs(5),
+        || cluster.run_status(&id)["waiting_for_workers"] == true,
+    );
     cluster.add_worker();
     cluster.add_worker();
     let run = cluster.wait_for_end(&id, PATIENCE);
@@ -142,7 +138,7 @@ fn sigterm_stops_coordinator_and_workers_cleanly() {
     let mut cluster = Cluster::start(1);
     let id = cluster.create_run(&SPEC);
     cluster.wait_for_round(&id, 2);
-    cluster.signal_worker(0, "TERM");
+    cluster.signal_worker(0, Signal::Term);
     assert_eq!(cluster.terminate_coordinator(), Some(0));
     assert_eq!(cluster.worker_exit_code(0), Some(0));
 }

@@ -12,7 +12,7 @@ use serde_json::Value;
 use std::process::Command;
 use std::time::{Duration, Instant};
 mod support;
-use support::{Cluster, TempDir, results_of, undisturbed, worker_name};
+use support::{Cluster, coordinator, results_of, temp_dir, undisturbed, worker_name};
 
 const PATIENCE: Duration = Duration::from_secs(120);
 const WORKERS: usize = 3;
@@ -170,11 +170,14 @@ fn workers_cut_off_by_the_network_change_nothing_and_come_back() {
     let episodes = expected["evaluations_done"].as_u64().unwrap();
 
     let listen = format!("{}:0", network.coordinator_address());
-    let mut cluster = Cluster::start_on(&listen, 0, &["--insecure", "--lease-timeout", "1"]);
+    let config = coordinator()
+        .listen(listen)
+        .args(["--insecure", "--lease-timeout", "1"]);
+    let mut cluster = Cluster::start_from(config, 0);
     // Each host has its own cache, so each fetches the robot over its own link.
-    let caches: Vec<TempDir> = (0..WORKERS).map(|_| TempDir::new("cache")).collect();
+    let caches: Vec<_> = (0..WORKERS).map(|_| temp_dir()).collect();
     for (namespace, cache) in network.namespaces.iter().zip(&caches) {
-        let cache = cache.0.to_str().unwrap();
+        let cache = cache.path().to_str().unwrap();
         cluster.add_worker_via(&["ip", "netns", "exec", namespace], &["--cache", cache]);
     }
     let id = cluster.create_run(&SPEC);

@@ -6,7 +6,8 @@ use std::time::Duration;
 
 const PATIENCE: Duration = Duration::from_secs(120);
 mod support;
-use support::{Cluster, TempDir, json_of, trot};
+use support::{Cluster, coordinator, json_of, temp_dir, trot};
+use trot_harness::ClientTls;
 
 /// A small run, created with the CLI.
 const CREATE: [&str; 8] = [
@@ -28,9 +29,9 @@ fn refused_with(output: &std::process::Output, code: i32, needle: &str) {
 
 #[test]
 fn tokens_keep_out_workers_and_clients_without_them() {
-    let secrets = TempDir::new("tokens");
+    let secrets = temp_dir();
     let file = |name: &str, token: &str| {
-        let path = secrets.0.join(name);
+        let path = secrets.path().join(name);
         std::fs::write(&path, format!("{token}\n")).unwrap();
         path.to_string_lossy().into_owned()
     };
@@ -76,8 +77,8 @@ fn tokens_keep_out_workers_and_clients_without_them() {
 
 #[test]
 fn a_coordinator_does_not_listen_beyond_loopback_unless_told() {
-    let data = TempDir::new("open");
-    let data = data.0.to_str().unwrap();
+    let data = temp_dir();
+    let data = data.path().to_str().unwrap();
     let output = trot(&["coordinator", "--listen", "0.0.0.0:0", "--data", data]);
     refused_with(&output, 3, "not a loopback address");
 }
@@ -145,10 +146,16 @@ fn certificates(dir: &std::path::Path) -> Pki {
 
 #[test]
 fn tls_carries_a_run_and_clients_verify_the_coordinator() {
-    let files = TempDir::new("tls");
-    let pki = certificates(&files.0);
-    let mut cluster = Cluster::start_with(0, &["--tls-cert", &pki.cert, "--tls-key", &pki.key]);
-    cluster.url = cluster.url.replace("http://", "https://");
+    let files = temp_dir();
+    let pki = certificates(files.path());
+    let config = coordinator()
+        .args(["--tls-cert", &pki.cert, "--tls-key", &pki.key])
+        .tls(ClientTls {
+            ca: Some(pki.ca.clone().into()),
+            ..ClientTls::default()
+        });
+    let mut cluster = Cluster::start_from(config, 0);
+    assert!(cluster.url.starts_with("https://"), "{}", cluster.url);
     cluster.add_worker_with(&["--tls-ca", &pki.ca]);
     cluster.client_args = vec!["--tls-ca".into(), pki.ca.clone()];
     let id = cluster.create_run(&CREATE[2..]);
@@ -163,20 +170,23 @@ fn tls_carries_a_run_and_clients_verify_the_coordinator() {
 
 #[test]
 fn with_client_certificates_required_only_holders_get_in() {
-    let files = TempDir::new("mtls");
-    let pki = certificates(&files.0);
-    let mut cluster = Cluster::start_with(
-        0,
-        &[
+    let files = temp_dir();
+    let pki = certificates(files.path());
+    let config = coordinator()
+        .args([
             "--tls-cert",
             &pki.cert,
             "--tls-key",
             &pki.key,
             "--tls-client-ca",
             &pki.ca,
-        ],
-    );
-    cluster.url = cluster.url.replace("http://", "https://");
+        ])
+        .tls(ClientTls {
+            ca: Some(pki.ca.clone().into()),
+            cert: Some(pki.client_cert.clone().into()),
+            key: Some(pki.client_key.clone().into()),
+        });
+    let mut cluster = Cluster::start_from(config, 0);
     let holder = [
         "--tls-ca",
         &pki.ca,

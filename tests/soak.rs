@@ -11,6 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
 mod support;
 use support::{Cluster, results_of, undisturbed};
+use trot_harness::Signal;
 
 const PATIENCE: Duration = Duration::from_secs(120);
 /// The schedule: a new run at each of the first eight steps, one fault (or none) per step, the
@@ -41,11 +42,18 @@ struct Faults {
     coordinator_restarts: usize,
     /// Faults injected while some run was running.
     in_flight: usize,
+    /// Of those, worker faults (SIGKILL, SIGTERM, SIGSTOP) and coordinator restarts.
+    worker_faults_in_flight: usize,
+    restarts_in_flight: usize,
 }
 
 impl Faults {
     fn total(&self) -> usize {
-        self.joined + self.sigkill + self.sigterm + self.hung + self.coordinator_restarts
+        self.joined + self.worker_faults() + self.coordinator_restarts
+    }
+
+    fn worker_faults(&self) -> usize {
+        self.sigkill + self.sigterm + self.hung
     }
 }
 
@@ -71,7 +79,7 @@ fn runs_survive_workers_coming_and_going_and_a_coordinator_restart() {
             if resume_at > step {
                 return true;
             }
-            cluster.signal_worker(worker, "CONT");
+            cluster.signal_worker(worker, Signal::Cont);
             up.push(worker);
             false
         });
@@ -80,6 +88,7 @@ fn runs_survive_workers_coming_and_going_and_a_coordinator_restart() {
             .filter(|id| cluster.run_status(id)["state"] == "running")
             .count();
         let before = faults.total();
+        let worker_faults_before = faults.worker_faults();
         if step == RESTART {
             println!("soak: coordinator killed (SIGKILL) with {running} runs running");
             cluster.restart_coordinator();
@@ -100,15 +109,15 @@ fn runs_survive_workers_coming_and_going_and_a_coordinator_restart() {
                     let worker = up.swap_remove(rng.random_range(0..up.len()));
                     match action {
                         1 => {
-                            cluster.signal_worker(worker, "KILL");
+                            cluster.signal_worker(worker, Signal::Kill);
                             faults.sigkill += 1;
                         }
                         2 => {
-                            cluster.signal_worker(worker, "TERM");
+                            cluster.signal_worker(worker, Signal::Term);
                             faults.sigterm += 1;
                         }
                         _ => {
-                            cluster.signal_worker(worker, "STOP");
+                            cluster.signal_worker(worker, Signal::Stop);
                             hung.push((worker, step + rng.random_range(2..5)));
                             faults.hung += 1;
                         }
@@ -117,14 +126,18 @@ fn runs_survive_workers_coming_and_going_and_a_coordinator_restart() {
                 _ => {} // a quiet step
             }
         }
-        if faults.total() > before && running > 0 {
-            faults.in_flight += 1;
+        if running > 0 {
+            faults.in_flight += faults.total() - before;
+            faults.worker_faults_in_flight += faults.worker_faults() - worker_faults_before;
+            if step == RESTART {
+                faults.restarts_in_flight += 1;
+            }
         }
         std::thread::sleep(STEP);
     }
     // Let everything finish: the hung wake up, and two workers at least.
     for (worker, _) in hung.drain(..) {
-        cluster.signal_worker(worker, "CONT");
+        cluster.signal_worker(worker, Signal::Cont);
         up.push(worker);
     }
     while up.len() < 2 {
@@ -159,5 +172,14 @@ fn runs_survive_workers_coming_and_going_and_a_coordinator_restart() {
         faults.coordinator_restarts,
         faults.in_flight,
         faults.total()
+    );
+    // The claim is about runs that faults struck: some must have.
+    assert!(
+        faults.restarts_in_flight == 1 && faults.worker_faults_in_flight > 0,
+        "the coordinator restart ({} with runs running) and some worker faults ({} of {}) must \
+         strike running runs",
+        faults.restarts_in_flight,
+        faults.worker_faults_in_flight,
+        faults.worker_faults()
     );
 }

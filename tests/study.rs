@@ -10,7 +10,15 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 mod support;
-use support::{Cluster, TempDir, assert_refused, json_of, results_of, trot_binary, undisturbed};
+use support::{
+    Cluster, assert_refused, finish_within, json_of, results_of, temp_dir, trot_binary,
+    undisturbed, wait_for,
+};
+
+/// How long a test's study (or one of its waits) may take.
+const PATIENCE: Duration = Duration::from_secs(120);
+/// How long a study may take to show in `trot study list` or to say it waits.
+const PROMPTLY: Duration = Duration::from_secs(20);
 
 /// A split study of three configurations, two seeds, short episodes.
 const SPLIT: [&str; 10] = [
@@ -50,13 +58,11 @@ fn split_in_background(cluster: &Cluster) -> (std::process::Child, String) {
 
 /// The id of the first study `trot study list` shows, once there is one.
 fn first_study(cluster: &Cluster) -> String {
-    loop {
+    wait_for("a study in `trot study list`", PROMPTLY, || {
         let listed = String::from_utf8(cluster.client(&["study", "list"]).stdout).unwrap();
-        if let Some(line) = listed.lines().nth(1) {
-            return line.split_whitespace().next().unwrap().to_string();
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
+        let line = listed.lines().nth(1)?;
+        Some(line.split_whitespace().next()?.to_string())
+    })
 }
 
 fn files_in(folder: &Path) -> Vec<String> {
@@ -71,8 +77,8 @@ fn files_in(folder: &Path) -> Vec<String> {
 #[test]
 fn a_split_study_runs_on_the_cluster_writes_its_report_and_outlives_a_restart() {
     let mut cluster = Cluster::start(2);
-    let out = TempDir::new("study-report");
-    let report = out.0.join("report");
+    let out = temp_dir();
+    let report = out.path().join("report");
     let mut args = SPLIT.to_vec();
     args.extend(["--out", report.to_str().unwrap()]);
     let output = cluster.client(&args);
@@ -178,9 +184,9 @@ fn bad_studies_are_refused_and_create_nothing() {
         json_of(&cluster.client(&["run", "list", "--json"])),
         serde_json::json!([])
     );
-    let existing = TempDir::new("study-exists");
+    let existing = temp_dir();
     let mut args = SPLIT.to_vec();
-    args.extend(["--out", existing.0.to_str().unwrap()]);
+    args.extend(["--out", existing.path().to_str().unwrap()]);
     assert_refused(&cluster.client(&args), &["exists", "--force"]);
     assert_eq!(
         json_of(&cluster.client(&["run", "list", "--json"])),
@@ -192,17 +198,14 @@ fn bad_studies_are_refused_and_create_nothing() {
 fn a_study_waits_for_workers_and_cancelling_it_ends_every_run() {
     let cluster = Cluster::start(0);
     let (follower, id) = split_in_background(&cluster);
-    let waiting = loop {
+    let waiting = wait_for("the study to say it waits for workers", PROMPTLY, || {
         let study = json_of(&cluster.client(&["study", "get", &id, "--json"]));
-        if study["waiting_for_workers"] == true {
-            break study;
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    };
+        (study["waiting_for_workers"] == true).then_some(study)
+    });
     assert_eq!(waiting["evaluations_done"], 0);
     let cancelled = cluster.client(&["study", "cancel", &id]);
     assert!(String::from_utf8_lossy(&cancelled.stdout).contains("cancelled"));
-    let output = follower.wait_with_output().unwrap();
+    let output = finish_within(follower, "the cancelled study's follower", PROMPTLY);
     assert_ne!(output.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&output.stderr).contains("ended cancelled"));
     let study = json_of(&cluster.client(&["study", "get", &id, "--json"]));
@@ -214,8 +217,8 @@ fn a_study_waits_for_workers_and_cancelling_it_ends_every_run() {
 #[test]
 fn a_study_whose_coordinator_is_killed_mid_study_ends_as_if_undisturbed() {
     let mut cluster = Cluster::start(2);
-    let out = TempDir::new("study-killed");
-    let report = out.0.join("report");
+    let out = temp_dir();
+    let report = out.path().join("report");
     let study = [
         "study",
         "split",
@@ -237,16 +240,14 @@ fn a_study_whose_coordinator_is_killed_mid_study_ends_as_if_undisturbed() {
         .spawn()
         .unwrap();
     let id = first_study(&cluster);
-    let runs = loop {
+    let status = wait_for("10 of the study's evaluations", PATIENCE, || {
         let status = json_of(&cluster.client(&["study", "get", &id, "--json"]));
-        if status["evaluations_done"].as_u64().unwrap() >= 10 {
-            assert_eq!(status["state"], "running", "killed too late: {status}");
-            break status["runs"].as_array().unwrap().clone();
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
+        (status["evaluations_done"].as_u64().unwrap() >= 10).then_some(status)
+    });
+    assert_eq!(status["state"], "running", "killed too late: {status}");
+    let runs = status["runs"].as_array().unwrap().clone();
     cluster.restart_coordinator();
-    let output = follower.wait_with_output().unwrap();
+    let output = finish_within(follower, "the study's follower", PATIENCE);
     assert!(
         output.status.success(),
         "the follower gave up: {}",
@@ -295,8 +296,8 @@ fn a_failed_study_still_gets_its_report_and_a_cancelled_one_is_refused() {
     for _ in 0..3 {
         cluster.add_worker_with(&["--cache", "/dev/null/cache"]);
     }
-    let out = TempDir::new("study-failed");
-    let report = out.0.join("report");
+    let out = temp_dir();
+    let report = out.path().join("report");
     let output = cluster.client(&[
         "study",
         "split",
@@ -320,15 +321,15 @@ fn a_failed_study_still_gets_its_report_and_a_cancelled_one_is_refused() {
     let cancelled = Cluster::start(0);
     let (follower, other) = split_in_background(&cancelled);
     cancelled.client(&["study", "cancel", &other]);
-    follower.wait_with_output().unwrap();
+    finish_within(follower, "the cancelled study's follower", PROMPTLY);
     let refused = cancelled.client(&["study", "report", &other, "--out", report.to_str().unwrap()]);
     assert_refused(&refused, &["is cancelled", "its budget"]);
 }
 
 #[test]
 fn a_study_on_a_local_cluster_needs_nothing_but_the_binary() {
-    let folder = TempDir::new("study-local");
-    let output = Command::new(trot_binary())
+    let folder = temp_dir();
+    let study = Command::new(trot_binary())
         .args([
             "study",
             "iterations",
@@ -343,14 +344,17 @@ fn a_study_on_a_local_cluster_needs_nothing_but_the_binary() {
             "--out",
             "report",
         ])
-        .current_dir(&folder.0)
-        .output()
+        .current_dir(folder.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
         .unwrap();
+    let output = finish_within(study, "`trot study iterations` on a local cluster", PATIENCE);
     assert!(
         output.status.success(),
         "{}",
         String::from_utf8_lossy(&output.stderr)
     );
-    assert!(folder.0.join("report/report.md").exists());
-    assert!(folder.0.join("trot-results/data/trot.sqlite").exists());
+    assert!(folder.path().join("report/report.md").exists());
+    assert!(folder.path().join("trot-results/data/trot.sqlite").exists());
 }

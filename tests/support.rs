@@ -1,4 +1,5 @@
-//! Support for the end-to-end tests: the real `trot` binary, and where the robots are.
+//! Support for the end-to-end tests: the real `trot` binary, clusters of it (started by the
+//! cluster harness, trot-harness), bounded waits, and where the robots are.
 //!
 //! The tests are the `trot` package's integration tests (its Cargo.toml points here), so
 //! cargo builds the very `trot` binary under test, in the tests' profile, and says where it
@@ -6,8 +7,11 @@
 
 #![allow(dead_code)] // each test file uses its own subset
 
+use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output};
+use std::time::{Duration, Instant};
+use trot_harness::{CoordinatorConfig, Signal, WorkerConfig};
 
 /// The path of the `trot` binary, built once per test process.
 pub fn trot_binary() -> &'static Path {
@@ -89,37 +93,120 @@ pub fn json_of(output: &Output) -> serde_json::Value {
     serde_json::from_slice(&output.stdout).expect("trot printed JSON")
 }
 
-/// A coordinator process on a free loopback port and the worker processes dialling it; every
-/// process is killed when the cluster is dropped.
+/// How often the tests look again while they wait for a condition.
+const POLL: Duration = Duration::from_millis(20);
+
+/// Polls `found` until it gives a value and returns it; fails the test, naming `what` it was
+/// waiting for, once `timeout` has passed.
+pub fn wait_for<T>(what: &str, timeout: Duration, mut found: impl FnMut() -> Option<T>) -> T {
+    let started = Instant::now();
+    loop {
+        if let Some(value) = found() {
+            return value;
+        }
+        assert!(
+            started.elapsed() < timeout,
+            "gave up after {timeout:?} waiting for {what}"
+        );
+        std::thread::sleep(POLL);
+    }
+}
+
+/// Polls `condition` until it holds; fails the test, naming `what`, once `timeout` has passed.
+pub fn wait_until(what: &str, timeout: Duration, mut condition: impl FnMut() -> bool) {
+    wait_for(what, timeout, || condition().then_some(()))
+}
+
+/// Waits for `child` to exit and returns what it printed (its stdout and stderr, when piped).
+/// One still running after `timeout` is killed and fails the test, naming `what` it is and
+/// showing its stderr so far.
+pub fn finish_within(mut child: Child, what: &str, timeout: Duration) -> Output {
+    let stdout = Drained::start(child.stdout.take());
+    let stderr = Drained::start(child.stderr.take());
+    let started = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("waiting for a child process") {
+            break status;
+        }
+        if started.elapsed() >= timeout {
+            child.kill().ok();
+            child.wait().ok();
+            panic!(
+                "{what} still running after {timeout:?}; its stderr: {}",
+                String::from_utf8_lossy(&stderr.bytes())
+            );
+        }
+        std::thread::sleep(POLL);
+    };
+    Output {
+        status,
+        stdout: stdout.finish(),
+        stderr: stderr.finish(),
+    }
+}
+
+/// A child's output stream, read to its end by a thread of its own.
+struct Drained {
+    bytes: std::sync::Arc<std::sync::Mutex<Vec<u8>>>,
+    reader: std::thread::JoinHandle<()>,
+}
+
+impl Drained {
+    /// How long the rest of an exited child's output may take to arrive (a process it left
+    /// behind may hold the stream open).
+    const PATIENCE: Duration = Duration::from_secs(5);
+
+    fn start(stream: Option<impl Read + Send + 'static>) -> Drained {
+        let bytes = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+        let sink = bytes.clone();
+        let reader = std::thread::spawn(move || {
+            let Some(mut stream) = stream else { return };
+            let mut chunk = [0; 4096];
+            while let Ok(n @ 1..) = stream.read(&mut chunk) {
+                sink.lock().unwrap().extend_from_slice(&chunk[..n]);
+            }
+        });
+        Drained { bytes, reader }
+    }
+
+    fn bytes(&self) -> Vec<u8> {
+        self.bytes.lock().unwrap().clone()
+    }
+
+    /// What was read once the stream ended, or after [`Drained::PATIENCE`] at most.
+    fn finish(self) -> Vec<u8> {
+        let started = Instant::now();
+        while !self.reader.is_finished() && started.elapsed() < Drained::PATIENCE {
+            std::thread::sleep(POLL);
+        }
+        self.bytes()
+    }
+}
+
+/// A temporary folder, removed when dropped.
+pub fn temp_dir() -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix("trot-test-")
+        .tempdir()
+        .expect("a temporary folder")
+}
+
+/// A coordinator of the `trot` under test, on a free loopback port with a temporary data
+/// folder: the configuration [`Cluster::start_from`] takes.
+pub fn coordinator() -> CoordinatorConfig {
+    CoordinatorConfig::new(trot_binary())
+}
+
+/// A cluster started by the harness (trot-harness): a ready coordinator process and the worker
+/// processes dialling it, driven from the tests' threads; every process is killed when the
+/// cluster is dropped.
 pub struct Cluster {
     pub url: String,
     /// Appended to every client command (a token file, a CA for TLS).
     pub client_args: Vec<String>,
-    coordinator: std::process::Child,
-    /// The extra `trot coordinator` arguments, kept for restarts.
-    coordinator_args: Vec<String>,
-    workers: Vec<std::process::Child>,
-    _data: TempDir,
-}
-
-/// A temporary folder removed on drop.
-pub struct TempDir(pub PathBuf);
-
-impl TempDir {
-    pub fn new(label: &str) -> TempDir {
-        static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-        let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let path =
-            std::env::temp_dir().join(format!("trot-test-{label}-{}-{n}", std::process::id()));
-        std::fs::create_dir_all(&path).expect("a temporary folder");
-        TempDir(path)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        std::fs::remove_dir_all(&self.0).ok();
-    }
+    harness: trot_harness::Cluster,
+    /// Drives the harness's processes; dropped after them.
+    runtime: tokio::runtime::Runtime,
 }
 
 impl Cluster {
@@ -130,20 +217,24 @@ impl Cluster {
 
     /// The same, with extra `trot coordinator` arguments.
     pub fn start_with(workers: usize, coordinator_args: &[&str]) -> Cluster {
-        Cluster::start_on("127.0.0.1:0", workers, coordinator_args)
+        Cluster::start_from(coordinator().args(coordinator_args.iter().copied()), workers)
     }
 
-    /// The same, with the coordinator listening on `listen` (an address, port 0 for any).
-    pub fn start_on(listen: &str, workers: usize, coordinator_args: &[&str]) -> Cluster {
-        let data = TempDir::new("coordinator");
-        let (coordinator, address) = spawn_coordinator(listen, &data.0, coordinator_args);
+    /// The same, with a coordinator of `config` (another address, TLS).
+    pub fn start_from(config: CoordinatorConfig, workers: usize) -> Cluster {
+        let runtime = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(1)
+            .enable_all()
+            .build()
+            .expect("a runtime for the harness");
+        let harness = runtime
+            .block_on(trot_harness::Cluster::start(config))
+            .unwrap_or_else(|e| panic!("starting the coordinator: {e}"));
         let mut cluster = Cluster {
-            url: format!("http://{address}"),
+            url: harness.url().to_string(),
             client_args: Vec::new(),
-            coordinator,
-            coordinator_args: coordinator_args.iter().map(|a| a.to_string()).collect(),
-            workers: Vec::new(),
-            _data: data,
+            harness,
+            runtime,
         };
         for _ in 0..workers {
             cluster.add_worker();
@@ -152,14 +243,11 @@ impl Cluster {
     }
 
     /// Kills the coordinator (SIGKILL) and starts a new one on the same address, with the same
-    /// arguments.
+    /// arguments; returns once it is ready.
     pub fn restart_coordinator(&mut self) {
-        self.coordinator.kill().ok();
-        self.coordinator.wait().ok();
-        let address = self.url.trim_start_matches("http://").to_string();
-        let args: Vec<&str> = self.coordinator_args.iter().map(String::as_str).collect();
-        let (coordinator, _) = spawn_coordinator(&address, &self._data.0, &args);
-        self.coordinator = coordinator;
+        self.runtime
+            .block_on(self.harness.restart_coordinator())
+            .unwrap_or_else(|e| panic!("restarting the coordinator: {e}"));
     }
 
     /// Starts one more worker of one slot; returns its index.
@@ -175,42 +263,25 @@ impl Cluster {
     /// The same, started through the command `prefix` (such as `ip netns exec NAME`, which
     /// must exec the worker so that its process is the worker's).
     pub fn add_worker_via(&mut self, prefix: &[&str], extra: &[&str]) -> usize {
-        let index = self.workers.len();
-        let mut command = match prefix.split_first() {
-            Some((program, args)) => {
-                let mut command = Command::new(program);
-                command.args(args).arg(trot_binary());
-                command
-            }
-            None => Command::new(trot_binary()),
-        };
-        let child = command
-            .args([
-                "worker",
-                "--coordinator",
-                &self.url,
-                "--slots",
-                "1",
-                "--name",
-            ])
-            .arg(worker_name(index))
-            .args(extra)
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .expect("starting a worker");
-        self.workers.push(child);
-        index
+        let index = self.harness.workers().len();
+        let config = WorkerConfig::new(worker_name(index), 1)
+            .args(extra.iter().copied())
+            .prefix(prefix.iter().copied());
+        let _guard = self.runtime.enter();
+        self.harness
+            .add_worker(&config)
+            .unwrap_or_else(|e| panic!("starting a worker: {e}"))
     }
 
     /// The coordinator's data folder.
     pub fn data_folder(&self) -> &Path {
-        &self._data.0
+        self.harness.data_folder()
     }
 
     /// Counts, in the coordinator's store, the evaluations and rounds committed for run `id`.
     pub fn stored(&self, id: &str) -> (u64, u64) {
-        let store =
-            rusqlite::Connection::open(self._data.0.join("trot.sqlite")).expect("the store");
+        let store = rusqlite::Connection::open(self.data_folder().join("trot.sqlite"))
+            .expect("the store");
         let count = |table: &str| -> u64 {
             store
                 .query_row(
@@ -229,29 +300,27 @@ impl Cluster {
         list.as_array().expect("a list of workers").clone()
     }
 
-    /// Sends `signal` (a `kill` name: KILL, STOP, CONT, TERM) to worker `index`.
-    pub fn signal_worker(&mut self, index: usize, signal: &str) {
-        send_signal(self.workers[index].id(), signal);
-        if signal == "KILL" {
-            self.workers[index].wait().ok();
-        }
+    /// Sends `signal` to worker `index`; after SIGKILL, waits until it is gone.
+    pub fn signal_worker(&mut self, index: usize, signal: Signal) {
+        self.runtime
+            .block_on(self.harness.signal_worker(index, signal))
+            .unwrap_or_else(|e| panic!("{signal} to worker {index}: {e}"));
     }
 
     /// Waits for worker `index` to exit and returns its exit code.
     pub fn worker_exit_code(&mut self, index: usize) -> Option<i32> {
-        self.workers[index]
-            .wait()
-            .ok()
-            .and_then(|status| status.code())
+        self.runtime
+            .block_on(self.harness.wait_for_worker(index))
+            .unwrap_or_else(|e| panic!("waiting for worker {index}: {e}"))
+            .code()
     }
 
     /// Sends SIGTERM to the coordinator and returns its exit code.
     pub fn terminate_coordinator(&mut self) -> Option<i32> {
-        send_signal(self.coordinator.id(), "TERM");
-        self.coordinator
-            .wait()
-            .ok()
-            .and_then(|status| status.code())
+        self.runtime
+            .block_on(self.harness.terminate_coordinator())
+            .unwrap_or_else(|e| panic!("terminating the coordinator: {e}"))
+            .code()
     }
 
     /// Runs a `trot` client command against this cluster (`--coordinator` and `client_args`
@@ -283,30 +352,36 @@ impl Cluster {
 
     /// Waits until run `id` has finished `round` rounds.
     pub fn wait_for_round(&self, id: &str, round: u64) {
-        let reached = (0..2000).any(|_| {
-            std::thread::sleep(std::time::Duration::from_millis(10));
-            self.run_status(id)["round"].as_u64().unwrap() >= round
-        });
-        assert!(reached, "run {id} never reached round {round}");
+        wait_until(
+            &format!("run {id} to reach round {round}"),
+            ROUND_PATIENCE,
+            || self.run_status(id)["round"].as_u64().unwrap() >= round,
+        );
     }
 
-    /// Polls until the run has ended (or `timeout` passes) and returns its final status.
-    pub fn wait_for_end(&self, id: &str, timeout: std::time::Duration) -> serde_json::Value {
-        let started = std::time::Instant::now();
-        loop {
+    /// Waits until the run has ended (or `timeout` passes) and returns its final status.
+    pub fn wait_for_end(&self, id: &str, timeout: Duration) -> serde_json::Value {
+        wait_for(&format!("run {id} to end"), timeout, || {
             let status = self.run_status(id);
-            let state = status["state"].as_str().unwrap_or_default().to_string();
-            if ["succeeded", "failed", "cancelled"].contains(&state.as_str()) {
-                return status;
-            }
-            assert!(
-                started.elapsed() < timeout,
-                "run {id} still {state} after {timeout:?}"
-            );
-            std::thread::sleep(std::time::Duration::from_millis(100));
+            let state = status["state"].as_str().unwrap_or_default();
+            ["succeeded", "failed", "cancelled"]
+                .contains(&state)
+                .then_some(status)
+        })
+    }
+}
+
+impl Drop for Cluster {
+    fn drop(&mut self) {
+        // Every process gone before the data folder is removed.
+        if let Err(e) = self.runtime.block_on(self.harness.kill()) {
+            eprintln!("stopping the cluster: {e}");
         }
     }
 }
+
+/// How long one round may take in [`Cluster::wait_for_round`].
+const ROUND_PATIENCE: Duration = Duration::from_secs(60);
 
 /// The name worker `index` of a cluster joins with.
 pub fn worker_name(index: usize) -> String {
@@ -320,53 +395,9 @@ pub fn undisturbed(specs: &[Vec<&str>]) -> Vec<serde_json::Value> {
     let ids: Vec<String> = specs.iter().map(|spec| cluster.create_run(spec)).collect();
     ids.iter()
         .map(|id| {
-            let run = cluster.wait_for_end(id, std::time::Duration::from_secs(120));
+            let run = cluster.wait_for_end(id, Duration::from_secs(120));
             assert_eq!(run["state"], "succeeded", "undisturbed run: {run}");
             run
         })
         .collect()
-}
-
-fn send_signal(pid: u32, signal: &str) {
-    let status = Command::new("kill")
-        .args([&format!("-{signal}"), &pid.to_string()])
-        .status()
-        .expect("running kill");
-    assert!(status.success(), "kill -{signal} {pid} failed");
-}
-
-/// Starts `trot coordinator` listening on `listen`; returns it and the address it bound.
-fn spawn_coordinator(listen: &str, data: &Path, extra: &[&str]) -> (std::process::Child, String) {
-    use std::io::{BufRead, BufReader};
-    let mut coordinator = Command::new(trot_binary())
-        .args(["coordinator", "--listen", listen, "--data"])
-        .arg(data)
-        .args(extra)
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("starting the coordinator");
-    // It prints "trot coordinator listening on ADDR (...)" once bound.
-    let stderr = coordinator.stderr.take().expect("coordinator stderr");
-    let mut lines = BufReader::new(stderr).lines();
-    let address = lines
-        .by_ref()
-        .map_while(Result::ok)
-        .find_map(|line| {
-            line.strip_prefix("trot coordinator listening on ")
-                .and_then(|rest| rest.split_whitespace().next())
-                .map(str::to_string)
-        })
-        .expect("the coordinator's address");
-    // Keep draining its log so that it never blocks on a full pipe.
-    std::thread::spawn(move || for _ in lines {});
-    (coordinator, address)
-}
-
-impl Drop for Cluster {
-    fn drop(&mut self) {
-        for child in self.workers.iter_mut().chain([&mut self.coordinator]) {
-            child.kill().ok();
-            child.wait().ok();
-        }
-    }
 }

@@ -104,9 +104,15 @@ impl Credentials {
 
 #[derive(Debug, Args)]
 pub struct CoordinatorArgs {
-    /// Address to listen on (use port 0 for any free port; the chosen one is printed).
+    /// Address to listen on (use port 0 for any free port; the chosen one is printed, or
+    /// written to --listen-file).
     #[arg(long, default_value = DEFAULT_LISTEN)]
     pub listen: String,
+    /// Once ready (store open, runs resumed), write the address bound, as one IP:PORT line,
+    /// to this file instead of printing it: for programs that start a coordinator on port 0
+    /// (`trot up`'s local cluster, the benches, the tests). The file appears whole, at once.
+    #[arg(long)]
+    pub listen_file: Option<PathBuf>,
     /// Folder for the coordinator's files: its store (trot.sqlite) and robot bundles.
     #[arg(long, default_value = "trot-data")]
     pub data: PathBuf,

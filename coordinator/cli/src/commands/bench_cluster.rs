@@ -1,5 +1,5 @@
-//! `trot bench cluster`: the cluster's targets, measured on a local cluster and printed beside
-//! them.
+//! `trot bench cluster`: the cluster's targets, measured on local clusters (each with a
+//! temporary data folder) and printed beside them.
 //!
 //! - speed-up: a 125 x 8 run (1000 evaluations, 8 candidates) with 1 worker and with 2
 //!   workers of one slot; the 2-worker wall time should be at most 0.6x, with the same result;
@@ -25,18 +25,16 @@ const OVERHEAD_TARGET_S: f64 = 0.002;
 const LEARNING_TARGET_M: f64 = 1.0;
 
 pub async fn run(args: &BenchClusterArgs) -> anyhow::Result<()> {
-    let data = std::env::temp_dir().join(format!("trot-bench-{}", std::process::id()));
     let mut out = String::new();
     if !args.skip_speedup {
-        speedup(args, &data, &mut out).await?;
+        speedup(args, &mut out).await?;
     }
     if !args.skip_overhead {
-        overhead(&data, &mut out).await?;
+        overhead(&mut out).await?;
     }
     if args.learning {
-        learning(args, &data, &mut out).await?;
+        learning(args, &mut out).await?;
     }
-    std::fs::remove_dir_all(&data).ok();
     super::print(&out)
 }
 
@@ -100,15 +98,11 @@ fn verdict(ok: bool) -> &'static str {
     if ok { "meets" } else { "MISSES" }
 }
 
-async fn speedup(
-    args: &BenchClusterArgs,
-    data: &std::path::Path,
-    out: &mut String,
-) -> anyhow::Result<()> {
+async fn speedup(args: &BenchClusterArgs, out: &mut String) -> anyhow::Result<()> {
     let spec = spec(&args.robot, 1000, 8, 1, full_episode());
     let mut runs = Vec::new();
     for workers in [1, 2] {
-        let cluster = LocalCluster::start(data, workers, 1).await?;
+        let cluster = LocalCluster::start_temporary(workers, 1).await?;
         runs.push(timed_run(&cluster, &spec).await?);
         cluster.stop().await;
     }
@@ -143,7 +137,7 @@ async fn speedup(
     Ok(())
 }
 
-async fn overhead(data: &std::path::Path, out: &mut String) -> anyhow::Result<()> {
+async fn overhead(out: &mut String) -> anyhow::Result<()> {
     let tiny = EpisodeArgs {
         duration: 0.01,
         settle: 0.0,
@@ -158,7 +152,7 @@ async fn overhead(data: &std::path::Path, out: &mut String) -> anyhow::Result<()
         1,
         tiny,
     );
-    let cluster = LocalCluster::start(data, 4, 8).await?;
+    let cluster = LocalCluster::start_temporary(4, 8).await?;
     // A first run warms the workers (bundle fetch, model build) so the second measures the
     // coordinator.
     timed_run(
@@ -208,12 +202,8 @@ async fn overhead(data: &std::path::Path, out: &mut String) -> anyhow::Result<()
     Ok(())
 }
 
-async fn learning(
-    args: &BenchClusterArgs,
-    data: &std::path::Path,
-    out: &mut String,
-) -> anyhow::Result<()> {
-    let cluster = LocalCluster::start(data, 2, 1).await?;
+async fn learning(args: &BenchClusterArgs, out: &mut String) -> anyhow::Result<()> {
+    let cluster = LocalCluster::start_temporary(2, 1).await?;
     writeln!(
         out,
         "learning: 1000 evaluations, 10 s episodes, {} seeds per configuration, 2 workers",

@@ -1,5 +1,5 @@
 //! `trot bench faults`: what faults cost, measured on real processes (a coordinator process,
-//! worker processes) on this machine, and printed.
+//! worker processes, started by the cluster harness) on this machine, and printed.
 //!
 //! - re-issue: the worker simulating a run's only candidate is SIGKILLed mid-episode; the time
 //!   until the coordinator hands that task to the idle worker (its stream's loss is noticed at
@@ -9,19 +9,17 @@
 //! - memory: the coordinator's resident memory once it holds 100 finished runs and over
 //!   100,000 stored evaluations;
 //! - resume: that coordinator SIGKILLed with a run in progress and started again on the same
-//!   folder: the time until it answers (store loaded, runs resumed) and until the run commits
-//!   its next round (workers reconnect with their own back-off).
+//!   folder: the time until it is ready (its health service says SERVING, once its store is
+//!   loaded and its runs resumed) and until the run commits its next round (workers reconnect
+//!   with their own back-off).
 
 use super::bench_cluster;
 use super::client::{self, Client, connect};
 use crate::cli::{BenchFaultsArgs, CoordinatorUrl, EpisodeArgs, RobotArg};
 use anyhow::Context;
 use std::fmt::Write;
-use std::path::{Path, PathBuf};
-use std::process::Stdio;
 use std::time::{Duration, Instant};
-use tokio::io::{AsyncBufReadExt, BufReader};
-use tokio::process::{Child, Command};
+use trot_harness::{Cluster, CoordinatorConfig, Signal, WorkerConfig};
 use trot_proto::{self as proto, RunState};
 
 /// How often the bench polls the coordinator while it waits for something to happen.
@@ -35,113 +33,44 @@ pub async fn run(args: &BenchFaultsArgs) -> anyhow::Result<()> {
             crate::exit::InvalidInput("--trials 0: inject at least one fault".into()).into(),
         );
     }
-    let root = std::env::temp_dir().join(format!("trot-bench-faults-{}", std::process::id()));
     let mut out = String::new();
-    let outcome = async {
-        reissue(&root.join("kill"), args.trials, Fault::Kill, &mut out).await?;
-        reissue(&root.join("hang"), args.trials, Fault::Hang, &mut out).await?;
-        memory_and_resume(&root.join("memory"), &mut out).await
-    }
-    .await;
-    std::fs::remove_dir_all(&root).ok();
-    outcome?;
+    reissue(args.trials, Fault::Kill, &mut out).await?;
+    reissue(args.trials, Fault::Hang, &mut out).await?;
+    memory_and_resume(&mut out).await?;
     super::print(&out)
 }
 
-/// A coordinator process and the worker processes dialling it, all killed on drop.
-struct Processes {
-    data: PathBuf,
-    lease: f64,
-    url: String,
-    coordinator: Child,
-    workers: Vec<(String, Child)>,
-    spawned: usize,
+/// A coordinator process of this binary with a lease of `lease` seconds and a temporary data
+/// folder, ready; no workers yet.
+async fn start_cluster(lease: f64) -> anyhow::Result<Cluster> {
+    let binary = std::env::current_exe().context("locating the trot binary")?;
+    let config = CoordinatorConfig::new(binary).args(["--lease-timeout", &lease.to_string()]);
+    Ok(Cluster::start(config).await?)
 }
 
-impl Processes {
-    async fn start(data: &Path, lease: f64, listen: &str) -> anyhow::Result<Processes> {
-        let (coordinator, url) = spawn_coordinator(data, lease, listen).await?;
-        Ok(Processes {
-            data: data.to_path_buf(),
-            lease,
-            url,
-            coordinator,
-            workers: Vec::new(),
-            spawned: 0,
-        })
-    }
-
-    async fn client(&self) -> anyhow::Result<Client> {
-        connect(&CoordinatorUrl::local(&self.url)).await
-    }
-
-    fn add_worker(&mut self, slots: u32) -> anyhow::Result<()> {
-        let name = format!("bench-{}", self.spawned);
-        self.spawned += 1;
-        let child = Command::new(std::env::current_exe()?)
-            .args(["worker", "--coordinator", &self.url, "--name", &name])
-            .args(["--slots", &slots.to_string()])
-            .stderr(Stdio::null())
-            .kill_on_drop(true)
-            .spawn()
-            .context("starting a worker")?;
-        self.workers.push((name, child));
-        Ok(())
-    }
-
-    /// SIGKILLs the coordinator and starts it again on the same address and folder; returns
-    /// how long the new one took to answer.
-    async fn restart_coordinator(&mut self) -> anyhow::Result<Duration> {
-        self.coordinator.kill().await?;
-        let address = self.url.trim_start_matches("http://").to_string();
-        let started = Instant::now();
-        let (coordinator, _) = spawn_coordinator(&self.data, self.lease, &address).await?;
-        self.coordinator = coordinator;
-        Ok(started.elapsed())
-    }
-
-    fn coordinator_memory(&self) -> anyhow::Result<(u64, u64)> {
-        let pid = self.coordinator.id().context("the coordinator's pid")?;
-        let status = std::fs::read_to_string(format!("/proc/{pid}/status"))?;
-        let field = |name: &str| {
-            status
-                .lines()
-                .find_map(|l| l.strip_prefix(name))
-                .and_then(|v| v.split_whitespace().next()?.parse::<u64>().ok())
-                .unwrap_or(0)
-        };
-        Ok((field("VmRSS:"), field("VmHWM:")))
-    }
+/// Starts worker `bench-N` (N: how many the cluster has had) of `slots` slots.
+fn add_worker(cluster: &mut Cluster, slots: u32) -> anyhow::Result<()> {
+    let name = format!("bench-{}", cluster.workers().len());
+    cluster.add_worker(&WorkerConfig::new(name, slots))?;
+    Ok(())
 }
 
-/// Starts `trot coordinator` and waits for it to say it is listening (which it does once its
-/// store is open and its runs resumed); returns it and its URL.
-async fn spawn_coordinator(
-    data: &Path,
-    lease: f64,
-    listen: &str,
-) -> anyhow::Result<(Child, String)> {
-    let mut child = Command::new(std::env::current_exe()?)
-        .args(["coordinator", "--listen", listen, "--data"])
-        .arg(data)
-        .args(["--lease-timeout", &lease.to_string()])
-        .stderr(Stdio::piped())
-        .kill_on_drop(true)
-        .spawn()
-        .context("starting the coordinator")?;
-    let mut lines = BufReader::new(child.stderr.take().context("its stderr")?).lines();
-    while let Some(line) = lines.next_line().await? {
-        if let Some(rest) = line.strip_prefix("trot coordinator listening on ") {
-            let address = rest
-                .split_whitespace()
-                .next()
-                .unwrap_or_default()
-                .to_string();
-            tokio::spawn(async move { while let Ok(Some(_)) = lines.next_line().await {} });
-            return Ok((child, format!("http://{address}")));
-        }
-    }
-    anyhow::bail!("the coordinator exited before listening")
+async fn client_of(cluster: &Cluster) -> anyhow::Result<Client> {
+    connect(&CoordinatorUrl::local(cluster.url())).await
+}
+
+/// The coordinator's resident and peak memory (KiB).
+fn coordinator_memory(cluster: &Cluster) -> anyhow::Result<(u64, u64)> {
+    let pid = cluster.coordinator_pid().context("the coordinator's pid")?;
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status"))?;
+    let field = |name: &str| {
+        status
+            .lines()
+            .find_map(|l| l.strip_prefix(name))
+            .and_then(|v| v.split_whitespace().next()?.parse::<u64>().ok())
+            .unwrap_or(0)
+    };
+    Ok((field("VmRSS:"), field("VmHWM:")))
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -187,12 +116,12 @@ async fn busy_workers(client: &mut Client) -> anyhow::Result<Vec<String>> {
         .collect())
 }
 
-async fn reissue(data: &Path, trials: u32, fault: Fault, out: &mut String) -> anyhow::Result<()> {
+async fn reissue(trials: u32, fault: Fault, out: &mut String) -> anyhow::Result<()> {
     let lease = if fault == Fault::Hang { 1.0 } else { 10.0 };
-    let mut cluster = Processes::start(data, lease, "127.0.0.1:0").await?;
-    cluster.add_worker(1)?;
-    cluster.add_worker(1)?;
-    let mut client = cluster.client().await?;
+    let mut cluster = start_cluster(lease).await?;
+    add_worker(&mut cluster, 1)?;
+    add_worker(&mut cluster, 1)?;
+    let mut client = client_of(&cluster).await?;
     // One candidate per round, each a 60 s episode (a few tenths of a second to simulate).
     let run = client
         .create_run(run_spec(10_000, 1, 60.0, 0.5)?)
@@ -210,16 +139,17 @@ async fn reissue(data: &Path, trials: u32, fault: Fault, out: &mut String) -> an
         // Mid-episode, not at its very start.
         tokio::time::sleep(Duration::from_millis(50)).await;
         let index = cluster
-            .workers
+            .workers()
             .iter()
-            .position(|(name, _)| *name == victim)
+            .position(|worker| worker.name() == victim)
             .context("the busy worker")?;
-        let pid = cluster.workers[index].1.id().context("the worker's pid")?;
         let started = Instant::now();
-        let signal = if fault == Fault::Kill { "KILL" } else { "STOP" };
-        std::process::Command::new("kill")
-            .args([&format!("-{signal}"), &pid.to_string()])
-            .status()?;
+        let signal = if fault == Fault::Kill {
+            Signal::Kill
+        } else {
+            Signal::Stop
+        };
+        cluster.signal_worker(index, signal).await?;
         loop {
             let busy = busy_workers(&mut client).await?;
             if busy.iter().any(|name| *name != victim) {
@@ -228,9 +158,10 @@ async fn reissue(data: &Path, trials: u32, fault: Fault, out: &mut String) -> an
             tokio::time::sleep(POLL).await;
         }
         times.push(started.elapsed().as_secs_f64());
-        let (_, mut child) = cluster.workers.remove(index);
-        child.kill().await.ok();
-        cluster.add_worker(1)?;
+        if fault == Fault::Hang {
+            cluster.signal_worker(index, Signal::Kill).await?;
+        }
+        add_worker(&mut cluster, 1)?;
     }
     client
         .cancel_run(proto::GetRunRequest { id: run.id })
@@ -280,11 +211,11 @@ async fn round_of(client: &mut Client, id: &str) -> anyhow::Result<u32> {
         .map_or(0, |r| r.round))
 }
 
-async fn memory_and_resume(data: &Path, out: &mut String) -> anyhow::Result<()> {
-    let mut cluster = Processes::start(data, 10.0, "127.0.0.1:0").await?;
-    cluster.add_worker(8)?;
-    cluster.add_worker(8)?;
-    let mut client = cluster.client().await?;
+async fn memory_and_resume(out: &mut String) -> anyhow::Result<()> {
+    let mut cluster = start_cluster(10.0).await?;
+    add_worker(&mut cluster, 8)?;
+    add_worker(&mut cluster, 8)?;
+    let mut client = client_of(&cluster).await?;
     let started = Instant::now();
     let mut ids = Vec::new();
     for _ in 0..MEMORY_RUNS {
@@ -293,12 +224,13 @@ async fn memory_and_resume(data: &Path, out: &mut String) -> anyhow::Result<()> 
     }
     wait_until_ended(&mut client, &ids).await?;
     let filled = started.elapsed().as_secs_f64();
-    let stored: i64 = rusqlite::Connection::open(data.join("trot.sqlite"))?.query_row(
+    let stored: i64 = rusqlite::Connection::open(cluster.data_folder().join("trot.sqlite"))?
+        .query_row(
         "SELECT COUNT(*) FROM evaluations",
         [],
         |r| r.get(0),
     )?;
-    let (rss, peak) = cluster.coordinator_memory()?;
+    let (rss, peak) = coordinator_memory(&cluster)?;
     writeln!(
         out,
         "coordinator memory with {MEMORY_RUNS} runs and {stored} stored evaluations (filled in {filled:.0} s): resident {:.1} MiB, peak {:.1} MiB",
@@ -315,15 +247,16 @@ async fn memory_and_resume(data: &Path, out: &mut String) -> anyhow::Result<()> 
     while round_of(&mut client, &id).await? < 5 {
         tokio::time::sleep(POLL).await;
     }
-    let answered = cluster.restart_coordinator().await?;
-    let restarted = Instant::now() - answered;
-    let mut client = cluster.client().await?;
+    let restarted = Instant::now();
+    cluster.restart_coordinator().await?;
+    let answered = restarted.elapsed();
+    let mut client = client_of(&cluster).await?;
     let committed = round_of(&mut client, &id).await?;
     while round_of(&mut client, &id).await? <= committed {
         tokio::time::sleep(POLL).await;
     }
     let next_round = restarted.elapsed();
-    let (rss, _) = cluster.coordinator_memory()?;
+    let (rss, _) = coordinator_memory(&cluster)?;
     writeln!(
         out,
         "coordinator SIGKILLed mid-run and restarted on its folder ({} runs, {stored}+ evaluations): answering after {:.0} ms, the run's next round committed after {:.0} ms; resident then {:.1} MiB",

@@ -47,11 +47,15 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
         eprintln!("warning: listening on {address} without TLS and tokens (--insecure)");
     }
     let coordinator = Coordinator::open(&args.data, lease_timeout, args.max_runs)?;
-    // Printed once the store is open and its runs resumed: from here on, calls are answered.
-    eprintln!(
-        "trot coordinator listening on {address} (data in {})",
-        args.data.display()
-    );
+    // Told once the store is open and its runs resumed: from here on, calls are answered.
+    match &args.listen_file {
+        Some(path) => trot_harness::listen_file::write(path, address)
+            .with_context(|| format!("writing the listen file {}", path.display()))?,
+        None => eprintln!(
+            "trot coordinator listening on {address} (data in {})",
+            args.data.display()
+        ),
+    }
     trot_coordinator::server::serve(
         listener,
         coordinator,

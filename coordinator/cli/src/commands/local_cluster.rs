@@ -1,75 +1,66 @@
-//! A cluster on this machine: a coordinator in this process on a free loopback port, and
-//! worker processes (this same binary) dialling it. Used by `trot up` and `trot bench cluster`.
+//! A cluster on this machine for `trot up`, `trot study` without `--coordinator` and
+//! `trot bench cluster`: a coordinator process on a free loopback port and worker processes
+//! dialling it, all of this same binary, started by the cluster harness (trot-harness). The
+//! coordinator's log goes to this process's stderr, as if it ran here.
 
 use anyhow::Context;
 use std::path::Path;
-use tokio::process::{Child, Command};
-use trot_coordinator::service::Coordinator;
+use trot_harness::{Cluster, CoordinatorConfig, Log, WorkerConfig};
 
 /// Local workers are processes on this machine; 10 s of silence means one is stuck.
-const LEASE_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(10);
+const LEASE_TIMEOUT_S: &str = "10";
 
 /// Runs a local cluster may hold unfinished at once.
-const MAX_RUNS: usize = 1000;
+const MAX_RUNS: &str = "1000";
 
 pub struct LocalCluster {
     pub url: String,
-    stop: tokio::sync::oneshot::Sender<()>,
-    server: tokio::task::JoinHandle<anyhow::Result<()>>,
-    workers: Vec<Child>,
+    cluster: Cluster,
 }
 
 impl LocalCluster {
     /// Starts a coordinator keeping its files in `data`, and `workers` worker processes of
     /// `slots` slots each.
     pub async fn start(data: &Path, workers: u32, slots: u32) -> anyhow::Result<LocalCluster> {
-        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await?;
-        let url = format!("http://{}", listener.local_addr()?);
-        let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
-        let coordinator = Coordinator::open(data, LEASE_TIMEOUT, MAX_RUNS)?;
-        let server = tokio::spawn(trot_coordinator::server::serve(
-            listener,
-            coordinator,
-            trot_coordinator::server::Security::default(),
-            async {
-                stopped.await.ok();
-            },
-        ));
-        let exe = std::env::current_exe().context("locating the trot binary")?;
-        let workers = (0..workers)
-            .map(|i| {
-                Command::new(&exe)
-                    .args(["worker", "--coordinator", &url])
-                    .args([
-                        "--slots",
-                        &slots.to_string(),
-                        "--name",
-                        &format!("local-{i}"),
-                    ])
-                    .stderr(std::process::Stdio::null())
-                    .kill_on_drop(true)
-                    .spawn()
-                    .context("starting a worker process")
-            })
-            .collect::<anyhow::Result<_>>()?;
+        LocalCluster::start_from(coordinator()?.data(data), workers, slots).await
+    }
+
+    /// The same, with its files in a temporary folder removed when it stops.
+    pub async fn start_temporary(workers: u32, slots: u32) -> anyhow::Result<LocalCluster> {
+        LocalCluster::start_from(coordinator()?, workers, slots).await
+    }
+
+    async fn start_from(
+        config: CoordinatorConfig,
+        workers: u32,
+        slots: u32,
+    ) -> anyhow::Result<LocalCluster> {
+        let mut cluster = Cluster::start(config).await?;
+        for i in 0..workers {
+            cluster.add_worker(&WorkerConfig::new(format!("local-{i}"), slots))?;
+        }
         Ok(LocalCluster {
-            url,
-            stop,
-            server,
-            workers,
+            url: cluster.url().to_string(),
+            cluster,
         })
     }
 
     pub fn worker_count(&self) -> usize {
-        self.workers.len()
+        self.cluster.workers().len()
     }
 
     /// Stops the workers, then the coordinator.
-    pub async fn stop(mut self) {
-        for worker in &mut self.workers {
-            worker.kill().await.ok();
+    pub async fn stop(self) {
+        if let Err(error) = self.cluster.stop().await {
+            eprintln!("warning: stopping the local cluster: {error}");
         }
-        self.stop.send(()).ok();
-        self.server.await.ok();
     }
+}
+
+/// A coordinator of this binary, its log on this process's stderr.
+fn coordinator() -> anyhow::Result<CoordinatorConfig> {
+    let binary = std::env::current_exe().context("locating the trot binary")?;
+    Ok(CoordinatorConfig::new(binary)
+        .args(["--lease-timeout", LEASE_TIMEOUT_S, "--max-runs", MAX_RUNS])
+        .log(Log::Inherited))
 }

@@ -1,0 +1,171 @@
+//! A `trot coordinator` process: how to start it ([`CoordinatorConfig`]) and the running
+//! process ([`CoordinatorProcess`]), which is returned only once it is ready: its address read
+//! from its listen file, its health service answering SERVING.
+
+use crate::HarnessError;
+use crate::log_tail::LogTail;
+use crate::readiness;
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+use std::process::{ExitStatus, Stdio};
+use tokio::process::{Child, Command};
+use trot_proto::dial::ClientTls;
+
+/// Where a coordinator's log (its stderr) goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Log {
+    /// Kept out of sight; its last lines explain a coordinator that exits before it is ready.
+    Captured,
+    /// To this process's stderr, as if it ran here (`trot up`'s local cluster).
+    Inherited,
+}
+
+/// How to start a coordinator.
+#[derive(Debug, Clone)]
+pub struct CoordinatorConfig {
+    /// The `trot` binary.
+    pub binary: PathBuf,
+    /// The address it listens on; port 0 for a free one.
+    pub listen: String,
+    /// Its data folder; `None`: a temporary folder the cluster removes when dropped.
+    pub data: Option<PathBuf>,
+    /// More `trot coordinator` arguments (lease timeout, tokens, TLS, run cap).
+    pub args: Vec<String>,
+    /// How to dial it, when it serves TLS (its URL is then `https://`).
+    pub tls: Option<ClientTls>,
+    pub log: Log,
+}
+
+impl CoordinatorConfig {
+    /// A coordinator of `binary` on a free loopback port, with a temporary data folder, plain
+    /// text, its log captured.
+    pub fn new(binary: impl Into<PathBuf>) -> CoordinatorConfig {
+        CoordinatorConfig {
+            binary: binary.into(),
+            listen: "127.0.0.1:0".into(),
+            data: None,
+            args: Vec::new(),
+            tls: None,
+            log: Log::Captured,
+        }
+    }
+
+    pub fn listen(mut self, address: impl Into<String>) -> CoordinatorConfig {
+        self.listen = address.into();
+        self
+    }
+
+    pub fn data(mut self, folder: impl Into<PathBuf>) -> CoordinatorConfig {
+        self.data = Some(folder.into());
+        self
+    }
+
+    pub fn args<I, S>(mut self, args: I) -> CoordinatorConfig
+    where
+        I: IntoIterator<Item = S>,
+        S: Into<String>,
+    {
+        self.args.extend(args.into_iter().map(Into::into));
+        self
+    }
+
+    pub fn tls(mut self, tls: ClientTls) -> CoordinatorConfig {
+        self.tls = Some(tls);
+        self
+    }
+
+    pub fn log(mut self, log: Log) -> CoordinatorConfig {
+        self.log = log;
+        self
+    }
+
+    /// The URL of a coordinator of this configuration bound to `address`.
+    pub fn url(&self, address: SocketAddr) -> String {
+        let scheme = if self.tls.is_some() { "https" } else { "http" };
+        format!("{scheme}://{address}")
+    }
+}
+
+/// A running, ready coordinator process; killed when dropped.
+#[derive(Debug)]
+pub struct CoordinatorProcess {
+    child: Child,
+    address: SocketAddr,
+}
+
+impl CoordinatorProcess {
+    /// Starts a coordinator of `config` on `listen` with its files in `data`, and waits until
+    /// it is ready.
+    pub async fn start(
+        config: &CoordinatorConfig,
+        listen: &str,
+        data: &Path,
+    ) -> Result<CoordinatorProcess, HarnessError> {
+        let folder = tempfile::Builder::new()
+            .prefix("trot-listen-")
+            .tempdir()
+            .map_err(HarnessError::TemporaryFolder)?;
+        let listen_file = folder.path().join("address");
+        let mut command = Command::new(&config.binary);
+        command
+            .args(["coordinator", "--listen", listen, "--data"])
+            .arg(data)
+            .arg("--listen-file")
+            .arg(&listen_file)
+            .args(&config.args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .kill_on_drop(true);
+        command.stderr(match config.log {
+            Log::Captured => Stdio::piped(),
+            Log::Inherited => Stdio::inherit(),
+        });
+        let mut child = command.spawn().map_err(|source| HarnessError::Spawn {
+            what: format!("{} coordinator", config.binary.display()),
+            source,
+        })?;
+        let log = child
+            .stderr
+            .take()
+            .map(LogTail::follow)
+            .unwrap_or_default();
+        let address = readiness::listen_address(&mut child, &listen_file, &log).await?;
+        readiness::serving(&mut child, &config.url(address), config.tls.as_ref(), &log).await?;
+        Ok(CoordinatorProcess { child, address })
+    }
+
+    /// The address it listens on.
+    pub fn address(&self) -> SocketAddr {
+        self.address
+    }
+
+    /// Its process id, while it runs.
+    pub fn pid(&self) -> Option<u32> {
+        self.child.id()
+    }
+
+    /// SIGKILLs it and waits until it is gone.
+    pub async fn kill(&mut self) -> Result<(), HarnessError> {
+        self.child.kill().await.map_err(|source| HarnessError::Wait {
+            what: "the coordinator".into(),
+            source,
+        })
+    }
+
+    /// Sends it SIGTERM and waits for it to exit.
+    pub async fn terminate(&mut self) -> Result<ExitStatus, HarnessError> {
+        if let Some(pid) = self.child.id() {
+            crate::Signal::Term
+                .send(pid)
+                .map_err(|source| HarnessError::Signal {
+                    signal: crate::Signal::Term,
+                    what: "the coordinator".into(),
+                    source,
+                })?;
+        }
+        self.child.wait().await.map_err(|source| HarnessError::Wait {
+            what: "the coordinator".into(),
+            source,
+        })
+    }
+}

@@ -1,0 +1,137 @@
+//! A `trot worker` process dialling a cluster's coordinator: how to start it
+//! ([`WorkerConfig`]) and the running process ([`WorkerProcess`]). Its log is discarded.
+
+use crate::HarnessError;
+use std::path::Path;
+use std::process::{ExitStatus, Stdio};
+use tokio::process::{Child, Command};
+
+/// How to start a worker.
+#[derive(Debug, Clone)]
+pub struct WorkerConfig {
+    /// The name it joins with (`trot workers`, a run's workers).
+    pub name: String,
+    pub slots: u32,
+    /// More `trot worker` arguments (a token file, a CA, a cache folder).
+    pub args: Vec<String>,
+    /// A command that runs the worker, such as `ip netns exec NAME` (which must exec it, so
+    /// that the process signalled is the worker).
+    pub prefix: Vec<String>,
+}
+
+impl WorkerConfig {
+    pub fn new(name: impl Into<String>, slots: u32) -> WorkerConfig {
+        WorkerConfig {
+            name: name.into(),
+            slots,
+            args: Vec::new(),
+            prefix: Vec::new(),
+        }
+    }
+
+    pub fn args<I, S>(mut self, args: I) -> WorkerConfig
+    where
+        I: IntoIterator<Item = S>,
+        S: Into<String>,
+    {
+        self.args.extend(args.into_iter().map(Into::into));
+        self
+    }
+
+    pub fn prefix<I, S>(mut self, prefix: I) -> WorkerConfig
+    where
+        I: IntoIterator<Item = S>,
+        S: Into<String>,
+    {
+        self.prefix = prefix.into_iter().map(Into::into).collect();
+        self
+    }
+}
+
+/// A running worker process; killed when dropped.
+#[derive(Debug)]
+pub struct WorkerProcess {
+    name: String,
+    child: Child,
+}
+
+impl WorkerProcess {
+    /// Starts `binary` as the worker `config` dialling `url`.
+    pub fn start(
+        binary: &Path,
+        url: &str,
+        config: &WorkerConfig,
+    ) -> Result<WorkerProcess, HarnessError> {
+        let mut command = match config.prefix.split_first() {
+            Some((program, args)) => {
+                let mut command = Command::new(program);
+                command.args(args).arg(binary);
+                command
+            }
+            None => Command::new(binary),
+        };
+        let child = command
+            .args(["worker", "--coordinator", url, "--name", &config.name])
+            .args(["--slots", &config.slots.to_string()])
+            .args(&config.args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .kill_on_drop(true)
+            .spawn()
+            .map_err(|source| HarnessError::Spawn {
+                what: format!("worker {}", config.name),
+                source,
+            })?;
+        Ok(WorkerProcess {
+            name: config.name.clone(),
+            child,
+        })
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Its process id, until it has been waited for.
+    pub fn pid(&self) -> Option<u32> {
+        self.child.id()
+    }
+
+    /// SIGKILLs it, unless it has exited already, and waits until it is gone.
+    pub async fn kill(&mut self) -> Result<(), HarnessError> {
+        self.child
+            .kill()
+            .await
+            .map_err(|source| self.wait_error(source))
+    }
+
+    /// Sends it `signal`; after SIGKILL, waits until it is gone.
+    pub async fn signal(&mut self, signal: crate::Signal) -> Result<(), HarnessError> {
+        if signal == crate::Signal::Kill {
+            return self.kill().await;
+        }
+        let pid = self.pid().ok_or_else(|| HarnessError::Signal {
+            signal,
+            what: format!("worker {}", self.name),
+            source: std::io::Error::other("it has exited"),
+        })?;
+        signal.send(pid).map_err(|source| HarnessError::Signal {
+            signal,
+            what: format!("worker {}", self.name),
+            source,
+        })
+    }
+
+    /// Waits for it to exit.
+    pub async fn wait(&mut self) -> Result<ExitStatus, HarnessError> {
+        self.child.wait().await.map_err(|source| self.wait_error(source))
+    }
+
+    fn wait_error(&self, source: std::io::Error) -> HarnessError {
+        HarnessError::Wait {
+            what: format!("worker {}", self.name),
+            source,
+        }
+    }
+}
