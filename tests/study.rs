@@ -349,7 +349,11 @@ fn a_study_on_a_local_cluster_needs_nothing_but_the_binary() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let output = finish_within(study, "`trot study iterations` on a local cluster", PATIENCE);
+    let output = finish_within(
+        study,
+        "`trot study iterations` on a local cluster",
+        PATIENCE,
+    );
     assert!(
         output.status.success(),
         "{}",

@@ -103,7 +103,11 @@ impl Cluster {
     }
 
     /// Sends `signal` to worker `index` (after SIGKILL, waits until it is gone).
-    pub async fn signal_worker(&mut self, index: usize, signal: Signal) -> Result<(), HarnessError> {
+    pub async fn signal_worker(
+        &mut self,
+        index: usize,
+        signal: Signal,
+    ) -> Result<(), HarnessError> {
         self.worker_mut(index)?.signal(signal).await
     }
 

@@ -124,11 +124,7 @@ impl CoordinatorProcess {
             what: format!("{} coordinator", config.binary.display()),
             source,
         })?;
-        let log = child
-            .stderr
-            .take()
-            .map(LogTail::follow)
-            .unwrap_or_default();
+        let log = child.stderr.take().map(LogTail::follow).unwrap_or_default();
         let address = readiness::listen_address(&mut child, &listen_file, &log).await?;
         readiness::serving(&mut child, &config.url(address), config.tls.as_ref(), &log).await?;
         Ok(CoordinatorProcess { child, address })
@@ -146,10 +142,7 @@ impl CoordinatorProcess {
 
     /// SIGKILLs it and waits until it is gone.
     pub async fn kill(&mut self) -> Result<(), HarnessError> {
-        self.child.kill().await.map_err(|source| HarnessError::Wait {
-            what: "the coordinator".into(),
-            source,
-        })
+        self.child.kill().await.map_err(waiting_failed)
     }
 
     /// Sends it SIGTERM and waits for it to exit.
@@ -163,9 +156,13 @@ impl CoordinatorProcess {
                     source,
                 })?;
         }
-        self.child.wait().await.map_err(|source| HarnessError::Wait {
-            what: "the coordinator".into(),
-            source,
-        })
+        self.child.wait().await.map_err(waiting_failed)
+    }
+}
+
+fn waiting_failed(source: std::io::Error) -> HarnessError {
+    HarnessError::Wait {
+        what: "the coordinator".into(),
+        source,
     }
 }

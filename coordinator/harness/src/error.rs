@@ -15,9 +15,15 @@ pub enum HarnessError {
     },
     /// The coordinator process ended before it was ready; `log` is the end of what it printed
     /// (empty when its log is not captured).
-    #[error("the coordinator exited ({status}) before it was ready{}", log_suffix(log))]
+    #[error(
+        "the coordinator exited ({status}) before it was ready{}",
+        log_suffix(log)
+    )]
     CoordinatorExited { status: ExitStatus, log: String },
-    #[error("the coordinator was not ready {waited:?} after it started: {waiting_for}{}", log_suffix(log))]
+    #[error(
+        "the coordinator was not ready {waited:?} after it started: {waiting_for}{}",
+        log_suffix(log)
+    )]
     NotReady {
         waited: Duration,
         waiting_for: String,

@@ -16,7 +16,7 @@
 //! - [`readiness`]: waiting for the listen file and for SERVING;
 //! - [`log_tail`]: the last lines a captured coordinator logged, for error messages;
 //! - [`signal`]: the signals sent to processes;
-//! - [`error`]: [`HarnessError`].
+//! - [`error`]: what can go wrong, as [`HarnessError`].
 
 pub mod cluster;
 pub mod coordinator;

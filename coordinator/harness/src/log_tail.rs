@@ -50,7 +50,10 @@ impl LogTail {
             .lines
             .lock()
             .unwrap_or_else(|poisoned| poisoned.into_inner());
-        kept.iter().map(String::as_str).collect::<Vec<_>>().join("\n")
+        kept.iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>()
+            .join("\n")
     }
 
     /// The lines kept once the stream has ended (a process that exited has little left to
@@ -76,7 +79,10 @@ mod tests {
         let tail = LogTail::follow(std::io::Cursor::new(text.into_bytes()));
         let kept = tail.final_text().await;
         assert!(kept.starts_with("line 5\n"), "{kept}");
-        assert!(kept.ends_with(&format!("line {}", KEPT_LINES + 4)), "{kept}");
+        assert!(
+            kept.ends_with(&format!("line {}", KEPT_LINES + 4)),
+            "{kept}"
+        );
         assert_eq!(kept.lines().count(), KEPT_LINES);
     }
 }

@@ -125,7 +125,10 @@ impl WorkerProcess {
 
     /// Waits for it to exit.
     pub async fn wait(&mut self) -> Result<ExitStatus, HarnessError> {
-        self.child.wait().await.map_err(|source| self.wait_error(source))
+        self.child
+            .wait()
+            .await
+            .map_err(|source| self.wait_error(source))
     }
 
     fn wait_error(&self, source: std::io::Error) -> HarnessError {

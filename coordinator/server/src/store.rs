@@ -396,50 +396,49 @@ impl Store {
 mod tests {
     use super::*;
 
-    fn scratch(name: &str) -> std::path::PathBuf {
-        let dir = std::env::temp_dir().join(format!("trot-store-{name}-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        dir
+    /// A temporary folder, removed when dropped.
+    fn scratch() -> tempfile::TempDir {
+        tempfile::Builder::new()
+            .prefix("trot-store-")
+            .tempdir()
+            .unwrap()
     }
 
     #[test]
     fn a_corrupt_or_foreign_file_is_refused_and_left_intact() {
-        let dir = scratch("corrupt");
-        let path = dir.join("trot.sqlite");
+        let dir = scratch();
+        let path = dir.path().join("trot.sqlite");
         let garbage = b"this is not a database, and it must survive being refused".repeat(100);
         std::fs::write(&path, &garbage).unwrap();
         let error = Store::open(&path).err().expect("a refusal").to_string();
         assert!(error.contains("not a database"), "{error}");
         assert_eq!(std::fs::read(&path).unwrap(), garbage);
 
-        let foreign = dir.join("foreign.sqlite");
+        let foreign = dir.path().join("foreign.sqlite");
         Connection::open(&foreign)
             .unwrap()
             .execute_batch("CREATE TABLE runs (x INTEGER); PRAGMA user_version = 0;")
             .unwrap();
         let error = Store::open(&foreign).err().expect("a refusal").to_string();
         assert!(error.contains("already exists"), "{error}");
-        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]
     fn a_store_from_a_newer_trot_is_refused() {
-        let dir = scratch("newer");
-        let path = dir.join("trot.sqlite");
+        let dir = scratch();
+        let path = dir.path().join("trot.sqlite");
         Connection::open(&path)
             .unwrap()
             .pragma_update(None, "user_version", 99)
             .unwrap();
         let error = Store::open(&path).err().expect("a refusal").to_string();
         assert!(error.contains("schema version 99"), "{error}");
-        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]
     fn a_committed_round_reloads_exactly_and_reopening_keeps_it() {
-        let dir = std::env::temp_dir().join(format!("trot-store-test-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("trot.sqlite");
+        let dir = scratch();
+        let path = dir.path().join("trot.sqlite");
         let run = proto::Run {
             id: "r1".into(),
             spec: Some(proto::RunSpec {
@@ -485,7 +484,6 @@ mod tests {
             store.commit_round("r1", &record, &gait, &[row]).unwrap();
         }
         let loaded = Store::open(&path).unwrap().load_runs().unwrap();
-        std::fs::remove_dir_all(&dir).ok();
         assert_eq!(loaded.len(), 1);
         let run = &loaded[0];
         assert_eq!(run.state(), RunState::Running);

@@ -225,11 +225,7 @@ async fn memory_and_resume(out: &mut String) -> anyhow::Result<()> {
     wait_until_ended(&mut client, &ids).await?;
     let filled = started.elapsed().as_secs_f64();
     let stored: i64 = rusqlite::Connection::open(cluster.data_folder().join("trot.sqlite"))?
-        .query_row(
-        "SELECT COUNT(*) FROM evaluations",
-        [],
-        |r| r.get(0),
-    )?;
+        .query_row("SELECT COUNT(*) FROM evaluations", [], |r| r.get(0))?;
     let (rss, peak) = coordinator_memory(&cluster)?;
     writeln!(
         out,

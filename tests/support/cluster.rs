@@ -1,195 +1,12 @@
-//! Support for the end-to-end tests: the real `trot` binary, clusters of it (started by the
-//! cluster harness, trot-harness), bounded waits, and where the robots are.
-//!
-//! The tests are the `trot` package's integration tests (its Cargo.toml points here), so
-//! cargo builds the very `trot` binary under test, in the tests' profile, and says where it
-//! is (`CARGO_BIN_EXE_trot`).
+//! Clusters for the tests: a ready coordinator process of the `trot` under test and worker
+//! processes dialling it, started by the cluster harness (trot-harness) and driven from the
+//! tests' threads, with the client commands and store counts the tests check.
 
-#![allow(dead_code)] // each test file uses its own subset
-
-use std::io::Read;
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output};
-use std::time::{Duration, Instant};
+use super::{json_of, trot, trot_binary, wait_for, wait_until};
+use std::path::Path;
+use std::process::Output;
+use std::time::Duration;
 use trot_harness::{CoordinatorConfig, Signal, WorkerConfig};
-
-/// The path of the `trot` binary, built once per test process.
-pub fn trot_binary() -> &'static Path {
-    Path::new(env!("CARGO_BIN_EXE_trot"))
-}
-
-/// Runs `trot` with `args` from the repository root and returns what it did.
-pub fn trot(args: &[&str]) -> Output {
-    Command::new(trot_binary())
-        .args(args)
-        .current_dir(repo_root())
-        .output()
-        .expect("running trot")
-}
-
-pub fn repo_root() -> PathBuf {
-    // The tests belong to the `trot` package in coordinator/cli.
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// `robots/urdf-assembly` (relative to the repository root) if the paper's robot is present
-/// in `../shared` beside the repository; otherwise says the test is skipped. CI has it.
-pub fn paper_robot() -> Option<&'static str> {
-    let urdf = repo_root().join("../shared/robots/urdf-assembly/urdf-assembly.urdf");
-    if urdf.exists() {
-        Some("robots/urdf-assembly")
-    } else {
-        eprintln!("skipped: needs the paper's robot in ../shared beside the repository");
-        None
-    }
-}
-
-/// Asserts that a `trot` command was refused: exit code 3 (invalid input), a message
-/// containing every `needle`, and no panic.
-pub fn assert_refused(output: &Output, needles: &[&str]) {
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(3), "{stderr}");
-    for needle in needles {
-        assert!(stderr.contains(needle), "no '{needle}' in: {stderr}");
-    }
-    assert!(!stderr.contains("panicked"), "{stderr}");
-}
-
-/// What the determinism contract covers in a run's status (`trot run get --json`): the best
-/// gait and fitness, and each round's best so far, round best and whether it improved.
-pub type RunResults = (
-    serde_json::Value,
-    serde_json::Value,
-    Vec<(serde_json::Value, serde_json::Value, serde_json::Value)>,
-);
-
-pub fn results_of(run: &serde_json::Value) -> RunResults {
-    let rounds = run["rounds"]
-        .as_array()
-        .expect("rounds")
-        .iter()
-        .map(|r| {
-            (
-                r["best_fitness"].clone(),
-                r["round_best"].clone(),
-                r["improved"].clone(),
-            )
-        })
-        .collect();
-    (
-        run["best_gait"].clone(),
-        run["best_fitness"].clone(),
-        rounds,
-    )
-}
-
-/// Stdout as JSON, or a panic that shows stderr.
-pub fn json_of(output: &Output) -> serde_json::Value {
-    assert!(
-        output.status.success(),
-        "trot failed: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    serde_json::from_slice(&output.stdout).expect("trot printed JSON")
-}
-
-/// How often the tests look again while they wait for a condition.
-const POLL: Duration = Duration::from_millis(20);
-
-/// Polls `found` until it gives a value and returns it; fails the test, naming `what` it was
-/// waiting for, once `timeout` has passed.
-pub fn wait_for<T>(what: &str, timeout: Duration, mut found: impl FnMut() -> Option<T>) -> T {
-    let started = Instant::now();
-    loop {
-        if let Some(value) = found() {
-            return value;
-        }
-        assert!(
-            started.elapsed() < timeout,
-            "gave up after {timeout:?} waiting for {what}"
-        );
-        std::thread::sleep(POLL);
-    }
-}
-
-/// Polls `condition` until it holds; fails the test, naming `what`, once `timeout` has passed.
-pub fn wait_until(what: &str, timeout: Duration, mut condition: impl FnMut() -> bool) {
-    wait_for(what, timeout, || condition().then_some(()))
-}
-
-/// Waits for `child` to exit and returns what it printed (its stdout and stderr, when piped).
-/// One still running after `timeout` is killed and fails the test, naming `what` it is and
-/// showing its stderr so far.
-pub fn finish_within(mut child: Child, what: &str, timeout: Duration) -> Output {
-    let stdout = Drained::start(child.stdout.take());
-    let stderr = Drained::start(child.stderr.take());
-    let started = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().expect("waiting for a child process") {
-            break status;
-        }
-        if started.elapsed() >= timeout {
-            child.kill().ok();
-            child.wait().ok();
-            panic!(
-                "{what} still running after {timeout:?}; its stderr: {}",
-                String::from_utf8_lossy(&stderr.bytes())
-            );
-        }
-        std::thread::sleep(POLL);
-    };
-    Output {
-        status,
-        stdout: stdout.finish(),
-        stderr: stderr.finish(),
-    }
-}
-
-/// A child's output stream, read to its end by a thread of its own.
-struct Drained {
-    bytes: std::sync::Arc<std::sync::Mutex<Vec<u8>>>,
-    reader: std::thread::JoinHandle<()>,
-}
-
-impl Drained {
-    /// How long the rest of an exited child's output may take to arrive (a process it left
-    /// behind may hold the stream open).
-    const PATIENCE: Duration = Duration::from_secs(5);
-
-    fn start(stream: Option<impl Read + Send + 'static>) -> Drained {
-        let bytes = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
-        let sink = bytes.clone();
-        let reader = std::thread::spawn(move || {
-            let Some(mut stream) = stream else { return };
-            let mut chunk = [0; 4096];
-            while let Ok(n @ 1..) = stream.read(&mut chunk) {
-                sink.lock().unwrap().extend_from_slice(&chunk[..n]);
-            }
-        });
-        Drained { bytes, reader }
-    }
-
-    fn bytes(&self) -> Vec<u8> {
-        self.bytes.lock().unwrap().clone()
-    }
-
-    /// What was read once the stream ended, or after [`Drained::PATIENCE`] at most.
-    fn finish(self) -> Vec<u8> {
-        let started = Instant::now();
-        while !self.reader.is_finished() && started.elapsed() < Drained::PATIENCE {
-            std::thread::sleep(POLL);
-        }
-        self.bytes()
-    }
-}
-
-/// A temporary folder, removed when dropped.
-pub fn temp_dir() -> tempfile::TempDir {
-    tempfile::Builder::new()
-        .prefix("trot-test-")
-        .tempdir()
-        .expect("a temporary folder")
-}
 
 /// A coordinator of the `trot` under test, on a free loopback port with a temporary data
 /// folder: the configuration [`Cluster::start_from`] takes.
@@ -217,7 +34,10 @@ impl Cluster {
 
     /// The same, with extra `trot coordinator` arguments.
     pub fn start_with(workers: usize, coordinator_args: &[&str]) -> Cluster {
-        Cluster::start_from(coordinator().args(coordinator_args.iter().copied()), workers)
+        Cluster::start_from(
+            coordinator().args(coordinator_args.iter().copied()),
+            workers,
+        )
     }
 
     /// The same, with a coordinator of `config` (another address, TLS).
@@ -280,8 +100,8 @@ impl Cluster {
 
     /// Counts, in the coordinator's store, the evaluations and rounds committed for run `id`.
     pub fn stored(&self, id: &str) -> (u64, u64) {
-        let store = rusqlite::Connection::open(self.data_folder().join("trot.sqlite"))
-            .expect("the store");
+        let store =
+            rusqlite::Connection::open(self.data_folder().join("trot.sqlite")).expect("the store");
         let count = |table: &str| -> u64 {
             store
                 .query_row(

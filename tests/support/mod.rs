@@ -1,0 +1,107 @@
+//! Support for the end-to-end tests: the real `trot` binary and what it prints, where the
+//! robots are, and (in the submodules) clusters of it and bounded waits.
+//!
+//! The tests are the `trot` package's integration tests (its Cargo.toml points here), so
+//! cargo builds the very `trot` binary under test, in the tests' profile, and says where it
+//! is (`CARGO_BIN_EXE_trot`).
+
+#![allow(dead_code)] // each test file uses its own subset
+
+mod cluster;
+mod wait;
+
+#[allow(unused_imports)] // likewise
+pub use cluster::{Cluster, coordinator, undisturbed, worker_name};
+#[allow(unused_imports)]
+pub use wait::{finish_within, wait_for, wait_until};
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The path of the `trot` binary, built once per test process.
+pub fn trot_binary() -> &'static Path {
+    Path::new(env!("CARGO_BIN_EXE_trot"))
+}
+
+/// Runs `trot` with `args` from the repository root and returns what it did.
+pub fn trot(args: &[&str]) -> Output {
+    Command::new(trot_binary())
+        .args(args)
+        .current_dir(repo_root())
+        .output()
+        .expect("running trot")
+}
+
+pub fn repo_root() -> PathBuf {
+    // The tests belong to the `trot` package in coordinator/cli.
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// `robots/urdf-assembly` (relative to the repository root) if the paper's robot is present
+/// in `../shared` beside the repository; otherwise says the test is skipped. CI has it.
+pub fn paper_robot() -> Option<&'static str> {
+    let urdf = repo_root().join("../shared/robots/urdf-assembly/urdf-assembly.urdf");
+    if urdf.exists() {
+        Some("robots/urdf-assembly")
+    } else {
+        eprintln!("skipped: needs the paper's robot in ../shared beside the repository");
+        None
+    }
+}
+
+/// Asserts that a `trot` command was refused: exit code 3 (invalid input), a message
+/// containing every `needle`, and no panic.
+pub fn assert_refused(output: &Output, needles: &[&str]) {
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(3), "{stderr}");
+    for needle in needles {
+        assert!(stderr.contains(needle), "no '{needle}' in: {stderr}");
+    }
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+/// What the determinism contract covers in a run's status (`trot run get --json`): the best
+/// gait and fitness, and each round's best so far, round best and whether it improved.
+pub type RunResults = (
+    serde_json::Value,
+    serde_json::Value,
+    Vec<(serde_json::Value, serde_json::Value, serde_json::Value)>,
+);
+
+pub fn results_of(run: &serde_json::Value) -> RunResults {
+    let rounds = run["rounds"]
+        .as_array()
+        .expect("rounds")
+        .iter()
+        .map(|r| {
+            (
+                r["best_fitness"].clone(),
+                r["round_best"].clone(),
+                r["improved"].clone(),
+            )
+        })
+        .collect();
+    (
+        run["best_gait"].clone(),
+        run["best_fitness"].clone(),
+        rounds,
+    )
+}
+
+/// Stdout as JSON, or a panic that shows stderr.
+pub fn json_of(output: &Output) -> serde_json::Value {
+    assert!(
+        output.status.success(),
+        "trot failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).expect("trot printed JSON")
+}
+
+/// A temporary folder, removed when dropped.
+pub fn temp_dir() -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix("trot-test-")
+        .tempdir()
+        .expect("a temporary folder")
+}
