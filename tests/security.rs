@@ -6,7 +6,7 @@ use std::time::Duration;
 
 const PATIENCE: Duration = Duration::from_secs(120);
 mod support;
-use support::{Cluster, coordinator, json_of, temp_dir, trot};
+use support::{Cluster, coordinator, json_of, output_within, temp_dir, trot, trot_binary};
 use trot_harness::ClientTls;
 
 /// A small run, created with the CLI.
@@ -78,8 +78,13 @@ fn tokens_keep_out_workers_and_clients_without_them() {
 #[test]
 fn a_coordinator_does_not_listen_beyond_loopback_unless_told() {
     let data = temp_dir();
-    let data = data.path().to_str().unwrap();
-    let output = trot(&["coordinator", "--listen", "0.0.0.0:0", "--data", data]);
+    let output = output_within(
+        std::process::Command::new(trot_binary())
+            .args(["coordinator", "--listen", "0.0.0.0:0", "--data"])
+            .arg(data.path()),
+        "the coordinator to refuse 0.0.0.0",
+        Duration::from_secs(20),
+    );
     refused_with(&output, 3, "not a loopback address");
 }
 

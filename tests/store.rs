@@ -10,7 +10,10 @@ use std::os::unix::fs::PermissionsExt;
 use std::path::Path;
 use std::process::{Command, Output};
 mod support;
-use support::{Cluster, trot_binary};
+use support::{Cluster, output_within, trot_binary};
+
+/// How long a coordinator may take to refuse its data folder (one that takes longer serves).
+const REFUSAL: std::time::Duration = std::time::Duration::from_secs(20);
 
 /// `trot` run as a user whom the permissions bind: this user, or `nobody` if this is root.
 /// None if root cannot switch to `nobody` here (no setpriv, or the binary is out of reach).
@@ -36,9 +39,8 @@ fn unprivileged_trot() -> Option<Command> {
 
 fn coordinator_on(mut trot: Command, data: &Path) -> Output {
     trot.args(["coordinator", "--listen", "127.0.0.1:0", "--data"])
-        .arg(data)
-        .output()
-        .expect("running the coordinator")
+        .arg(data);
+    output_within(&mut trot, "the coordinator to be refused", REFUSAL)
 }
 
 fn chmod(path: &Path, mode: u32) {
@@ -87,11 +89,7 @@ fn a_data_folder_or_store_it_cannot_write_is_refused_and_left_intact() {
 fn a_data_folder_in_use_by_another_coordinator_is_refused() {
     let cluster = Cluster::start(0);
     let id = cluster.create_run(&["--evaluations", "2", "--candidates", "2"]);
-    let output = Command::new(trot_binary())
-        .args(["coordinator", "--listen", "127.0.0.1:0", "--data"])
-        .arg(cluster.data_folder())
-        .output()
-        .unwrap();
+    let output = coordinator_on(Command::new(trot_binary()), cluster.data_folder());
     assert_refused(&output, "another coordinator is using the data folder");
     // The first one is unharmed.
     let run = support::json_of(&cluster.client(&["run", "get", &id, "--json"]));

@@ -13,7 +13,7 @@ mod wait;
 #[allow(unused_imports)] // likewise
 pub use cluster::{Cluster, coordinator, undisturbed, worker_name};
 #[allow(unused_imports)]
-pub use wait::{finish_within, wait_for, wait_until};
+pub use wait::{finish_within, output_within, wait_for, wait_until};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -2,7 +2,7 @@
 //! exits; each fails the test, saying what it waited for, once its deadline has passed.
 
 use std::io::Read;
-use std::process::{Child, Output};
+use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 /// How often the tests look again while they wait for a condition.
@@ -55,6 +55,17 @@ pub fn finish_within(mut child: Child, what: &str, timeout: Duration) -> Output 
         stdout: stdout.finish(),
         stderr: stderr.finish(),
     }
+}
+
+/// Runs `command` to its end, capturing its output, as [`finish_within`] waits for it: for a
+/// command that must be refused, which would otherwise hang the test by serving.
+pub fn output_within(command: &mut Command, what: &str, timeout: Duration) -> Output {
+    let child = command
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("starting {what}: {e}"));
+    finish_within(child, what, timeout)
 }
 
 /// A child's output stream, read to its end by a thread of its own.
