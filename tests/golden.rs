@@ -20,7 +20,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 mod support;
-use support::{Cluster, TempDir, json_of, repo_root, trot};
+use support::{Cluster, json_of, repo_root, temp_dir, trot};
 
 /// JSON keys whose values are measured durations or ages.
 const TIMING_KEYS: [&str; 11] = [
@@ -275,9 +275,9 @@ fn every_json_output_and_status_text_is_unchanged_byte_for_byte() {
     let mut outputs = Outputs::default();
     capture_offline(&mut outputs);
     let mut cluster = Cluster::start(0);
-    let out = TempDir::new("golden");
-    capture_run(&mut cluster, &mut outputs, &out.0);
-    capture_study(&cluster, &mut outputs, &out.0);
+    let out = temp_dir();
+    capture_run(&mut cluster, &mut outputs, out.path());
+    capture_study(&cluster, &mut outputs, out.path());
 
     let folder = golden_folder();
     if bless() {

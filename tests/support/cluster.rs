@@ -1,0 +1,223 @@
+//! Clusters for the tests: a ready coordinator process of the `trot` under test and worker
+//! processes dialling it, started by the cluster harness (trot-harness) and driven from the
+//! tests' threads, with the client commands and store counts the tests check.
+
+use super::{json_of, trot, trot_binary, wait_for, wait_until};
+use std::path::Path;
+use std::process::Output;
+use std::time::Duration;
+use trot_harness::{CoordinatorConfig, Signal, WorkerConfig};
+
+/// A coordinator of the `trot` under test, on a free loopback port with a temporary data
+/// folder: the configuration [`Cluster::start_from`] takes.
+pub fn coordinator() -> CoordinatorConfig {
+    CoordinatorConfig::new(trot_binary())
+}
+
+/// A cluster started by the harness (trot-harness): a ready coordinator process and the worker
+/// processes dialling it, driven from the tests' threads; every process is killed when the
+/// cluster is dropped.
+pub struct Cluster {
+    pub url: String,
+    /// Appended to every client command (a token file, a CA for TLS).
+    pub client_args: Vec<String>,
+    harness: trot_harness::Cluster,
+    /// Drives the harness's processes; dropped after them.
+    runtime: tokio::runtime::Runtime,
+}
+
+impl Cluster {
+    /// Starts a coordinator and `workers` workers of one slot each.
+    pub fn start(workers: usize) -> Cluster {
+        Cluster::start_with(workers, &[])
+    }
+
+    /// The same, with extra `trot coordinator` arguments.
+    pub fn start_with(workers: usize, coordinator_args: &[&str]) -> Cluster {
+        Cluster::start_from(
+            coordinator().args(coordinator_args.iter().copied()),
+            workers,
+        )
+    }
+
+    /// The same, with a coordinator of `config` (another address, TLS).
+    pub fn start_from(config: CoordinatorConfig, workers: usize) -> Cluster {
+        let runtime = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(1)
+            .enable_all()
+            .build()
+            .expect("a runtime for the harness");
+        let harness = runtime
+            .block_on(trot_harness::Cluster::start(config))
+            .unwrap_or_else(|e| panic!("starting the coordinator: {e}"));
+        let mut cluster = Cluster {
+            url: harness.url().to_string(),
+            client_args: Vec::new(),
+            harness,
+            runtime,
+        };
+        for _ in 0..workers {
+            cluster.add_worker();
+        }
+        cluster
+    }
+
+    /// Kills the coordinator (SIGKILL) and starts a new one on the same address, with the same
+    /// arguments; returns once it is ready.
+    pub fn restart_coordinator(&mut self) {
+        self.runtime
+            .block_on(self.harness.restart_coordinator())
+            .unwrap_or_else(|e| panic!("restarting the coordinator: {e}"));
+    }
+
+    /// Starts one more worker of one slot; returns its index.
+    pub fn add_worker(&mut self) -> usize {
+        self.add_worker_with(&[])
+    }
+
+    /// The same, with extra `trot worker` arguments.
+    pub fn add_worker_with(&mut self, extra: &[&str]) -> usize {
+        self.add_worker_via(&[], extra)
+    }
+
+    /// The same, started through the command `prefix` (such as `ip netns exec NAME`, which
+    /// must exec the worker so that its process is the worker's).
+    pub fn add_worker_via(&mut self, prefix: &[&str], extra: &[&str]) -> usize {
+        let index = self.harness.workers().len();
+        let config = WorkerConfig::new(worker_name(index), 1)
+            .args(extra.iter().copied())
+            .prefix(prefix.iter().copied());
+        let _guard = self.runtime.enter();
+        self.harness
+            .add_worker(&config)
+            .unwrap_or_else(|e| panic!("starting a worker: {e}"))
+    }
+
+    /// The coordinator's data folder.
+    pub fn data_folder(&self) -> &Path {
+        self.harness.data_folder()
+    }
+
+    /// Counts, in the coordinator's store, the evaluations and rounds committed for run `id`.
+    pub fn stored(&self, id: &str) -> (u64, u64) {
+        let store =
+            rusqlite::Connection::open(self.data_folder().join("trot.sqlite")).expect("the store");
+        let count = |table: &str| -> u64 {
+            store
+                .query_row(
+                    &format!("SELECT COUNT(*) FROM {table} WHERE run_id = ?1"),
+                    [id],
+                    |r| r.get::<_, i64>(0),
+                )
+                .expect("a count") as u64
+        };
+        (count("evaluations"), count("rounds"))
+    }
+
+    /// The workers connected now, as `trot workers --json` prints them.
+    pub fn workers(&self) -> Vec<serde_json::Value> {
+        let list = json_of(&self.client(&["workers", "--json"]));
+        list.as_array().expect("a list of workers").clone()
+    }
+
+    /// Sends `signal` to worker `index`; after SIGKILL, waits until it is gone.
+    pub fn signal_worker(&mut self, index: usize, signal: Signal) {
+        self.runtime
+            .block_on(self.harness.signal_worker(index, signal))
+            .unwrap_or_else(|e| panic!("{signal} to worker {index}: {e}"));
+    }
+
+    /// Waits for worker `index` to exit and returns its exit code.
+    pub fn worker_exit_code(&mut self, index: usize) -> Option<i32> {
+        self.runtime
+            .block_on(self.harness.wait_for_worker(index))
+            .unwrap_or_else(|e| panic!("waiting for worker {index}: {e}"))
+            .code()
+    }
+
+    /// Sends SIGTERM to the coordinator and returns its exit code.
+    pub fn terminate_coordinator(&mut self) -> Option<i32> {
+        self.runtime
+            .block_on(self.harness.terminate_coordinator())
+            .unwrap_or_else(|e| panic!("terminating the coordinator: {e}"))
+            .code()
+    }
+
+    /// Runs a `trot` client command against this cluster (`--coordinator` and `client_args`
+    /// are appended).
+    pub fn client(&self, args: &[&str]) -> Output {
+        let mut all: Vec<&str> = args.to_vec();
+        all.extend(["--coordinator", &self.url]);
+        all.extend(self.client_args.iter().map(String::as_str));
+        trot(&all)
+    }
+
+    /// Creates a run from `args` (after `run create`) and returns its id.
+    pub fn create_run(&self, args: &[&str]) -> String {
+        let mut all = vec!["run", "create"];
+        all.extend_from_slice(args);
+        let output = self.client(&all);
+        assert!(
+            output.status.success(),
+            "run create failed: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        String::from_utf8(output.stdout).unwrap().trim().to_string()
+    }
+
+    /// The run's status as `trot run get --json` prints it.
+    pub fn run_status(&self, id: &str) -> serde_json::Value {
+        json_of(&self.client(&["run", "get", id, "--json"]))
+    }
+
+    /// Waits until run `id` has finished `round` rounds.
+    pub fn wait_for_round(&self, id: &str, round: u64) {
+        wait_until(
+            &format!("run {id} to reach round {round}"),
+            ROUND_PATIENCE,
+            || self.run_status(id)["round"].as_u64().unwrap() >= round,
+        );
+    }
+
+    /// Waits until the run has ended (or `timeout` passes) and returns its final status.
+    pub fn wait_for_end(&self, id: &str, timeout: Duration) -> serde_json::Value {
+        wait_for(&format!("run {id} to end"), timeout, || {
+            let status = self.run_status(id);
+            let state = status["state"].as_str().unwrap_or_default();
+            ["succeeded", "failed", "cancelled"]
+                .contains(&state)
+                .then_some(status)
+        })
+    }
+}
+
+impl Drop for Cluster {
+    fn drop(&mut self) {
+        // Every process gone before the data folder is removed.
+        if let Err(e) = self.runtime.block_on(self.harness.kill()) {
+            eprintln!("stopping the cluster: {e}");
+        }
+    }
+}
+
+/// How long one round may take in [`Cluster::wait_for_round`].
+const ROUND_PATIENCE: Duration = Duration::from_secs(60);
+
+/// The name worker `index` of a cluster joins with.
+pub fn worker_name(index: usize) -> String {
+    format!("test-worker-{index}")
+}
+
+/// The final statuses of runs of `specs` (each the arguments after `run create`), all run at
+/// once on a fresh, undisturbed cluster of two workers: what a disturbed run must equal.
+pub fn undisturbed(specs: &[Vec<&str>]) -> Vec<serde_json::Value> {
+    let cluster = Cluster::start(2);
+    let ids: Vec<String> = specs.iter().map(|spec| cluster.create_run(spec)).collect();
+    ids.iter()
+        .map(|id| {
+            let run = cluster.wait_for_end(id, Duration::from_secs(120));
+            assert_eq!(run["state"], "succeeded", "undisturbed run: {run}");
+            run
+        })
+        .collect()
+}
