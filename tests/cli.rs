@@ -218,14 +218,7 @@ const FOLLOW_DEADLINE: Duration = Duration::from_secs(300);
 #[test]
 fn run_watch_follows_a_run_through_a_coordinator_restart_to_its_end() {
     let mut cluster = Cluster::start(2);
-    let id = cluster.create_run(&[
-        "--evaluations",
-        "60",
-        "--candidates",
-        "2",
-        "--duration",
-        "10",
-    ]);
+    let id = cluster.create_run("--evaluations 60 --candidates 2 --duration 10");
     let mut watch = Command::new(support::trot_binary())
         .args(["run", "watch", &id, "--coordinator", &cluster.url])
         .env("RUST_LOG", "trot::commands::follow=info")

@@ -4,21 +4,14 @@
 
 use std::time::Duration;
 mod support;
-use support::{Cluster, assert_refused, json_of, results_of, temp_dir, trot, wait_until};
-
-const PATIENCE: Duration = Duration::from_secs(120);
+use support::{
+    Cluster, PATIENCE, TINY_RUN, assert_refused, json_of, results_of, temp_dir, trot, wait_until,
+};
 
 #[test]
 fn a_finished_run_s_best_gait_re_evaluates_to_exactly_its_fitness() {
     let cluster = Cluster::start(2);
-    let id = cluster.create_run(&[
-        "--evaluations",
-        "12",
-        "--candidates",
-        "4",
-        "--duration",
-        "1",
-    ]);
+    let id = cluster.create_run("--evaluations 12 --candidates 4 --duration 1");
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(run["state"], "succeeded", "{run}");
     assert_eq!(run["round"], 3);
@@ -46,20 +39,11 @@ fn a_finished_run_s_best_gait_re_evaluates_to_exactly_its_fitness() {
 
 #[test]
 fn one_worker_and_three_workers_give_bit_identical_runs() {
-    let spec = [
-        "--evaluations",
-        "24",
-        "--candidates",
-        "4",
-        "--seed",
-        "5",
-        "--duration",
-        "1",
-    ];
+    let spec = "--evaluations 24 --candidates 4 --seed 5 --duration 1";
     let mut finished = Vec::new();
     for workers in [1, 3] {
         let cluster = Cluster::start(workers);
-        let id = cluster.create_run(&spec);
+        let id = cluster.create_run(spec);
         let run = cluster.wait_for_end(&id, PATIENCE);
         assert_eq!(run["state"], "succeeded", "{run}");
         assert_eq!(run["workers"].as_array().unwrap().len(), workers, "{run}");
@@ -71,14 +55,7 @@ fn one_worker_and_three_workers_give_bit_identical_runs() {
 #[test]
 fn a_run_waits_for_workers_and_a_worker_joining_mid_run_receives_work() {
     let mut cluster = Cluster::start(0);
-    let id = cluster.create_run(&[
-        "--evaluations",
-        "60",
-        "--candidates",
-        "2",
-        "--duration",
-        "5",
-    ]);
+    let id = cluster.create_run("--evaluations 60 --candidates 2 --duration 5");
     wait_until(
         "the run to say it waits for workers",
         Duration::from_secs(10),
@@ -100,7 +77,7 @@ fn a_run_waits_for_workers_and_a_worker_joining_mid_run_receives_work() {
 #[test]
 fn cancel_stops_a_run_and_frees_its_workers() {
     let cluster = Cluster::start(1);
-    let id = cluster.create_run(&["--evaluations", "5000", "--candidates", "1"]);
+    let id = cluster.create_run("--evaluations 5000 --candidates 1");
     cluster.wait_for_round(&id, 1);
     let cancelled = cluster.client(&["run", "cancel", &id]);
     assert!(cancelled.status.success());
@@ -117,7 +94,7 @@ fn cancel_stops_a_run_and_frees_its_workers() {
     // A known event: the only worker evaluates a second run from start to end. Had the
     // cancelled run still had tasks, they would have been issued to that worker, already
     // waiting before the second run's: its progress would have moved.
-    let short = cluster.create_run(&["--evaluations", "2", "--candidates", "2", "--duration", "1"]);
+    let short = cluster.create_run(TINY_RUN);
     let finished = cluster.wait_for_end(&short, PATIENCE);
     assert_eq!(finished["state"], "succeeded", "{finished}");
     assert_eq!(finished["workers"], serde_json::json!(["test-worker-0"]));
@@ -175,8 +152,7 @@ fn bad_run_specs_are_refused_and_create_nothing() {
     ] {
         assert_refused(&cluster.client(&args), &needles);
     }
-    let runs = json_of(&cluster.client(&["run", "list", "--json"]));
-    assert_eq!(runs, serde_json::json!([]));
+    cluster.assert_no_runs();
 }
 
 #[test]
@@ -214,11 +190,10 @@ fn a_worker_of_another_protocol_version_is_refused_naming_both() {
 #[test]
 fn workers_reconnect_to_a_restarted_coordinator() {
     let mut cluster = Cluster::start(1);
-    let first = cluster.create_run(&["--evaluations", "2", "--candidates", "2", "--duration", "1"]);
+    let first = cluster.create_run(TINY_RUN);
     assert_eq!(cluster.wait_for_end(&first, PATIENCE)["state"], "succeeded");
     cluster.restart_coordinator();
-    let second =
-        cluster.create_run(&["--evaluations", "2", "--candidates", "2", "--duration", "1"]);
+    let second = cluster.create_run(TINY_RUN);
     let run = cluster.wait_for_end(&second, PATIENCE);
     assert_eq!(run["state"], "succeeded", "{run}");
     assert_eq!(run["workers"], serde_json::json!(["test-worker-0"]));
@@ -227,19 +202,23 @@ fn workers_reconnect_to_a_restarted_coordinator() {
 #[test]
 fn a_create_request_with_a_broken_bundle_is_refused() {
     use trot_proto::trot_service_client::TrotServiceClient;
-    use trot_proto::{Bundle, BundleFile, CreateRunRequest, EpisodeSettings, RunSpec};
+    use trot_proto::{Bundle, BundleFile, CreateRunRequest, RunSpec};
+    use trot_worker::EpisodeSettings;
     let cluster = Cluster::start(0);
+    // A good spec: only the bundle is broken.
     let spec = RunSpec {
         robot: "broken".into(),
         evaluations: 4,
         candidates: 2,
         seed: 1,
         mutation_scale: 0.1,
-        settings: Some(EpisodeSettings {
-            duration: 1.0,
-            settle: 0.5,
-            step_hz: 240.0,
-        }),
+        settings: Some(
+            EpisodeSettings {
+                duration: 1.0,
+                ..EpisodeSettings::default()
+            }
+            .into(),
+        ),
         ..Default::default()
     };
     let file = |path: &str, content: &str| BundleFile {
@@ -276,8 +255,5 @@ fn a_create_request_with_a_broken_bundle_is_refused() {
         assert_eq!(status.code(), tonic::Code::InvalidArgument, "{status:?}");
         assert!(status.message().contains(needle), "{}", status.message());
     }
-    assert_eq!(
-        json_of(&cluster.client(&["run", "list", "--json"])),
-        serde_json::json!([])
-    );
+    cluster.assert_no_runs();
 }

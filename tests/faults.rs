@@ -4,30 +4,24 @@
 //! SIGTERM. In every case the run ends exactly as an undisturbed one, and the store holds every
 //! round and every evaluation exactly once.
 
+use serde_json::Value;
 use std::time::Duration;
 mod support;
-use support::{Cluster, results_of, undisturbed, wait_for, wait_until, worker_name};
+use support::{
+    Cluster, PATIENCE, TINY_RUN, counts_of, results_of, undisturbed, wait_for, wait_until,
+    worker_name,
+};
 use trot_harness::Signal;
 
-const PATIENCE: Duration = Duration::from_secs(120);
-const SPEC: [&str; 8] = [
-    "--evaluations",
-    "120",
-    "--candidates",
-    "4",
-    "--seed",
-    "9",
-    "--duration",
-    "5",
-];
+const SPEC: &str = "--evaluations 120 --candidates 4 --seed 9 --duration 5";
 
 #[test]
 fn a_coordinator_killed_mid_run_resumes_to_the_same_result() {
-    let undisturbed = undisturbed(&[SPEC.to_vec()]).remove(0);
+    let undisturbed = undisturbed(&[SPEC]).remove(0);
     let total = undisturbed["total_rounds"].as_u64().unwrap();
 
     let mut cluster = Cluster::start(2);
-    let id = cluster.create_run(&SPEC);
+    let id = cluster.create_run(SPEC);
     let killed_at = wait_for("the run to reach round 3", PATIENCE, || {
         let round = cluster.run_status(&id)["round"].as_u64().unwrap();
         (round >= 3).then_some(round)
@@ -58,8 +52,7 @@ fn a_coordinator_killed_mid_run_resumes_to_the_same_result() {
     assert_eq!(results_of(&resumed), results_of(&undisturbed));
 
     // Nothing lost from the store: every round and every evaluation, once each.
-    let episodes = undisturbed["evaluations_done"].as_u64().unwrap();
-    assert_eq!(cluster.stored(&id), (episodes, total + 1));
+    assert_eq!(cluster.stored(&id), counts_of(&undisturbed));
     cluster.restart_coordinator();
     let after = cluster.run_status(&id);
     assert_eq!(after["state"], "succeeded");
@@ -68,75 +61,80 @@ fn a_coordinator_killed_mid_run_resumes_to_the_same_result() {
 
 #[test]
 fn killed_hung_and_replaced_workers_change_nothing() {
-    let expected = results_of(&undisturbed(&[SPEC.to_vec()])[0]);
+    let undisturbed = undisturbed(&[SPEC]).remove(0);
 
     // SIGKILL a worker mid-run: its leased tasks go to the other.
-    let mut cluster = Cluster::start_with(2, &["--lease-timeout", "0.5"]);
-    let id = cluster.create_run(&SPEC);
-    cluster.wait_for_round(&id, 2);
-    cluster.signal_worker(0, Signal::Kill);
-    let run = cluster.wait_for_end(&id, PATIENCE);
-    assert_eq!(results_of(&run), expected, "after a killed worker");
-    let episodes = run["evaluations_done"].as_u64().unwrap();
-    let rounds = run["total_rounds"].as_u64().unwrap() + 1;
-    assert_eq!(
-        cluster.stored(&id),
-        (episodes, rounds),
-        "store after a killed worker"
-    );
+    assert_ends_as_undisturbed("a killed worker", &undisturbed, |cluster, _| {
+        cluster.signal_worker(0, Signal::Kill);
+    });
 
     // SIGSTOP a worker until its lease expires, then SIGCONT it: its late results are harmless.
-    let mut cluster = Cluster::start_with(2, &["--lease-timeout", "0.5"]);
-    let id = cluster.create_run(&SPEC);
-    cluster.wait_for_round(&id, 2);
-    cluster.signal_worker(0, Signal::Stop);
-    let before = cluster.run_status(&id)["round"].as_u64().unwrap();
-    // The hung worker's task is issued again once its lease expires: the run goes on without
-    // it (it stays stopped until the run has gone three rounds further, or the test gives up).
-    cluster.wait_for_round(&id, before + 3);
-    // `trot workers` shows it silent; the other one is not.
-    let workers = cluster.workers();
-    let silent = |name: String| {
-        let worker = workers.iter().find(|w| w["name"] == name.as_str());
-        worker.unwrap_or_else(|| panic!("no {name} in {workers:?}"))["silent"].clone()
-    };
-    assert_eq!(silent(worker_name(0)), true, "{workers:?}");
-    assert_eq!(silent(worker_name(1)), false, "{workers:?}");
-    cluster.signal_worker(0, Signal::Cont);
-    let run = cluster.wait_for_end(&id, PATIENCE);
-    assert_eq!(results_of(&run), expected, "after a hung worker");
-    assert_eq!(
-        cluster.stored(&id),
-        (episodes, rounds),
-        "store after a hung worker"
-    );
+    assert_ends_as_undisturbed("a hung worker", &undisturbed, |cluster, id| {
+        cluster.signal_worker(0, Signal::Stop);
+        let before = cluster.run_status(id)["round"].as_u64().unwrap();
+        // The hung worker's task is issued again once its lease expires: the run goes on
+        // without it (it stays stopped until the run has gone three rounds further, or the
+        // test gives up).
+        cluster.wait_for_round(id, before + 3);
+        // `trot workers` shows it silent; the other one is not.
+        let workers = cluster.workers();
+        let silent = |name: String| {
+            let worker = workers.iter().find(|w| w["name"] == name.as_str());
+            worker.unwrap_or_else(|| panic!("no {name} in {workers:?}"))["silent"].clone()
+        };
+        assert_eq!(silent(worker_name(0)), true, "{workers:?}");
+        assert_eq!(silent(worker_name(1)), false, "{workers:?}");
+        cluster.signal_worker(0, Signal::Cont);
+    });
 
     // Kill every worker, then start new ones: the run waits, then goes on.
+    assert_ends_as_undisturbed("replacing every worker", &undisturbed, |cluster, id| {
+        cluster.signal_worker(0, Signal::Kill);
+        cluster.signal_worker(1, Signal::Kill);
+        wait_until(
+            "the run to say it waits for workers",
+            Duration::from_secs(5),
+            || cluster.run_status(id)["waiting_for_workers"] == true,
+        );
+        cluster.add_worker();
+        cluster.add_worker();
+    });
+}
+
+/// Runs SPEC on a new cluster of two workers with short leases, lets `disturbance` strike the
+/// run once round 2 is committed, and asserts that the run ends as the `undisturbed` one did,
+/// with each of its rounds and evaluations stored once.
+fn assert_ends_as_undisturbed(
+    disturbance: &str,
+    undisturbed: &Value,
+    disturb: impl FnOnce(&mut Cluster, &str),
+) {
     let mut cluster = Cluster::start_with(2, &["--lease-timeout", "0.5"]);
-    let id = cluster.create_run(&SPEC);
+    let id = cluster.create_run(SPEC);
     cluster.wait_for_round(&id, 2);
-    cluster.signal_worker(0, Signal::Kill);
-    cluster.signal_worker(1, Signal::Kill);
-    wait_until(
-        "the run to say it waits for workers",
-        Duration::from_secs(5),
-        || cluster.run_status(&id)["waiting_for_workers"] == true,
-    );
-    cluster.add_worker();
-    cluster.add_worker();
+    disturb(&mut cluster, &id);
     let run = cluster.wait_for_end(&id, PATIENCE);
-    assert_eq!(results_of(&run), expected, "after replacing every worker");
+    assert_eq!(
+        results_of(&run),
+        results_of(undisturbed),
+        "after {disturbance}"
+    );
+    assert_eq!(
+        counts_of(&run),
+        counts_of(undisturbed),
+        "counts after {disturbance}"
+    );
     assert_eq!(
         cluster.stored(&id),
-        (episodes, rounds),
-        "store after replacing every worker"
+        counts_of(undisturbed),
+        "store after {disturbance}"
     );
 }
 
 #[test]
 fn sigterm_stops_coordinator_and_workers_cleanly() {
     let mut cluster = Cluster::start(1);
-    let id = cluster.create_run(&SPEC);
+    let id = cluster.create_run(SPEC);
     cluster.wait_for_round(&id, 2);
     cluster.signal_worker(0, Signal::Term);
     assert_eq!(cluster.terminate_coordinator(), Some(0));
@@ -150,7 +148,7 @@ fn a_task_failing_on_every_worker_fails_its_run_with_their_messages() {
     for _ in 0..3 {
         cluster.add_worker_with(&["--cache", "/dev/null/cache"]);
     }
-    let id = cluster.create_run(&["--evaluations", "2", "--candidates", "2", "--duration", "1"]);
+    let id = cluster.create_run(TINY_RUN);
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(run["state"], "failed", "{run}");
     let error = run["error"].as_str().unwrap();

@@ -18,9 +18,8 @@
 //! output fails the test.
 
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 mod support;
-use support::{Cluster, json_of, repo_root, temp_dir, trot};
+use support::{Cluster, PATIENCE, json_of, repo_root, study_id, temp_dir, trot};
 
 /// JSON keys whose values are measured durations or ages.
 const TIMING_KEYS: [&str; 11] = [
@@ -188,22 +187,12 @@ fn capture_offline(outputs: &mut Outputs) {
 /// A run created on a coordinator without workers (so that nothing has happened to it when
 /// `run create` answers), then run to its end by one worker; its status, list and results.
 fn capture_run(cluster: &mut Cluster, outputs: &mut Outputs, out: &Path) {
-    let created = cluster.client(&[
-        "run",
-        "create",
-        "--evaluations",
-        "4",
-        "--candidates",
-        "2",
-        "--duration",
-        "0.5",
-        "--json",
-    ]);
+    let created = cluster.try_create_run("--evaluations 4 --candidates 2 --duration 0.5 --json");
     let id = json_of(&created)["id"].as_str().unwrap().to_string();
     outputs.id(&id, "<run>".into());
     outputs.add_stdout("run-create.json", &created);
     cluster.add_worker();
-    let run = cluster.wait_for_end(&id, Duration::from_secs(120));
+    let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(run["state"], "succeeded", "{run}");
     outputs.add_stdout(
         "run-get.json",
@@ -231,27 +220,16 @@ fn capture_run(cluster: &mut Cluster, outputs: &mut Outputs, out: &Path) {
 /// A split study of two configurations and one seed, followed to its report; its status.
 fn capture_study(cluster: &Cluster, outputs: &mut Outputs, out: &Path) {
     let report = out.join("report");
-    let conducted = cluster.client(&[
-        "study",
-        "split",
-        "--evaluations",
-        "4",
-        "--candidates",
-        "1,2",
-        "--seeds",
-        "1",
-        "--duration",
-        "0.5",
-        "--out",
-        report.to_str().unwrap(),
-    ]);
-    let stderr = String::from_utf8_lossy(&conducted.stderr);
-    assert!(conducted.status.success(), "{stderr}");
-    let id = stderr
-        .lines()
-        .find_map(|l| l.strip_prefix("study ")?.split_whitespace().next())
-        .unwrap_or_else(|| panic!("no study id in: {stderr}"))
-        .to_string();
+    let conducted = cluster.split_study(
+        "--evaluations 4 --candidates 1,2 --seeds 1 --duration 0.5",
+        &report,
+    );
+    assert!(
+        conducted.status.success(),
+        "{}",
+        String::from_utf8_lossy(&conducted.stderr)
+    );
+    let id = study_id(&conducted.stderr);
     outputs.id(&id, "<study>".into());
     let status = cluster.client(&["study", "get", &id, "--json"]);
     for (n, run) in json_of(&status)["runs"]

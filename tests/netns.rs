@@ -12,21 +12,13 @@ use serde_json::Value;
 use std::process::Command;
 use std::time::{Duration, Instant};
 mod support;
-use support::{Cluster, coordinator, results_of, temp_dir, undisturbed, worker_name};
+use support::{
+    Cluster, PATIENCE, coordinator, counts_of, results_of, temp_dir, undisturbed, worker_name,
+};
 
-const PATIENCE: Duration = Duration::from_secs(120);
 const WORKERS: usize = 3;
 /// 60 rounds of 6 candidates: the cuts happen in the first dozen.
-const SPEC: [&str; 8] = [
-    "--evaluations",
-    "360",
-    "--candidates",
-    "6",
-    "--seed",
-    "23",
-    "--duration",
-    "4",
-];
+const SPEC: &str = "--evaluations 360 --candidates 6 --seed 23 --duration 4";
 
 /// Runs `ip` with `args`; `Err` has the command and what it said.
 fn ip(args: &[&str]) -> Result<(), String> {
@@ -165,9 +157,8 @@ fn workers_cut_off_by_the_network_change_nothing_and_come_back() {
     let Some(network) = Network::create(WORKERS) else {
         return;
     };
-    let expected = undisturbed(&[SPEC.to_vec()]).remove(0);
+    let expected = undisturbed(&[SPEC]).remove(0);
     let total = expected["total_rounds"].as_u64().unwrap();
-    let episodes = expected["evaluations_done"].as_u64().unwrap();
 
     let listen = format!("{}:0", network.coordinator_address());
     let config = coordinator()
@@ -180,7 +171,7 @@ fn workers_cut_off_by_the_network_change_nothing_and_come_back() {
         let cache = cache.path().to_str().unwrap();
         cluster.add_worker_via(&["ip", "netns", "exec", namespace], &["--cache", cache]);
     }
-    let id = cluster.create_run(&SPEC);
+    let id = cluster.create_run(SPEC);
     cluster.wait_for_round(&id, 3);
 
     // Worker 0 goes silent: a task it holds comes back only when its lease expires.
@@ -199,7 +190,7 @@ fn workers_cut_off_by_the_network_change_nothing_and_come_back() {
     network.partition(0, false);
     network.set_link(1, true);
     let restored = Instant::now();
-    let more = cluster.create_run(&["--evaluations", "60000", "--candidates", "6"]);
+    let more = cluster.create_run("--evaluations 60000 --candidates 6");
     let mut pending = vec![worker_name(0), worker_name(1)];
     while !pending.is_empty() {
         assert!(
@@ -222,7 +213,7 @@ fn workers_cut_off_by_the_network_change_nothing_and_come_back() {
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(run["state"], "succeeded", "{run}");
     assert_eq!(results_of(&run), results_of(&expected));
-    assert_eq!(cluster.stored(&id), (episodes, total + 1), "the store");
+    assert_eq!(cluster.stored(&id), counts_of(&expected), "the store");
     // Figures, not checks: the cuts show as rounds that waited for a lease to expire.
     let rounds = run["rounds"].as_array().unwrap();
     let wall = |r: &Value| r["times"]["wall"].as_f64().unwrap();

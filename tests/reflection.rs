@@ -25,14 +25,7 @@ use support::Cluster;
 #[test]
 fn a_generic_client_reads_a_run_through_reflection() {
     let cluster = Cluster::start(1);
-    let id = cluster.create_run(&[
-        "--evaluations",
-        "4",
-        "--candidates",
-        "2",
-        "--duration",
-        "0.5",
-    ]);
+    let id = cluster.create_run("--evaluations 4 --candidates 2 --duration 0.5");
     cluster.wait_for_end(&id, Duration::from_secs(60));
     let runtime = tokio::runtime::Runtime::new().expect("a tokio runtime");
     runtime.block_on(read_generically(&cluster.url, &id));

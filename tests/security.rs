@@ -3,23 +3,11 @@
 //! `--insecure`, and a cap on unfinished runs.
 
 use std::time::Duration;
-
-const PATIENCE: Duration = Duration::from_secs(120);
 mod support;
-use support::{Cluster, coordinator, json_of, output_within, temp_dir, trot, trot_binary};
+use support::{
+    Cluster, PATIENCE, TINY_RUN, coordinator, json_of, output_within, temp_dir, trot, trot_binary,
+};
 use trot_harness::ClientTls;
-
-/// A small run, created with the CLI.
-const CREATE: [&str; 8] = [
-    "run",
-    "create",
-    "--evaluations",
-    "2",
-    "--candidates",
-    "2",
-    "--duration",
-    "1",
-];
 
 fn refused_with(output: &std::process::Output, code: i32, needle: &str) {
     let stderr = String::from_utf8_lossy(&output.stderr);
@@ -52,19 +40,21 @@ fn tokens_keep_out_workers_and_clients_without_them() {
     cluster.add_worker_with(&["--token-file", &workers]);
     let intruder = cluster.add_worker();
 
-    let spec = CREATE;
-    refused_with(&cluster.client(&spec), 4, "a bearer token is required");
-    let mut with_wrong = spec.to_vec();
-    with_wrong.extend(["--token-file", &wrong]);
-    refused_with(&cluster.client(&with_wrong), 4, "wrong bearer token");
+    refused_with(
+        &cluster.try_create_run(TINY_RUN),
+        4,
+        "a bearer token is required",
+    );
     refused_with(
         &cluster.client(&["run", "list"]),
         4,
         "a bearer token is required",
     );
+    cluster.client_args = vec!["--token-file".into(), wrong];
+    refused_with(&cluster.try_create_run(TINY_RUN), 4, "wrong bearer token");
 
-    cluster.client_args = vec!["--token-file".into(), clients.clone()];
-    let id = cluster.create_run(&CREATE[2..]);
+    cluster.client_args = vec!["--token-file".into(), clients];
+    let id = cluster.create_run(TINY_RUN);
     assert_eq!(cluster.wait_for_end(&id, PATIENCE)["state"], "succeeded");
     let runs = json_of(&cluster.client(&["run", "list", "--json"]));
     assert_eq!(runs.as_array().unwrap().len(), 1, "{runs}");
@@ -91,8 +81,8 @@ fn a_coordinator_does_not_listen_beyond_loopback_unless_told() {
 #[test]
 fn unfinished_runs_are_capped() {
     let cluster = Cluster::start_with(0, &["--max-runs", "1"]);
-    cluster.create_run(&["--evaluations", "2", "--candidates", "2"]);
-    let output = cluster.client(&["run", "create", "--evaluations", "2", "--candidates", "2"]);
+    cluster.create_run("--evaluations 2 --candidates 2");
+    let output = cluster.try_create_run("--evaluations 2 --candidates 2");
     refused_with(&output, 4, "--max-runs 1");
 }
 
@@ -163,7 +153,7 @@ fn tls_carries_a_run_and_clients_verify_the_coordinator() {
     assert!(cluster.url.starts_with("https://"), "{}", cluster.url);
     cluster.add_worker_with(&["--tls-ca", &pki.ca]);
     cluster.client_args = vec!["--tls-ca".into(), pki.ca.clone()];
-    let id = cluster.create_run(&CREATE[2..]);
+    let id = cluster.create_run(TINY_RUN);
     assert_eq!(cluster.wait_for_end(&id, PATIENCE)["state"], "succeeded");
     cluster.client_args.clear();
     // Without the CA the coordinator's certificate cannot be verified; plain text is refused.
@@ -205,7 +195,7 @@ fn with_client_certificates_required_only_holders_get_in() {
     cluster.client_args = vec!["--tls-ca".into(), pki.ca.clone()];
     assert_ne!(cluster.client(&["run", "list"]).status.code(), Some(0));
     cluster.client_args = holder.iter().map(|a| a.to_string()).collect();
-    let id = cluster.create_run(&CREATE[2..]);
+    let id = cluster.create_run(TINY_RUN);
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(run["state"], "succeeded");
     assert_eq!(

@@ -10,10 +10,9 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
 mod support;
-use support::{Cluster, results_of, undisturbed};
+use support::{Cluster, PATIENCE, counts_of, results_of, undisturbed};
 use trot_harness::Signal;
 
-const PATIENCE: Duration = Duration::from_secs(120);
 /// The schedule: a new run at each of the first eight steps, one fault (or none) per step, the
 /// coordinator restarted at step `RESTART`.
 const SEED: u64 = 2026;
@@ -59,10 +58,6 @@ impl Faults {
 
 #[test]
 fn runs_survive_workers_coming_and_going_and_a_coordinator_restart() {
-    let specs: Vec<Vec<&str>> = SPECS
-        .iter()
-        .map(|s| s.split_whitespace().collect())
-        .collect();
     let mut rng = ChaCha8Rng::seed_from_u64(SEED);
     let mut faults = Faults::default();
     let started = Instant::now();
@@ -72,8 +67,8 @@ fn runs_survive_workers_coming_and_going_and_a_coordinator_restart() {
     let mut hung: Vec<(usize, usize)> = Vec::new();
     let mut ids: Vec<String> = Vec::new();
     for step in 0..STEPS {
-        if ids.len() < specs.len() {
-            ids.push(cluster.create_run(&specs[ids.len()]));
+        if ids.len() < SPECS.len() {
+            ids.push(cluster.create_run(SPECS[ids.len()]));
         }
         hung.retain(|&(worker, resume_at)| {
             if resume_at > step {
@@ -150,13 +145,11 @@ fn runs_survive_workers_coming_and_going_and_a_coordinator_restart() {
     let soaked = started.elapsed();
     drop(cluster);
 
-    let expected = undisturbed(&specs);
+    let expected = undisturbed(&SPECS);
     for ((run, stored), (spec, expected)) in runs.iter().zip(SPECS.iter().zip(&expected)) {
         assert_eq!(run["state"], "succeeded", "{spec}: {run}");
         assert_eq!(results_of(run), results_of(expected), "{spec}");
-        let episodes = expected["evaluations_done"].as_u64().unwrap();
-        let rounds = expected["total_rounds"].as_u64().unwrap() + 1;
-        assert_eq!(*stored, (episodes, rounds), "{spec}: the store");
+        assert_eq!(*stored, counts_of(expected), "{spec}: the store");
     }
     let evaluations: u64 = runs.iter().map(|(_, stored)| stored.0).sum();
     println!(

@@ -60,7 +60,7 @@ fn a_data_folder_or_store_it_cannot_write_is_refused_and_left_intact() {
         return;
     };
     let mut cluster = Cluster::start(0);
-    let id = cluster.create_run(&["--evaluations", "2", "--candidates", "2"]);
+    let id = cluster.create_run("--evaluations 2 --candidates 2");
     assert_eq!(cluster.terminate_coordinator(), Some(0));
     let data = cluster.data_folder().to_path_buf();
     let store = data.join("trot.sqlite");
@@ -88,7 +88,7 @@ fn a_data_folder_or_store_it_cannot_write_is_refused_and_left_intact() {
 #[test]
 fn a_data_folder_in_use_by_another_coordinator_is_refused() {
     let cluster = Cluster::start(0);
-    let id = cluster.create_run(&["--evaluations", "2", "--candidates", "2"]);
+    let id = cluster.create_run("--evaluations 2 --candidates 2");
     let output = coordinator_on(Command::new(trot_binary()), cluster.data_folder());
     assert_refused(&output, "another coordinator is using the data folder");
     // The first one is unharmed.

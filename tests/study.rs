@@ -11,43 +11,27 @@ use std::process::{Command, Stdio};
 use std::time::Duration;
 mod support;
 use support::{
-    Cluster, assert_refused, finish_within, json_of, results_of, temp_dir, trot_binary,
-    undisturbed, wait_for,
+    Cluster, PATIENCE, assert_refused, finish_within, json_of, results_of, study_id, temp_dir,
+    trot_binary, undisturbed, wait_for,
 };
 
-/// How long a test's study (or one of its waits) may take.
-const PATIENCE: Duration = Duration::from_secs(120);
 /// How long a study may take to show in `trot study list` or to say it waits.
 const PROMPTLY: Duration = Duration::from_secs(20);
 
-/// A split study of three configurations, two seeds, short episodes.
-const SPLIT: [&str; 10] = [
-    "study",
-    "split",
-    "--evaluations",
-    "8",
-    "--candidates",
-    "1,2,4",
-    "--seeds",
-    "2",
-    "--duration",
-    "0.5",
-];
+/// The budget of a split study of three configurations, two seeds, short episodes.
+const SPLIT: &str = "--evaluations 8 --candidates 1,2,4 --seeds 2 --duration 0.5";
 
-fn study_id(stderr: &[u8]) -> String {
-    let stderr = String::from_utf8_lossy(stderr);
-    stderr
-        .lines()
-        .find_map(|l| l.strip_prefix("study ")?.split_whitespace().next())
-        .unwrap_or_else(|| panic!("no study id in: {stderr}"))
-        .to_string()
-}
-
-/// Starts `trot study split` (the SPLIT study) following on `cluster`, stderr piped; returns
-/// it and the study's id.
-fn split_in_background(cluster: &Cluster) -> (std::process::Child, String) {
+/// Starts `trot study split` with `budget` (its options, separated by spaces) and `extra`
+/// arguments, following on `cluster`, stderr piped; returns it and the study's id.
+fn split_in_background(
+    cluster: &Cluster,
+    budget: &str,
+    extra: &[&str],
+) -> (std::process::Child, String) {
     let follower = Command::new(trot_binary())
-        .args(SPLIT)
+        .args(["study", "split"])
+        .args(budget.split_whitespace())
+        .args(extra)
         .args(["--coordinator", &cluster.url])
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -79,9 +63,7 @@ fn a_split_study_runs_on_the_cluster_writes_its_report_and_outlives_a_restart() 
     let mut cluster = Cluster::start(2);
     let out = temp_dir();
     let report = out.path().join("report");
-    let mut args = SPLIT.to_vec();
-    args.extend(["--out", report.to_str().unwrap()]);
-    let output = cluster.client(&args);
+    let output = cluster.split_study(SPLIT, &report);
     assert!(
         output.status.success(),
         "{}",
@@ -157,8 +139,7 @@ fn a_split_study_runs_on_the_cluster_writes_its_report_and_outlives_a_restart() 
 fn bad_studies_are_refused_and_create_nothing() {
     let cluster = Cluster::start(0);
     let refused = |extra: &[&str], needles: &[&str]| {
-        let mut args = SPLIT.to_vec();
-        args.truncate(2);
+        let mut args = vec!["study", "split"];
         args.extend_from_slice(extra);
         assert_refused(&cluster.client(&args), needles);
     };
@@ -180,24 +161,19 @@ fn bad_studies_are_refused_and_create_nothing() {
     assert!(String::from_utf8_lossy(&output.stderr).contains("no study with id 'nope'"));
     let empty = cluster.client(&["study", "duration", "--durations", ""]);
     assert_ne!(empty.status.code(), Some(0));
-    assert_eq!(
-        json_of(&cluster.client(&["run", "list", "--json"])),
-        serde_json::json!([])
-    );
+    cluster.assert_no_runs();
     let existing = temp_dir();
-    let mut args = SPLIT.to_vec();
-    args.extend(["--out", existing.path().to_str().unwrap()]);
-    assert_refused(&cluster.client(&args), &["exists", "--force"]);
-    assert_eq!(
-        json_of(&cluster.client(&["run", "list", "--json"])),
-        serde_json::json!([])
+    assert_refused(
+        &cluster.split_study(SPLIT, existing.path()),
+        &["exists", "--force"],
     );
+    cluster.assert_no_runs();
 }
 
 #[test]
 fn a_study_waits_for_workers_and_cancelling_it_ends_every_run() {
     let cluster = Cluster::start(0);
-    let (follower, id) = split_in_background(&cluster);
+    let (follower, id) = split_in_background(&cluster, SPLIT, &[]);
     let waiting = wait_for("the study to say it waits for workers", PROMPTLY, || {
         let study = json_of(&cluster.client(&["study", "get", &id, "--json"]));
         (study["waiting_for_workers"] == true).then_some(study)
@@ -219,27 +195,11 @@ fn a_study_whose_coordinator_is_killed_mid_study_ends_as_if_undisturbed() {
     let mut cluster = Cluster::start(2);
     let out = temp_dir();
     let report = out.path().join("report");
-    let study = [
-        "study",
-        "split",
-        "--evaluations",
-        "24",
-        "--candidates",
-        "1,4",
-        "--seeds",
-        "1",
-        "--duration",
-        "10",
-    ];
-    let follower = Command::new(trot_binary())
-        .args(study)
-        .args(["--coordinator", &cluster.url, "--out"])
-        .arg(&report)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let id = first_study(&cluster);
+    let (follower, id) = split_in_background(
+        &cluster,
+        "--evaluations 24 --candidates 1,4 --seeds 1 --duration 10",
+        &["--out", report.to_str().unwrap()],
+    );
     let status = wait_for("10 of the study's evaluations", PATIENCE, || {
         let status = json_of(&cluster.client(&["study", "get", &id, "--json"]));
         (status["evaluations_done"].as_u64().unwrap() >= 10).then_some(status)
@@ -254,27 +214,10 @@ fn a_study_whose_coordinator_is_killed_mid_study_ends_as_if_undisturbed() {
         String::from_utf8_lossy(&output.stderr)
     );
     assert!(report.join("report.md").exists());
+    // The study's two runs, alone.
     let references = undisturbed(&[
-        vec![
-            "--evaluations",
-            "24",
-            "--candidates",
-            "1",
-            "--seed",
-            "1",
-            "--duration",
-            "10",
-        ],
-        vec![
-            "--evaluations",
-            "24",
-            "--candidates",
-            "4",
-            "--seed",
-            "1",
-            "--duration",
-            "10",
-        ],
+        "--evaluations 24 --candidates 1 --seed 1 --duration 10",
+        "--evaluations 24 --candidates 4 --seed 1 --duration 10",
     ]);
     for (run, reference) in runs.iter().zip(&references) {
         let id = run["id"].as_str().unwrap();
@@ -298,20 +241,10 @@ fn a_failed_study_still_gets_its_report_and_a_cancelled_one_is_refused() {
     }
     let out = temp_dir();
     let report = out.path().join("report");
-    let output = cluster.client(&[
-        "study",
-        "split",
-        "--evaluations",
-        "2",
-        "--candidates",
-        "1,2",
-        "--seeds",
-        "1",
-        "--duration",
-        "1",
-        "--out",
-        report.to_str().unwrap(),
-    ]);
+    let output = cluster.split_study(
+        "--evaluations 2 --candidates 1,2 --seeds 1 --duration 1",
+        &report,
+    );
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_ne!(output.status.code(), Some(0), "{stderr}");
     assert!(stderr.contains("ended failed"), "{stderr}");
@@ -319,7 +252,7 @@ fn a_failed_study_still_gets_its_report_and_a_cancelled_one_is_refused() {
     assert!(markdown.contains("failed"), "{markdown}");
 
     let cancelled = Cluster::start(0);
-    let (follower, other) = split_in_background(&cancelled);
+    let (follower, other) = split_in_background(&cancelled, SPLIT, &[]);
     cancelled.client(&["study", "cancel", &other]);
     finish_within(follower, "the cancelled study's follower", PROMPTLY);
     let refused = cancelled.client(&["study", "report", &other, "--out", report.to_str().unwrap()]);

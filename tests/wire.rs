@@ -5,7 +5,7 @@
 use tonic::codec::{Codec, DecodeBuf, Decoder, EncodeBuf, Encoder};
 use tonic::{Request, Status};
 mod support;
-use support::{Cluster, json_of};
+use support::Cluster;
 
 /// Sends raw bytes and receives raw bytes: a codec that lets a test put anything on the wire.
 #[derive(Clone, Default)]
@@ -66,13 +66,6 @@ fn call_raw(url: &str, method: &str, body: Vec<u8>) -> Result<Vec<u8>, Status> {
     })
 }
 
-fn assert_nothing_created(cluster: &Cluster) {
-    assert_eq!(
-        json_of(&cluster.client(&["run", "list", "--json"])),
-        serde_json::json!([])
-    );
-}
-
 #[test]
 fn a_request_that_does_not_decode_is_refused_and_creates_nothing() {
     let cluster = Cluster::start(0);
@@ -88,7 +81,7 @@ fn a_request_that_does_not_decode_is_refused_and_creates_nothing() {
     // A field of an unknown wire type.
     let status = call_raw(&cluster.url, "CreateStudy", vec![0x0f, 0x00]).expect_err("a refusal");
     assert!(status.message().contains("decode"), "{}", status.message());
-    assert_nothing_created(&cluster);
+    cluster.assert_no_runs();
     // The coordinator is unharmed: a well-formed call still answers.
     let listed = call_raw(&cluster.url, "ListRuns", Vec::new()).expect("an answer");
     assert!(listed.is_empty(), "{listed:?}");
@@ -121,5 +114,5 @@ fn a_request_over_the_message_limit_is_refused_and_creates_nothing() {
         "{}",
         status.message()
     );
-    assert_nothing_created(&cluster);
+    cluster.assert_no_runs();
 }

@@ -2,7 +2,7 @@
 //! processes dialling it, started by the cluster harness (trot-harness) and driven from the
 //! tests' threads, with the client commands and store counts the tests check.
 
-use super::{json_of, trot, trot_binary, wait_for, wait_until};
+use super::{PATIENCE, json_of, trot, trot_binary, wait_for, wait_until};
 use std::path::Path;
 use std::process::Output;
 use std::time::Duration;
@@ -152,17 +152,40 @@ impl Cluster {
         trot(&all)
     }
 
-    /// Creates a run from `args` (after `run create`) and returns its id.
-    pub fn create_run(&self, args: &[&str]) -> String {
+    /// Runs `trot run create` with `spec`, its options written as on a command line
+    /// (separated by spaces), and returns what it did, refused or not.
+    pub fn try_create_run(&self, spec: &str) -> Output {
         let mut all = vec!["run", "create"];
-        all.extend_from_slice(args);
-        let output = self.client(&all);
+        all.extend(spec.split_whitespace());
+        self.client(&all)
+    }
+
+    /// Creates a run of `spec` (as [`Cluster::try_create_run`] takes it) and returns its id.
+    pub fn create_run(&self, spec: &str) -> String {
+        let output = self.try_create_run(spec);
         assert!(
             output.status.success(),
             "run create failed: {}",
             String::from_utf8_lossy(&output.stderr)
         );
         String::from_utf8(output.stdout).unwrap().trim().to_string()
+    }
+
+    /// Runs `trot study split` with `budget` (its options, separated by spaces), followed to
+    /// its report in `report`, and returns what it did.
+    pub fn split_study(&self, budget: &str, report: &Path) -> Output {
+        let mut all = vec!["study", "split"];
+        all.extend(budget.split_whitespace());
+        all.extend(["--out", report.to_str().expect("a UTF-8 path")]);
+        self.client(&all)
+    }
+
+    /// Asserts that the coordinator holds no run: `trot run list --json` prints `[]`.
+    pub fn assert_no_runs(&self) {
+        assert_eq!(
+            json_of(&self.client(&["run", "list", "--json"])),
+            serde_json::json!([])
+        );
     }
 
     /// The run's status as `trot run get --json` prints it.
@@ -208,16 +231,24 @@ pub fn worker_name(index: usize) -> String {
     format!("test-worker-{index}")
 }
 
-/// The final statuses of runs of `specs` (each the arguments after `run create`), all run at
+/// The final statuses of runs of `specs` (each as [`Cluster::create_run`] takes it), all run at
 /// once on a fresh, undisturbed cluster of two workers: what a disturbed run must equal.
-pub fn undisturbed(specs: &[Vec<&str>]) -> Vec<serde_json::Value> {
+pub fn undisturbed(specs: &[&str]) -> Vec<serde_json::Value> {
     let cluster = Cluster::start(2);
     let ids: Vec<String> = specs.iter().map(|spec| cluster.create_run(spec)).collect();
     ids.iter()
         .map(|id| {
-            let run = cluster.wait_for_end(id, Duration::from_secs(120));
+            let run = cluster.wait_for_end(id, PATIENCE);
             assert_eq!(run["state"], "succeeded", "undisturbed run: {run}");
             run
         })
         .collect()
+}
+
+/// A run's evaluations and rounds (round 0 included) as its status counts them: what
+/// [`Cluster::stored`] must find for a run that ends as this one did.
+pub fn counts_of(run: &serde_json::Value) -> (u64, u64) {
+    let evaluations = run["evaluations_done"].as_u64().expect("evaluations_done");
+    let rounds = run["total_rounds"].as_u64().expect("total_rounds") + 1;
+    (evaluations, rounds)
 }

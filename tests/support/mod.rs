@@ -11,12 +11,20 @@ mod cluster;
 mod wait;
 
 #[allow(unused_imports)] // likewise
-pub use cluster::{Cluster, coordinator, undisturbed, worker_name};
+pub use cluster::{Cluster, coordinator, counts_of, undisturbed, worker_name};
 #[allow(unused_imports)]
 pub use wait::{finish_within, output_within, wait_for, wait_until};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use std::time::Duration;
+
+/// How long a test's run or study (or one of its waits) may take.
+pub const PATIENCE: Duration = Duration::from_secs(120);
+
+/// The options of `trot run create` for a tiny run: two evaluations in one round of two
+/// candidates, of 1 s episodes.
+pub const TINY_RUN: &str = "--evaluations 2 --candidates 2 --duration 1";
 
 /// The path of the `trot` binary, built once per test process.
 pub fn trot_binary() -> &'static Path {
@@ -96,6 +104,16 @@ pub fn json_of(output: &Output) -> serde_json::Value {
         String::from_utf8_lossy(&output.stderr)
     );
     serde_json::from_slice(&output.stdout).expect("trot printed JSON")
+}
+
+/// The id of the study that `trot study` announces on stderr (`study ID ...`).
+pub fn study_id(stderr: &[u8]) -> String {
+    let stderr = String::from_utf8_lossy(stderr);
+    stderr
+        .lines()
+        .find_map(|l| l.strip_prefix("study ")?.split_whitespace().next())
+        .unwrap_or_else(|| panic!("no study id in: {stderr}"))
+        .to_string()
 }
 
 /// A temporary folder, removed when dropped.
