@@ -4,13 +4,42 @@
 mod common;
 
 use common::*;
+use std::path::Path;
 use trot_worker::{BundleError, RobotBundle, RobotModel};
 
-fn load_error(path: &std::path::Path) -> String {
-    let error = RobotBundle::load(path)
+/// A leg shape, for the tests that do not care which.
+const SPHERE: &str = r#"<sphere radius="0.03"/>"#;
+
+/// A leg geometry: the mesh at `filename`.
+fn mesh(filename: &str) -> String {
+    format!(r#"<mesh filename="{filename}"/>"#)
+}
+
+/// A folder holding `r.urdf`, the one-leg robot of `leg_geometry`, and the files `others`.
+fn one_leg_with(leg_geometry: &str, others: &[(&str, &str)]) -> tempfile::TempDir {
+    let urdf = one_leg_urdf(leg_geometry);
+    folder_with(&[&[("r.urdf", urdf.as_str())], others].concat())
+}
+
+/// Asserts that the bundle at `path` is refused, loading or building, with a message that
+/// contains every `needle`.
+fn assert_refused_naming(path: &Path, needles: &[&str]) {
+    let message = RobotBundle::load(path)
         .and_then(|bundle| RobotModel::build(&bundle).map(|_| ()))
-        .expect_err("the bundle should be refused");
-    error.to_string()
+        .expect_err("the bundle should be refused")
+        .to_string();
+    for needle in needles {
+        assert!(message.contains(needle), "no '{needle}' in: {message}");
+    }
+}
+
+/// How many of the model's colliders are convex hulls (of meshes).
+fn hulls(model: &RobotModel) -> usize {
+    model
+        .colliders
+        .iter()
+        .filter(|(_, c)| c.shape().as_convex_polyhedron().is_some())
+        .count()
 }
 
 #[test]
@@ -40,7 +69,7 @@ fn every_primitive_shape_loads() {
         r#"<sphere radius="0.03"/>"#,
         r#"<capsule radius="0.02" length="0.1"/>"#,
     ] {
-        let dir = folder_with(&[("r.urdf", &one_leg_urdf(geometry))]);
+        let dir = one_leg_with(geometry, &[]);
         let model = RobotModel::build(&RobotBundle::load(dir.path()).unwrap()).unwrap();
         assert_eq!(model.links[1].colliders, 1, "{geometry}");
     }
@@ -53,17 +82,11 @@ fn stl_obj_and_collada_meshes_become_convex_hulls() {
         ("meshes/leg.obj", obj_cube(0.05)),
         ("meshes/leg.dae", dae_cube(0.05)),
     ] {
-        let geometry = format!(r#"<mesh filename="{file}"/>"#);
-        let dir = folder_with(&[("r.urdf", &one_leg_urdf(&geometry)), (file, &contents)]);
+        let dir = one_leg_with(&mesh(file), &[(file, &contents)]);
         let bundle = RobotBundle::load(dir.path()).unwrap();
         assert_eq!(bundle.meshes().len(), 1);
         let model = RobotModel::build(&bundle).unwrap();
-        let leg_hulls = model
-            .colliders
-            .iter()
-            .filter(|(_, c)| c.shape().as_convex_polyhedron().is_some())
-            .count();
-        assert_eq!(leg_hulls, 1, "{file}");
+        assert_eq!(hulls(&model), 1, "{file}");
     }
 }
 
@@ -85,52 +108,32 @@ fn ros_package_uris_resolve_inside_the_bundle() {
 #[test]
 fn a_missing_urdf_is_named() {
     let dir = folder_with(&[("robot.toml", "urdf = 'nowhere.urdf'\n")]);
-    let message = load_error(dir.path());
-    assert!(message.contains("nowhere.urdf"), "{message}");
+    assert_refused_naming(dir.path(), &["nowhere.urdf"]);
 }
 
 #[test]
 fn a_folder_without_a_robot_is_refused() {
     let dir = folder_with(&[("notes.txt", "nothing here")]);
-    let message = load_error(dir.path());
-    assert!(
-        message.contains("neither robot.toml nor a .urdf"),
-        "{message}"
-    );
+    assert_refused_naming(dir.path(), &["neither robot.toml nor a .urdf"]);
 }
 
 #[test]
 fn a_malformed_urdf_is_named() {
     let dir = folder_with(&[("broken.urdf", "<robot name='x'><link name='a'>")]);
-    let message = load_error(&dir.path().join("broken.urdf"));
-    assert!(message.contains("broken.urdf"), "{message}");
+    assert_refused_naming(&dir.path().join("broken.urdf"), &["broken.urdf"]);
 }
 
 #[test]
 fn a_joint_to_a_missing_link_is_named() {
-    let urdf = one_leg_urdf(r#"<sphere radius="0.03"/>"#)
-        .replace(r#"<child link="leg"/>"#, r#"<child link="ghost"/>"#);
+    let urdf = one_leg_urdf(SPHERE).replace(r#"<child link="leg"/>"#, r#"<child link="ghost"/>"#);
     let dir = folder_with(&[("r.urdf", &urdf)]);
-    let message = load_error(dir.path());
-    assert!(
-        message.contains("'ghost'") && message.contains("'hip'"),
-        "{message}"
-    );
+    assert_refused_naming(dir.path(), &["'ghost'", "'hip'"]);
 }
 
 #[test]
 fn a_missing_mesh_is_named_with_its_link() {
-    let dir = folder_with(&[(
-        "r.urdf",
-        &one_leg_urdf(r#"<mesh filename="meshes/gone.stl"/>"#),
-    )]);
-    let message = load_error(dir.path());
-    assert!(
-        message.contains("meshes/gone.stl")
-            && message.contains("'leg'")
-            && message.contains("no such file"),
-        "{message}"
-    );
+    let dir = one_leg_with(&mesh("meshes/gone.stl"), &[]);
+    assert_refused_naming(dir.path(), &["meshes/gone.stl", "'leg'", "no such file"]);
 }
 
 #[test]
@@ -140,67 +143,36 @@ fn a_mesh_outside_the_bundle_is_refused_even_if_it_exists() {
         "../{}/secret.stl",
         outside.path().file_name().unwrap().to_string_lossy()
     );
-    let dir = folder_with(&[(
-        "r.urdf",
-        &one_leg_urdf(&format!(r#"<mesh filename="{escape}"/>"#)),
-    )]);
     // The temporary folders are siblings, so the relative path reaches the other one.
-    let message = load_error(dir.path());
-    assert!(message.contains("outside the bundle folder"), "{message}");
-    let dir = folder_with(&[(
-        "r.urdf",
-        &one_leg_urdf(r#"<mesh filename="../../nothing/here.stl"/>"#),
-    )]);
-    let message = load_error(dir.path());
-    assert!(message.contains("outside the bundle folder"), "{message}");
+    for filename in [escape.as_str(), "../../nothing/here.stl"] {
+        let dir = one_leg_with(&mesh(filename), &[]);
+        assert_refused_naming(dir.path(), &["outside the bundle folder"]);
+    }
 }
 
 #[test]
 fn an_unreadable_mesh_is_named() {
-    let dir = folder_with(&[
-        ("r.urdf", &one_leg_urdf(r#"<mesh filename="leg.stl"/>"#)),
-        ("leg.stl", "this is not an STL file"),
-    ]);
-    let message = load_error(dir.path());
-    assert!(
-        message.contains("leg.stl") && message.contains("'leg'"),
-        "{message}"
-    );
+    let dir = one_leg_with(&mesh("leg.stl"), &[("leg.stl", "this is not an STL file")]);
+    assert_refused_naming(dir.path(), &["leg.stl", "'leg'"]);
 }
 
 #[test]
 fn an_unsupported_mesh_format_is_named() {
-    let dir = folder_with(&[
-        ("r.urdf", &one_leg_urdf(r#"<mesh filename="leg.ply"/>"#)),
-        ("leg.ply", "ply"),
-    ]);
-    let message = load_error(dir.path());
-    assert!(
-        message.contains("unsupported mesh format 'ply'"),
-        "{message}"
-    );
+    let dir = one_leg_with(&mesh("leg.ply"), &[("leg.ply", "ply")]);
+    assert_refused_naming(dir.path(), &["unsupported mesh format 'ply'"]);
 }
 
 #[test]
 fn a_manifest_naming_an_unknown_joint_is_refused() {
-    let dir = folder_with(&[
-        ("r.urdf", &one_leg_urdf(r#"<sphere radius="0.03"/>"#)),
-        (
-            "robot.toml",
-            "urdf = 'r.urdf'\n[[joint]]\nname = 'elbow'\namplitude = [0, 0.3]\noffset = [0, 0]\n",
-        ),
-    ]);
-    let message = load_error(dir.path());
-    assert!(
-        message.contains("joint 'elbow'") && message.contains("hip"),
-        "{message}"
-    );
+    let manifest =
+        "urdf = 'r.urdf'\n[[joint]]\nname = 'elbow'\namplitude = [0, 0.3]\noffset = [0, 0]\n";
+    let dir = one_leg_with(SPHERE, &[("robot.toml", manifest)]);
+    assert_refused_naming(dir.path(), &["joint 'elbow'", "hip"]);
 }
 
 #[test]
 fn a_robot_with_no_driven_joint_is_refused() {
-    let urdf =
-        one_leg_urdf(r#"<sphere radius="0.03"/>"#).replace(r#"type="revolute""#, r#"type="fixed""#);
+    let urdf = one_leg_urdf(SPHERE).replace(r#"type="revolute""#, r#"type="fixed""#);
     let dir = folder_with(&[("r.urdf", &urdf)]);
     let error = RobotBundle::load(dir.path()).unwrap_err();
     assert!(matches!(error, BundleError::Robot(_)), "{error}");
@@ -209,18 +181,9 @@ fn a_robot_with_no_driven_joint_is_refused() {
 
 #[test]
 fn a_bad_manifest_field_is_named_with_its_file() {
-    let dir = folder_with(&[
-        ("r.urdf", &one_leg_urdf(r#"<sphere radius="0.03"/>"#)),
-        (
-            "robot.toml",
-            "urdf = 'r.urdf'\n[motor]\nstiffness = -1\ndamping = 1\nmax_force = 1\n",
-        ),
-    ]);
-    let message = load_error(dir.path());
-    assert!(
-        message.contains("robot.toml") && message.contains("motor.stiffness"),
-        "{message}"
-    );
+    let manifest = "urdf = 'r.urdf'\n[motor]\nstiffness = -1\ndamping = 1\nmax_force = 1\n";
+    let dir = one_leg_with(SPHERE, &[("robot.toml", manifest)]);
+    assert_refused_naming(dir.path(), &["robot.toml", "motor.stiffness"]);
 }
 
 #[test]
@@ -239,12 +202,7 @@ fn the_paper_robot_loads_its_meshes_as_hulls() {
     let bundle = RobotBundle::load(&dir).unwrap();
     assert_eq!(bundle.meshes().len(), 9);
     let model = RobotModel::build(&bundle).unwrap();
-    let hulls = model
-        .colliders
-        .iter()
-        .filter(|(_, c)| c.shape().as_convex_polyhedron().is_some())
-        .count();
-    assert_eq!(hulls, 9);
+    assert_eq!(hulls(&model), 9);
     assert!(
         model.hull_deviation < 0.01,
         "hulls deviate {} m",

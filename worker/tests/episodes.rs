@@ -11,10 +11,6 @@ use trot_worker::{
     run_episode,
 };
 
-fn trotbot() -> RobotModel {
-    RobotModel::build(&RobotBundle::builtin().unwrap()).unwrap()
-}
-
 fn random_gait(model: &RobotModel, seed: u64) -> Gait {
     model.bounds.sample(&mut ChaCha8Rng::seed_from_u64(seed))
 }
@@ -40,9 +36,20 @@ fn stance(model: &RobotModel) -> Gait {
     }
 }
 
-fn example_gait(bundle_dir: &std::path::Path) -> Gait {
-    let text = std::fs::read_to_string(bundle_dir.join("example-gait.json")).unwrap();
-    serde_json::from_str(&text).unwrap()
+/// Asserts that the robot did not fall, walked more than `metres` forward and tracked its
+/// gait within `degrees` (RMS).
+fn assert_walked(outcome: &EpisodeOutcome, metres: f64, degrees: f64) {
+    assert!(!outcome.fell, "{outcome:?}");
+    assert!(
+        outcome.fitness > metres,
+        "walked only {} m",
+        outcome.fitness
+    );
+    assert!(
+        outcome.tracking_rms_deg <= degrees,
+        "{} deg",
+        outcome.tracking_rms_deg
+    );
 }
 
 #[test]
@@ -184,14 +191,8 @@ fn the_project_robot_walks_its_example_gait_and_tracks_it() {
     let model = trotbot();
     let gait = example_gait(&trotbot_dir());
     let outcome = run_episode(&model, &gait, &EpisodeSettings::default()).unwrap();
-    assert!(!outcome.fell, "{outcome:?}");
-    assert!(outcome.fitness > 1.0, "walked only {} m", outcome.fitness);
     // A brisk gait with foot impacts: looser than the 2 degree target on random gaits.
-    assert!(
-        outcome.tracking_rms_deg <= 2.5,
-        "{} deg",
-        outcome.tracking_rms_deg
-    );
+    assert_walked(&outcome, 1.0, 2.5);
 }
 
 #[test]
@@ -213,11 +214,5 @@ fn the_paper_robot_stands_and_walks() {
         standing.fitness
     );
     let walking = run_episode(&model, &example_gait(&dir), &settings).unwrap();
-    assert!(!walking.fell, "{walking:?}");
-    assert!(walking.fitness > 0.3, "walked only {} m", walking.fitness);
-    assert!(
-        walking.tracking_rms_deg <= 2.0,
-        "{} deg",
-        walking.tracking_rms_deg
-    );
+    assert_walked(&walking, 0.3, 2.0);
 }

@@ -2,20 +2,11 @@
 
 mod common;
 
-use common::trotbot_dir;
+use common::{example_gait, trotbot, trotbot_dir};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use trot_worker::trace::{Trace, record};
-use trot_worker::{EpisodeError, EpisodeSettings, Gait, RobotBundle, RobotModel, run_episode};
-
-fn trotbot() -> RobotModel {
-    RobotModel::build(&RobotBundle::builtin().unwrap()).unwrap()
-}
-
-fn example_gait() -> Gait {
-    let text = std::fs::read_to_string(trotbot_dir().join("example-gait.json")).unwrap();
-    serde_json::from_str(&text).unwrap()
-}
+use trot_worker::{EpisodeError, EpisodeSettings, Gait, RobotModel, run_episode};
 
 /// Short episodes keep the tests quick.
 fn two_seconds() -> EpisodeSettings {
@@ -27,7 +18,7 @@ fn two_seconds() -> EpisodeSettings {
 
 fn walk(frames: usize, samples_per_second: f64) -> (RobotModel, Gait, Trace) {
     let model = trotbot();
-    let gait = example_gait();
+    let gait = example_gait(&trotbot_dir());
     let trace = record(&model, &gait, &two_seconds(), frames, samples_per_second).unwrap();
     (model, gait, trace)
 }
@@ -44,7 +35,7 @@ fn the_fitness_is_run_episodes_bit_for_bit() {
     let model = trotbot();
     let settings = two_seconds();
     let random = (0..2).map(|seed| model.bounds.sample(&mut ChaCha8Rng::seed_from_u64(seed)));
-    for gait in random.chain([example_gait()]) {
+    for gait in random.chain([example_gait(&trotbot_dir())]) {
         let episode = run_episode(&model, &gait, &settings).unwrap();
         let trace = record(&model, &gait, &settings, 5, 60.0).unwrap();
         assert_eq!(trace.fitness.to_bits(), episode.fitness.to_bits());
@@ -134,7 +125,7 @@ fn frames_show_the_robot_on_the_ground_walking_the_fitness() {
 #[test]
 fn bad_arguments_are_refused() {
     let model = trotbot();
-    let gait = example_gait();
+    let gait = example_gait(&trotbot_dir());
     let settings = two_seconds();
     let refused = |frames, rate| match record(&model, &gait, &settings, frames, rate) {
         Err(EpisodeError::TraceArgument { field, .. }) => field,

@@ -1,8 +1,10 @@
-//! Helpers shared by the worker's integration tests: robots written into temporary folders.
+//! Helpers shared by the worker's integration tests: robots written into temporary folders,
+//! and the project's robot with its example gait.
 
 #![allow(dead_code)] // each test file uses its own subset
 
 use std::path::{Path, PathBuf};
+use trot_worker::{Gait, RobotBundle, RobotModel};
 
 /// A one-leg robot: a box base, a revolute hip to a leg whose collision shape is `leg_geometry`.
 pub fn one_leg_urdf(leg_geometry: &str) -> String {
@@ -122,6 +124,17 @@ pub fn paper_robot() -> Option<PathBuf> {
 /// The project's own robot bundle folder.
 pub fn trotbot_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../robots/trotbot")
+}
+
+/// The project's robot, built in.
+pub fn trotbot() -> RobotModel {
+    RobotModel::build(&RobotBundle::builtin().unwrap()).unwrap()
+}
+
+/// The gait a robot bundle ships as `example-gait.json`.
+pub fn example_gait(bundle_dir: &Path) -> Gait {
+    let text = std::fs::read_to_string(bundle_dir.join("example-gait.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
 }
 
 /// A COLLADA cube of side `size` centred on the origin, as a minimal exporter writes it.
