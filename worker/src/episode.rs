@@ -97,23 +97,50 @@ pub enum EpisodeError {
     Diverged { time: f64, what: String },
 }
 
+/// A setting outside its allowed range (inclusive).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutOfRange {
+    /// The setting's name: `duration`, `settle` or `step_hz`.
+    pub field: &'static str,
+    pub value: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
 impl EpisodeSettings {
-    pub fn check(&self) -> Result<(), EpisodeError> {
-        for (field, value, [min, max]) in [
+    /// The first setting outside its allowed range, if any: what both the simulator and the
+    /// coordinator's spec check refuse.
+    pub fn out_of_range(&self) -> Option<OutOfRange> {
+        [
             ("duration", self.duration, DURATION_RANGE),
             ("settle", self.settle, SETTLE_RANGE),
             ("step_hz", self.step_hz, STEP_HZ_RANGE),
-        ] {
-            if !(value.is_finite() && (min..=max).contains(&value)) {
-                return Err(EpisodeError::Setting {
-                    field,
-                    value,
-                    min,
-                    max,
-                });
-            }
+        ]
+        .into_iter()
+        .find(|&(_, value, [min, max])| !(value.is_finite() && (min..=max).contains(&value)))
+        .map(|(field, value, [min, max])| OutOfRange {
+            field,
+            value,
+            min,
+            max,
+        })
+    }
+
+    pub fn check(&self) -> Result<(), EpisodeError> {
+        match self.out_of_range() {
+            None => Ok(()),
+            Some(OutOfRange {
+                field,
+                value,
+                min,
+                max,
+            }) => Err(EpisodeError::Setting {
+                field,
+                value,
+                min,
+                max,
+            }),
         }
-        Ok(())
     }
 
     fn steps(seconds: f64, hz: f64) -> u64 {

@@ -74,10 +74,20 @@ pub struct Credentials {
     /// system's roots).
     #[arg(long)]
     pub tls_ca: Option<PathBuf>,
+    #[command(flatten)]
+    pub certificate: Certificate,
+}
+
+/// The certificate a process presents in TLS, and its key: `--tls-cert` and `--tls-key`, the
+/// same two flags on the processes that dial a coordinator (a client certificate, for
+/// coordinators that require one) and on the coordinator, which serves TLS with them
+/// ([`CoordinatorArgs`] words `--tls-cert`'s help for that).
+#[derive(Debug, Clone, Default, Args)]
+pub struct Certificate {
     /// A client certificate (PEM) to present, for coordinators that require one.
     #[arg(long, requires = "tls_key")]
     pub tls_cert: Option<PathBuf>,
-    /// The key (PEM) of --tls-cert.
+    /// The private key (PEM) of --tls-cert.
     #[arg(long, requires = "tls_cert")]
     pub tls_key: Option<PathBuf>,
 }
@@ -96,13 +106,16 @@ impl Credentials {
     pub fn tls(&self) -> trot_proto::dial::ClientTls {
         trot_proto::dial::ClientTls {
             ca: self.tls_ca.clone(),
-            cert: self.tls_cert.clone(),
-            key: self.tls_key.clone(),
+            cert: self.certificate.tls_cert.clone(),
+            key: self.certificate.tls_key.clone(),
         }
     }
 }
 
 #[derive(Debug, Args)]
+#[command(mut_arg("tls_cert", |cert| {
+    cert.help("Serve TLS with this certificate (PEM; with --tls-key)")
+}))]
 pub struct CoordinatorArgs {
     /// Address to listen on (use port 0 for any free port; the chosen one is printed, or
     /// written to --listen-file).
@@ -125,12 +138,9 @@ pub struct CoordinatorArgs {
     /// File holding the token clients must present (default: the TROT_CLIENT_TOKEN variable).
     #[arg(long)]
     pub client_token_file: Option<PathBuf>,
-    /// Serve TLS with this certificate (PEM; with --tls-key).
-    #[arg(long, requires = "tls_key")]
-    pub tls_cert: Option<PathBuf>,
-    /// The private key (PEM) of --tls-cert.
-    #[arg(long, requires = "tls_cert")]
-    pub tls_key: Option<PathBuf>,
+    // --tls-cert (its help worded for a coordinator above) and --tls-key.
+    #[command(flatten)]
+    pub certificate: Certificate,
     /// Require client certificates signed by this CA (PEM), from workers and clients alike.
     #[arg(long, requires = "tls_cert")]
     pub tls_client_ca: Option<PathBuf>,

@@ -2,13 +2,13 @@
 //! process ([`CoordinatorProcess`]), which is returned only once it is ready: its address read
 //! from its listen file, its health service answering SERVING.
 
-use crate::HarnessError;
 use crate::log_tail::LogTail;
-use crate::readiness;
+use crate::process::Process;
+use crate::{HarnessError, Signal, readiness};
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::process::{ExitStatus, Stdio};
-use tokio::process::{Child, Command};
+use tokio::process::Command;
 use trot_proto::dial::ClientTls;
 
 /// Where a coordinator's log (its stderr) goes.
@@ -89,7 +89,7 @@ impl CoordinatorConfig {
 /// A running, ready coordinator process; killed when dropped.
 #[derive(Debug)]
 pub struct CoordinatorProcess {
-    child: Child,
+    process: Process,
     address: SocketAddr,
 }
 
@@ -113,21 +113,20 @@ impl CoordinatorProcess {
             .arg("--listen-file")
             .arg(&listen_file)
             .args(&config.args)
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .kill_on_drop(true);
-        command.stderr(match config.log {
-            Log::Captured => Stdio::piped(),
-            Log::Inherited => Stdio::inherit(),
-        });
-        let mut child = command.spawn().map_err(|source| HarnessError::Spawn {
-            what: format!("{} coordinator", config.binary.display()),
-            source,
-        })?;
+            .stderr(match config.log {
+                Log::Captured => Stdio::piped(),
+                Log::Inherited => Stdio::inherit(),
+            });
+        let mut process = Process::spawn(
+            &mut command,
+            format!("{} coordinator", config.binary.display()),
+            "the coordinator".into(),
+        )?;
+        let child = process.child_mut();
         let log = child.stderr.take().map(LogTail::follow).unwrap_or_default();
-        let address = readiness::listen_address(&mut child, &listen_file, &log).await?;
-        readiness::serving(&mut child, &config.url(address), config.tls.as_ref(), &log).await?;
-        Ok(CoordinatorProcess { child, address })
+        let address = readiness::listen_address(child, &listen_file, &log).await?;
+        readiness::serving(child, &config.url(address), config.tls.as_ref(), &log).await?;
+        Ok(CoordinatorProcess { process, address })
     }
 
     /// The address it listens on.
@@ -137,32 +136,19 @@ impl CoordinatorProcess {
 
     /// Its process id, while it runs.
     pub fn pid(&self) -> Option<u32> {
-        self.child.id()
+        self.process.pid()
     }
 
     /// SIGKILLs it and waits until it is gone.
     pub async fn kill(&mut self) -> Result<(), HarnessError> {
-        self.child.kill().await.map_err(waiting_failed)
+        self.process.kill().await
     }
 
-    /// Sends it SIGTERM and waits for it to exit.
+    /// Sends it SIGTERM, unless it has exited already, and waits for it to exit.
     pub async fn terminate(&mut self) -> Result<ExitStatus, HarnessError> {
-        if let Some(pid) = self.child.id() {
-            crate::Signal::Term
-                .send(pid)
-                .map_err(|source| HarnessError::Signal {
-                    signal: crate::Signal::Term,
-                    what: "the coordinator".into(),
-                    source,
-                })?;
+        if self.process.pid().is_some() {
+            self.process.send(Signal::Term)?;
         }
-        self.child.wait().await.map_err(waiting_failed)
-    }
-}
-
-fn waiting_failed(source: std::io::Error) -> HarnessError {
-    HarnessError::Wait {
-        what: "the coordinator".into(),
-        source,
+        self.process.wait().await
     }
 }

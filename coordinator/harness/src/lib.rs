@@ -12,6 +12,7 @@
 //!   benches inject (restarts, signals);
 //! - [`coordinator`]: [`CoordinatorConfig`] and the coordinator process;
 //! - [`worker`]: [`WorkerConfig`] and a worker process;
+//! - `process`: what the two processes share: killed when dropped, signalled and waited for;
 //! - [`listen_file`]: the file a coordinator writes its bound address to, both sides;
 //! - [`readiness`]: waiting for the listen file and for SERVING;
 //! - [`log_tail`]: the last lines a captured coordinator logged, for error messages;
@@ -23,6 +24,7 @@ pub mod coordinator;
 pub mod error;
 pub mod listen_file;
 pub mod log_tail;
+mod process;
 pub mod readiness;
 pub mod signal;
 pub mod worker;

@@ -1,10 +1,11 @@
 //! A `trot worker` process dialling a cluster's coordinator: how to start it
 //! ([`WorkerConfig`]) and the running process ([`WorkerProcess`]). Its log is discarded.
 
-use crate::HarnessError;
+use crate::process::Process;
+use crate::{HarnessError, Signal};
 use std::path::Path;
 use std::process::{ExitStatus, Stdio};
-use tokio::process::{Child, Command};
+use tokio::process::Command;
 
 /// How to start a worker.
 #[derive(Debug, Clone)]
@@ -52,7 +53,7 @@ impl WorkerConfig {
 #[derive(Debug)]
 pub struct WorkerProcess {
     name: String,
-    child: Child,
+    process: Process,
 }
 
 impl WorkerProcess {
@@ -70,22 +71,15 @@ impl WorkerProcess {
             }
             None => Command::new(binary),
         };
-        let child = command
+        command
             .args(["worker", "--coordinator", url, "--name", &config.name])
             .args(["--slots", &config.slots.to_string()])
             .args(&config.args)
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .kill_on_drop(true)
-            .spawn()
-            .map_err(|source| HarnessError::Spawn {
-                what: format!("worker {}", config.name),
-                source,
-            })?;
+            .stderr(Stdio::null());
+        let name = format!("worker {}", config.name);
         Ok(WorkerProcess {
             name: config.name.clone(),
-            child,
+            process: Process::spawn(&mut command, name.clone(), name)?,
         })
     }
 
@@ -95,46 +89,24 @@ impl WorkerProcess {
 
     /// Its process id, until it has been waited for.
     pub fn pid(&self) -> Option<u32> {
-        self.child.id()
+        self.process.pid()
     }
 
     /// SIGKILLs it, unless it has exited already, and waits until it is gone.
     pub async fn kill(&mut self) -> Result<(), HarnessError> {
-        self.child
-            .kill()
-            .await
-            .map_err(|source| self.wait_error(source))
+        self.process.kill().await
     }
 
     /// Sends it `signal`; after SIGKILL, waits until it is gone.
-    pub async fn signal(&mut self, signal: crate::Signal) -> Result<(), HarnessError> {
-        if signal == crate::Signal::Kill {
-            return self.kill().await;
+    pub async fn signal(&mut self, signal: Signal) -> Result<(), HarnessError> {
+        if signal == Signal::Kill {
+            return self.process.kill().await;
         }
-        let pid = self.pid().ok_or_else(|| HarnessError::Signal {
-            signal,
-            what: format!("worker {}", self.name),
-            source: std::io::Error::other("it has exited"),
-        })?;
-        signal.send(pid).map_err(|source| HarnessError::Signal {
-            signal,
-            what: format!("worker {}", self.name),
-            source,
-        })
+        self.process.send(signal)
     }
 
     /// Waits for it to exit.
     pub async fn wait(&mut self) -> Result<ExitStatus, HarnessError> {
-        self.child
-            .wait()
-            .await
-            .map_err(|source| self.wait_error(source))
-    }
-
-    fn wait_error(&self, source: std::io::Error) -> HarnessError {
-        HarnessError::Wait {
-            what: format!("worker {}", self.name),
-            source,
-        }
+        self.process.wait().await
     }
 }

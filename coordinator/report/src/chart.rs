@@ -19,6 +19,14 @@ pub const LABEL: u32 = 15;
 pub const AXIS: u32 = 17;
 pub const SIZE: (u32, u32) = (1000, 600);
 
+/// A plotters backend whose errors can be boxed into a [`Draw`]: SVG, PNG, any figure's.
+pub trait Backend: DrawingBackend<ErrorType: 'static> {}
+
+impl<DB: DrawingBackend<ErrorType: 'static>> Backend for DB {}
+
+/// The whole area a figure is drawn on.
+pub type Area<DB> = DrawingArea<DB, Shift>;
+
 /// A figure that can draw itself on any backend.
 pub trait Figure {
     /// The file name, without extension.
@@ -28,9 +36,7 @@ pub trait Figure {
     fn size(&self) -> (u32, u32) {
         SIZE
     }
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Draw
-    where
-        DB::ErrorType: 'static;
+    fn draw<DB: Backend>(&self, root: &Area<DB>) -> Draw;
 }
 
 /// A figure that was drawn: its file name (without extension) and what it shows.
@@ -58,10 +64,7 @@ pub fn save<F: Figure>(figure: &F, dir: &Path) -> Result<Plot, ReportError> {
     })
 }
 
-fn present<DB: DrawingBackend>(figure: &impl Figure, backend: DB) -> Draw
-where
-    DB::ErrorType: 'static,
-{
+fn present<DB: Backend>(figure: &impl Figure, backend: DB) -> Draw {
     let root = backend.into_drawing_area();
     root.fill(&WHITE)?;
     figure.draw(&root)?;
@@ -179,13 +182,10 @@ pub fn point_key<DB: DrawingBackend>(
 }
 
 /// Draws the chart's legend in the usual place and style.
-pub fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+pub fn legend<'a, DB: Backend + 'a, CT: CoordTranslate>(
     chart: &mut ChartContext<'a, DB, CT>,
     position: SeriesLabelPosition,
-) -> Draw
-where
-    DB::ErrorType: 'static,
-{
+) -> Draw {
     chart
         .configure_series_labels()
         .position(position)
@@ -198,16 +198,50 @@ where
 
 /// The area under a figure's title, for figures made of several charts.
 pub fn headed<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
+    root: &Area<DB>,
     title: &str,
-) -> Result<DrawingArea<DB, Shift>, DrawingAreaErrorKind<DB::ErrorType>> {
+) -> Result<Area<DB>, DrawingAreaErrorKind<DB::ErrorType>> {
     root.margin(10, 0, 0, 0)
         .titled(title, ("sans-serif", CAPTION))
 }
 
+/// Panels in reading order, `columns` to a row, under a figure's title: the figures of one
+/// episode, a panel per moment or per joint.
+pub struct Grid {
+    pub panels: usize,
+    pub columns: usize,
+}
+
+impl Grid {
+    /// The height kept above the panels for the title.
+    const TITLE_HEIGHT: u32 = 50;
+
+    /// At least one, so that a figure without panels still has its title.
+    pub fn rows(&self) -> usize {
+        self.panels.div_ceil(self.columns).max(1)
+    }
+
+    /// The figure's size with every panel `(width, height)` and the title above them.
+    pub fn size(&self, (width, height): (u32, u32)) -> (u32, u32) {
+        (
+            self.columns as u32 * width,
+            self.rows() as u32 * height + Self::TITLE_HEIGHT,
+        )
+    }
+
+    /// Writes `title` on `root` and returns the panels below it, in reading order.
+    pub fn split<DB: Backend>(
+        &self,
+        root: &Area<DB>,
+        title: &str,
+    ) -> Result<Vec<Area<DB>>, DrawingAreaErrorKind<DB::ErrorType>> {
+        Ok(headed(root, title)?.split_evenly((self.rows(), self.columns)))
+    }
+}
+
 /// A chart builder with the title and the room the axis labels need.
 pub fn titled<'a, 'b, DB: DrawingBackend>(
-    area: &'a DrawingArea<DB, Shift>,
+    area: &'a Area<DB>,
     title: &str,
 ) -> ChartBuilder<'a, 'b, DB> {
     let mut builder = ChartBuilder::on(area);
@@ -241,15 +275,13 @@ where
 
 /// A chart of one category per configuration along x (named by `labels`) against `y`, its
 /// axes drawn.
-pub fn by_category<'a, DB: DrawingBackend>(
-    root: &'a DrawingArea<DB, Shift>,
+pub fn by_category<'a, DB: Backend>(
+    root: &'a Area<DB>,
     title: &str,
     labels: &[String],
     y: Range<f64>,
     y_desc: &str,
 ) -> Result<ChartContext<'a, DB, Cartesian2d<Categories, RangedCoordf64>>, Box<dyn std::error::Error>>
-where
-    DB::ErrorType: 'static,
 {
     let mut chart = titled(root, title).build_cartesian_2d(Categories(labels.len()), y)?;
     axes(&mut chart, "configuration", y_desc)

@@ -67,16 +67,21 @@ fn paper_ratio(from: f64, to: f64, value: impl Fn(f64) -> Option<f64>) -> Option
     Some(value(to)? / value(from)?)
 }
 
-/// The table beside the paper: a row per configuration, made by `cells` from it and the
-/// paper's row that `find` matches to it; and the configurations the paper has a row for.
+/// The table beside the paper: a row per configuration, its label then the cells `cells`
+/// makes from it and the paper's row that `find` matches to it, under "config" and `header`;
+/// and the configurations the paper has a row for.
 fn beside<'a, P: Copy>(
     summary: &'a StudySummary,
     header: &[&str],
     find: impl Fn(&ConfigSummary) -> Option<P>,
     cells: impl Fn(&ConfigSummary, Option<P>) -> Vec<String>,
 ) -> (Table, Vec<&'a ConfigSummary>) {
-    let mut table = Table::new(header);
-    table.rows = summary.configs.iter().map(|c| cells(c, find(c))).collect();
+    let mut table = Table::new(&[&["config"], header].concat());
+    table.rows = summary
+        .configs
+        .iter()
+        .map(|c| [vec![c.label.clone()], cells(c, find(c))].concat())
+        .collect();
     let matched = summary
         .configs
         .iter()
@@ -131,7 +136,6 @@ fn split(summary: &StudySummary) -> Comparison {
     let (table, matched) = beside(
         summary,
         &[
-            "config",
             "distance here / best here",
             "paper distance / paper best",
             "time per round here (s)",
@@ -140,7 +144,6 @@ fn split(summary: &StudySummary) -> Comparison {
         paper_row,
         |c, p| {
             vec![
-                c.label.clone(),
                 num(best_here.map(|b| c.mean_fitness() / b), 2),
                 num(p.map(|p| p.best_m / paper_best), 2),
                 num(c.mean_round_s, 3),
@@ -240,7 +243,6 @@ fn iterations(summary: &StudySummary) -> Comparison {
     let (table, matched) = beside(
         summary,
         &[
-            "config",
             "mean distance here (m)",
             "paper mean (m)",
             "paper runs (m)",
@@ -250,7 +252,6 @@ fn iterations(summary: &StudySummary) -> Comparison {
         paper_row,
         |c, p| {
             vec![
-                c.label.clone(),
                 num(Some(c.mean_fitness()), 3),
                 num(p.and_then(paper_mean), 3),
                 p.map_or("-".into(), |p| format!("{:?}", p.best_m)),
@@ -348,7 +349,6 @@ fn duration(summary: &StudySummary) -> Comparison {
     let (table, matched) = beside(
         summary,
         &[
-            "config",
             "speed here (m/s)",
             "paper speed (m/s)",
             "wall time here (s)",
@@ -357,7 +357,6 @@ fn duration(summary: &StudySummary) -> Comparison {
         paper_row,
         |c, p| {
             vec![
-                c.label.clone(),
                 num(speed(c), 3),
                 num(p.map(|p| p.speed_m_per_s), 3),
                 num(c.mean_wall_s, 1),

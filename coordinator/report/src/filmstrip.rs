@@ -3,8 +3,7 @@
 //! on where the robot then stood, over the ground line, with the time above and the forward
 //! position in metres below, so the progress reads from the axes.
 
-use super::chart::{self, Draw, Figure};
-use plotters::coord::Shift;
+use super::chart::{self, Area, Backend, Draw, Figure, Grid};
 use plotters::prelude::*;
 use trot_worker::trace::{Frame, Trace};
 
@@ -43,8 +42,13 @@ impl Window {
 }
 
 impl Filmstrip<'_> {
-    fn rows(&self) -> usize {
-        self.0.frames.len().div_ceil(COLUMNS).max(1)
+    /// A panel per frame, up to `COLUMNS` to a row.
+    fn grid(&self) -> Grid {
+        let frames = self.0.frames.len();
+        Grid {
+            panels: frames,
+            columns: frames.clamp(1, COLUMNS),
+        }
     }
 }
 
@@ -53,14 +57,10 @@ impl Figure for Filmstrip<'_> {
     const TITLE: &'static str = "Filmstrip";
 
     fn size(&self) -> (u32, u32) {
-        let columns = self.0.frames.len().clamp(1, COLUMNS) as u32;
-        (columns * PANEL, self.rows() as u32 * PANEL + 50)
+        self.grid().size((PANEL, PANEL))
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Draw
-    where
-        DB::ErrorType: 'static,
-    {
+    fn draw<DB: Backend>(&self, root: &Area<DB>) -> Draw {
         let trace = self.0;
         let title = format!(
             "{}: {} walks {:.3} m in {:.2} s",
@@ -69,9 +69,9 @@ impl Figure for Filmstrip<'_> {
             trace.fitness,
             trace.times.last().copied().unwrap_or_default()
         );
-        let root = chart::headed(root, &title)?;
-        let columns = trace.frames.len().clamp(1, COLUMNS);
-        let panels = root.split_evenly((self.rows(), columns));
+        let grid = self.grid();
+        let columns = grid.columns;
+        let panels = grid.split(root, &title)?;
         let window = Window::of(&trace.frames);
         for (i, (frame, panel)) in trace.frames.iter().zip(&panels).enumerate() {
             let x = frame.base[0] - window.half_width..frame.base[0] + window.half_width;

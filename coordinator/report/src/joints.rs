@@ -1,19 +1,22 @@
 //! Every joint's commanded and measured angle against time over one episode, a panel per
 //! joint: how closely the motors follow the gait.
 
-use super::chart::{self, Draw, Figure};
-use plotters::coord::Shift;
+use super::chart::{self, Area, Backend, Draw, Figure, Grid};
 use plotters::prelude::*;
 use trot_worker::trace::Trace;
 
 const COLUMNS: usize = 2;
-const ROW: u32 = 260;
+const PANEL: (u32, u32) = (700, 260);
 
 pub struct Joints<'a>(pub &'a Trace);
 
 impl Joints<'_> {
-    fn rows(&self) -> usize {
-        self.0.joints.len().div_ceil(COLUMNS).max(1)
+    /// A panel per joint, `COLUMNS` to a row.
+    fn grid(&self) -> Grid {
+        Grid {
+            panels: self.0.joints.len(),
+            columns: COLUMNS,
+        }
     }
 }
 
@@ -22,17 +25,13 @@ impl Figure for Joints<'_> {
     const TITLE: &'static str = "Joint angles";
 
     fn size(&self) -> (u32, u32) {
-        (1400, 50 + self.rows() as u32 * ROW)
+        self.grid().size(PANEL)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Draw
-    where
-        DB::ErrorType: 'static,
-    {
+    fn draw<DB: Backend>(&self, root: &Area<DB>) -> Draw {
         let trace = self.0;
         let title = format!("{}: {}, commanded and measured", Self::TITLE, trace.robot);
-        let root = chart::headed(root, &title)?;
-        let panels = root.split_evenly((self.rows(), COLUMNS));
+        let panels = self.grid().split(root, &title)?;
         let time = chart::range_of(trace.times.iter().copied());
         for (j, (name, panel)) in trace.joints.iter().zip(&panels).enumerate() {
             let series = [

@@ -8,7 +8,8 @@
 
 use crate::climb::Mutation;
 use trot_proto::{MutationRule, RunSpec};
-use trot_worker::episode::{DURATION_RANGE, SETTLE_RANGE, STEP_HZ_RANGE};
+use trot_worker::EpisodeSettings;
+use trot_worker::episode::OutOfRange;
 
 pub const MAX_CANDIDATES: u32 = 1024;
 pub const MAX_EVALUATIONS: u64 = 1_000_000;
@@ -41,13 +42,8 @@ pub enum SpecError {
     MutationRate(f64),
     #[error("settings: missing (duration, settle, step_hz)")]
     MissingSettings,
-    #[error("{field} = {value}: must be in [{min}, {max}]")]
-    Setting {
-        field: &'static str,
-        value: f64,
-        min: f64,
-        max: f64,
-    },
+    #[error("settings.{} = {}: must be in [{}, {}]", .0.field, .0.value, .0.min, .0.max)]
+    Setting(OutOfRange),
 }
 
 /// Checks `spec` and returns the mutation it asks for.
@@ -86,20 +82,9 @@ pub fn check(spec: &RunSpec) -> Result<Mutation, SpecError> {
             Mutation::SeedCode { rate }
         }
     };
-    let settings = spec.settings.ok_or(SpecError::MissingSettings)?;
-    for (field, value, [min, max]) in [
-        ("settings.duration", settings.duration, DURATION_RANGE),
-        ("settings.settle", settings.settle, SETTLE_RANGE),
-        ("settings.step_hz", settings.step_hz, STEP_HZ_RANGE),
-    ] {
-        if !(value.is_finite() && (min..=max).contains(&value)) {
-            return Err(SpecError::Setting {
-                field,
-                value,
-                min,
-                max,
-            });
-        }
+    let settings: EpisodeSettings = spec.settings.ok_or(SpecError::MissingSettings)?.into();
+    if let Some(setting) = settings.out_of_range() {
+        return Err(SpecError::Setting(setting));
     }
     Ok(mutation)
 }
@@ -131,6 +116,13 @@ mod tests {
         }
     }
 
+    /// The good spec with one change.
+    fn good_but(change: impl FnOnce(&mut RunSpec)) -> RunSpec {
+        let mut spec = good();
+        change(&mut spec);
+        spec
+    }
+
     fn refused(spec: RunSpec) -> String {
         check(&spec).unwrap_err().to_string()
     }
@@ -145,41 +137,32 @@ mod tests {
     fn refusals_read_word_for_word_as_clients_see_them() {
         let cases = [
             (
-                RunSpec {
-                    evaluations: 2,
-                    ..good()
-                },
+                good_but(|s| s.evaluations = 2),
                 "evaluations = 2: must be in 4..=1000000 (at least one round of 4 candidates)",
             ),
             (
-                RunSpec {
-                    evaluations: 10,
-                    ..good()
-                },
+                good_but(|s| s.evaluations = 10),
                 "evaluations = 10 is not a multiple of candidates = 4: a run has evaluations / \
                  candidates whole rounds (try 8 or 12)",
             ),
             (
-                RunSpec {
-                    mutation_scale: 11.0,
-                    ..good()
-                },
+                good_but(|s| s.mutation_scale = 11.0),
                 "mutation_scale = 11: must be a number in (0, 10]",
             ),
             (
-                RunSpec {
-                    mutation_rule: MutationRule::SeedCode as i32,
-                    mutation_rate: 1.5,
-                    ..good()
-                },
+                good_but(|s| {
+                    s.mutation_rule = MutationRule::SeedCode as i32;
+                    s.mutation_rate = 1.5;
+                }),
                 "mutation_rate = 1.5: the seed code's rule needs a probability in (0, 1]",
             ),
             (
-                RunSpec {
-                    settings: None,
-                    ..good()
-                },
+                good_but(|s| s.settings = None),
                 "settings: missing (duration, settle, step_hz)",
+            ),
+            (
+                good_but(|s| s.settings.as_mut().unwrap().step_hz = 10.0),
+                "settings.step_hz = 10: must be in [30, 2000]",
             ),
         ];
         for (spec, message) in cases {
@@ -189,46 +172,38 @@ mod tests {
 
     #[test]
     fn every_bad_field_is_named_with_its_range() {
-        let m = refused(RunSpec {
-            candidates: 0,
-            ..good()
-        });
-        assert!(
-            m.contains("candidates = 0") && m.contains("1..=1024"),
-            "{m}"
-        );
-        let m = refused(RunSpec {
-            evaluations: 2,
-            ..good()
-        });
-        assert!(m.contains("evaluations = 2") && m.contains("4..="), "{m}");
-        let m = refused(RunSpec {
-            evaluations: 10,
-            ..good()
-        });
-        assert!(
-            m.contains("not a multiple") && m.contains("try 8 or 12"),
-            "{m}"
-        );
-        for scale in [-0.1, f64::NAN, 0.0] {
-            let m = refused(RunSpec {
-                mutation_scale: scale,
-                ..good()
-            });
-            assert!(m.contains("mutation_scale"), "{m}");
-        }
-        let m = refused(RunSpec {
-            mutation_rule: MutationRule::SeedCode as i32,
-            ..good()
-        });
-        assert!(m.contains("mutation_rate"), "{m}");
-        for duration in [0.0, 1e6] {
-            let mut spec = good();
-            spec.settings.as_mut().unwrap().duration = duration;
+        let duration = |d| good_but(|s| s.settings.as_mut().unwrap().duration = d);
+        let cases: [(RunSpec, &[&str]); 9] = [
+            (
+                good_but(|s| s.candidates = 0),
+                &["candidates = 0", "1..=1024"],
+            ),
+            (
+                good_but(|s| s.evaluations = 2),
+                &["evaluations = 2", "4..="],
+            ),
+            (
+                good_but(|s| s.evaluations = 10),
+                &["not a multiple", "try 8 or 12"],
+            ),
+            (good_but(|s| s.mutation_scale = -0.1), &["mutation_scale"]),
+            (
+                good_but(|s| s.mutation_scale = f64::NAN),
+                &["mutation_scale"],
+            ),
+            (good_but(|s| s.mutation_scale = 0.0), &["mutation_scale"]),
+            (
+                good_but(|s| s.mutation_rule = MutationRule::SeedCode as i32),
+                &["mutation_rate"],
+            ),
+            (duration(0.0), &["settings.duration", "[0.01, 600]"]),
+            (duration(1e6), &["settings.duration", "[0.01, 600]"]),
+        ];
+        for (spec, named) in cases {
             let m = refused(spec);
             assert!(
-                m.contains("settings.duration") && m.contains("[0.01, 600]"),
-                "{m}"
+                named.iter().all(|n| m.contains(n)),
+                "{m} names not all of {named:?}"
             );
         }
     }

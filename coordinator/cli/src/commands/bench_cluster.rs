@@ -83,7 +83,7 @@ async fn timed_run(
         .create_run(request)
         .await?
         .into_inner();
-    let run = super::run::watch(&coordinator, &run.id).await?;
+    let run: proto::Run = super::tracked::watch(&coordinator, &run.id).await?;
     anyhow::ensure!(
         run.state() == proto::RunState::Succeeded,
         "run {} ended {:?}: {}",

@@ -26,7 +26,7 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
         client: read_token(args.client_token_file.as_deref(), CLIENT_TOKEN_ENV)
             .map_err(InvalidInput)?,
     };
-    let tls = match (&args.tls_cert, &args.tls_key) {
+    let tls = match (&args.certificate.tls_cert, &args.certificate.tls_key) {
         (Some(cert), Some(key)) => Some(
             trot_coordinator::server::tls_config(cert, key, args.tls_client_ca.as_deref())
                 .map_err(|e| InvalidInput(e.to_string()))?,

@@ -4,32 +4,14 @@
 //! stream is opened again, for up to `RECONNECT_PATIENCE`, instead of ending the command.
 
 use super::client::Client;
+use super::tracked::Tracked;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::time::{Duration, Instant};
-use tonic::{Code, Status, Streaming};
-use trot_coordinator::run::has_ended;
-use trot_proto as proto;
+use tonic::{Code, Status};
 
 /// How long `follow` keeps calling a coordinator that went away, and how often.
 const RECONNECT_PATIENCE: Duration = Duration::from_secs(120);
 const RECONNECT_PAUSE: Duration = Duration::from_millis(500);
-
-/// What can be followed: a run or a study.
-pub trait Followed: Sized {
-    /// What the commands call it ("run", "study").
-    const NOUN: &'static str;
-    /// The progress bar's template (indicatif's).
-    const BAR: &'static str;
-
-    /// Opens the coordinator's stream of its statuses, the first being the current one.
-    async fn watch(client: &mut Client, id: &str) -> Result<Streaming<Self>, Status>;
-
-    /// Nothing more will happen to it.
-    fn has_ended(&self) -> bool;
-
-    /// Where the bar stands for this status.
-    fn progress(&self) -> Progress;
-}
 
 /// A progress bar's position out of its length, and the words beside it.
 pub struct Progress {
@@ -38,75 +20,12 @@ pub struct Progress {
     pub message: String,
 }
 
-impl Followed for proto::Run {
-    const NOUN: &'static str = "run";
-    const BAR: &'static str = "{spinner} round {pos}/{len} [{bar:30}] {elapsed_precise} {msg}";
-
-    async fn watch(client: &mut Client, id: &str) -> Result<Streaming<Self>, Status> {
-        let request = proto::GetRunRequest { id: id.to_string() };
-        Ok(client.watch_run(request).await?.into_inner())
-    }
-
-    fn has_ended(&self) -> bool {
-        has_ended(self.state())
-    }
-
-    fn progress(&self) -> Progress {
-        let best = if self.best_fitness.is_finite() {
-            format!("best {:.4} m", self.best_fitness)
-        } else {
-            String::new()
-        };
-        Progress {
-            position: u64::from(self.round),
-            length: u64::from(self.total_rounds),
-            message: format!("{best}{}", waiting(self.waiting_for_workers)),
-        }
-    }
-}
-
-impl Followed for proto::Study {
-    const NOUN: &'static str = "study";
-    const BAR: &'static str =
-        "{spinner} {pos}/{len} evaluations [{bar:30}] {elapsed_precise} (eta {eta}) {msg}";
-
-    async fn watch(client: &mut Client, id: &str) -> Result<Streaming<Self>, Status> {
-        let request = proto::GetStudyRequest { id: id.to_string() };
-        Ok(client.watch_study(request).await?.into_inner())
-    }
-
-    fn has_ended(&self) -> bool {
-        has_ended(self.state())
-    }
-
-    fn progress(&self) -> Progress {
-        let ended = self.runs.iter().filter(|r| has_ended(r.state())).count();
-        Progress {
-            position: self.evaluations_done,
-            length: self.evaluations_total,
-            message: format!(
-                "{ended}/{} runs done{}",
-                self.runs.len(),
-                waiting(self.waiting_for_workers)
-            ),
-        }
-    }
-}
-
-fn waiting(waiting_for_workers: bool) -> &'static str {
-    if waiting_for_workers {
-        " (waiting for workers)"
-    } else {
-        ""
-    }
-}
-
 /// Follows `id` with a progress bar until it has ended, through restarts of its coordinator;
 /// returns its final status.
-pub async fn follow<F: Followed>(client: &mut Client, id: &str) -> anyhow::Result<F> {
+pub async fn follow<T: Tracked>(client: &mut Client, id: &str) -> anyhow::Result<T> {
     let bar = ProgressBar::new(0);
     bar.set_style(
-        ProgressStyle::with_template(F::BAR)
+        ProgressStyle::with_template(T::BAR)
             .expect("a valid template")
             .progress_chars("=> "),
     );
@@ -115,13 +34,13 @@ pub async fn follow<F: Followed>(client: &mut Client, id: &str) -> anyhow::Resul
     outcome
 }
 
-async fn follow_with<F: Followed>(
+async fn follow_with<T: Tracked>(
     client: &mut Client,
     id: &str,
     bar: &ProgressBar,
-) -> anyhow::Result<F> {
-    let noun = F::NOUN;
-    let mut last: Option<F> = None;
+) -> anyhow::Result<T> {
+    let noun = T::NOUN;
+    let mut last: Option<T> = None;
     let mut lost_since: Option<Instant> = None;
     loop {
         let outcome = show_until_lost(client, id, bar, &mut last, &mut lost_since).await;
@@ -149,15 +68,15 @@ async fn follow_with<F: Followed>(
 }
 
 /// Shows the statuses of one stream until it ends (Ok) or breaks (the status).
-async fn show_until_lost<F: Followed>(
+async fn show_until_lost<T: Tracked>(
     client: &mut Client,
     id: &str,
     bar: &ProgressBar,
-    last: &mut Option<F>,
+    last: &mut Option<T>,
     lost_since: &mut Option<Instant>,
 ) -> Result<(), Status> {
-    let mut statuses = F::watch(client, id).await?;
-    tracing::info!("following {} {id}", F::NOUN);
+    let mut statuses = T::watch(client, id).await?;
+    tracing::info!("following {} {id}", T::NOUN);
     while let Some(status) = statuses.message().await? {
         *lost_since = None;
         let progress = status.progress();

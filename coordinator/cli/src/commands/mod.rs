@@ -12,6 +12,7 @@ mod render;
 mod robot;
 mod run;
 mod study;
+mod tracked;
 mod up;
 mod worker;
 

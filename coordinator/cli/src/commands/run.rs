@@ -1,9 +1,9 @@
 //! `trot run ...` and `trot workers`: the client commands.
 
 use super::client::{self, connect};
-use super::follow::follow;
+use super::tracked::{cancel, watch};
 use crate::cli::{CoordinatorUrl, RunCommand};
-use crate::views::run::{RunView, describe, history_csv, state_name, table};
+use crate::views::run::{RunView, describe, history_csv, table};
 use crate::views::worker::{self, WorkerView};
 use crate::views::{KeyOrder, to_json};
 use anyhow::Context;
@@ -56,17 +56,10 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
             }
         }
         RunCommand::Watch { id, coordinator } => {
-            let run = watch(coordinator, id).await?;
+            let run: proto::Run = watch(coordinator, id).await?;
             super::print(&describe(&run)?)
         }
-        RunCommand::Cancel { id, coordinator } => {
-            let run = connect(coordinator)
-                .await?
-                .cancel_run(proto::GetRunRequest { id: id.clone() })
-                .await?
-                .into_inner();
-            super::print(&format!("{} {}\n", run.id, state_name(run.state())))
-        }
+        RunCommand::Cancel { id, coordinator } => cancel::<proto::Run>(coordinator, id).await,
         RunCommand::Results {
             id,
             coordinator,
@@ -88,12 +81,6 @@ async fn get(coordinator: &CoordinatorUrl, id: &str) -> anyhow::Result<proto::Ru
         .get_run(proto::GetRunRequest { id: id.to_string() })
         .await?
         .into_inner())
-}
-
-/// Follows a run with a progress bar until it ends, through restarts of the coordinator;
-/// returns its final status.
-pub async fn watch(coordinator: &CoordinatorUrl, id: &str) -> anyhow::Result<proto::Run> {
-    follow(&mut connect(coordinator).await?, id).await
 }
 
 /// Writes best-gait.json (as `trot eval --gait` reads it), history.csv and run.json for

@@ -3,9 +3,9 @@
 //! laptop (`--full`: the paper's 1000 evaluations, with 5 seeds), ending with the report's
 //! headline table and path. The workers are stopped on the way out, also on Ctrl-C.
 
-use super::study::{DEFAULT_SEEDS, conduct};
+use super::study::{DEFAULT_SEEDS, conduct, split_configs};
 use crate::cli::UpArgs;
-use trot_proto::{StudyConfig, StudyKind};
+use trot_proto::StudyKind;
 
 /// The quick study's budget and seeds, and the full one's budget.
 const QUICK_EVALUATIONS: u64 = 400;
@@ -19,13 +19,6 @@ pub async fn run(args: &UpArgs) -> anyhow::Result<()> {
     } else {
         (QUICK_EVALUATIONS, QUICK_SEEDS)
     };
-    let configs = CANDIDATES
-        .iter()
-        .map(|&candidates| StudyConfig {
-            evaluations,
-            candidates,
-            ..Default::default()
-        })
-        .collect();
+    let configs = split_configs(evaluations, &CANDIDATES);
     conduct(StudyKind::Split, configs, &args.study, seeds).await
 }

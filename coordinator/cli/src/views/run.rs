@@ -1,7 +1,7 @@
 //! A run as `trot run create/get/list --json` and run.json show it, as `trot run get` and
 //! `trot run list` print it, and its round history as history.csv.
 
-use serde::{Serialize, Serializer};
+use serde::Serialize;
 use std::fmt::Write;
 use trot_proto::{self as proto, RunState};
 use trot_worker::Gait;
@@ -201,75 +201,33 @@ pub fn table(runs: &[proto::Run]) -> Result<String, std::fmt::Error> {
     Ok(out)
 }
 
-/// history.csv's header, written even for a run without rounds (serde's header would come
-/// with the first row); it names `HistoryRow`'s fields.
-const HISTORY_HEADER: [&str; 10] = [
-    "round",
-    "best_fitness_m",
-    "round_best_m",
-    "improved",
-    "mutation_s",
-    "evaluation_s",
-    "selection_s",
-    "waiting_s",
-    "wall_s",
-    "slowest_candidate_s",
+/// How a round fills one column of history.csv.
+type HistoryCell = fn(&RoundView) -> String;
+
+/// history.csv's columns: each one's name and how a round fills it. Numbers are written as
+/// Rust prints them (`{}`: never an exponent), as the file always had them.
+const HISTORY_COLUMNS: [(&str, HistoryCell); 10] = [
+    ("round", |r| r.round.to_string()),
+    ("best_fitness_m", |r| r.best_fitness.to_string()),
+    ("round_best_m", |r| r.round_best.to_string()),
+    ("improved", |r| r.improved.to_string()),
+    ("mutation_s", |r| r.times.mutation.to_string()),
+    ("evaluation_s", |r| r.times.evaluation.to_string()),
+    ("selection_s", |r| r.times.selection.to_string()),
+    ("waiting_s", |r| r.times.waiting.to_string()),
+    ("wall_s", |r| r.times.wall.to_string()),
+    ("slowest_candidate_s", |r| {
+        r.times.slowest_candidate.to_string()
+    }),
 ];
 
-/// A row of history.csv: one round. Numbers are written as Rust prints them (`{}`: never an
-/// exponent), as the file always had them.
-#[derive(Serialize)]
-struct HistoryRow {
-    round: u32,
-    #[serde(serialize_with = "display")]
-    best_fitness_m: f64,
-    #[serde(serialize_with = "display")]
-    round_best_m: f64,
-    improved: bool,
-    #[serde(serialize_with = "display")]
-    mutation_s: f64,
-    #[serde(serialize_with = "display")]
-    evaluation_s: f64,
-    #[serde(serialize_with = "display")]
-    selection_s: f64,
-    #[serde(serialize_with = "display")]
-    waiting_s: f64,
-    #[serde(serialize_with = "display")]
-    wall_s: f64,
-    #[serde(serialize_with = "display")]
-    slowest_candidate_s: f64,
-}
-
-impl From<&proto::RoundRecord> for HistoryRow {
-    fn from(round: &proto::RoundRecord) -> HistoryRow {
-        let t = round.times.unwrap_or_default();
-        HistoryRow {
-            round: round.round,
-            best_fitness_m: round.best_fitness,
-            round_best_m: round.round_best,
-            improved: round.improved,
-            mutation_s: t.mutation,
-            evaluation_s: t.evaluation,
-            selection_s: t.selection,
-            waiting_s: t.waiting,
-            wall_s: t.wall,
-            slowest_candidate_s: t.slowest_candidate,
-        }
-    }
-}
-
-fn display<S: Serializer>(value: &f64, serializer: S) -> Result<S::Ok, S::Error> {
-    serializer.collect_str(value)
-}
-
-/// The round history as CSV: the header, then one row per round.
+/// The round history as CSV: the header (also for a run without rounds), then one row per
+/// round, from the same [`RoundView`] as the rounds of `--json` and run.json.
 pub fn history_csv(run: &proto::Run) -> Result<Vec<u8>, csv::Error> {
-    let mut writer = csv::WriterBuilder::new()
-        .has_headers(false)
-        .from_writer(Vec::new());
-    writer.write_record(HISTORY_HEADER)?;
-    for round in &run.rounds {
-        writer.serialize(HistoryRow::from(round))?;
+    let mut writer = csv::Writer::from_writer(Vec::new());
+    writer.write_record(HISTORY_COLUMNS.map(|(name, _)| name))?;
+    for round in run.rounds.iter().map(RoundView::from) {
+        writer.write_record(HISTORY_COLUMNS.map(|(_, cell)| cell(&round)))?;
     }
     writer
         .into_inner()
@@ -281,21 +239,31 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_history_header_names_the_row_fields() {
-        let mut writer = csv::Writer::from_writer(Vec::new());
-        writer
-            .serialize(HistoryRow::from(&proto::RoundRecord::default()))
-            .unwrap();
-        let text = String::from_utf8(writer.into_inner().unwrap()).unwrap();
-        assert_eq!(text.lines().next(), Some(HISTORY_HEADER.join(",").as_str()));
-    }
-
-    #[test]
     fn a_run_without_rounds_has_a_history_of_its_header() {
         let csv = history_csv(&proto::Run::default()).unwrap();
         assert_eq!(
             String::from_utf8(csv).unwrap(),
-            HISTORY_HEADER.join(",") + "\n"
+            "round,best_fitness_m,round_best_m,improved,mutation_s,evaluation_s,selection_s,\
+             waiting_s,wall_s,slowest_candidate_s\n"
+        );
+    }
+
+    #[test]
+    fn history_numbers_are_written_without_exponents() {
+        let run = proto::Run {
+            rounds: vec![proto::RoundRecord {
+                round: 3,
+                best_fitness: 1e-7,
+                round_best: 2.5e20,
+                improved: true,
+                times: None,
+            }],
+            ..Default::default()
+        };
+        let csv = String::from_utf8(history_csv(&run).unwrap()).unwrap();
+        assert_eq!(
+            csv.lines().nth(1),
+            Some("3,0.0000001,250000000000000000000,true,0,0,0,0,0,0")
         );
     }
 }

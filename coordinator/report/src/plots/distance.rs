@@ -1,9 +1,8 @@
 //! Plot 1: the final distance of every configuration, each seed a point, the mean with its
 //! 95% confidence interval beside them, failed runs marked on the axis.
 
-use crate::chart::{self, Draw, Figure};
+use crate::chart::{self, Area, Backend, Draw, Figure};
 use crate::summary::StudySummary;
-use plotters::coord::Shift;
 use plotters::prelude::*;
 
 pub struct Distance<'a>(pub &'a StudySummary);
@@ -12,10 +11,7 @@ impl Figure for Distance<'_> {
     const NAME: &'static str = "final-distance";
     const TITLE: &'static str = "Final distance per configuration";
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Draw
-    where
-        DB::ErrorType: 'static,
-    {
+    fn draw<DB: Backend>(&self, root: &Area<DB>) -> Draw {
         let configs = &self.0.configs;
         let labels = self.0.labels();
         let values = configs.iter().flat_map(|c| {

@@ -1,9 +1,8 @@
 //! Plot 5, for duration studies: walking speed (final distance / duration) and compute time
 //! against the simulated duration, side by side (the paper's figure 6).
 
-use crate::chart::{self, Draw, Figure};
+use crate::chart::{self, Area, Backend, Draw, Figure};
 use crate::summary::StudySummary;
-use plotters::coord::Shift;
 use plotters::prelude::*;
 
 pub struct Duration<'a>(pub &'a StudySummary);
@@ -16,10 +15,7 @@ impl Figure for Duration<'_> {
         (1400, 600)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Draw
-    where
-        DB::ErrorType: 'static,
-    {
+    fn draw<DB: Backend>(&self, root: &Area<DB>) -> Draw {
         let configs = &self.0.configs;
         let root = chart::headed(root, Self::TITLE)?;
         let (left, right) = root.split_horizontally(700);

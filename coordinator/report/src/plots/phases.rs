@@ -1,10 +1,9 @@
 //! Plot 4: the mean time of a round split into its phases (mutation, evaluation, selection,
 //! waiting), stacked, one bar per configuration: the paper's figure 3.
 
-use crate::chart::{self, Draw, Figure};
+use crate::chart::{self, Area, Backend, Draw, Figure};
 use crate::data::PHASES;
 use crate::summary::StudySummary;
-use plotters::coord::Shift;
 use plotters::prelude::*;
 
 pub struct Phases<'a>(pub &'a StudySummary);
@@ -13,10 +12,7 @@ impl Figure for Phases<'_> {
     const NAME: &'static str = "phases";
     const TITLE: &'static str = "Time per round by phase";
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Draw
-    where
-        DB::ErrorType: 'static,
-    {
+    fn draw<DB: Backend>(&self, root: &Area<DB>) -> Draw {
         let configs = &self.0.configs;
         let labels = self.0.labels();
         let phases: Vec<[f64; 4]> = configs

@@ -1,10 +1,9 @@
 //! Plot 2: best distance so far against evaluations done, one line per configuration (the
 //! mean over its successful seeds), each seed's own line faint behind it.
 
-use crate::chart::{self, Draw, Figure};
+use crate::chart::{self, Area, Backend, Draw, Figure};
 use crate::data::{ConfigData, RunData, StudyData};
 use crate::stats::mean;
-use plotters::coord::Shift;
 use plotters::prelude::*;
 
 pub struct Progress<'a>(pub &'a StudyData);
@@ -34,10 +33,7 @@ impl Figure for Progress<'_> {
     const NAME: &'static str = "best-so-far";
     const TITLE: &'static str = "Best distance so far against evaluations";
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Draw
-    where
-        DB::ErrorType: 'static,
-    {
+    fn draw<DB: Backend>(&self, root: &Area<DB>) -> Draw {
         let configs = &self.0.configs;
         let runs = || configs.iter().flat_map(|c| &c.runs);
         let x = chart::from_zero(runs().flat_map(curve).map(|(x, _)| x));

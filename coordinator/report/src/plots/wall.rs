@@ -3,10 +3,9 @@
 //! speed-up, which the paper could only assume, in the title and as a last pair of bars: the
 //! whole study's wall time beside every episode's time summed.
 
-use crate::chart::{self, Draw, Figure};
+use crate::chart::{self, Area, Backend, Draw, Figure};
 use crate::summary::StudySummary;
 use crate::text::times;
-use plotters::coord::Shift;
 use plotters::prelude::*;
 
 pub struct Wall<'a>(pub &'a StudySummary);
@@ -15,10 +14,7 @@ impl Figure for Wall<'_> {
     const NAME: &'static str = "wall-time";
     const TITLE: &'static str = "Wall time against the sequential equivalent";
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Draw
-    where
-        DB::ErrorType: 'static,
-    {
+    fn draw<DB: Backend>(&self, root: &Area<DB>) -> Draw {
         // One pair of bars per configuration (a mean run), then one for the whole study.
         let cluster = &self.0.cluster;
         let pairs: Vec<[Option<f64>; 2]> = self

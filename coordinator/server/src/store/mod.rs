@@ -337,49 +337,55 @@ impl Store {
 mod tests {
     use super::*;
 
-    /// A temporary folder, removed when dropped.
-    fn scratch() -> tempfile::TempDir {
-        tempfile::Builder::new()
+    /// A temporary folder, removed when dropped, and the path of a store in it.
+    fn scratch() -> (tempfile::TempDir, PathBuf) {
+        let dir = tempfile::Builder::new()
             .prefix("trot-store-")
             .tempdir()
-            .unwrap()
+            .unwrap();
+        let path = dir.path().join("trot.sqlite");
+        (dir, path)
+    }
+
+    /// Why `Store::open` refuses the file at `path`.
+    fn refusal(path: &Path) -> String {
+        Store::open(path).err().expect("a refusal").to_string()
+    }
+
+    /// Why `Store::open` refuses a file that `make` wrote with plain SQLite.
+    fn refusal_of_sqlite_file(make: impl FnOnce(&Connection)) -> String {
+        let (_dir, path) = scratch();
+        make(&Connection::open(&path).unwrap());
+        refusal(&path)
     }
 
     #[test]
     fn a_corrupt_or_foreign_file_is_refused_and_left_intact() {
-        let dir = scratch();
-        let path = dir.path().join("trot.sqlite");
+        let (_dir, path) = scratch();
         let garbage = b"this is not a database, and it must survive being refused".repeat(100);
         std::fs::write(&path, &garbage).unwrap();
-        let error = Store::open(&path).err().expect("a refusal").to_string();
+        let error = refusal(&path);
         assert!(error.contains("not a database"), "{error}");
         assert_eq!(std::fs::read(&path).unwrap(), garbage);
 
-        let foreign = dir.path().join("foreign.sqlite");
-        Connection::open(&foreign)
-            .unwrap()
-            .execute_batch("CREATE TABLE runs (x INTEGER); PRAGMA user_version = 0;")
-            .unwrap();
-        let error = Store::open(&foreign).err().expect("a refusal").to_string();
+        let error = refusal_of_sqlite_file(|foreign| {
+            foreign
+                .execute_batch("CREATE TABLE runs (x INTEGER); PRAGMA user_version = 0;")
+                .unwrap()
+        });
         assert!(error.contains("already exists"), "{error}");
     }
 
     #[test]
     fn a_store_from_a_newer_trot_is_refused() {
-        let dir = scratch();
-        let path = dir.path().join("trot.sqlite");
-        Connection::open(&path)
-            .unwrap()
-            .pragma_update(None, "user_version", 99)
-            .unwrap();
-        let error = Store::open(&path).err().expect("a refusal").to_string();
+        let error =
+            refusal_of_sqlite_file(|newer| newer.pragma_update(None, "user_version", 99).unwrap());
         assert!(error.contains("schema version 99"), "{error}");
     }
 
     #[test]
     fn a_committed_round_reloads_exactly_and_reopening_keeps_it() {
-        let dir = scratch();
-        let path = dir.path().join("trot.sqlite");
+        let (_dir, path) = scratch();
         let run = proto::Run {
             id: "r1".into(),
             spec: Some(proto::RunSpec {

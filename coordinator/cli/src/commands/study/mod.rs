@@ -1,7 +1,7 @@
 //! `trot study ...` (and the study behind `trot up`): [`conduct`] creates a study on a
 //! remote coordinator or a local cluster, follows it and writes its report; the other
-//! commands inspect, follow, cancel and report studies. Following is `commands::follow`'s,
-//! printing `views::study`'s.
+//! commands inspect, follow, cancel and report studies. Following and cancelling are
+//! `commands::tracked`'s, printing `views::study`'s.
 
 mod conduct;
 mod report;
@@ -9,7 +9,7 @@ mod report;
 pub use conduct::{DEFAULT_SEEDS, conduct};
 
 use super::client::{Client, connect};
-use super::follow::follow;
+use super::tracked::{cancel, watch};
 use crate::cli::StudyCommand;
 use crate::exit::InvalidInput;
 use crate::views::run::state_name;
@@ -24,12 +24,8 @@ pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
             candidates,
             study,
         } => {
-            let configs = candidates.iter().map(|&candidates| StudyConfig {
-                evaluations: *evaluations,
-                candidates,
-                ..Default::default()
-            });
-            conduct(StudyKind::Split, configs.collect(), study, DEFAULT_SEEDS).await
+            let configs = split_configs(*evaluations, candidates);
+            conduct(StudyKind::Split, configs, study, DEFAULT_SEEDS).await
         }
         StudyCommand::Iterations {
             evaluations,
@@ -85,17 +81,10 @@ pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
             super::print(&table(&studies)?)
         }
         StudyCommand::Watch { id, coordinator } => {
-            let study: proto::Study = follow(&mut connect(coordinator).await?, id).await?;
+            let study: proto::Study = watch(coordinator, id).await?;
             super::print(&describe(&study)?)
         }
-        StudyCommand::Cancel { id, coordinator } => {
-            let study = connect(coordinator)
-                .await?
-                .cancel_study(proto::GetStudyRequest { id: id.clone() })
-                .await?
-                .into_inner();
-            super::print(&format!("{} {}\n", study.id, state_name(study.state())))
-        }
+        StudyCommand::Cancel { id, coordinator } => cancel::<proto::Study>(coordinator, id).await,
         StudyCommand::Report {
             id,
             coordinator,
@@ -117,6 +106,19 @@ pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
             super::print(&text)
         }
     }
+}
+
+/// A split study's configurations: one budget of `evaluations`, each of `candidates` per round
+/// (`trot study split`, `trot up`).
+pub fn split_configs(evaluations: u64, candidates: &[u32]) -> Vec<StudyConfig> {
+    candidates
+        .iter()
+        .map(|&candidates| StudyConfig {
+            evaluations,
+            candidates,
+            ..Default::default()
+        })
+        .collect()
 }
 
 async fn get(client: &mut Client, id: &str) -> anyhow::Result<proto::Study> {
