@@ -2,7 +2,6 @@
 
 use crate::cli::EvalArgs;
 use crate::views::eval::EvalView;
-use crate::views::{KeyOrder, to_json};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use trot_worker::run_episode;
@@ -28,9 +27,5 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         driven_joints: model.motors.len(),
         origin,
     };
-    if args.json {
-        super::print(&to_json(&view, KeyOrder::Sorted)?)
-    } else {
-        super::print(&view.text()?)
-    }
+    super::print_json_or_text(args.json, || &view, || view.text())
 }

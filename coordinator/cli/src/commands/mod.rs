@@ -18,6 +18,8 @@ mod worker;
 
 use crate::cli::{BenchCommand, Command, RobotCommand};
 use crate::exit::InvalidInput;
+use crate::views::{KeyOrder, to_json};
+use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
 use trot_worker::{Gait, RobotBundle, RobotModel};
@@ -69,6 +71,20 @@ fn print(text: &str) -> anyhow::Result<()> {
     {
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
         other => Ok(other?),
+    }
+}
+
+/// Prints what a command shows: with `--json`, `view` as JSON (keys sorted, as every `--json`
+/// but bench's), else `text`.
+fn print_json_or_text<V: Serialize>(
+    json: bool,
+    view: impl FnOnce() -> V,
+    text: impl FnOnce() -> Result<String, std::fmt::Error>,
+) -> anyhow::Result<()> {
+    if json {
+        print(&to_json(&view(), KeyOrder::Sorted)?)
+    } else {
+        print(&text()?)
     }
 }
 

@@ -1,6 +1,7 @@
 //! `trot run ...` and `trot workers`: the client commands.
 
 use super::client::{self, connect};
+use super::print_json_or_text;
 use super::tracked::{cancel, watch};
 use crate::cli::{CoordinatorUrl, RunCommand};
 use crate::views::run::{RunView, describe, history_csv, table};
@@ -23,11 +24,11 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
                 .create_run(request)
                 .await?
                 .into_inner();
-            if *json {
-                super::print(&to_json(&RunView::from(&run), KeyOrder::Sorted)?)
-            } else {
-                super::print(&format!("{}\n", run.id))
-            }
+            print_json_or_text(
+                *json,
+                || RunView::from(&run),
+                || Ok(format!("{}\n", run.id)),
+            )
         }
         RunCommand::Get {
             id,
@@ -35,11 +36,7 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
             json,
         } => {
             let run = get(coordinator, id).await?;
-            if *json {
-                super::print(&to_json(&RunView::from(&run), KeyOrder::Sorted)?)
-            } else {
-                super::print(&describe(&run)?)
-            }
+            print_json_or_text(*json, || RunView::from(&run), || describe(&run))
         }
         RunCommand::List { coordinator, json } => {
             let runs = connect(coordinator)
@@ -48,12 +45,8 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
                 .await?
                 .into_inner()
                 .runs;
-            if *json {
-                let views: Vec<RunView> = runs.iter().map(RunView::from).collect();
-                super::print(&to_json(&views, KeyOrder::Sorted)?)
-            } else {
-                super::print(&table(&runs)?)
-            }
+            let views = || runs.iter().map(RunView::from).collect::<Vec<_>>();
+            print_json_or_text(*json, views, || table(&runs))
         }
         RunCommand::Watch { id, coordinator } => {
             let run: proto::Run = watch(coordinator, id).await?;
@@ -111,10 +104,6 @@ pub async fn workers(coordinator: &CoordinatorUrl, json: bool) -> anyhow::Result
         .await?
         .into_inner()
         .workers;
-    if json {
-        let views: Vec<WorkerView> = workers.iter().map(WorkerView::from).collect();
-        super::print(&to_json(&views, KeyOrder::Sorted)?)
-    } else {
-        super::print(&worker::table(&workers)?)
-    }
+    let views = || workers.iter().map(WorkerView::from).collect::<Vec<_>>();
+    print_json_or_text(json, views, || worker::table(&workers))
 }

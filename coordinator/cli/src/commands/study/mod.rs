@@ -14,7 +14,6 @@ use crate::cli::StudyCommand;
 use crate::exit::InvalidInput;
 use crate::views::run::state_name;
 use crate::views::study::{StudyView, describe, table};
-use crate::views::{KeyOrder, to_json};
 use trot_proto::{self as proto, StudyConfig, StudyKind};
 
 pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
@@ -65,11 +64,7 @@ pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
             json,
         } => {
             let study = get(&mut connect(coordinator).await?, id).await?;
-            if *json {
-                super::print(&to_json(&StudyView::from(&study), KeyOrder::Sorted)?)
-            } else {
-                super::print(&describe(&study)?)
-            }
+            super::print_json_or_text(*json, || StudyView::from(&study), || describe(&study))
         }
         StudyCommand::List { coordinator } => {
             let studies = connect(coordinator)
