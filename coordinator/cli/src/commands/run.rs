@@ -1,9 +1,10 @@
 //! `trot run ...` and `trot workers`: the client commands.
 
 use super::client::{self, connect};
-use super::follow::follow;
+use super::print_json_or_text;
+use super::tracked::{cancel, watch};
 use crate::cli::{CoordinatorUrl, RunCommand};
-use crate::views::run::{RunView, describe, history_csv, state_name, table};
+use crate::views::run::{RunView, describe, history_csv, table};
 use crate::views::worker::{self, WorkerView};
 use crate::views::{KeyOrder, to_json};
 use anyhow::Context;
@@ -23,11 +24,11 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
                 .create_run(request)
                 .await?
                 .into_inner();
-            if *json {
-                super::print(&to_json(&RunView::from(&run), KeyOrder::Sorted)?)
-            } else {
-                super::print(&format!("{}\n", run.id))
-            }
+            print_json_or_text(
+                *json,
+                || RunView::from(&run),
+                || Ok(format!("{}\n", run.id)),
+            )
         }
         RunCommand::Get {
             id,
@@ -35,11 +36,7 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
             json,
         } => {
             let run = get(coordinator, id).await?;
-            if *json {
-                super::print(&to_json(&RunView::from(&run), KeyOrder::Sorted)?)
-            } else {
-                super::print(&describe(&run)?)
-            }
+            print_json_or_text(*json, || RunView::from(&run), || describe(&run))
         }
         RunCommand::List { coordinator, json } => {
             let runs = connect(coordinator)
@@ -48,25 +45,14 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
                 .await?
                 .into_inner()
                 .runs;
-            if *json {
-                let views: Vec<RunView> = runs.iter().map(RunView::from).collect();
-                super::print(&to_json(&views, KeyOrder::Sorted)?)
-            } else {
-                super::print(&table(&runs)?)
-            }
+            let views = || runs.iter().map(RunView::from).collect::<Vec<_>>();
+            print_json_or_text(*json, views, || table(&runs))
         }
         RunCommand::Watch { id, coordinator } => {
-            let run = watch(coordinator, id).await?;
+            let run: proto::Run = watch(coordinator, id).await?;
             super::print(&describe(&run)?)
         }
-        RunCommand::Cancel { id, coordinator } => {
-            let run = connect(coordinator)
-                .await?
-                .cancel_run(proto::GetRunRequest { id: id.clone() })
-                .await?
-                .into_inner();
-            super::print(&format!("{} {}\n", run.id, state_name(run.state())))
-        }
+        RunCommand::Cancel { id, coordinator } => cancel::<proto::Run>(coordinator, id).await,
         RunCommand::Results {
             id,
             coordinator,
@@ -88,12 +74,6 @@ async fn get(coordinator: &CoordinatorUrl, id: &str) -> anyhow::Result<proto::Ru
         .get_run(proto::GetRunRequest { id: id.to_string() })
         .await?
         .into_inner())
-}
-
-/// Follows a run with a progress bar until it ends, through restarts of the coordinator;
-/// returns its final status.
-pub async fn watch(coordinator: &CoordinatorUrl, id: &str) -> anyhow::Result<proto::Run> {
-    follow(&mut connect(coordinator).await?, id).await
 }
 
 /// Writes best-gait.json (as `trot eval --gait` reads it), history.csv and run.json for
@@ -124,10 +104,6 @@ pub async fn workers(coordinator: &CoordinatorUrl, json: bool) -> anyhow::Result
         .await?
         .into_inner()
         .workers;
-    if json {
-        let views: Vec<WorkerView> = workers.iter().map(WorkerView::from).collect();
-        super::print(&to_json(&views, KeyOrder::Sorted)?)
-    } else {
-        super::print(&worker::table(&workers)?)
-    }
+    let views = || workers.iter().map(WorkerView::from).collect::<Vec<_>>();
+    print_json_or_text(json, views, || worker::table(&workers))
 }
