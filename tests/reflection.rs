@@ -2,7 +2,9 @@
 //! no .proto file. It learns the API from the coordinator's standard gRPC server reflection
 //! (grpc.reflection.v1), builds the GetRun request and reads the Run from the descriptors it
 //! was sent, and checks standard health. Stock tools such as grpcurl and grpcui work exactly
-//! this way, so this proves they can inspect a live cluster.
+//! this way, so this proves they can inspect a live cluster. Older stock clients (Python's
+//! grpcio-reflection among them) speak only reflection v1alpha: a v1alpha client lists the
+//! services and resolves trot.v1's file by symbol and by name.
 
 use prost::Message;
 use prost_reflect::prost_types::FileDescriptorProto;
@@ -129,6 +131,84 @@ async fn read_generically(url: &str, id: &str) {
     assert_eq!(field("total_rounds").as_u32(), Some(2));
     assert_eq!(field("evaluations_done").as_u64(), Some(5));
     assert_eq!(field("rounds").as_list().map(<[Value]>::len), Some(3));
+}
+
+#[test]
+fn a_v1alpha_reflection_client_lists_the_services_and_resolves_trot_files() {
+    let cluster = Cluster::start(0);
+    let runtime = tokio::runtime::Runtime::new().expect("a tokio runtime");
+    runtime.block_on(reflect_v1alpha(&cluster.url));
+}
+
+async fn reflect_v1alpha(url: &str) {
+    use tonic_reflection::pb::v1alpha::server_reflection_client::ServerReflectionClient;
+    use tonic_reflection::pb::v1alpha::server_reflection_request::MessageRequest;
+    use tonic_reflection::pb::v1alpha::server_reflection_response::MessageResponse;
+    use tonic_reflection::pb::v1alpha::{ServerReflectionRequest, ServerReflectionResponse};
+
+    let channel = Channel::from_shared(url.to_string())
+        .expect("a valid URL")
+        .connect()
+        .await
+        .expect("connecting to the coordinator");
+    let requests = [
+        MessageRequest::ListServices(String::new()),
+        MessageRequest::FileContainingSymbol("trot.v1.TrotService".to_string()),
+        MessageRequest::FileByFilename("trot/v1/trot.proto".to_string()),
+    ]
+    .map(|request| ServerReflectionRequest {
+        host: String::new(),
+        message_request: Some(request),
+    });
+    let mut responses = ServerReflectionClient::new(channel)
+        .server_reflection_info(tokio_stream::iter(requests))
+        .await
+        .expect("a v1alpha reflection stream (UNIMPLEMENTED if not served)")
+        .into_inner();
+    let mut next = async || -> MessageResponse {
+        let response: Option<ServerReflectionResponse> =
+            responses.message().await.expect("a reflection response");
+        response
+            .and_then(|response| response.message_response)
+            .expect("the stream answers every request")
+    };
+
+    let names: Vec<String> = match next().await {
+        MessageResponse::ListServicesResponse(list) => list
+            .service
+            .into_iter()
+            .map(|service| service.name)
+            .collect(),
+        other => panic!("expected a service list, got {other:?}"),
+    };
+    for expected in [
+        "trot.v1.TrotService",
+        "trot.v1.WorkerService",
+        "grpc.health.v1.Health",
+    ] {
+        assert!(
+            names.iter().any(|name| name == expected),
+            "{expected} missing from {names:?}"
+        );
+    }
+
+    for request in ["by symbol", "by file name"] {
+        let files = match next().await {
+            MessageResponse::FileDescriptorResponse(files) => files.file_descriptor_proto,
+            other => panic!("expected file descriptors {request}, got {other:?}"),
+        };
+        let mut pool = DescriptorPool::new();
+        pool.add_file_descriptor_protos(files.iter().map(|bytes| {
+            FileDescriptorProto::decode(bytes.as_slice()).expect("a file descriptor")
+        }))
+        .expect("consistent file descriptors");
+        let get_run = pool
+            .get_service_by_name("trot.v1.TrotService")
+            .and_then(|service| service.methods().find(|method| method.name() == "GetRun"))
+            .unwrap_or_else(|| panic!("TrotService.GetRun not described {request}"));
+        assert_eq!(get_run.input().full_name(), "trot.v1.GetRunRequest");
+        assert_eq!(get_run.output().full_name(), "trot.v1.Run");
+    }
 }
 
 async fn next_response(responses: &mut Streaming<ServerReflectionResponse>) -> MessageResponse {

@@ -1,5 +1,6 @@
 //! The coordinator's gRPC server: the worker and client services, standard health and
-//! reflection, on a listener the caller binds, until the caller's shutdown signal.
+//! reflection (v1 and v1alpha), on a listener the caller binds, until the caller's shutdown
+//! signal.
 
 use crate::coordinator::Coordinator;
 use crate::service::clients::Clients;
@@ -62,10 +63,15 @@ pub async fn serve(
     let (health, health_service) = tonic_health::server::health_reporter();
     health.set_serving::<TrotServiceServer<Clients>>().await;
     health.set_serving::<WorkerServiceServer<Workers>>().await;
-    let reflection = tonic_reflection::server::Builder::configure()
-        .register_encoded_file_descriptor_set(trot_proto::FILE_DESCRIPTOR_SET)
-        .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
-        .build_v1()?;
+    // Both versions of reflection in use: v1, and v1alpha, the only one some stock clients
+    // (Python's grpcio-reflection among them) speak.
+    let reflection = || {
+        tonic_reflection::server::Builder::configure()
+            .register_encoded_file_descriptor_set(trot_proto::FILE_DESCRIPTOR_SET)
+            .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
+    };
+    let reflection_v1 = reflection().build_v1()?;
+    let reflection_v1alpha = reflection().build_v1alpha()?;
     let clients = TrotServiceServer::new(Clients {
         coordinator: coordinator.clone(),
     })
@@ -81,7 +87,8 @@ pub async fn serve(
     }
     builder
         .add_service(health_service)
-        .add_service(reflection)
+        .add_service(reflection_v1)
+        .add_service(reflection_v1alpha)
         .add_service(InterceptedService::new(
             clients,
             RequireToken(tokens.client),
