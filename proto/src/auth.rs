@@ -1,9 +1,12 @@
 //! Bearer tokens: one for workers, one for clients. A coordinator given a token refuses calls
 //! to that service without `authorization: Bearer TOKEN` (UNAUTHENTICATED, nothing changes).
 //! Tokens are read from a file or the environment, never from the command line alone, where
-//! other users of the machine could read them in the process list.
+//! other users of the machine could read them in the process list. A presented token is
+//! compared with the expected one as fixed-size digests, in constant time.
 
+use sha2::{Digest, Sha256};
 use std::path::Path;
+use subtle::ConstantTimeEq;
 use tonic::metadata::MetadataValue;
 use tonic::service::Interceptor;
 use tonic::{Request, Status};
@@ -54,9 +57,13 @@ impl Interceptor for RequireToken {
     }
 }
 
-/// Compares without stopping at the first difference, so timing says nothing about the token.
-fn same(a: &[u8], b: &[u8]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
+/// Compares the SHA-256 digests of both, in constant time: digests have one fixed size, so
+/// the timing says nothing about the token, neither where a guess first differs nor how long
+/// the token is.
+fn same(presented: &[u8], expected: &[u8]) -> bool {
+    Sha256::digest(presented)
+        .ct_eq(&Sha256::digest(expected))
+        .into()
 }
 
 /// Client side: presents the bearer token, if there is one.
@@ -102,5 +109,21 @@ mod tests {
             call(Some("s3cret"), None),
             Err(tonic::Code::Unauthenticated)
         );
+    }
+
+    #[test]
+    fn only_the_very_token_passes_whatever_its_length() {
+        for guess in [
+            "",
+            "s",
+            "s3cre",
+            "s3cret ",
+            "s3cret!",
+            "s3crets3cret",
+            "S3CRET",
+        ] {
+            assert!(!same(guess.as_bytes(), b"s3cret"), "{guess:?} passed");
+        }
+        assert!(same(b"s3cret", b"s3cret"));
     }
 }
