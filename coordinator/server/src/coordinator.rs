@@ -1,9 +1,11 @@
 //! The coordinator: everything it holds (runs, studies, the scheduler, bundles, the store) and
 //! its lifecycle on a data folder: open it, restore its runs and resume the unfinished ones,
-//! start new ones, and refuse what it cannot take (more runs than `--max-runs`, a bad bundle)
-//! with a domain error that the services answer as a gRPC status.
+//! start new ones, and refuse what it cannot take (more runs than `--max-runs`, reserved
+//! atomically by [`crate::capacity`]; a bad bundle) with a domain error that the services
+//! answer as a gRPC status.
 
 use crate::bundles::{Accepted, BundleStore};
+use crate::capacity::{AtCapacity, Reservation, RunCapacity};
 use crate::climb::{Climber, Mutation};
 use crate::data_folder::{DataFolder, FolderError};
 use crate::run::{RunHandle, Runs, is_finished};
@@ -24,8 +26,8 @@ pub struct Coordinator {
     pub scheduler: Arc<Scheduler>,
     pub bundles: BundleStore,
     pub store: Arc<Store>,
-    /// Most runs that may be unfinished at once.
-    pub max_runs: usize,
+    /// Most runs that may be unfinished at once (`--max-runs`), reserved atomically.
+    pub capacity: RunCapacity,
     /// Claimed while the coordinator lives: one coordinator per data folder.
     _folder: DataFolder,
 }
@@ -49,18 +51,6 @@ pub enum OpenError {
         run: String,
         source: Box<BundleError>,
     },
-}
-
-/// The new runs would take the unfinished ones past `--max-runs`.
-#[derive(Debug, thiserror::Error)]
-#[error(
-    "{unfinished} runs are unfinished and {more} more were asked for; this coordinator takes at \
-     most {max} at once (--max-runs {max}): wait for some to end or cancel them"
-)]
-pub struct AtCapacity {
-    pub unfinished: usize,
-    pub more: usize,
-    pub max: usize,
 }
 
 /// A robot bundle sent by a client that the coordinator did not accept.
@@ -98,7 +88,7 @@ impl Coordinator {
             scheduler: Arc::new(Scheduler::new(lease_timeout)),
             bundles: BundleStore::new(folder.bundles()),
             store: Arc::new(store),
-            max_runs,
+            capacity: RunCapacity::new(max_runs),
             _folder: folder,
         });
         for run in coordinator.store.load_runs().map_err(OpenError::Load)? {
@@ -123,22 +113,10 @@ impl Coordinator {
         Ok(coordinator)
     }
 
-    /// Refuses `more` new runs if they would take the unfinished runs past `max_runs`.
-    pub fn check_capacity(&self, more: usize) -> Result<(), AtCapacity> {
-        let unfinished = self
-            .runs
-            .list()
-            .iter()
-            .filter(|r| !r.peek(is_finished))
-            .count();
-        if unfinished + more > self.max_runs {
-            return Err(AtCapacity {
-                unfinished,
-                more,
-                max: self.max_runs,
-            });
-        }
-        Ok(())
+    /// Reserves places for `more` new runs, or refuses if they would take the unfinished runs
+    /// past `--max-runs`; [`Coordinator::launch`] turns the places into runs.
+    pub fn reserve(&self, more: usize) -> Result<Reservation<'_>, AtCapacity> {
+        self.capacity.reserve(&self.runs, more)
     }
 
     /// Checks, unpacks and loads a robot bundle sent by a client; returns its hash.
@@ -168,10 +146,19 @@ impl Coordinator {
         })
     }
 
-    /// Lists a new run (already in the store) and starts driving it.
-    pub fn launch(&self, run: Arc<RunHandle>, accepted: &Accepted, mutation: Mutation) {
-        self.runs.insert(&run.id, run.clone());
-        self.start(run, accepted.bounds.clone(), mutation);
+    /// Lists new runs (already in the store) in the places reserved for them and starts
+    /// driving them.
+    pub fn launch(
+        &self,
+        reservation: Reservation<'_>,
+        runs: Vec<Arc<RunHandle>>,
+        accepted: &Accepted,
+        mutation: Mutation,
+    ) {
+        reservation.admit(&self.runs, &runs);
+        for run in runs {
+            self.start(run, accepted.bounds.clone(), mutation);
+        }
     }
 
     /// Starts driving a new or resumed run.

@@ -15,6 +15,7 @@
 //!   its append-only schema migrations.
 //! - [`bundles`]: robot bundles by content hash, for workers to fetch.
 //! - [`data_folder`]: the data folder, checked writable and locked: one coordinator each.
+//! - [`capacity`]: the `--max-runs` cap, places reserved atomically by concurrent creates.
 //! - [`coordinator`]: [`coordinator::Coordinator`], all of the above on a data folder: opened,
 //!   its runs restored and resumed, new ones started, what it cannot take refused.
 //! - [`service`]: the gRPC services (workers' and clients'), where domain errors become
@@ -23,6 +24,7 @@
 //!   until a shutdown signal, so tests start it on port 0.
 
 pub mod bundles;
+pub mod capacity;
 pub mod climb;
 pub mod coordinator;
 pub mod data_folder;

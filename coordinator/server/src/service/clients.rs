@@ -43,14 +43,15 @@ impl TrotService for Clients {
             .spec
             .ok_or_else(|| Status::invalid_argument("spec: missing"))?;
         let mutation = spec::check(&spec)?;
-        self.coordinator.check_capacity(1)?;
+        let reservation = self.coordinator.reserve(1)?;
         let (hash, accepted) = self.coordinator.accept_bundle(request.bundle).await?;
         let run = Coordinator::new_run(spec, &hash);
         self.coordinator
             .store
             .insert_run(&run.status())
             .map_err(|e| Status::internal(format!("the store could not record the run: {e}")))?;
-        self.coordinator.launch(run.clone(), &accepted, mutation);
+        self.coordinator
+            .launch(reservation, vec![run.clone()], &accepted, mutation);
         let id = &run.id;
         tracing::info!(run = %id, "run created");
         Ok(Response::new(run.status()))

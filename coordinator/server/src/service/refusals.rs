@@ -2,7 +2,8 @@
 //! nowhere else. A bad spec, study or bundle is INVALID_ARGUMENT (clients exit 3), a full
 //! coordinator RESOURCE_EXHAUSTED (exit 4); the message is the error's, word for word.
 
-use crate::coordinator::{AtCapacity, BundleRefused};
+use crate::capacity::AtCapacity;
+use crate::coordinator::BundleRefused;
 use crate::spec::SpecError;
 use crate::study::StudyError;
 use tonic::Status;

@@ -32,7 +32,7 @@ pub async fn create(
         .spec
         .ok_or_else(|| Status::invalid_argument("spec: missing"))?;
     let (spec, plans) = study::plan(spec)?;
-    coordinator.check_capacity(plans.len())?;
+    let reservation = coordinator.reserve(plans.len())?;
     let mutation = spec::check(&plans[0].spec)?;
     let (hash, accepted) = coordinator.accept_bundle(request.bundle).await?;
     let runs: Vec<_> = plans
@@ -60,9 +60,7 @@ pub async fn create(
         .map_err(|e| Status::internal(format!("the store could not record the study: {e}")))?;
     let record = Arc::new(record);
     coordinator.studies.insert(&record.id, record.clone());
-    for run in runs {
-        coordinator.launch(run, &accepted, mutation);
-    }
+    coordinator.launch(reservation, runs, &accepted, mutation);
     tracing::info!(study = %record.id, runs = record.runs.len(), "study created");
     Ok(record.status(&coordinator.runs))
 }
