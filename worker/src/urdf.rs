@@ -13,6 +13,12 @@ use std::path::{Component, Path, PathBuf};
 /// Mesh formats rapier's mesh loader reads (by file extension, lower case).
 pub const MESH_FORMATS: [&str; 3] = ["stl", "obj", "dae"];
 
+/// Most links, and most joints, a URDF may have: far more than any legged robot needs (the
+/// paper's has 13 links), few enough that the checks below (walking up the tree from every
+/// link is quadratic in a chain's length) and the model's build stay quick on any input.
+pub const MAX_LINKS: usize = 1024;
+pub const MAX_JOINTS: usize = 1024;
+
 /// A collision mesh of the robot, resolved to its file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeshFile {
@@ -51,6 +57,7 @@ pub fn check(
         path: path.to_path_buf(),
         message,
     };
+    check_size(&robot).map_err(invalid)?;
     let root_link = check_tree(&robot).map_err(invalid)?;
     check_numbers(&robot).map_err(invalid)?;
     let urdf_dir = path.parent().unwrap_or(Path::new("."));
@@ -60,6 +67,22 @@ pub fn check(
         meshes,
         root_link,
     })
+}
+
+/// At most [`MAX_LINKS`] links and [`MAX_JOINTS`] joints, checked before anything that
+/// grows faster than their number.
+fn check_size(robot: &Robot) -> Result<(), String> {
+    for (count, what, max) in [
+        (robot.links.len(), "links", MAX_LINKS),
+        (robot.joints.len(), "joints", MAX_JOINTS),
+    ] {
+        if count > max {
+            return Err(format!(
+                "the robot has {count} {what}: at most {max} are allowed"
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The links and joints must form one tree: unique names, joints between existing links, one
