@@ -1,7 +1,11 @@
-//! The wire's size limits, defined once for every side: the coordinator's server, the `trot`
+//! The wire's limits, defined once for every side: the coordinator's server, the `trot`
 //! client and the worker's client all configure their gRPC codecs with
 //! [`MAX_MESSAGE_BYTES`], and the coordinator and the worker check bundles against
 //! [`MAX_BUNDLE_BYTES`], so that a bundle one side accepts the others can send and receive.
+//! A worker's stream must say Hello within [`HELLO_TIMEOUT`] and announce at most
+//! [`MAX_SLOTS`] slots, which `trot worker --slots` checks too.
+
+use std::time::Duration;
 
 /// Largest packed robot bundle accepted (bytes), so that a bad request cannot exhaust memory.
 pub const MAX_BUNDLE_BYTES: usize = 64 << 20;
@@ -9,3 +13,13 @@ pub const MAX_BUNDLE_BYTES: usize = 64 << 20;
 /// Largest gRPC message accepted or sent (bytes): a bundle of [`MAX_BUNDLE_BYTES`] and its
 /// envelope (the request's spec, the file paths and protobuf framing).
 pub const MAX_MESSAGE_BYTES: usize = MAX_BUNDLE_BYTES + (1 << 20);
+
+/// How long the coordinator holds a worker stream open waiting for its first message, Hello:
+/// then the stream ends with DEADLINE_EXCEEDED saying so, so that a peer that never speaks
+/// holds nothing for long. Generous for a worker dialling over a slow link.
+pub const HELLO_TIMEOUT: Duration = Duration::from_secs(5);
+
+/// Most slots (episodes at once) a worker may announce in its Hello: far more than any one
+/// machine's cores, few enough that a careless or hostile Hello cannot make the coordinator
+/// hand one peer its whole queue.
+pub const MAX_SLOTS: u32 = 1024;

@@ -36,7 +36,14 @@ pub struct WorkerConfig {
     pub token: Option<String>,
     /// TLS files, for an `https://` coordinator.
     pub tls: trot_proto::dial::ClientTls,
+    /// Most wall time one episode may take; past it the task fails as this worker's fault.
+    pub episode_timeout: Duration,
 }
+
+/// The default of [`WorkerConfig::episode_timeout`]: ten minutes, about 30 times what the
+/// longest episode a spec allows (660 simulated seconds at 2000 Hz) takes trotbot or the
+/// paper's robot on one core of the development machine (about 21 s).
+pub const DEFAULT_EPISODE_TIMEOUT: Duration = Duration::from_secs(600);
 
 /// Why the worker stopped: what retrying cannot mend.
 #[derive(Debug, thiserror::Error)]
@@ -59,7 +66,8 @@ pub async fn run(
     config: WorkerConfig,
     shutdown: impl std::future::Future<Output = ()>,
 ) -> Result<(), AgentError> {
-    let pool = SimulationPool::start(config.slots.max(1) as usize).map_err(AgentError::Threads)?;
+    let pool = SimulationPool::start(config.slots.max(1) as usize, config.episode_timeout)
+        .map_err(AgentError::Threads)?;
     let bundles = BundleCache::new(config.cache.clone());
     tokio::pin!(shutdown);
     let mut retry = FIRST_RETRY;

@@ -6,7 +6,8 @@
 //! base's centre-of-mass displacement along the forward axis over the window. Motors are
 //! commanded, at every step, the target angle for the end of that step, and the tracking error
 //! compares that target with the angle reached. A non-finite or runaway state is an error,
-//! never a fitness.
+//! never a fitness; so is, on a worker, an episode past its wall-clock cap
+//! ([`run_episode_within`]), which the worker reports as its own fault.
 
 use crate::gait::{Gait, GaitError};
 use crate::model::RobotModel;
@@ -95,6 +96,13 @@ pub enum EpisodeError {
     },
     #[error("the simulation diverged at t = {time:.3} s: {what}")]
     Diverged { time: f64, what: String },
+    /// The episode took longer than its wall-clock cap: a fact about the machine, not the
+    /// gait, so never the candidate's fitness or failure.
+    #[error(
+        "the episode ran past its wall-clock cap of {limit_s} s (stopped at t = {time:.3} s of \
+         simulated time)"
+    )]
+    WallClock { limit_s: f64, time: f64 },
 }
 
 impl EpisodeSettings {
@@ -132,29 +140,52 @@ pub fn run_episode(
     gait: &Gait,
     settings: &EpisodeSettings,
 ) -> Result<EpisodeOutcome, EpisodeError> {
-    simulate(model, gait, settings, |_, _, _| {})
+    simulate(model, gait, settings, None, |_, _, _| {})
+}
+
+/// Simulates `gait` on `model` as [`run_episode`] does, but gives up with
+/// [`EpisodeError::WallClock`] once the simulation has taken longer than `limit` of wall
+/// time. Within the limit the outcome is [`run_episode`]'s, bit for bit.
+pub fn run_episode_within(
+    model: &RobotModel,
+    gait: &Gait,
+    settings: &EpisodeSettings,
+    limit: std::time::Duration,
+) -> Result<EpisodeOutcome, EpisodeError> {
+    simulate(model, gait, settings, Some(limit), |_, _, _| {})
 }
 
 /// The episode loop behind [`run_episode`], which also shows `observe` the world at every
 /// state of the measured window: `observe(step, time, world)` after `step` window steps
 /// (0 to the window's step count), `time` seconds into the window. The observer only reads,
-/// so it cannot change the outcome; [`crate::trace`] records pictures with it.
+/// so it cannot change the outcome; [`crate::trace`] records pictures with it. With a
+/// `limit`, the loop gives up once it has taken longer than that of wall time.
 pub(crate) fn simulate(
     model: &RobotModel,
     gait: &Gait,
     settings: &EpisodeSettings,
+    limit: Option<std::time::Duration>,
     mut observe: impl FnMut(u64, f64, &World),
 ) -> Result<EpisodeOutcome, EpisodeError> {
     settings.check()?;
     model.bounds.check(gait)?;
     let started = Instant::now();
+    let within_limit = |time: f64| match limit {
+        Some(limit) if started.elapsed() > limit => Err(EpisodeError::WallClock {
+            limit_s: limit.as_secs_f64(),
+            time,
+        }),
+        _ => Ok(()),
+    };
     let mut world = World::new(model, gait, settings.step_hz);
     let dt = 1.0 / settings.step_hz;
 
     let settle_steps = EpisodeSettings::steps(settings.settle, settings.step_hz);
     world.hold(gait);
     for step in 0..settle_steps {
-        world.step(step as f64 * dt)?;
+        let time = step as f64 * dt;
+        world.step(time)?;
+        within_limit(time)?;
     }
 
     let start = world.base_position();
@@ -166,7 +197,9 @@ pub(crate) fn simulate(
     for step in 0..window_steps {
         let t_end = (step + 1) as f64 * dt;
         world.drive(gait, t_end);
-        world.step(settings.settle + step as f64 * dt)?;
+        let time = settings.settle + step as f64 * dt;
+        world.step(time)?;
+        within_limit(time)?;
         for (j, motor) in model.motors.iter().enumerate() {
             let error = wrap_angle(gait.angle(j, t_end) - world.joint_angle(motor)).abs();
             squared_error_sum += error * error;

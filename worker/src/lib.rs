@@ -49,7 +49,7 @@ pub mod wire;
 
 pub use bundle::RobotBundle;
 pub use bundle_error::BundleError;
-pub use episode::{EpisodeError, EpisodeOutcome, EpisodeSettings, run_episode};
+pub use episode::{EpisodeError, EpisodeOutcome, EpisodeSettings, run_episode, run_episode_within};
 pub use gait::{Gait, GaitBounds, GaitError};
 pub use manifest::{Manifest, ManifestError};
 pub use model::RobotModel;

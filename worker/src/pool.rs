@@ -4,14 +4,17 @@
 //! its heartbeats) stays responsive while every core simulates. Each task is handed in with
 //! its robot's model (or why the model could not be had) and a channel for its result; every
 //! task gets exactly one result: the episode's outcome, or an error saying whose fault it was.
+//! An episode that runs past the worker's wall-clock cap (`--episode-timeout`) is stopped and
+//! counted as the worker's fault.
 //! A panicking episode fails its task and leaves its thread running.
 
 use crate::bundle_cache::BundleFetchError;
-use crate::episode::run_episode;
+use crate::episode::{EpisodeError, run_episode_within};
 use crate::gait::Gait;
 use crate::model::RobotModel;
 use std::collections::HashSet;
 use std::sync::{Arc, Mutex, mpsc};
+use std::time::Duration;
 use tokio::sync::mpsc as async_mpsc;
 use trot_proto as proto;
 
@@ -33,8 +36,12 @@ pub(crate) struct SimulationPool {
 }
 
 impl SimulationPool {
-    /// Starts `threads` simulation threads; they end when the pool is dropped.
-    pub(crate) fn start(threads: usize) -> std::io::Result<SimulationPool> {
+    /// Starts `threads` simulation threads, each episode capped at `episode_timeout` of wall
+    /// time; they end when the pool is dropped.
+    pub(crate) fn start(
+        threads: usize,
+        episode_timeout: Duration,
+    ) -> std::io::Result<SimulationPool> {
         let (jobs, queue) = mpsc::channel::<Job>();
         let queue = Arc::new(Mutex::new(queue));
         let cancelled = Arc::new(Mutex::new(HashSet::new()));
@@ -52,7 +59,7 @@ impl SimulationPool {
                             .lock()
                             .expect("cancelled set")
                             .remove(&job.task.task_id);
-                        job.reply.send(run_job(&job, skip)).ok();
+                        job.reply.send(run_job(&job, skip, episode_timeout)).ok();
                     }
                 })?;
         }
@@ -79,18 +86,20 @@ impl SimulationPool {
 }
 
 /// The result of one job, on its simulation thread: skipped if cancelled, and a panic caught.
-fn run_job(job: &Job, cancelled: bool) -> proto::TaskResult {
+fn run_job(job: &Job, cancelled: bool, episode_timeout: Duration) -> proto::TaskResult {
     let task_id = job.task.task_id;
     if cancelled {
         return failure(task_id, "cancelled".into(), false);
     }
-    let run = std::panic::AssertUnwindSafe(|| simulate(job));
+    let run = std::panic::AssertUnwindSafe(|| simulate(job, episode_timeout));
     std::panic::catch_unwind(run)
         .unwrap_or_else(|_| failure(task_id, "the simulation panicked".into(), true))
 }
 
-/// Simulates one task; a failure of any kind becomes the task's error, never a fitness.
-fn simulate(job: &Job) -> proto::TaskResult {
+/// Simulates one task; a failure of any kind becomes the task's error, never a fitness. An
+/// episode past `episode_timeout` is this worker's fault (its speed is not the candidate's),
+/// so the task goes to another worker and the run's results stay those of its twin.
+fn simulate(job: &Job, episode_timeout: Duration) -> proto::TaskResult {
     let task = &job.task;
     let model = match &job.model {
         Err(error) => return failure(task.task_id, error.to_string(), true),
@@ -98,7 +107,7 @@ fn simulate(job: &Job) -> proto::TaskResult {
     };
     let gait: Gait = task.gait.clone().unwrap_or_default().into();
     let settings = task.settings.unwrap_or_default().into();
-    match run_episode(model, &gait, &settings) {
+    match run_episode_within(model, &gait, &settings, episode_timeout) {
         Ok(outcome) if outcome.fitness.is_finite() => proto::TaskResult {
             task_id: task.task_id,
             result: Some(proto::task_result::Result::Outcome(outcome.into())),
@@ -108,6 +117,11 @@ fn simulate(job: &Job) -> proto::TaskResult {
             task.task_id,
             format!("non-finite fitness {}", outcome.fitness),
             false,
+        ),
+        Err(error @ EpisodeError::WallClock { .. }) => failure(
+            task.task_id,
+            format!("{error}: this worker's --episode-timeout"),
+            true,
         ),
         Err(error) => failure(task.task_id, error.to_string(), false),
     }
@@ -143,7 +157,7 @@ mod tests {
 
     #[test]
     fn a_task_without_its_model_fails_as_the_worker_s_fault_with_the_reason() {
-        let pool = SimulationPool::start(1).unwrap();
+        let pool = SimulationPool::start(1, Duration::MAX).unwrap();
         let (reply, mut results) = async_mpsc::unbounded_channel();
         let missing = BundleError::Robot("the robot has no collision shape to stand on".into());
         pool.submit(task(7), Err(missing.into()), reply);
@@ -158,7 +172,7 @@ mod tests {
 
     #[test]
     fn a_cancelled_task_is_skipped_and_not_the_worker_s_fault() {
-        let pool = SimulationPool::start(1).unwrap();
+        let pool = SimulationPool::start(1, Duration::MAX).unwrap();
         let (reply, mut results) = async_mpsc::unbounded_channel();
         pool.cancel(&[3]);
         // Even without its model: a cancelled task is not looked at.

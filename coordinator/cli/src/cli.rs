@@ -2,6 +2,7 @@
 
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
+use trot_worker::agent::DEFAULT_EPISODE_TIMEOUT;
 use trot_worker::bundle::BUILTIN_NAME;
 
 #[derive(Debug, Parser)]
@@ -156,6 +157,10 @@ pub struct WorkerArgs {
     /// Folder where fetched robot bundles are cached (default: under the system temp folder).
     #[arg(long)]
     pub cache: Option<PathBuf>,
+    /// Most wall time one episode may take (seconds); past it the episode is stopped and its
+    /// task fails as this worker's fault, to be evaluated by another worker.
+    #[arg(long, value_name = "SECONDS", default_value_t = DEFAULT_EPISODE_TIMEOUT.as_secs_f64())]
+    pub episode_timeout: f64,
 }
 
 #[derive(Debug, Args)]

@@ -1,18 +1,29 @@
 //! `trot worker`: join a coordinator and simulate until Ctrl-C or SIGTERM.
 
 use crate::cli::WorkerArgs;
+use std::time::Duration;
+use trot_proto::limits::MAX_SLOTS;
 use trot_worker::agent::{self, WorkerConfig};
 
 pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
-    let slots = args
-        .slots
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get() as u32));
-    if slots == 0 {
-        return Err(crate::exit::InvalidInput(
-            "--slots 0: a worker needs at least one slot".into(),
-        )
+    let slots = args.slots.unwrap_or_else(|| {
+        std::thread::available_parallelism().map_or(1, |n| (n.get() as u32).min(MAX_SLOTS))
+    });
+    if !(1..=MAX_SLOTS).contains(&slots) {
+        return Err(crate::exit::InvalidInput(format!(
+            "--slots {slots}: must be in 1..={MAX_SLOTS}"
+        ))
         .into());
     }
+    let episode_timeout = Duration::try_from_secs_f64(args.episode_timeout)
+        .ok()
+        .filter(|timeout| !timeout.is_zero())
+        .ok_or_else(|| {
+            crate::exit::InvalidInput(format!(
+                "--episode-timeout {}: must be a positive number of seconds",
+                args.episode_timeout
+            ))
+        })?;
     let name = args.name.clone().unwrap_or_else(|| {
         let host = std::fs::read_to_string("/etc/hostname").unwrap_or_else(|_| "worker".into());
         format!("{}-{}", host.trim(), std::process::id())
@@ -37,6 +48,7 @@ pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
         cache,
         token,
         tls: args.coordinator.credentials.tls(),
+        episode_timeout,
     };
     Ok(agent::run(config, super::shutdown_signal()).await?)
 }

@@ -1,8 +1,10 @@
 //! `trot.v1.WorkerService`: each worker's bidirectional stream, and bundles by hash.
 //!
-//! The first message on a stream must be Hello; a worker of another protocol version is
-//! refused (FAILED_PRECONDITION, naming both versions) and registers nothing. After Welcome,
-//! the session lives until the stream ends, and then its leased tasks are issued again.
+//! The first message on a stream must be Hello, within [`HELLO_TIMEOUT`] (else
+//! DEADLINE_EXCEEDED); a worker of another protocol version is refused (FAILED_PRECONDITION,
+//! naming both versions), one announcing slots outside `1..=MAX_SLOTS` INVALID_ARGUMENT, and
+//! neither registers anything. After Welcome, the session lives until the stream ends, and
+//! then its leased tasks are issued again.
 
 use crate::coordinator::Coordinator;
 use std::pin::Pin;
@@ -11,6 +13,7 @@ use tokio::sync::mpsc;
 use tokio_stream::wrappers::UnboundedReceiverStream;
 use tokio_stream::{Stream, StreamExt};
 use tonic::{Request, Response, Status, Streaming};
+use trot_proto::limits::{HELLO_TIMEOUT, MAX_SLOTS};
 use trot_proto::worker_service_server::WorkerService;
 use trot_proto::{self as proto, coordinator_message, worker_message};
 
@@ -29,7 +32,15 @@ impl WorkerService for Workers {
         request: Request<Streaming<proto::WorkerMessage>>,
     ) -> Result<Response<Self::AttachStream>, Status> {
         let mut incoming = request.into_inner();
-        let hello = match incoming.next().await {
+        let first = tokio::time::timeout(HELLO_TIMEOUT, incoming.next())
+            .await
+            .map_err(|_| {
+                Status::deadline_exceeded(format!(
+                    "no Hello within {} s: the first message on a worker stream must be Hello",
+                    HELLO_TIMEOUT.as_secs()
+                ))
+            })?;
+        let hello = match first {
             Some(Ok(proto::WorkerMessage {
                 kind: Some(worker_message::Kind::Hello(hello)),
             })) => hello,
@@ -44,10 +55,11 @@ impl WorkerService for Workers {
                 trot_proto::PROTOCOL_VERSION
             )));
         }
-        if hello.slots == 0 {
-            return Err(Status::invalid_argument(
-                "hello.slots = 0: a worker needs at least one slot",
-            ));
+        if !(1..=MAX_SLOTS).contains(&hello.slots) {
+            return Err(Status::invalid_argument(format!(
+                "hello.slots = {}: must be in 1..={MAX_SLOTS}",
+                hello.slots
+            )));
         }
         let (outbox, outgoing) = mpsc::unbounded_channel();
         let scheduler = self.coordinator.scheduler.clone();
