@@ -60,6 +60,39 @@ fn a_coordinator_killed_mid_run_resumes_to_the_same_result() {
 }
 
 #[test]
+fn a_run_cancelled_mid_episode_then_a_coordinator_restart_leave_no_stale_task_on_the_worker() {
+    const AFTER: &str = "--evaluations 6 --candidates 2 --seed 4 --duration 1";
+    let twin = undisturbed(&[AFTER]).remove(0);
+
+    let mut cluster = Cluster::start(1);
+    // One long episode (600 s simulated): cancelled while the worker simulates it, so that
+    // the worker holds its cancellation when the coordinator goes.
+    let cancelled = cluster.create_run("--evaluations 1 --candidates 1 --duration 600");
+    wait_until("the worker to simulate the long episode", PATIENCE, || {
+        cluster.workers().iter().any(|w| w["busy"] == 1)
+    });
+    assert!(
+        cluster
+            .client(&["run", "cancel", &cancelled])
+            .status
+            .success()
+    );
+    cluster.restart_coordinator();
+
+    // The same worker, reconnected, evaluates the next run's tasks: none is skipped.
+    let id = cluster.create_run(AFTER);
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(run["state"], "succeeded", "{run}");
+    assert_eq!(results_of(&run), results_of(&twin));
+    assert_eq!(cluster.stored(&id), counts_of(&twin));
+    assert_eq!(
+        cluster.failed_evaluations(&id),
+        0,
+        "a candidate was not evaluated"
+    );
+}
+
+#[test]
 fn killed_hung_and_replaced_workers_change_nothing() {
     let undisturbed = undisturbed(&[SPEC]).remove(0);
 
@@ -148,10 +181,13 @@ fn a_task_failing_on_every_worker_fails_its_run_with_their_messages() {
     for _ in 0..3 {
         cluster.add_worker_with(&["--cache", "/dev/null/cache"]);
     }
+    wait_until("the three workers to join", PATIENCE, || {
+        cluster.workers().len() == 3
+    });
     let id = cluster.create_run(TINY_RUN);
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(run["state"], "failed", "{run}");
     let error = run["error"].as_str().unwrap();
-    assert!(error.contains("failed on 3 workers in turn"), "{error}");
+    assert!(error.contains("failed 3 times on 3 workers"), "{error}");
     assert!(error.contains("test-worker-"), "{error}");
 }

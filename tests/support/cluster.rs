@@ -100,18 +100,29 @@ impl Cluster {
 
     /// Counts, in the coordinator's store, the evaluations and rounds committed for run `id`.
     pub fn stored(&self, id: &str) -> (u64, u64) {
+        (
+            self.count_stored(id, "evaluations", "TRUE"),
+            self.count_stored(id, "rounds", "TRUE"),
+        )
+    }
+
+    /// Counts, in the coordinator's store, the evaluations of run `id` that failed (that have
+    /// an error instead of a fitness).
+    pub fn failed_evaluations(&self, id: &str) -> u64 {
+        self.count_stored(id, "evaluations", "error IS NOT NULL")
+    }
+
+    /// Counts the rows of `table` for run `id` that meet `condition` (SQL).
+    fn count_stored(&self, id: &str, table: &str, condition: &str) -> u64 {
         let store =
             rusqlite::Connection::open(self.data_folder().join("trot.sqlite")).expect("the store");
-        let count = |table: &str| -> u64 {
-            store
-                .query_row(
-                    &format!("SELECT COUNT(*) FROM {table} WHERE run_id = ?1"),
-                    [id],
-                    |r| r.get::<_, i64>(0),
-                )
-                .expect("a count") as u64
-        };
-        (count("evaluations"), count("rounds"))
+        store
+            .query_row(
+                &format!("SELECT COUNT(*) FROM {table} WHERE run_id = ?1 AND {condition}"),
+                [id],
+                |r| r.get::<_, i64>(0),
+            )
+            .expect("a count") as u64
     }
 
     /// The workers connected now, as `trot workers --json` prints them.

@@ -8,10 +8,13 @@
 #![allow(dead_code)] // each test file uses its own subset
 
 mod cluster;
+mod raw_worker;
 mod wait;
 
 #[allow(unused_imports)] // likewise
 pub use cluster::{Cluster, coordinator, counts_of, undisturbed, worker_name};
+#[allow(unused_imports)]
+pub use raw_worker::{Answer, RawWorker};
 #[allow(unused_imports)]
 pub use wait::{finish_within, output_within, wait_for, wait_until};
 

@@ -9,7 +9,7 @@
 
 use crate::bundle_cache::BundleCache;
 use crate::pack::PackedBundle;
-use crate::pool::SimulationPool;
+use crate::pool::{Session, SimulationPool};
 use std::path::PathBuf;
 use std::time::Duration;
 use tokio::sync::mpsc as async_mpsc;
@@ -176,6 +176,8 @@ async fn serve_one_connection(
     }))?;
 
     let (results, mut results_rx) = async_mpsc::unbounded_channel::<proto::TaskResult>();
+    // This connection's tasks and cancellations; a new connection starts afresh.
+    let session = Session::new(results);
     let mut heartbeat = tokio::time::interval(heartbeat);
     loop {
         tokio::select! {
@@ -190,9 +192,9 @@ async fn serve_one_connection(
                             Ok(PackedBundle::from(bundle))
                         };
                         let model = bundles.model(hash, fetch).await;
-                        pool.submit(task, model, results.clone());
+                        pool.submit(task, model, &session);
                     }
-                    Some(coordinator_message::Kind::Cancel(cancel)) => pool.cancel(&cancel.task_ids),
+                    Some(coordinator_message::Kind::Cancel(cancel)) => session.cancel(&cancel.task_ids),
                     _ => {}
                 }
             }

@@ -22,8 +22,9 @@ const GRAVITY: Real = 9.81;
 /// second. docs/physics.md gives the measurements behind these choices.
 const SOLVER_SUBSTEPS: usize = 2;
 const PGS_ITERATIONS: usize = 2;
-/// A base faster than this (m/s) means the simulation blew up.
-const RUNAWAY_SPEED: Real = 50.0;
+/// The top speed of an episode (m/s): a base faster than this means the simulation blew up.
+/// The coordinator refuses any outcome that moved farther than this over its window.
+pub const TOP_SPEED: Real = 50.0;
 /// The torso counts as fallen once its up axis tilts more than 60 degrees from vertical.
 const FALLEN_UP_Z: Real = 0.5;
 
@@ -124,6 +125,11 @@ impl EpisodeSettings {
     pub(crate) fn window_steps(&self) -> u64 {
         Self::steps(self.duration, self.step_hz)
     }
+
+    /// Physics steps of a whole episode, settling included: its outcome's `steps`.
+    pub fn total_steps(&self) -> u64 {
+        Self::steps(self.settle, self.step_hz) + self.window_steps()
+    }
 }
 
 /// Simulates `gait` on `model`.
@@ -187,7 +193,7 @@ pub(crate) fn simulate(
         fell,
         tracking_rms_deg: (squared_error_sum / samples).sqrt().to_degrees(),
         tracking_max_deg: max_error.to_degrees(),
-        steps: settle_steps + window_steps,
+        steps: settings.total_steps(),
         wall_time_s: started.elapsed().as_secs_f64(),
     })
 }
@@ -248,7 +254,7 @@ impl<'m> World<'m> {
         let base = &self.physics.bodies[self.model.base];
         let position = base.center_of_mass();
         let speed = base.linvel().length();
-        if !position.is_finite() || !speed.is_finite() || speed > RUNAWAY_SPEED {
+        if !position.is_finite() || !speed.is_finite() || speed > TOP_SPEED {
             return Err(EpisodeError::Diverged {
                 time,
                 what: format!("base at {position:?} moving at {speed} m/s"),

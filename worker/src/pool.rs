@@ -2,9 +2,12 @@
 //!
 //! Episodes run here, never on the async runtime, so the connection to the coordinator (and
 //! its heartbeats) stays responsive while every core simulates. Each task is handed in with
-//! its robot's model (or why the model could not be had) and a channel for its result; every
-//! task gets exactly one result: the episode's outcome, or an error saying whose fault it was.
-//! A panicking episode fails its task and leaves its thread running.
+//! its robot's model (or why the model could not be had) and the [`Session`] it came from;
+//! every task gets exactly one result, sent to its session: the episode's outcome, or an error
+//! saying whose fault it was. A panicking episode fails its task and leaves its thread running.
+//!
+//! Cancellations belong to the session that received them: task ids are only unique within a
+//! coordinator's lifetime, so a new connection starts with none.
 
 use crate::bundle_cache::BundleFetchError;
 use crate::episode::run_episode;
@@ -18,18 +21,51 @@ use trot_proto as proto;
 /// Where a task's result goes: the connection it came from.
 pub(crate) type ResultSender = async_mpsc::UnboundedSender<proto::TaskResult>;
 
+/// One connection's share of the pool: where its tasks' results go, and which of its tasks
+/// its coordinator cancelled. Dropped with the connection (and its last queued task), so its
+/// cancellations are forgotten when the session ends.
+#[derive(Clone)]
+pub(crate) struct Session {
+    reply: ResultSender,
+    /// Tasks whose run was cancelled: skipped if they have not started.
+    cancelled: Arc<Mutex<HashSet<u64>>>,
+}
+
+impl Session {
+    pub(crate) fn new(reply: ResultSender) -> Session {
+        Session {
+            reply,
+            cancelled: Arc::default(),
+        }
+    }
+
+    /// Marks tasks of this session as cancelled: those not started yet are skipped.
+    pub(crate) fn cancel(&self, task_ids: &[u64]) {
+        self.cancelled
+            .lock()
+            .expect("cancelled set")
+            .extend(task_ids.iter().copied());
+    }
+
+    /// Whether `task_id` was cancelled; forgets it, as each id is run once.
+    fn take_cancelled(&self, task_id: u64) -> bool {
+        self.cancelled
+            .lock()
+            .expect("cancelled set")
+            .remove(&task_id)
+    }
+}
+
 /// A task waiting for a thread.
 struct Job {
     task: proto::Task,
     model: Result<Arc<RobotModel>, BundleFetchError>,
-    reply: ResultSender,
+    session: Session,
 }
 
 /// `slots` OS threads taking episodes from one queue.
 pub(crate) struct SimulationPool {
     jobs: mpsc::Sender<Job>,
-    /// Tasks whose run was cancelled: skipped if they have not started.
-    cancelled: Arc<Mutex<HashSet<u64>>>,
 }
 
 impl SimulationPool {
@@ -37,10 +73,8 @@ impl SimulationPool {
     pub(crate) fn start(threads: usize) -> std::io::Result<SimulationPool> {
         let (jobs, queue) = mpsc::channel::<Job>();
         let queue = Arc::new(Mutex::new(queue));
-        let cancelled = Arc::new(Mutex::new(HashSet::new()));
         for i in 0..threads {
             let queue = queue.clone();
-            let cancelled = cancelled.clone();
             std::thread::Builder::new()
                 .name(format!("trot-sim-{i}"))
                 .spawn(move || {
@@ -48,33 +82,29 @@ impl SimulationPool {
                         // The queue's lock is released before the job runs.
                         let next = queue.lock().expect("job queue").recv();
                         let Ok(job) = next else { return };
-                        let skip = cancelled
-                            .lock()
-                            .expect("cancelled set")
-                            .remove(&job.task.task_id);
-                        job.reply.send(run_job(&job, skip)).ok();
+                        let skip = job.session.take_cancelled(job.task.task_id);
+                        job.session.reply.send(run_job(&job, skip)).ok();
                     }
                 })?;
         }
-        Ok(SimulationPool { jobs, cancelled })
+        Ok(SimulationPool { jobs })
     }
 
-    /// Queues `task`; its result is sent on `reply`.
+    /// Queues `task` of `session`; its result is sent to that session.
     pub(crate) fn submit(
         &self,
         task: proto::Task,
         model: Result<Arc<RobotModel>, BundleFetchError>,
-        reply: ResultSender,
+        session: &Session,
     ) {
-        self.jobs.send(Job { task, model, reply }).ok();
-    }
-
-    /// Marks tasks as cancelled: those not started yet are skipped.
-    pub(crate) fn cancel(&self, task_ids: &[u64]) {
-        self.cancelled
-            .lock()
-            .expect("cancelled set")
-            .extend(task_ids.iter().copied());
+        let session = session.clone();
+        self.jobs
+            .send(Job {
+                task,
+                model,
+                session,
+            })
+            .ok();
     }
 }
 
@@ -146,7 +176,7 @@ mod tests {
         let pool = SimulationPool::start(1).unwrap();
         let (reply, mut results) = async_mpsc::unbounded_channel();
         let missing = BundleError::Robot("the robot has no collision shape to stand on".into());
-        pool.submit(task(7), Err(missing.into()), reply);
+        pool.submit(task(7), Err(missing.into()), &Session::new(reply));
         let result = results.blocking_recv().unwrap();
         assert_eq!(result.task_id, 7);
         assert!(result.worker_fault);
@@ -160,12 +190,25 @@ mod tests {
     fn a_cancelled_task_is_skipped_and_not_the_worker_s_fault() {
         let pool = SimulationPool::start(1).unwrap();
         let (reply, mut results) = async_mpsc::unbounded_channel();
-        pool.cancel(&[3]);
+        let session = Session::new(reply);
+        session.cancel(&[3]);
         // Even without its model: a cancelled task is not looked at.
         let missing = BundleError::Robot("no model".into());
-        pool.submit(task(3), Err(missing.into()), reply);
+        pool.submit(task(3), Err(missing.into()), &session);
         let result = results.blocking_recv().unwrap();
         assert!(!result.worker_fault);
         assert_eq!(error_of(&result), "cancelled");
+    }
+
+    #[test]
+    fn a_new_session_does_not_inherit_an_old_session_s_cancellations() {
+        let pool = SimulationPool::start(1).unwrap();
+        let (old_reply, _old_results) = async_mpsc::unbounded_channel();
+        Session::new(old_reply).cancel(&[5]);
+        let (reply, mut results) = async_mpsc::unbounded_channel();
+        let missing = BundleError::Robot("no model".into());
+        pool.submit(task(5), Err(missing.into()), &Session::new(reply));
+        let result = results.blocking_recv().unwrap();
+        assert_eq!(error_of(&result), "no model", "skipped as cancelled");
     }
 }

@@ -96,11 +96,12 @@ impl Climber {
 }
 
 /// The index of the best valid fitness among `fitness` (ties go to the lowest index), if it
-/// beats `best`.
+/// beats `best`. A NaN is no fitness: it neither wins nor blocks a later candidate.
 pub fn select(best: f64, fitness: &[Option<f64>]) -> Option<usize> {
     let mut winner: Option<(usize, f64)> = None;
     for (i, f) in fitness.iter().enumerate() {
         if let Some(f) = *f
+            && !f.is_nan()
             && winner.is_none_or(|(_, w)| f > w)
         {
             winner = Some((i, f));
@@ -270,5 +271,7 @@ mod tests {
         assert_eq!(select(3.0, &[Some(0.5), Some(2.0)]), None);
         assert_eq!(select(0.0, &[None, Some(0.1)]), Some(1));
         assert_eq!(select(0.0, &[None]), None);
+        assert_eq!(select(0.0, &[Some(f64::NAN), Some(0.1)]), Some(1));
+        assert_eq!(select(0.0, &[Some(f64::NAN)]), None);
     }
 }

@@ -11,6 +11,8 @@
 //! - [`registry`]: runs and studies by id, in creation order.
 //! - [`scheduler`]: the one queue all runs share, served fairly; worker sessions, their free
 //!   slots and the tasks leased to them.
+//! - [`outcome_check`]: every outcome a worker reports checked before it counts (finite, no
+//!   farther than the top speed allows, the episode's step count).
 //! - [`store`]: the SQLite file that keeps runs, rounds and evaluations across restarts, and
 //!   its append-only schema migrations.
 //! - [`bundles`]: robot bundles by content hash, for workers to fetch.
@@ -26,6 +28,7 @@ pub mod bundles;
 pub mod climb;
 pub mod coordinator;
 pub mod data_folder;
+pub mod outcome_check;
 pub mod registry;
 pub mod run;
 pub mod runner;

@@ -11,10 +11,16 @@
 //! silent worker keeps its leases until its stream goes: if it wakes up, its late result is
 //! accepted if it comes first. The first result for a task wins; any later one, and any result
 //! for a task the worker does not hold, is ignored and logged. Evaluation is deterministic, so
-//! a re-issued task yields the same fitness. A failure that is the worker's own (it could not
-//! load the robot, it crashed) sends the task to another worker; after [`MAX_WORKER_FAULTS`]
-//! such failures the task is given up, with every worker's message, and its run fails.
+//! a re-issued task yields the same fitness. Every outcome is checked first
+//! ([`crate::outcome_check`]): one that cannot be an honest episode is refused as the worker's
+//! fault. A failure that is the worker's own (it could not load the robot, it crashed, it
+//! lied) sends the task to another worker: a worker is not given a task it failed while a
+//! speaking worker that has not failed it is connected, busy or not, so one broken worker
+//! cannot use up a task's attempts. The task is given up, with every worker's message, and
+//! its run fails, once every speaking worker has failed it, or after [`MAX_WORKER_FAULTS`]
+//! failures in all.
 
+use crate::outcome_check;
 use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
@@ -22,8 +28,8 @@ use tokio::sync::mpsc;
 use tonic::Status;
 use trot_proto::{self as proto, coordinator_message, task_result};
 
-/// Worker faults after which a task is given up.
-pub const MAX_WORKER_FAULTS: usize = 3;
+/// Worker faults, on any workers, after which a task is given up.
+pub const MAX_WORKER_FAULTS: usize = 5;
 
 /// What the scheduler sends down a worker's stream.
 pub type Outbox = mpsc::UnboundedSender<Result<proto::CoordinatorMessage, Status>>;
@@ -56,8 +62,33 @@ struct Outstanding {
     queued: Instant,
     attempts: u32,
     leases: Vec<Lease>,
-    /// Messages of the workers' own failures on this task.
-    faults: Vec<String>,
+    /// The workers' own failures on this task.
+    faults: Vec<Fault>,
+}
+
+/// A worker's own failure on a task.
+struct Fault {
+    worker: u64,
+    /// The worker's name and what it said.
+    message: String,
+}
+
+impl Outstanding {
+    fn faulted_on(&self, worker: u64) -> bool {
+        self.faults.iter().any(|f| f.worker == worker)
+    }
+
+    /// Whether some speaking worker that has not failed this task is connected.
+    fn has_untried_worker(&self, workers: &BTreeMap<u64, Session>) -> bool {
+        workers
+            .iter()
+            .any(|(key, s)| !s.silent && !self.faulted_on(*key))
+    }
+
+    /// Whether `worker` may be given this task: it has not failed it, or no other can take it.
+    fn may_go_to(&self, worker: u64, workers: &BTreeMap<u64, Session>) -> bool {
+        !self.faulted_on(worker) || !self.has_untried_worker(workers)
+    }
 }
 
 struct Session {
@@ -75,6 +106,9 @@ struct Session {
 
 #[derive(Default)]
 struct State {
+    /// The last task id handed out. It starts at a random point drawn for each coordinator
+    /// process, so that the ids of one lifetime do not meet those of an earlier one on a
+    /// worker that outlived it (its session's cancellations, its late results).
     next_task: u64,
     next_worker: u64,
     tasks: HashMap<u64, Outstanding>,
@@ -93,8 +127,12 @@ pub struct Scheduler {
 impl Scheduler {
     /// A scheduler that ends the leases of workers silent for `lease_timeout`.
     pub fn new(lease_timeout: Duration) -> Scheduler {
+        let state = State {
+            next_task: rand::random(),
+            ..State::default()
+        };
         Scheduler {
-            state: Mutex::new(State::default()),
+            state: Mutex::new(state),
             lease_timeout,
         }
     }
@@ -118,7 +156,7 @@ impl Scheduler {
         let mut state = self.lock();
         let now = Instant::now();
         for mut task in tasks {
-            state.next_task += 1;
+            state.next_task = state.next_task.wrapping_add(1);
             let id = state.next_task;
             task.task_id = id;
             state.tasks.insert(
@@ -224,30 +262,35 @@ impl Scheduler {
         let held = state
             .tasks
             .get(&result.task_id)
-            .is_some_and(|t| t.leases.iter().any(|l| l.worker == worker));
-        if !held {
+            .filter(|t| t.leases.iter().any(|l| l.worker == worker));
+        let Some(held) = held else {
             tracing::warn!(
                 worker,
                 task = result.task_id,
                 "ignored a result for a task this worker does not hold (or already done)"
             );
             return;
-        }
+        };
+        let result = outcome_check::vetted(result, &held.task);
         let name = state
             .workers
             .get(&worker)
             .map(|s| s.name.clone())
             .unwrap_or_default();
         if result.worker_fault {
-            let task = state.tasks.get_mut(&result.task_id).expect("held task");
+            let State { tasks, workers, .. } = &mut *state;
+            let task = tasks.get_mut(&result.task_id).expect("held task");
             let error = match &result.result {
                 Some(task_result::Result::Error(error)) => error.clone(),
                 _ => "unknown worker failure".into(),
             };
             tracing::warn!(worker = %name, task = result.task_id, "worker failed a task: {error}");
-            task.faults.push(format!("{name}: {error}"));
+            task.faults.push(Fault {
+                worker,
+                message: format!("{name}: {error}"),
+            });
             task.leases.retain(|l| l.worker != worker);
-            if task.faults.len() < MAX_WORKER_FAULTS {
+            if task.faults.len() < MAX_WORKER_FAULTS && task.has_untried_worker(workers) {
                 if task.leases.is_empty() {
                     state.requeue(result.task_id);
                 }
@@ -270,11 +313,7 @@ impl Scheduler {
         };
         let given_up = result.worker_fault;
         let outcome = match result.result {
-            _ if given_up => Err(format!(
-                "failed on {} workers in turn: {}",
-                task.faults.len(),
-                task.faults.join("; ")
-            )),
+            _ if given_up => Err(given_up_message(&task.faults)),
             Some(task_result::Result::Outcome(outcome)) => Ok(outcome),
             Some(task_result::Result::Error(error)) => Err(error),
             None => Err("the worker sent an empty result".into()),
@@ -344,6 +383,18 @@ impl Scheduler {
     }
 }
 
+/// Why a task was given up: how often it failed, on how many workers, and what each said.
+fn given_up_message(faults: &[Fault]) -> String {
+    let workers: std::collections::BTreeSet<u64> = faults.iter().map(|f| f.worker).collect();
+    let messages: Vec<&str> = faults.iter().map(|f| f.message.as_str()).collect();
+    format!(
+        "failed {} times on {} workers: {}",
+        faults.len(),
+        workers.len(),
+        messages.join("; ")
+    )
+}
+
 impl State {
     /// Drops `worker`'s leases; tasks left with no lease are queued again.
     fn release_leases_of(&mut self, worker: u64) {
@@ -398,46 +449,59 @@ impl State {
         }
     }
 
-    /// Hands queued tasks to free slots of speaking workers until one or the other runs out.
+    /// Hands queued tasks to free slots of speaking workers, lowest-numbered first, until
+    /// every free slot is used or no queued task may go to a worker with one.
     fn dispatch(&mut self) {
-        loop {
-            let Some((&key, _)) = self.workers.iter().find(|(_, s)| s.free > 0 && !s.silent) else {
-                return;
-            };
-            let Some(id) = self.next_task() else { return };
-            let Some(task) = self.tasks.get_mut(&id) else {
-                continue;
-            };
-            let session = self.workers.get_mut(&key).expect("worker");
-            let message = proto::CoordinatorMessage {
-                kind: Some(coordinator_message::Kind::Task(task.task.clone())),
-            };
-            if session.outbox.send(Ok(message)).is_err() {
-                // The stream is closing; `leave` will follow. Put the task back.
-                session.free = 0;
-                self.requeue(id);
-                continue;
+        let ready: Vec<u64> = self
+            .workers
+            .iter()
+            .filter(|(_, s)| s.free > 0 && !s.silent)
+            .map(|(key, _)| *key)
+            .collect();
+        for key in ready {
+            while self.workers.get(&key).is_some_and(|s| s.free > 0) {
+                let Some(id) = self.next_task_for(key) else {
+                    break;
+                };
+                let (Some(task), Some(session)) =
+                    (self.tasks.get_mut(&id), self.workers.get_mut(&key))
+                else {
+                    continue;
+                };
+                let message = proto::CoordinatorMessage {
+                    kind: Some(coordinator_message::Kind::Task(task.task.clone())),
+                };
+                if session.outbox.send(Ok(message)).is_err() {
+                    // The stream is closing; `leave` will follow. Put the task back.
+                    session.free = 0;
+                    self.requeue(id);
+                    break;
+                }
+                session.free -= 1;
+                task.attempts += 1;
+                task.leases.push(Lease {
+                    worker: key,
+                    dispatched: Instant::now(),
+                });
             }
-            session.free -= 1;
-            task.attempts += 1;
-            task.leases.push(Lease {
-                worker: key,
-                dispatched: Instant::now(),
-            });
         }
     }
 
-    /// The next queued task id in round-robin order over runs.
-    fn next_task(&mut self) -> Option<u64> {
-        while let Some(run) = self.turns.pop_front() {
-            let Some(queue) = self.queues.get_mut(&run) else {
+    /// The next queued task id that may go to `worker`, in round-robin order over runs: the
+    /// first such task of the first run in turn that has one.
+    fn next_task_for(&mut self, worker: u64) -> Option<u64> {
+        let (tasks, workers, queues) = (&self.tasks, &self.workers, &mut self.queues);
+        self.turns.retain(|run| queues.contains_key(run));
+        let may_take = |id: &u64| tasks.get(id).is_none_or(|t| t.may_go_to(worker, workers));
+        for turn in 0..self.turns.len() {
+            let queue = queues.get_mut(&self.turns[turn]).expect("a queue per turn");
+            let Some(at) = queue.iter().position(may_take) else {
                 continue;
             };
-            let Some(id) = queue.pop_front() else {
-                continue;
-            };
+            let id = queue.remove(at).expect("a queued task");
+            let run = self.turns.remove(turn).expect("a turn");
             if queue.is_empty() {
-                self.queues.remove(&run);
+                queues.remove(&run);
             } else {
                 self.turns.push_back(run);
             }
@@ -486,31 +550,112 @@ mod tests {
         }
     }
 
+    fn fault(id: u64) -> proto::TaskResult {
+        proto::TaskResult {
+            task_id: id,
+            result: Some(task_result::Result::Error("no robot".into())),
+            worker_fault: true,
+        }
+    }
+
     #[test]
-    fn a_task_failing_on_several_workers_is_given_up_with_their_messages() {
+    fn a_task_failing_on_every_worker_is_given_up_with_their_messages() {
         let scheduler = Scheduler::new(Duration::from_secs(10));
         let (reply, mut results) = mpsc::unbounded_channel();
+        let mut workers: Vec<(u64, Inbox)> = (0..3)
+            .map(|i| worker(&scheduler, &format!("w{i}"), 1))
+            .collect();
         scheduler.submit("run", vec![task("run", 0)], &reply);
-        for attempt in 0..MAX_WORKER_FAULTS {
-            let (key, mut inbox) = worker(&scheduler, &format!("w{attempt}"), 1);
-            let issued = dispatched(&mut inbox);
+        for (attempt, (key, inbox)) in workers.iter_mut().enumerate() {
+            let issued = dispatched(inbox);
             assert_eq!(issued.len(), 1, "attempt {attempt}");
             assert!(results.try_recv().is_err());
-            scheduler.complete(
-                key,
-                proto::TaskResult {
-                    task_id: issued[0].task_id,
-                    result: Some(task_result::Result::Error("no robot".into())),
-                    worker_fault: true,
-                },
-            );
+            scheduler.complete(*key, fault(issued[0].task_id));
         }
         let evaluated = results.try_recv().unwrap();
         assert!(evaluated.given_up);
         let message = evaluated.result.unwrap_err();
         assert!(
-            message.contains("failed on 3 workers") && message.contains("w2: no robot"),
+            message.contains("failed 3 times on 3 workers") && message.contains("w2: no robot"),
             "{message}"
+        );
+    }
+
+    #[test]
+    fn a_task_is_not_given_again_to_a_worker_that_failed_it_while_another_can_take_it() {
+        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let (reply, mut results) = mpsc::unbounded_channel();
+        let (broken, mut broken_inbox) = worker(&scheduler, "broken", 1);
+        let (healthy, mut healthy_inbox) = worker(&scheduler, "healthy", 1);
+        scheduler.submit("run", vec![task("run", 0), task("run", 1)], &reply);
+        let first = dispatched(&mut broken_inbox);
+        let second = dispatched(&mut healthy_inbox);
+        scheduler.complete(broken, fault(first[0].task_id));
+        // The broken worker asks again while the healthy one is busy: it gets nothing.
+        scheduler.grant(broken, 1);
+        assert!(dispatched(&mut broken_inbox).is_empty());
+        scheduler.complete(healthy, result(second[0].task_id));
+        scheduler.grant(healthy, 1);
+        let again = dispatched(&mut healthy_inbox);
+        assert_eq!(again[0].task_id, first[0].task_id);
+        scheduler.complete(healthy, result(again[0].task_id));
+        let evaluated: Vec<Evaluated> = std::iter::from_fn(|| results.try_recv().ok()).collect();
+        assert!(evaluated.iter().all(|e| !e.given_up && e.result.is_ok()));
+        assert_eq!(evaluated.len(), 2);
+    }
+
+    #[test]
+    fn a_task_is_given_up_after_a_bounded_number_of_faults_in_all() {
+        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let (reply, mut results) = mpsc::unbounded_channel();
+        let (_idle, _idle_inbox) = worker(&scheduler, "never-free", 0);
+        scheduler.submit("run", vec![task("run", 0)], &reply);
+        for attempt in 0..MAX_WORKER_FAULTS {
+            // A new session each time (a worker that reconnects), so never every worker failed.
+            assert!(results.try_recv().is_err(), "given up after {attempt}");
+            let (key, mut inbox) = worker(&scheduler, &format!("w{attempt}"), 1);
+            let issued = dispatched(&mut inbox);
+            scheduler.complete(key, fault(issued[0].task_id));
+            scheduler.leave(key);
+        }
+        let evaluated = results.try_recv().unwrap();
+        assert!(evaluated.given_up);
+        assert!(
+            evaluated
+                .result
+                .unwrap_err()
+                .starts_with(&format!("failed {MAX_WORKER_FAULTS} times")),
+        );
+    }
+
+    #[test]
+    fn an_implausible_outcome_is_the_worker_s_fault_and_goes_to_another_worker() {
+        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let (reply, mut results) = mpsc::unbounded_channel();
+        let (liar, mut liar_inbox) = worker(&scheduler, "liar", 1);
+        let (honest, mut honest_inbox) = worker(&scheduler, "honest", 1);
+        scheduler.submit("run", vec![task("run", 0)], &reply);
+        let issued = dispatched(&mut liar_inbox);
+        let lie = proto::Outcome {
+            fitness: f64::INFINITY,
+            ..proto::Outcome::default()
+        };
+        scheduler.complete(
+            liar,
+            proto::TaskResult {
+                task_id: issued[0].task_id,
+                result: Some(task_result::Result::Outcome(lie)),
+                worker_fault: false,
+            },
+        );
+        assert!(results.try_recv().is_err(), "the lie was accepted");
+        let again = dispatched(&mut honest_inbox);
+        assert_eq!(again[0].task_id, issued[0].task_id);
+        scheduler.complete(honest, result(again[0].task_id));
+        let evaluated = results.try_recv().unwrap();
+        assert_eq!(
+            (evaluated.worker.as_str(), evaluated.attempts),
+            ("honest", 2)
         );
     }
 
