@@ -219,7 +219,7 @@ mod tests {
 
     #[test]
     fn a_new_session_does_not_inherit_an_old_session_s_cancellations() {
-        let pool = SimulationPool::start(1).unwrap();
+        let pool = SimulationPool::start(1, Duration::MAX).unwrap();
         let (old_reply, _old_results) = async_mpsc::unbounded_channel();
         Session::new(old_reply).cancel(&[5]);
         let (reply, mut results) = async_mpsc::unbounded_channel();
