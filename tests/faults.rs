@@ -1,8 +1,8 @@
 //! Faults, with real processes: a coordinator killed with SIGKILL in the middle of a run and
 //! started again on the same data folder resumes the run from its last committed round;
-//! workers killed, hung (SIGSTOP until their leases expire, then SIGCONT) or all replaced;
-//! SIGTERM. In every case the run ends exactly as an undisturbed one, and the store holds every
-//! round and every evaluation exactly once.
+//! workers killed, hung (SIGSTOP until their leases expire, then SIGCONT) or all replaced. In
+//! every case the run ends exactly as an undisturbed one, and the store holds every round and
+//! every evaluation exactly once. Clean stops (SIGTERM, SIGUSR1) are tests/stopping.rs.
 
 use serde_json::Value;
 use std::time::Duration;
@@ -129,16 +129,6 @@ fn assert_ends_as_undisturbed(
         counts_of(undisturbed),
         "store after {disturbance}"
     );
-}
-
-#[test]
-fn sigterm_stops_coordinator_and_workers_cleanly() {
-    let mut cluster = Cluster::start(1);
-    let id = cluster.create_run(SPEC);
-    cluster.wait_for_round(&id, 2);
-    cluster.signal_worker(0, Signal::Term);
-    assert_eq!(cluster.terminate_coordinator(), Some(0));
-    assert_eq!(cluster.worker_exit_code(0), Some(0));
 }
 
 #[test]

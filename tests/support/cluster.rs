@@ -5,7 +5,7 @@
 use super::{PATIENCE, json_of, trot, trot_binary, wait_for, wait_until};
 use std::path::Path;
 use std::process::Output;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 use trot_harness::{CoordinatorConfig, Signal, WorkerConfig};
 
 /// A coordinator of the `trot` under test, on a free loopback port with a temporary data
@@ -100,18 +100,22 @@ impl Cluster {
 
     /// Counts, in the coordinator's store, the evaluations and rounds committed for run `id`.
     pub fn stored(&self, id: &str) -> (u64, u64) {
-        let store =
-            rusqlite::Connection::open(self.data_folder().join("trot.sqlite")).expect("the store");
-        let count = |table: &str| -> u64 {
-            store
-                .query_row(
-                    &format!("SELECT COUNT(*) FROM {table} WHERE run_id = ?1"),
-                    [id],
-                    |r| r.get::<_, i64>(0),
-                )
-                .expect("a count") as u64
+        let count = |table: &str| {
+            self.count_stored(
+                &format!("SELECT COUNT(*) FROM {table} WHERE run_id = ?1"),
+                [id],
+            )
         };
         (count("evaluations"), count("rounds"))
+    }
+
+    /// The count that `query`, given `params`, finds in the coordinator's store.
+    fn count_stored(&self, query: &str, params: impl rusqlite::Params) -> u64 {
+        let store =
+            rusqlite::Connection::open(self.data_folder().join("trot.sqlite")).expect("the store");
+        store
+            .query_row(query, params, |r| r.get::<_, i64>(0))
+            .expect("a count") as u64
     }
 
     /// The workers connected now, as `trot workers --json` prints them.
@@ -135,12 +139,59 @@ impl Cluster {
             .code()
     }
 
-    /// Sends SIGTERM to the coordinator and returns its exit code.
+    /// Sends `signal` to worker `index` and waits for it to exit; returns its exit code and the
+    /// time it took. Fails the test if it is still running after `limit`.
+    pub fn stop_worker_within(
+        &mut self,
+        index: usize,
+        signal: Signal,
+        limit: Duration,
+    ) -> (Option<i32>, Duration) {
+        let started = Instant::now();
+        self.signal_worker(index, signal);
+        let exited = self.runtime.block_on(async {
+            tokio::time::timeout(limit, self.harness.wait_for_worker(index)).await
+        });
+        let status = exited
+            .unwrap_or_else(|_| panic!("worker {index} still running {limit:?} after {signal}"))
+            .unwrap_or_else(|e| panic!("waiting for worker {index}: {e}"));
+        (status.code(), started.elapsed())
+    }
+
+    /// Sends SIGTERM to the coordinator and returns its exit code; fails the test if it is
+    /// still running after [`STOP_PATIENCE`].
     pub fn terminate_coordinator(&mut self) -> Option<i32> {
-        self.runtime
-            .block_on(self.harness.terminate_coordinator())
-            .unwrap_or_else(|e| panic!("terminating the coordinator: {e}"))
-            .code()
+        self.terminate_coordinator_within(STOP_PATIENCE).0
+    }
+
+    /// Sends SIGTERM to the coordinator and waits for it to exit; returns its exit code and the
+    /// time it took. Fails the test if it is still running after `limit`.
+    pub fn terminate_coordinator_within(&mut self, limit: Duration) -> (Option<i32>, Duration) {
+        let started = Instant::now();
+        let exited = self.runtime.block_on(async {
+            tokio::time::timeout(limit, self.harness.terminate_coordinator()).await
+        });
+        let status = exited
+            .unwrap_or_else(|_| panic!("the coordinator still running {limit:?} after SIGTERM"))
+            .unwrap_or_else(|e| panic!("terminating the coordinator: {e}"));
+        (status.code(), started.elapsed())
+    }
+
+    /// Evaluations of run `id` stored with more than one attempt: tasks that were issued
+    /// again after a worker failed, was lost or fell silent.
+    pub fn reissued(&self, id: &str) -> u64 {
+        self.count_stored(
+            "SELECT COUNT(*) FROM evaluations WHERE run_id = ?1 AND attempts != 1",
+            [id],
+        )
+    }
+
+    /// Evaluations of run `id` stored as done by the worker named `worker`.
+    pub fn stored_by(&self, id: &str, worker: &str) -> u64 {
+        self.count_stored(
+            "SELECT COUNT(*) FROM evaluations WHERE run_id = ?1 AND worker = ?2",
+            [id, worker],
+        )
     }
 
     /// Runs a `trot` client command against this cluster (`--coordinator` and `client_args`
@@ -222,6 +273,9 @@ impl Drop for Cluster {
         }
     }
 }
+
+/// How long a coordinator may take to exit after SIGTERM in [`Cluster::terminate_coordinator`].
+const STOP_PATIENCE: Duration = Duration::from_secs(30);
 
 /// How long one round may take in [`Cluster::wait_for_round`].
 const ROUND_PATIENCE: Duration = Duration::from_secs(60);

@@ -2,17 +2,25 @@
 //!
 //! One bidirectional stream per connection: Hello (name, slots, protocol version), then a
 //! work request for every free slot; each task's result frees its slot and asks for the next,
-//! and heartbeats go out in between. Each task's robot comes from the bundle cache
-//! (`bundle_cache`: fetched by hash over this connection the first time) and its episode runs
-//! on the simulation threads (`pool`). When the coordinator goes away the worker reconnects with capped
-//! exponential backoff; only a refusal that retrying cannot mend ends it ([`AgentError`]).
+//! and heartbeats go out in between. Each task is readied off the message loop (`prepare`:
+//! its robot from the bundle cache, fetched by hash over this connection the first time) and
+//! its episode runs on the simulation threads (`pool`). When the coordinator goes away, or
+//! says Goodbye because it is stopping, the worker reconnects with capped exponential backoff;
+//! only a refusal that retrying cannot mend ends it ([`AgentError`]).
+//!
+//! Told to stop, the worker asks for no more tasks and hands back at once any that still
+//! arrive; it finishes the tasks it holds within its grace ([`WorkerConfig::grace`]), sending
+//! their results, hands back those still unfinished then (HandBack: the coordinator issues
+//! them again, no fault and no attempt counted), closes its stream and returns.
 
 use crate::bundle_cache::BundleCache;
-use crate::pack::PackedBundle;
 use crate::pool::SimulationPool;
+use crate::prepare::{Client, Preparer};
+use std::collections::HashSet;
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Duration;
-use tokio::sync::mpsc as async_mpsc;
+use tokio::sync::{mpsc as async_mpsc, watch};
 use tokio_stream::wrappers::UnboundedReceiverStream;
 use trot_proto::auth::PresentToken;
 use trot_proto::dial::DialError;
@@ -23,6 +31,9 @@ use trot_proto::{self as proto, coordinator_message, worker_message};
 const HEARTBEAT: Duration = Duration::from_secs(2);
 const FIRST_RETRY: Duration = Duration::from_millis(100);
 const LAST_RETRY: Duration = Duration::from_secs(5);
+/// How long a stopping worker waits for the coordinator to close the stream after its last
+/// message (the sign that everything sent was read).
+const CLOSE_WAIT: Duration = Duration::from_secs(1);
 
 #[derive(Debug, Clone)]
 pub struct WorkerConfig {
@@ -36,6 +47,8 @@ pub struct WorkerConfig {
     pub token: Option<String>,
     /// TLS files, for an `https://` coordinator.
     pub tls: trot_proto::dial::ClientTls,
+    /// Once told to stop, how long to go on with the tasks in progress before handing them back.
+    pub grace: Duration,
 }
 
 /// Why the worker stopped: what retrying cannot mend.
@@ -53,37 +66,64 @@ pub enum AgentError {
     Threads(#[source] std::io::Error),
 }
 
-/// Runs the worker until `shutdown` resolves; reconnects whenever the stream is lost. Fails
-/// only on an [`AgentError`], which retrying cannot mend.
+/// Runs the worker until `shutdown` resolves, then stops as the module says; reconnects
+/// whenever the stream is lost. Fails only on an [`AgentError`], which retrying cannot mend.
 pub async fn run(
     config: WorkerConfig,
     shutdown: impl std::future::Future<Output = ()>,
 ) -> Result<(), AgentError> {
+    let (stop, stopping) = watch::channel(false);
+    let agent = serve(config, stopping);
+    tokio::pin!(agent, shutdown);
+    tokio::select! {
+        outcome = &mut agent => return outcome,
+        () = &mut shutdown => stop.send_replace(true),
+    };
+    agent.await
+}
+
+/// Serves coordinator after coordinator, dialling again whenever a connection ends, until
+/// `stopping` says stop.
+async fn serve(
+    config: WorkerConfig,
+    mut stopping: watch::Receiver<bool>,
+) -> Result<(), AgentError> {
     let pool = SimulationPool::start(config.slots.max(1) as usize).map_err(AgentError::Threads)?;
-    let bundles = BundleCache::new(config.cache.clone());
-    tokio::pin!(shutdown);
+    let pool = Arc::new(pool);
+    let bundles = Arc::new(BundleCache::new(config.cache.clone()));
     let mut retry = FIRST_RETRY;
     loop {
-        let session = serve_one_connection(&config, &pool, &bundles);
-        tokio::select! {
-            _ = &mut shutdown => return Ok(()),
-            outcome = session => match outcome {
-                Ok(()) => {
-                    tracing::warn!("the coordinator closed the stream; reconnecting");
-                    retry = FIRST_RETRY;
-                }
-                Err(SessionError::Fatal(error)) => return Err(error),
-                Err(SessionError::Lost(lost)) => {
-                    tracing::warn!(coordinator = %config.coordinator, "{lost}; retrying in {retry:?}");
-                }
-            },
+        match serve_one_connection(&config, &pool, &bundles, stopping.clone()).await {
+            Ok(Ended::Stopped) => return Ok(()),
+            Ok(Ended::Closed) => {
+                tracing::warn!("the coordinator closed the stream; reconnecting");
+                retry = FIRST_RETRY;
+            }
+            Err(SessionError::Fatal(error)) => return Err(error),
+            Err(SessionError::Lost(lost)) => {
+                tracing::warn!(coordinator = %config.coordinator, "{lost}; retrying in {retry:?}");
+            }
         }
         tokio::select! {
-            _ = &mut shutdown => return Ok(()),
-            _ = tokio::time::sleep(retry) => {}
+            () = stop_requested(&mut stopping) => return Ok(()),
+            () = tokio::time::sleep(retry) => {}
         }
         retry = (retry * 2).min(LAST_RETRY);
     }
+}
+
+/// Resolves once the worker is told to stop.
+async fn stop_requested(stopping: &mut watch::Receiver<bool>) {
+    // An error means the sender is gone, which happens only once the worker is done.
+    stopping.wait_for(|stop| *stop).await.ok();
+}
+
+/// How a connection ended, when not by an error.
+enum Ended {
+    /// The worker was told to stop (and handed back what it did not finish).
+    Stopped,
+    /// The coordinator closed the stream.
+    Closed,
 }
 
 /// How one connection ended, if not by the coordinator closing the stream.
@@ -105,6 +145,8 @@ enum ConnectionLost {
     NoWelcome,
     #[error("the stream closed")]
     Closed,
+    #[error("the coordinator is stopping")]
+    Goodbye,
 }
 
 impl From<ConnectionLost> for SessionError {
@@ -134,27 +176,51 @@ impl From<DialError> for SessionError {
     }
 }
 
+/// Dials the coordinator and serves it until the connection ends or the worker has stopped.
 async fn serve_one_connection(
     config: &WorkerConfig,
-    pool: &SimulationPool,
-    bundles: &BundleCache,
-) -> Result<(), SessionError> {
+    pool: &Arc<SimulationPool>,
+    bundles: &Arc<BundleCache>,
+    mut stopping: watch::Receiver<bool>,
+) -> Result<Ended, SessionError> {
+    let connection = tokio::select! {
+        connection = connect(config) => connection?,
+        () = stop_requested(&mut stopping) => return Ok(Ended::Stopped),
+    };
+    let (results, results_rx) = async_mpsc::unbounded_channel();
+    let preparer = Preparer::start(
+        connection.client.clone(),
+        bundles.clone(),
+        pool.clone(),
+        results,
+    );
+    connection
+        .serve(config, pool, &preparer, results_rx, stopping)
+        .await
+}
+
+/// A stream the coordinator has welcomed.
+struct Connection {
+    client: Client,
+    outbox: async_mpsc::UnboundedSender<proto::WorkerMessage>,
+    inbox: tonic::Streaming<proto::CoordinatorMessage>,
+    heartbeat: Duration,
+}
+
+/// Dials, says Hello and waits for Welcome.
+async fn connect(config: &WorkerConfig) -> Result<Connection, SessionError> {
     let channel = trot_proto::dial::dial(&config.coordinator, &config.tls).await?;
     let mut client =
         WorkerServiceClient::with_interceptor(channel, PresentToken(config.token.clone()))
             .max_decoding_message_size(trot_proto::limits::MAX_MESSAGE_BYTES);
     let (outbox, outbox_rx) = async_mpsc::unbounded_channel();
-    let send = |kind| {
-        outbox
-            .send(proto::WorkerMessage { kind: Some(kind) })
-            .map_err(|_| ConnectionLost::Closed)
-    };
-    send(worker_message::Kind::Hello(proto::Hello {
+    let hello = worker_message::Kind::Hello(proto::Hello {
         name: config.name.clone(),
         slots: config.slots,
         protocol_version: trot_proto::PROTOCOL_VERSION,
         version: env!("CARGO_PKG_VERSION").into(),
-    }))?;
+    });
+    send(&outbox, hello)?;
     let mut inbox = client
         .attach(UnboundedReceiverStream::new(outbox_rx))
         .await?
@@ -171,36 +237,100 @@ async fn serve_one_connection(
         }
         _ => return Err(ConnectionLost::NoWelcome.into()),
     };
-    send(worker_message::Kind::WorkRequest(proto::WorkRequest {
-        slots: config.slots,
-    }))?;
+    Ok(Connection {
+        client,
+        outbox,
+        inbox,
+        heartbeat,
+    })
+}
 
-    let (results, mut results_rx) = async_mpsc::unbounded_channel::<proto::TaskResult>();
-    let mut heartbeat = tokio::time::interval(heartbeat);
-    loop {
-        tokio::select! {
-            message = inbox.message() => {
-                let Some(message) = message? else { return Ok(()) };
-                match message.kind {
-                    Some(coordinator_message::Kind::Task(task)) => {
-                        let hash = &task.bundle_hash;
-                        let fetch = async || {
-                            let request = proto::FetchBundleRequest { hash: hash.clone() };
-                            let bundle = client.fetch_bundle(request).await?.into_inner();
-                            Ok(PackedBundle::from(bundle))
-                        };
-                        let model = bundles.model(hash, fetch).await;
-                        pool.submit(task, model, results.clone());
+fn send(
+    outbox: &async_mpsc::UnboundedSender<proto::WorkerMessage>,
+    kind: worker_message::Kind,
+) -> Result<(), ConnectionLost> {
+    outbox
+        .send(proto::WorkerMessage { kind: Some(kind) })
+        .map_err(|_| ConnectionLost::Closed)
+}
+
+fn hand_back(task_ids: Vec<u64>) -> worker_message::Kind {
+    worker_message::Kind::HandBack(proto::HandBack { task_ids })
+}
+
+impl Connection {
+    /// Takes tasks, readied by `preparer`, and sends their `results` until the stream ends, or until the worker, told to
+    /// stop, has finished or handed back every task it holds.
+    async fn serve(
+        mut self,
+        config: &WorkerConfig,
+        pool: &SimulationPool,
+        preparer: &Preparer,
+        mut results: async_mpsc::UnboundedReceiver<proto::TaskResult>,
+        mut stopping: watch::Receiver<bool>,
+    ) -> Result<Ended, SessionError> {
+        let outbox = &self.outbox;
+        send(
+            outbox,
+            worker_message::Kind::WorkRequest(proto::WorkRequest {
+                slots: config.slots,
+            }),
+        )?;
+        let mut heartbeat = tokio::time::interval(self.heartbeat);
+        // Tasks received whose result has not been sent.
+        let mut held: HashSet<u64> = HashSet::new();
+        // Once told to stop: when the tasks still held are handed back.
+        let mut hand_back_at: Option<tokio::time::Instant> = None;
+        while hand_back_at.is_none() || !held.is_empty() {
+            tokio::select! {
+                message = self.inbox.message() => {
+                    let Some(message) = message? else { return Ok(Ended::Closed) };
+                    match message.kind {
+                        Some(coordinator_message::Kind::Task(task)) if hand_back_at.is_some() => {
+                            send(outbox, hand_back(vec![task.task_id]))?;
+                        }
+                        Some(coordinator_message::Kind::Task(task)) => {
+                            held.insert(task.task_id);
+                            preparer.prepare(task);
+                        }
+                        Some(coordinator_message::Kind::Cancel(cancel)) => pool.cancel(&cancel.task_ids),
+                        Some(coordinator_message::Kind::Goodbye(_)) => {
+                            return Err(ConnectionLost::Goodbye.into());
+                        }
+                        _ => {}
                     }
-                    Some(coordinator_message::Kind::Cancel(cancel)) => pool.cancel(&cancel.task_ids),
-                    _ => {}
+                }
+                Some(result) = results.recv() => {
+                    held.remove(&result.task_id);
+                    send(outbox, worker_message::Kind::Result(result))?;
+                    if hand_back_at.is_none() {
+                        send(outbox, worker_message::Kind::WorkRequest(proto::WorkRequest { slots: 1 }))?;
+                    }
+                }
+                _ = heartbeat.tick() => send(outbox, worker_message::Kind::Heartbeat(proto::Heartbeat {}))?,
+                () = stop_requested(&mut stopping), if hand_back_at.is_none() => {
+                    tracing::info!(tasks = held.len(), "stopping: finishing the tasks held within {:?}", config.grace);
+                    hand_back_at = Some(tokio::time::Instant::now() + config.grace);
+                }
+                () = tokio::time::sleep_until(hand_back_at.unwrap_or_else(tokio::time::Instant::now)),
+                    if hand_back_at.is_some() => {
+                    tracing::info!(tasks = held.len(), "grace over: handing back the tasks unfinished");
+                    send(outbox, hand_back(held.drain().collect()))?;
                 }
             }
-            Some(result) = results_rx.recv() => {
-                send(worker_message::Kind::Result(result))?;
-                send(worker_message::Kind::WorkRequest(proto::WorkRequest { slots: 1 }))?;
-            }
-            _ = heartbeat.tick() => send(worker_message::Kind::Heartbeat(proto::Heartbeat {}))?,
         }
+        self.close().await;
+        Ok(Ended::Stopped)
+    }
+
+    /// Ends the stream and waits (briefly) for the coordinator to end its side, the sign that
+    /// it has read everything sent.
+    async fn close(self) {
+        let Connection {
+            outbox, mut inbox, ..
+        } = self;
+        drop(outbox);
+        let closed = async { while let Ok(Some(_)) = inbox.message().await {} };
+        tokio::time::timeout(CLOSE_WAIT, closed).await.ok();
     }
 }

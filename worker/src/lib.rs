@@ -24,9 +24,10 @@
 //!
 //! - [`wire`]: conversions between the wire messages and these types.
 //! - [`agent`]: the worker process's session with the coordinator: dial, take candidates,
-//!   send the distances back, reconnect when it goes away. It uses two private modules:
-//!   `bundle_cache` (each task's robot model, its bundle fetched by hash once) and `pool` (the
-//!   OS threads, one per slot, that simulate the tasks).
+//!   send the distances back, reconnect when it goes away, stop within a grace. It uses three
+//!   private modules: `bundle_cache` (each task's robot model, its bundle fetched by hash
+//!   once), `prepare` (readying each task's model off the message loop) and `pool` (the OS
+//!   threads, one per slot, that simulate the tasks).
 //!
 //! Determinism: rapier is built with `enhanced-determinism`, and nothing here reads the clock
 //! except to report wall time, so the same robot, gait and settings give the same fitness bit
@@ -43,6 +44,7 @@ pub mod manifest;
 pub mod model;
 pub mod pack;
 mod pool;
+mod prepare;
 pub mod trace;
 pub mod urdf;
 pub mod wire;

@@ -141,6 +141,10 @@ pub struct CoordinatorArgs {
     /// Most runs that may be unfinished at once.
     #[arg(long, default_value_t = 1000)]
     pub max_runs: usize,
+    /// On SIGTERM or Ctrl-C: seconds to wait for connections (clients watching runs, workers
+    /// that ignore Goodbye) to end before closing them and exiting.
+    #[arg(long, default_value_t = 5.0)]
+    pub grace: f64,
 }
 
 #[derive(Debug, Args)]
@@ -156,6 +160,10 @@ pub struct WorkerArgs {
     /// Folder where fetched robot bundles are cached (default: under the system temp folder).
     #[arg(long)]
     pub cache: Option<PathBuf>,
+    /// On SIGTERM, SIGUSR1 (sent by Slurm before a time limit) or Ctrl-C: seconds to finish
+    /// the episodes in progress; those still running then are handed back to the coordinator.
+    #[arg(long, default_value_t = 10.0)]
+    pub grace: f64,
 }
 
 #[derive(Debug, Args)]

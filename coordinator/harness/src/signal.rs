@@ -1,5 +1,6 @@
 //! The signals the harness sends to its processes, for the faults the tests and benches
-//! inject: SIGKILL (a crash), SIGTERM (a clean stop), SIGSTOP and SIGCONT (a hang and its end).
+//! inject: SIGKILL (a crash), SIGTERM (a clean stop), SIGUSR1 (the stop Slurm sends before a
+//! time limit), SIGSTOP and SIGCONT (a hang and its end).
 
 use std::fmt;
 
@@ -7,6 +8,7 @@ use std::fmt;
 pub enum Signal {
     Kill,
     Term,
+    Usr1,
     Stop,
     Cont,
 }
@@ -21,6 +23,7 @@ impl Signal {
         let signal = match self {
             Signal::Kill => rustix::process::Signal::KILL,
             Signal::Term => rustix::process::Signal::TERM,
+            Signal::Usr1 => rustix::process::Signal::USR1,
             Signal::Stop => rustix::process::Signal::STOP,
             Signal::Cont => rustix::process::Signal::CONT,
         };
@@ -34,6 +37,7 @@ impl fmt::Display for Signal {
         f.write_str(match self {
             Signal::Kill => "SIGKILL",
             Signal::Term => "SIGTERM",
+            Signal::Usr1 => "SIGUSR1",
             Signal::Stop => "SIGSTOP",
             Signal::Cont => "SIGCONT",
         })

@@ -14,6 +14,11 @@
 //! a re-issued task yields the same fitness. A failure that is the worker's own (it could not
 //! load the robot, it crashed) sends the task to another worker; after [`MAX_WORKER_FAULTS`]
 //! such failures the task is given up, with every worker's message, and its run fails.
+//!
+//! A worker that is stopping hands back the tasks it will not finish: they are queued again,
+//! first in line, as if never issued (no fault, no attempt). When the coordinator stops, the
+//! scheduler issues nothing more, says Goodbye to every worker and closes their streams; their
+//! tasks stay queued, unanswered, so their rounds are never committed half done.
 
 use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::sync::Mutex;
@@ -83,6 +88,8 @@ struct State {
     /// Runs with queued tasks, in serving order.
     turns: VecDeque<String>,
     workers: BTreeMap<u64, Session>,
+    /// The coordinator is stopping: nothing more is issued.
+    stopping: bool,
 }
 
 pub struct Scheduler {
@@ -293,6 +300,51 @@ impl Scheduler {
         task.reply.send(evaluated).ok();
     }
 
+    /// The worker will not finish `task_ids` (it is stopping): those it holds are queued again,
+    /// first in line, with neither a fault nor an attempt counted. Its slots are not freed.
+    pub fn hand_back(&self, worker: u64, task_ids: &[u64]) {
+        let mut state = self.lock();
+        for id in task_ids {
+            let Some(task) = state.tasks.get_mut(id) else {
+                continue;
+            };
+            let before = task.leases.len();
+            task.leases.retain(|l| l.worker != worker);
+            if task.leases.len() == before {
+                continue;
+            }
+            task.attempts = task.attempts.saturating_sub(1);
+            if task.leases.is_empty() {
+                state.requeue(*id);
+            }
+        }
+        tracing::info!(worker, tasks = task_ids.len(), "worker handed tasks back");
+        state.dispatch();
+    }
+
+    /// The coordinator is stopping: nothing more is issued, every worker is told Goodbye and
+    /// its stream closed (its session ends here, its tasks are queued again, unissued).
+    pub fn stop(&self) {
+        let mut state = self.lock();
+        state.stopping = true;
+        let workers = std::mem::take(&mut state.workers);
+        for (key, session) in workers {
+            let goodbye = coordinator_message::Kind::Goodbye(proto::Goodbye {});
+            session
+                .outbox
+                .send(Ok(proto::CoordinatorMessage {
+                    kind: Some(goodbye),
+                }))
+                .ok();
+            // Dropping the session's outbox ends the stream once Goodbye has gone out.
+            state.release_leases_of(key);
+        }
+    }
+
+    pub fn is_stopping(&self) -> bool {
+        self.lock().stopping
+    }
+
     /// The worker's stream is gone: its leases end, and tasks left without one are queued again.
     pub fn leave(&self, worker: u64) {
         let mut state = self.lock();
@@ -400,6 +452,9 @@ impl State {
 
     /// Hands queued tasks to free slots of speaking workers until one or the other runs out.
     fn dispatch(&mut self) {
+        if self.stopping {
+            return;
+        }
         loop {
             let Some((&key, _)) = self.workers.iter().find(|(_, s)| s.free > 0 && !s.silent) else {
                 return;
@@ -571,6 +626,56 @@ mod tests {
         scheduler.complete(sleepy, result(issued[0].task_id));
         scheduler.complete(awake, result(issued[0].task_id));
         assert_eq!(results.try_recv().unwrap().worker, "sleepy");
+        assert!(results.try_recv().is_err());
+    }
+
+    #[test]
+    fn a_handed_back_task_is_issued_again_without_counting_an_attempt() {
+        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let (reply, mut results) = mpsc::unbounded_channel();
+        scheduler.submit("run", vec![task("run", 0)], &reply);
+        let (leaving, mut leaving_inbox) = worker(&scheduler, "leaving", 1);
+        let issued = dispatched(&mut leaving_inbox);
+        let (staying, mut staying_inbox) = worker(&scheduler, "staying", 1);
+        scheduler.hand_back(leaving, &[issued[0].task_id]);
+        let again = dispatched(&mut staying_inbox);
+        assert_eq!(again[0].task_id, issued[0].task_id);
+        scheduler.complete(staying, result(again[0].task_id));
+        let evaluated = results.try_recv().unwrap();
+        assert_eq!(
+            (
+                evaluated.worker.as_str(),
+                evaluated.attempts,
+                evaluated.given_up
+            ),
+            ("staying", 1, false)
+        );
+        // Handing back frees no slot: the leaving worker is given nothing more.
+        scheduler.submit("run", vec![task("run", 1)], &reply);
+        assert!(dispatched(&mut leaving_inbox).is_empty());
+    }
+
+    #[test]
+    fn a_stopping_scheduler_says_goodbye_closes_streams_and_issues_nothing_more() {
+        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let (reply, mut results) = mpsc::unbounded_channel();
+        scheduler.submit("run", vec![task("run", 0)], &reply);
+        let (_, mut inbox) = worker(&scheduler, "w", 1);
+        assert_eq!(dispatched(&mut inbox).len(), 1);
+        scheduler.stop();
+        let goodbye = inbox.try_recv().unwrap().unwrap();
+        assert!(matches!(
+            goodbye.kind,
+            Some(coordinator_message::Kind::Goodbye(_))
+        ));
+        assert!(matches!(
+            inbox.try_recv(),
+            Err(mpsc::error::TryRecvError::Disconnected)
+        ));
+        assert!(scheduler.workers().is_empty());
+        let (_, mut late_inbox) = worker(&scheduler, "late", 1);
+        scheduler.submit("run", vec![task("run", 1)], &reply);
+        assert!(dispatched(&mut late_inbox).is_empty());
         assert!(results.try_recv().is_err());
     }
 }

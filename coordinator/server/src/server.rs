@@ -1,12 +1,20 @@
 //! The coordinator's gRPC server: the worker and client services, standard health and
 //! reflection, on a listener the caller binds, until the caller's shutdown signal.
+//!
+//! Stopping: once the signal resolves, no task is issued any more, every worker is told Goodbye
+//! and its stream closed, and the server waits for its connections to end (a client watching a
+//! run, a worker that ignores Goodbye) for at most the grace; then the store's log is folded
+//! into its file and `serve` returns. Rounds are committed whole or not at all, so a round in
+//! progress is simply evaluated again by the next coordinator on the folder.
 
 use crate::coordinator::Coordinator;
 use crate::service::clients::Clients;
 use crate::service::workers::Workers;
 use std::future::Future;
 use std::sync::Arc;
+use std::time::Duration;
 use tokio::net::TcpListener;
+use tokio::sync::Notify;
 use tokio_stream::wrappers::TcpListenerStream;
 use tonic::service::interceptor::InterceptedService;
 use tonic::transport::{Certificate, Identity, ServerTlsConfig};
@@ -50,13 +58,15 @@ pub fn tls_config(
     Ok(config)
 }
 
-/// Serves `coordinator` on `listener` until `shutdown` resolves. Health and reflection stay
-/// open, for probes and tools; the worker and client services require their tokens.
+/// Serves `coordinator` on `listener` until `shutdown` resolves, then stops within `grace`
+/// (see the module's documentation). Health and reflection stay open, for probes and tools;
+/// the worker and client services require their tokens.
 pub async fn serve(
     listener: TcpListener,
     coordinator: Arc<Coordinator>,
     security: Security,
     shutdown: impl Future<Output = ()> + Send + 'static,
+    grace: Duration,
 ) -> anyhow::Result<()> {
     let tokens = security.tokens;
     let (health, health_service) = tonic_health::server::health_reporter();
@@ -70,16 +80,28 @@ pub async fn serve(
         coordinator: coordinator.clone(),
     })
     .max_decoding_message_size(MAX_MESSAGE_BYTES);
-    let workers = WorkerServiceServer::new(Workers { coordinator })
-        .max_decoding_message_size(MAX_MESSAGE_BYTES)
-        .max_encoding_message_size(MAX_MESSAGE_BYTES);
+    let workers = WorkerServiceServer::new(Workers {
+        coordinator: coordinator.clone(),
+    })
+    .max_decoding_message_size(MAX_MESSAGE_BYTES)
+    .max_encoding_message_size(MAX_MESSAGE_BYTES);
     let mut builder = tonic::transport::Server::builder()
         .http2_keepalive_interval(Some(trot_proto::dial::KEEPALIVE_INTERVAL))
         .http2_keepalive_timeout(Some(trot_proto::dial::KEEPALIVE_TIMEOUT));
     if let Some(tls) = security.tls {
         builder = builder.tls_config(tls)?;
     }
-    builder
+    let stopped = Arc::new(Notify::new());
+    let stop = {
+        let (coordinator, stopped) = (coordinator.clone(), stopped.clone());
+        async move {
+            shutdown.await;
+            tracing::info!("stopping: no more tasks issued, workers told Goodbye");
+            coordinator.scheduler.stop();
+            stopped.notify_one();
+        }
+    };
+    let server = builder
         .add_service(health_service)
         .add_service(reflection)
         .add_service(InterceptedService::new(
@@ -90,7 +112,15 @@ pub async fn serve(
             workers,
             RequireToken(tokens.worker),
         ))
-        .serve_with_incoming_shutdown(TcpListenerStream::new(listener), shutdown)
-        .await?;
+        .serve_with_incoming_shutdown(TcpListenerStream::new(listener), stop);
+    let grace_over = async {
+        stopped.notified().await;
+        tokio::time::sleep(grace).await;
+    };
+    tokio::select! {
+        served = server => served?,
+        () = grace_over => tracing::warn!("connections still open {grace:?} after the stop: closed"),
+    }
+    coordinator.store.checkpoint()?;
     Ok(())
 }

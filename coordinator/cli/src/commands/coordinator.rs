@@ -1,4 +1,4 @@
-//! `trot coordinator`: serve the cluster until Ctrl-C or SIGTERM.
+//! `trot coordinator`: serve the cluster until Ctrl-C or SIGTERM, then stop within `--grace`.
 
 use crate::cli::CoordinatorArgs;
 use crate::exit::InvalidInput;
@@ -12,14 +12,8 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
         .await
         .with_context(|| format!("listening on {}", args.listen))?;
     let address = listener.local_addr()?;
-    if !(args.lease_timeout.is_finite() && (0.1..=3600.0).contains(&args.lease_timeout)) {
-        return Err(crate::exit::InvalidInput(format!(
-            "--lease-timeout {}: must be in [0.1, 3600] seconds",
-            args.lease_timeout
-        ))
-        .into());
-    }
-    let lease_timeout = std::time::Duration::from_secs_f64(args.lease_timeout);
+    let lease_timeout = super::seconds("--lease-timeout", args.lease_timeout, 0.1..=3600.0)?;
+    let grace = super::seconds("--grace", args.grace, 0.0..=3600.0)?;
     let tokens = Tokens {
         worker: read_token(args.worker_token_file.as_deref(), WORKER_TOKEN_ENV)
             .map_err(InvalidInput)?,
@@ -61,6 +55,7 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
         coordinator,
         Security { tokens, tls },
         super::shutdown_signal(),
+        grace,
     )
     .await
 }

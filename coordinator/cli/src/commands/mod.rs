@@ -18,7 +18,9 @@ mod worker;
 use crate::cli::{BenchCommand, Command, RobotCommand};
 use crate::exit::InvalidInput;
 use std::io::Write;
+use std::ops::RangeInclusive;
 use std::path::Path;
+use std::time::Duration;
 use trot_worker::{Gait, RobotBundle, RobotModel};
 
 pub fn run(command: Command) -> anyhow::Result<()> {
@@ -31,8 +33,8 @@ pub fn run(command: Command) -> anyhow::Result<()> {
             runtime()?.block_on(bench_cluster::run(&args))
         }
         Command::Bench(BenchCommand::Faults(args)) => runtime()?.block_on(bench_faults::run(&args)),
-        Command::Coordinator(args) => runtime()?.block_on(coordinator::run(&args)),
-        Command::Worker(args) => runtime()?.block_on(worker::run(&args)),
+        Command::Coordinator(args) => until_stopped(coordinator::run(&args)),
+        Command::Worker(args) => until_stopped(worker::run(&args)),
         Command::Up(args) => runtime()?.block_on(up::run(&args)),
         Command::Run(command) => runtime()?.block_on(run::run(&command)),
         Command::Study(command) => runtime()?.block_on(study::run(&command)),
@@ -40,6 +42,19 @@ pub fn run(command: Command) -> anyhow::Result<()> {
             runtime()?.block_on(run::workers(&coordinator, json))
         }
     }
+}
+
+/// How long a stopped coordinator or worker waits for work still in progress on its runtime
+/// (a round being committed, a robot being built) before it exits anyway.
+const LEFTOVER_WORK: Duration = Duration::from_secs(1);
+
+/// Runs a coordinator or a worker on a runtime of its own and, once it has stopped, gives work
+/// still in progress at most [`LEFTOVER_WORK`] to end, so that its exit stays bounded.
+fn until_stopped(serving: impl Future<Output = anyhow::Result<()>>) -> anyhow::Result<()> {
+    let runtime = runtime()?;
+    let outcome = runtime.block_on(serving);
+    runtime.shutdown_timeout(LEFTOVER_WORK);
+    outcome
 }
 
 fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
@@ -56,6 +71,18 @@ async fn shutdown_signal() {
         _ = tokio::signal::ctrl_c() => {}
         _ = terminate.recv() => {}
     }
+}
+
+/// A flag's seconds as a duration, refused as invalid input outside `range`.
+fn seconds(flag: &str, value: f64, range: RangeInclusive<f64>) -> Result<Duration, InvalidInput> {
+    if value.is_finite() && range.contains(&value) {
+        return Ok(Duration::from_secs_f64(value));
+    }
+    Err(InvalidInput(format!(
+        "{flag} {value}: must be in [{}, {}] seconds",
+        range.start(),
+        range.end()
+    )))
 }
 
 /// Writes a command's output to stdout. A closed pipe (`trot ... | head`) ends the output

@@ -1,4 +1,5 @@
-//! `trot worker`: join a coordinator and simulate until Ctrl-C or SIGTERM.
+//! `trot worker`: join a coordinator and simulate until Ctrl-C, SIGTERM or SIGUSR1 (which
+//! Slurm sends before a job's time limit), then stop within `--grace`.
 
 use crate::cli::WorkerArgs;
 use trot_worker::agent::{self, WorkerConfig};
@@ -30,6 +31,7 @@ pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
         trot_proto::auth::WORKER_TOKEN_ENV,
     )
     .map_err(crate::exit::InvalidInput)?;
+    let grace = super::seconds("--grace", args.grace, 0.0..=3600.0)?;
     let config = WorkerConfig {
         coordinator: args.coordinator.coordinator.clone(),
         name,
@@ -37,6 +39,17 @@ pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
         cache,
         token,
         tls: args.coordinator.credentials.tls(),
+        grace,
     };
-    Ok(agent::run(config, super::shutdown_signal()).await?)
+    Ok(agent::run(config, stop_signal()).await?)
+}
+
+/// Resolves on Ctrl-C, SIGTERM or SIGUSR1.
+async fn stop_signal() {
+    let mut usr1 = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::user_defined1())
+        .expect("installing a SIGUSR1 handler");
+    tokio::select! {
+        () = super::shutdown_signal() => {}
+        _ = usr1.recv() => {}
+    }
 }

@@ -2,7 +2,9 @@
 //!
 //! The first message on a stream must be Hello; a worker of another protocol version is
 //! refused (FAILED_PRECONDITION, naming both versions) and registers nothing. After Welcome,
-//! the session lives until the stream ends, and then its leased tasks are issued again.
+//! the session lives until the stream ends, and then its leased tasks are issued again. A
+//! stopping worker's HandBack re-queues the tasks it will not finish. A coordinator that is
+//! stopping turns new streams away (UNAVAILABLE: the worker dials again later).
 
 use crate::coordinator::Coordinator;
 use std::pin::Pin;
@@ -52,6 +54,10 @@ impl WorkerService for Workers {
         let (outbox, outgoing) = mpsc::unbounded_channel();
         let scheduler = self.coordinator.scheduler.clone();
         let (key, id) = scheduler.join(&hello.name, &hello.version, hello.slots, outbox.clone());
+        if scheduler.is_stopping() {
+            scheduler.leave(key);
+            return Err(Status::unavailable("the coordinator is stopping"));
+        }
         tracing::info!(worker = %id, slots = hello.slots, "worker joined");
         outbox
             .send(Ok(proto::CoordinatorMessage {
@@ -73,6 +79,9 @@ impl WorkerService for Workers {
                     }
                     Ok(Some(worker_message::Kind::Result(result))) => {
                         scheduler.complete(key, result)
+                    }
+                    Ok(Some(worker_message::Kind::HandBack(back))) => {
+                        scheduler.hand_back(key, &back.task_ids)
                     }
                     Ok(Some(worker_message::Kind::Heartbeat(_))) => {}
                     Ok(Some(worker_message::Kind::Hello(_)) | None) => {

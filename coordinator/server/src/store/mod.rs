@@ -248,6 +248,14 @@ impl Store {
         Ok(())
     }
 
+    /// Waits for a commit in progress, then folds the write-ahead log into the store file, so
+    /// that a coordinator stopping leaves every committed round in `trot.sqlite` itself.
+    pub fn checkpoint(&self) -> Result<(), StoreError> {
+        self.lock()
+            .query_row("PRAGMA wal_checkpoint(TRUNCATE)", [], |_| Ok(()))?;
+        Ok(())
+    }
+
     /// Every run, in creation order, as its status stands at its last committed round.
     pub fn load_runs(&self) -> Result<Vec<proto::Run>, StoreError> {
         let connection = self.lock();
