@@ -11,7 +11,10 @@
 //! - resume: that coordinator SIGKILLed with a run in progress and started again on the same
 //!   folder: the time until it is ready (its health service says SERVING, once its store is
 //!   loaded and its runs resumed) and until the run commits its next round (workers reconnect
-//!   with their own back-off).
+//!   with their own back-off);
+//! - stops: the coordinator SIGTERMed while two workers are busy, and a busy worker SIGTERMed
+//!   with its default grace (it finishes its episode) and with none (it hands it back): the
+//!   time from the signal to the process's exit, beside the target (its grace).
 
 use super::bench_cluster;
 use super::client::{self, Client, connect};
@@ -37,6 +40,9 @@ pub async fn run(args: &BenchFaultsArgs) -> anyhow::Result<()> {
     reissue(args.trials, Fault::Kill, &mut out).await?;
     reissue(args.trials, Fault::Hang, &mut out).await?;
     memory_and_resume(&mut out).await?;
+    coordinator_stop(args.trials, &mut out).await?;
+    worker_stop(args.trials, None, &mut out).await?;
+    worker_stop(args.trials, Some(0.0), &mut out).await?;
     super::print(&out)
 }
 
@@ -50,9 +56,13 @@ async fn start_cluster(lease: f64) -> anyhow::Result<Cluster> {
 
 /// Starts worker `bench-N` (N: how many the cluster has had) of `slots` slots.
 fn add_worker(cluster: &mut Cluster, slots: u32) -> anyhow::Result<()> {
-    let name = format!("bench-{}", cluster.workers().len());
-    cluster.add_worker(&WorkerConfig::new(name, slots))?;
+    cluster.add_worker(&WorkerConfig::new(worker_name(cluster), slots))?;
     Ok(())
+}
+
+/// The name of the next worker started on `cluster`: `bench-N`, N how many it has had.
+fn worker_name(cluster: &Cluster) -> String {
+    format!("bench-{}", cluster.workers().len())
 }
 
 async fn client_of(cluster: &Cluster) -> anyhow::Result<Client> {
@@ -166,18 +176,99 @@ async fn reissue(trials: u32, fault: Fault, out: &mut String) -> anyhow::Result<
     client
         .cancel_run(proto::GetRunRequest { id: run.id })
         .await?;
-    times.sort_by(f64::total_cmp);
-    let median = times[times.len() / 2];
     let what = match fault {
         Fault::Kill => "worker SIGKILLed mid-episode -> its task re-issued",
         Fault::Hang => "worker SIGSTOPped (lease 1 s) -> its task re-issued",
     };
-    writeln!(
-        out,
-        "{what}: median {:.1} ms over {trials} trials (min {:.1}, max {:.1})",
-        median * 1e3,
+    writeln!(out, "{what}: {}", spread(times))?;
+    Ok(())
+}
+
+/// The median of `times` (s, at least one) in ms, with how many and their range.
+fn spread(mut times: Vec<f64>) -> String {
+    times.sort_by(f64::total_cmp);
+    format!(
+        "median {:.1} ms over {} trials (min {:.1}, max {:.1})",
+        times[times.len() / 2] * 1e3,
+        times.len(),
         times[0] * 1e3,
         times[times.len() - 1] * 1e3
+    )
+}
+
+/// Waits until `count` workers hold tasks.
+async fn until_busy(client: &mut Client, count: usize) -> anyhow::Result<()> {
+    while busy_workers(client).await?.len() < count {
+        tokio::time::sleep(POLL).await;
+    }
+    Ok(())
+}
+
+/// The coordinator SIGTERMed while two workers simulate 60 s episodes: the time to its exit
+/// (its default grace bounds it), then restarted on its folder for the next trial.
+async fn coordinator_stop(trials: u32, out: &mut String) -> anyhow::Result<()> {
+    let mut cluster = start_cluster(10.0).await?;
+    add_worker(&mut cluster, 1)?;
+    add_worker(&mut cluster, 1)?;
+    let mut client = client_of(&cluster).await?;
+    client.create_run(run_spec(10_000, 2, 60.0, 0.5)?).await?;
+    let mut times = Vec::new();
+    for _ in 0..trials {
+        until_busy(&mut client, 2).await?;
+        let started = Instant::now();
+        let status = cluster.terminate_coordinator().await?;
+        times.push(started.elapsed().as_secs_f64());
+        anyhow::ensure!(
+            status.success(),
+            "the coordinator exited {status} after SIGTERM"
+        );
+        cluster.restart_coordinator().await?;
+        client = client_of(&cluster).await?;
+    }
+    writeln!(
+        out,
+        "coordinator SIGTERMed with 2 busy workers -> exited: {} (target <= 5 s, its grace)",
+        spread(times)
+    )?;
+    Ok(())
+}
+
+/// A worker SIGTERMed while it simulates a 60 s episode, with `grace` seconds (None: the
+/// default, which the episode fits in) to finish it: the time to its exit.
+async fn worker_stop(trials: u32, grace: Option<f64>, out: &mut String) -> anyhow::Result<()> {
+    let mut cluster = start_cluster(10.0).await?;
+    let mut client = client_of(&cluster).await?;
+    client.create_run(run_spec(10_000, 1, 60.0, 0.5)?).await?;
+    let mut times = Vec::new();
+    for _ in 0..trials {
+        let mut config = WorkerConfig::new(worker_name(&cluster), 1);
+        if let Some(grace) = grace {
+            config = config.args(["--grace".to_string(), grace.to_string()]);
+        }
+        let index = cluster.add_worker(&config)?;
+        until_busy(&mut client, 1).await?;
+        // Mid-episode, not at its very start.
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        let started = Instant::now();
+        cluster.signal_worker(index, Signal::Term).await?;
+        let status = cluster.wait_for_worker(index).await?;
+        times.push(started.elapsed().as_secs_f64());
+        anyhow::ensure!(status.success(), "the worker exited {status} after SIGTERM");
+    }
+    let (what, target) = match grace {
+        None => (
+            "grace 10 s: its episode finished".to_string(),
+            "<= 10 s, its grace",
+        ),
+        Some(grace) => (
+            format!("grace {grace} s: its episode handed back"),
+            "<= 100 ms: nothing to wait for",
+        ),
+    };
+    writeln!(
+        out,
+        "busy worker SIGTERMed ({what}) -> exited: {} (target {target})",
+        spread(times)
     )?;
     Ok(())
 }
