@@ -2,11 +2,15 @@
 //! within its grace and, started again on its folder, ends its run as its undisturbed twin
 //! did; a busy worker told to stop (SIGTERM, or SIGUSR1 as Slurm sends it before a time limit)
 //! exits 0 after finishing its episode within its grace, or hands the episode back when the
-//! grace is shorter, and either way the run ends as its twin with no task issued twice.
+//! grace is shorter, and either way the run ends as its twin with no task issued twice. And a
+//! worker keeps sending heartbeats while it fetches a robot and builds its model, which is what
+//! lets a stopping worker, like any other, keep its leases while it readies a task.
 
 use std::time::Duration;
 mod support;
-use support::{Cluster, PATIENCE, counts_of, results_of, undisturbed, wait_for, worker_name};
+use support::{
+    Cluster, PATIENCE, counts_of, paper_robot, results_of, undisturbed, wait_for, worker_name,
+};
 use trot_harness::Signal;
 
 /// Short episodes on two busy workers.
@@ -91,4 +95,18 @@ fn stop_worker_mid_episode(signal: Signal, grace: &str) -> (Cluster, String, u64
     assert_eq!(cluster.stored(&id), counts_of(&undisturbed));
     assert_eq!(cluster.reissued(&id), 0, "tasks issued more than once");
     (cluster, id, before)
+}
+
+#[test]
+fn heartbeats_go_on_while_a_worker_fetches_a_robot_and_builds_its_model() {
+    let Some(robot) = paper_robot() else { return };
+    // Building the paper's robot takes longer than this lease: a worker silent meanwhile loses
+    // its task to the other worker, and the task is issued twice.
+    let cluster = Cluster::start_with(2, &["--lease-timeout", "0.2"]);
+    let id = cluster.create_run(&format!(
+        "--robot {robot} --evaluations 2 --candidates 1 --duration 0.5"
+    ));
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(run["state"], "succeeded", "{run}");
+    assert_eq!(cluster.reissued(&id), 0, "tasks issued more than once");
 }
