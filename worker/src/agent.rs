@@ -259,8 +259,8 @@ fn hand_back(task_ids: Vec<u64>) -> worker_message::Kind {
 }
 
 impl Connection {
-    /// Takes tasks, readied by `preparer`, and sends their `results` until the stream ends, or until the worker, told to
-    /// stop, has finished or handed back every task it holds.
+    /// Takes tasks, readied by `preparer`, and sends their `results` until the stream ends, or
+    /// until the worker, told to stop, has finished or handed back every task it holds.
     async fn serve(
         mut self,
         config: &WorkerConfig,
