@@ -152,6 +152,10 @@ pub struct CoordinatorArgs {
     /// Most runs that may be unfinished at once.
     #[arg(long, default_value_t = 1000)]
     pub max_runs: usize,
+    /// On SIGTERM or Ctrl-C: seconds to wait for connections (clients watching runs, workers
+    /// that ignore Goodbye) to end before closing them and exiting.
+    #[arg(long, default_value_t = 5.0)]
+    pub grace: f64,
 }
 
 #[derive(Debug, Args)]
@@ -171,6 +175,10 @@ pub struct WorkerArgs {
     /// task fails as this worker's fault, to be evaluated by another worker.
     #[arg(long, value_name = "SECONDS", default_value_t = DEFAULT_EPISODE_TIMEOUT.as_secs_f64())]
     pub episode_timeout: f64,
+    /// On SIGTERM, SIGUSR1 (sent by Slurm before a time limit) or Ctrl-C: seconds to finish
+    /// the episodes in progress; those still running then are handed back to the coordinator.
+    #[arg(long, default_value_t = 10.0)]
+    pub grace: f64,
 }
 
 #[derive(Debug, Args)]

@@ -4,7 +4,9 @@
 //! DEADLINE_EXCEEDED); a worker of another protocol version is refused (FAILED_PRECONDITION,
 //! naming both versions), one announcing slots outside `1..=MAX_SLOTS` INVALID_ARGUMENT, and
 //! neither registers anything. After Welcome, the session lives until the stream ends, and
-//! then its leased tasks are issued again.
+//! then its leased tasks are issued again. A stopping worker's HandBack re-queues the tasks it
+//! will not finish. A coordinator that is stopping turns new streams away (UNAVAILABLE: the
+//! worker dials again later).
 
 use crate::coordinator::Coordinator;
 use std::pin::Pin;
@@ -64,6 +66,10 @@ impl WorkerService for Workers {
         let (outbox, outgoing) = mpsc::unbounded_channel();
         let scheduler = self.coordinator.scheduler.clone();
         let (key, id) = scheduler.join(&hello.name, &hello.version, hello.slots, outbox.clone());
+        if scheduler.is_stopping() {
+            scheduler.leave(key);
+            return Err(Status::unavailable("the coordinator is stopping"));
+        }
         tracing::info!(worker = %id, slots = hello.slots, "worker joined");
         outbox
             .send(Ok(proto::CoordinatorMessage {
@@ -85,6 +91,9 @@ impl WorkerService for Workers {
                     }
                     Ok(Some(worker_message::Kind::Result(result))) => {
                         scheduler.complete(key, result)
+                    }
+                    Ok(Some(worker_message::Kind::HandBack(back))) => {
+                        scheduler.hand_back(key, &back.task_ids)
                     }
                     Ok(Some(worker_message::Kind::Heartbeat(_))) => {}
                     Ok(Some(worker_message::Kind::Hello(_)) | None) => {
