@@ -8,6 +8,7 @@
 //! exponential backoff; only a refusal that retrying cannot mend ends it ([`AgentError`]).
 
 use crate::bundle_cache::BundleCache;
+pub use crate::bundle_cache::CacheFolderError;
 use crate::pack::PackedBundle;
 use crate::pool::SimulationPool;
 use std::path::PathBuf;
@@ -30,7 +31,7 @@ pub struct WorkerConfig {
     pub coordinator: String,
     pub name: String,
     pub slots: u32,
-    /// Where fetched bundles are unpacked.
+    /// Where fetched bundles are unpacked (made private to this user: mode 0700).
     pub cache: PathBuf,
     /// The bearer token the coordinator requires of workers, if any.
     pub token: Option<String>,
@@ -51,6 +52,9 @@ pub enum AgentError {
     /// The simulation threads could not be started.
     #[error("starting the simulation threads")]
     Threads(#[source] std::io::Error),
+    /// The bundle cache folder cannot be this user's alone.
+    #[error(transparent)]
+    Cache(CacheFolderError),
 }
 
 /// Runs the worker until `shutdown` resolves; reconnects whenever the stream is lost. Fails
@@ -60,7 +64,7 @@ pub async fn run(
     shutdown: impl std::future::Future<Output = ()>,
 ) -> Result<(), AgentError> {
     let pool = SimulationPool::start(config.slots.max(1) as usize).map_err(AgentError::Threads)?;
-    let bundles = BundleCache::new(config.cache.clone());
+    let bundles = BundleCache::open(config.cache.clone()).map_err(AgentError::Cache)?;
     tokio::pin!(shutdown);
     let mut retry = FIRST_RETRY;
     loop {

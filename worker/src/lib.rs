@@ -15,6 +15,8 @@
 //! - [`model`]: the rapier template of a loaded robot on its ground, built once and cloned for
 //!   every episode.
 //! - [`pack`]: a bundle as a content-addressed set of files, shipped to workers by hash.
+//! - [`unpacked`]: a packed bundle on disk, one folder per hash holding exactly the files
+//!   received, read back and re-hashed before it is used again.
 //! - [`gait`]: the gait vector `P = [omega, a_1..a_J, b_1..b_J, c_1..c_J]`, its bounds, its
 //!   validation and random draws.
 //! - [`episode`]: one evaluation: settle, walk the measured window, measure the distance and the
@@ -44,6 +46,7 @@ pub mod model;
 pub mod pack;
 mod pool;
 pub mod trace;
+pub mod unpacked;
 pub mod urdf;
 pub mod wire;
 

@@ -4,11 +4,14 @@
 //! relative to the bundle folder), the URDF's bytes and every collision mesh's bytes, each at
 //! its path relative to the bundle folder. Its hash is SHA-256 over the sorted paths and
 //! contents, so the same robot packs to the same hash on any machine (the built-in robot and
-//! `robots/trotbot` pack alike), and a receiver checks what it got before using it. Unpacked,
-//! it is an ordinary bundle folder that [`RobotBundle::load`] reads.
+//! `robots/trotbot` pack alike), and a receiver checks what it got before using it: its paths,
+//! and a manifest that names its URDF inside the bundle (a local manifest may point elsewhere;
+//! packing brings that file in). Unpacked ([`crate::unpacked`]), it is an ordinary bundle
+//! folder that [`RobotBundle::load`] reads.
 
 use crate::bundle::{BUILTIN_URDF, MANIFEST_FILE, RobotBundle};
 use crate::bundle_error::BundleError;
+use crate::manifest::Manifest;
 use sha2::{Digest, Sha256};
 use std::path::{Component, Path, PathBuf};
 
@@ -74,27 +77,23 @@ impl PackedBundle {
         self.files.iter().map(|(p, c)| p.len() + c.len()).sum()
     }
 
-    /// Checks a received bundle: its size, its paths (relative, inside the folder) and, when
-    /// `expected` is given, its hash.
+    /// Checks a received bundle: its size, its paths (relative, inside the folder, each once),
+    /// when `expected` is given its hash, and its manifest (naming a URDF among its files).
     pub fn check(&self, expected: Option<&str>) -> Result<(), BundleError> {
-        let refuse = |problem: String| Err(BundleError::Robot(format!("bundle: {problem}")));
         if self.size() > MAX_BUNDLE_BYTES {
             return refuse(format!(
                 "{} bytes, more than the {MAX_BUNDLE_BYTES} allowed",
                 self.size()
             ));
         }
-        if !self.files.iter().any(|(p, _)| p == MANIFEST_FILE) {
-            return refuse(format!("no {MANIFEST_FILE}"));
-        }
-        for (path, _) in &self.files {
-            let inside = Path::new(path)
-                .components()
-                .all(|c| matches!(c, Component::Normal(_)));
-            if path.is_empty() || !inside {
+        for (i, (path, _)) in self.files.iter().enumerate() {
+            if !is_plain_relative(path) {
                 return refuse(format!(
                     "file path '{path}' is not relative to the bundle folder"
                 ));
+            }
+            if self.files[..i].iter().any(|(earlier, _)| earlier == path) {
+                return refuse(format!("file path '{path}' appears twice"));
             }
         }
         if let Some(expected) = expected {
@@ -103,39 +102,65 @@ impl PackedBundle {
                 return refuse(format!("content hash {actual} does not match {expected}"));
             }
         }
-        Ok(())
+        self.check_manifest()
     }
 
-    /// Writes the checked files into `cache/<hash>` (once: an existing folder is reused) and
-    /// returns that folder.
-    pub fn unpack(&self, cache: &Path) -> Result<PathBuf, BundleError> {
-        self.check(None)?;
-        let hash = self.hash();
-        let folder = cache.join(&hash);
-        if folder.join(MANIFEST_FILE).exists() {
-            return Ok(folder);
-        }
-        // Written beside, then renamed: a folder named by its hash is always complete.
-        let staging = cache.join(format!(".{hash}.{}", std::process::id()));
-        for (path, content) in &self.files {
-            let target = staging.join(path);
-            if let Some(parent) = target.parent() {
-                std::fs::create_dir_all(parent).map_err(BundleError::io(parent))?;
+    /// A received manifest must parse and name its URDF inside the bundle, among its files:
+    /// a path out of it would have the receiver read a file of its own, which the hash does
+    /// not fix (a local manifest may point elsewhere: [`PackedBundle::pack`] brings the file in).
+    fn check_manifest(&self) -> Result<(), BundleError> {
+        let Some((_, text)) = self.files.iter().find(|(p, _)| p == MANIFEST_FILE) else {
+            return refuse(format!("no {MANIFEST_FILE}"));
+        };
+        let manifest = std::str::from_utf8(text)
+            .map_err(|e| e.to_string())
+            .and_then(|text| Manifest::parse(text).map_err(|e| e.to_string()))
+            .map_err(|problem| BundleError::Robot(format!("bundle: {MANIFEST_FILE}: {problem}")))?;
+        let urdf = &manifest.urdf;
+        let named = |problem: &str| {
+            refuse(format!(
+                "{MANIFEST_FILE}: urdf = \"{}\" {problem}",
+                urdf.display()
+            ))
+        };
+        let inside: Option<Vec<&str>> = urdf
+            .components()
+            .filter(|c| *c != Component::CurDir)
+            .map(|c| match c {
+                Component::Normal(name) => name.to_str(),
+                _ => None,
+            })
+            .collect();
+        match inside {
+            None => named("points outside the bundle: a received bundle's manifest must name a file in it"),
+            Some(parts) if !self.files.iter().any(|(p, _)| *p == parts.join("/")) => {
+                named("is not among the bundle's files")
             }
-            std::fs::write(&target, content).map_err(BundleError::io(&target))?;
+            Some(_) => Ok(()),
         }
-        match std::fs::rename(&staging, &folder) {
-            Ok(()) => Ok(folder),
-            // Another process unpacked the same bundle first.
-            Err(_) if folder.join(MANIFEST_FILE).exists() => {
-                std::fs::remove_dir_all(&staging).ok();
-                Ok(folder)
-            }
-            Err(source) => Err(BundleError::Io {
-                path: folder,
-                source,
-            }),
-        }
+    }
+}
+
+/// A bundle refused for `problem`.
+fn refuse(problem: String) -> Result<(), BundleError> {
+    Err(BundleError::Robot(format!("bundle: {problem}")))
+}
+
+/// A path of a bundle's file as it is written, unpacked and read back alike: folder names and a
+/// file name joined by `/`, none empty, `.` or `..`, nor holding a backslash.
+fn is_plain_relative(path: &str) -> bool {
+    path.split('/')
+        .all(|part| !matches!(part, "" | "." | "..") && !part.contains(['\\', '\0']))
+}
+
+/// Whether `hash` is a bundle hash (64 lowercase hex digits), as it must be before it names a
+/// folder.
+pub fn check_hash(hash: &str) -> Result<(), BundleError> {
+    let hex = hash.len() == 64 && hash.bytes().all(|b| matches!(b, b'0'..=b'9' | b'a'..=b'f'));
+    if hex {
+        Ok(())
+    } else {
+        refuse(format!("'{hash}' is not a bundle hash (64 hex digits)"))
     }
 }
 
@@ -172,5 +197,38 @@ mod tests {
         packed.files.push(("../evil.stl".into(), vec![]));
         let error = packed.check(None).unwrap_err().to_string();
         assert!(error.contains("'../evil.stl'"), "{error}");
+    }
+
+    /// trotbot with its manifest's `urdf` line replaced by `urdf`.
+    fn trotbot_pointing_at(urdf: &str) -> PackedBundle {
+        let mut packed = PackedBundle::pack(&RobotBundle::builtin().unwrap()).unwrap();
+        let manifest = &mut packed.files.iter_mut().find(|(p, _)| p == MANIFEST_FILE).unwrap().1;
+        let text = String::from_utf8(manifest.clone()).unwrap();
+        *manifest = text
+            .replace("urdf = \"trotbot.urdf\"", &format!("urdf = \"{urdf}\""))
+            .into_bytes();
+        packed
+    }
+
+    #[test]
+    fn a_received_manifest_names_a_urdf_among_its_files() {
+        assert!(trotbot_pointing_at("./trotbot.urdf").check(None).is_ok());
+        for outside in ["../x.urdf", "/etc/passwd", "a/../../x.urdf"] {
+            let error = trotbot_pointing_at(outside).check(None).unwrap_err().to_string();
+            assert!(
+                error.contains(&format!("urdf = \"{outside}\" points outside the bundle")),
+                "{error}"
+            );
+        }
+        let error = trotbot_pointing_at("other.urdf").check(None).unwrap_err().to_string();
+        assert!(error.contains("is not among the bundle's files"), "{error}");
+    }
+
+    #[test]
+    fn a_path_given_twice_is_refused() {
+        let mut packed = PackedBundle::pack(&RobotBundle::builtin().unwrap()).unwrap();
+        packed.files.push(packed.files[0].clone());
+        let error = packed.check(None).unwrap_err().to_string();
+        assert!(error.contains("appears twice"), "{error}");
     }
 }

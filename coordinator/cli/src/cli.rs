@@ -153,7 +153,8 @@ pub struct WorkerArgs {
     /// The name shown in `trot workers` and run status (default: the host name and pid).
     #[arg(long)]
     pub name: Option<String>,
-    /// Folder where fetched robot bundles are cached (default: under the system temp folder).
+    /// Folder where fetched robot bundles are cached, private to this user (made with mode
+    /// 0700; default: `trot-worker` in the user's cache folder, e.g. ~/.cache/trot-worker).
     #[arg(long)]
     pub cache: Option<PathBuf>,
 }

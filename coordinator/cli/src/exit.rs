@@ -32,7 +32,7 @@ pub fn code_for(error: &anyhow::Error) -> ExitCode {
             || cause.is::<InvalidInput>()
             || matches!(
                 cause.downcast_ref::<AgentError>(),
-                Some(AgentError::Dial(_))
+                Some(AgentError::Dial(_) | AgentError::Cache(_))
             )
             || cause
                 .downcast_ref::<ReportError>()

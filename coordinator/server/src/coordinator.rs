@@ -40,15 +40,17 @@ pub enum OpenError {
     /// The store opened but its runs or studies could not be read.
     #[error(transparent)]
     Load(StoreError),
-    /// A stored unfinished run whose spec this coordinator refuses.
-    #[error("run {run}")]
-    Spec { run: String, source: SpecError },
-    /// A stored unfinished run whose robot bundle cannot be reopened.
-    #[error("run {run}: its robot bundle")]
-    Bundle {
-        run: String,
-        source: Box<BundleError>,
-    },
+}
+
+/// Why a stored unfinished run cannot resume: it fails with this as its error, and the
+/// coordinator opens with the other runs.
+#[derive(Debug, thiserror::Error)]
+pub enum Unresumable {
+    #[error("its spec is refused on resuming: {0}")]
+    Spec(SpecError),
+    /// Its bundle is missing from the data folder, or does not hash as it did when received.
+    #[error("its robot bundle {hash} cannot be reopened: {source}")]
+    Bundle { hash: String, source: BundleError },
 }
 
 /// The new runs would take the unfinished ones past `--max-runs`.
@@ -81,8 +83,9 @@ pub enum BundleRefused {
 
 impl Coordinator {
     /// Opens the coordinator kept in the folder `data` (made if missing): its store
-    /// (`trot.sqlite`) and unpacked bundles (`bundles/`). Every run is loaded; unfinished ones
-    /// resume from their last committed round. Workers silent for `lease_timeout` lose their
+    /// (`trot.sqlite`) and the bundles it received (`bundles/`). Every run is loaded;
+    /// unfinished ones resume from their last committed round, or fail if their bundle is
+    /// missing or damaged. Workers silent for `lease_timeout` lose their
     /// leases. Call within a tokio runtime.
     pub fn open(
         data: &Path,
@@ -102,7 +105,7 @@ impl Coordinator {
             _folder: folder,
         });
         for run in coordinator.store.load_runs().map_err(OpenError::Load)? {
-            coordinator.restore(run)?;
+            coordinator.restore(run);
         }
         for study in coordinator.store.load_studies().map_err(OpenError::Load)? {
             let study = Arc::new(study);
@@ -201,27 +204,44 @@ impl Coordinator {
         tokio::spawn(runner.drive());
     }
 
-    /// Lists a stored run and, if it is unfinished, resumes it.
-    fn restore(&self, run: proto::Run) -> Result<(), OpenError> {
+    /// Lists a stored run and, if it is unfinished, resumes it; a run that cannot resume fails
+    /// with the reason as its error, and the others go on.
+    fn restore(&self, run: proto::Run) {
         let handle = RunHandle::new(run.clone());
         self.runs.insert(&handle.id, handle.clone());
         if is_finished(&run) {
-            return Ok(());
+            return;
         }
+        match self.resumable(&run) {
+            Ok((accepted, mutation)) => {
+                tracing::info!(run = %run.id, round = run.round, "resuming");
+                self.start(handle, accepted.bounds.clone(), mutation);
+            }
+            Err(why) => {
+                tracing::error!(run = %run.id, "cannot resume: {why}");
+                let error = match self.store.set_state(&run.id, RunState::Failed, &why.to_string()) {
+                    Ok(()) => why.to_string(),
+                    Err(e) => format!("{why} (and the store could not record the end: {e})"),
+                };
+                handle.update(|r| {
+                    r.set_state(RunState::Failed);
+                    r.error = error;
+                });
+            }
+        }
+    }
+
+    /// What a stored unfinished run needs to resume: its bundle, reopened, and its mutation.
+    fn resumable(&self, run: &proto::Run) -> Result<(Arc<Accepted>, Mutation), Unresumable> {
         let spec = run.spec.clone().unwrap_or_default();
-        let mutation = spec::check(&spec).map_err(|source| OpenError::Spec {
-            run: run.id.clone(),
-            source,
-        })?;
+        let mutation = spec::check(&spec).map_err(Unresumable::Spec)?;
         let accepted =
             self.bundles
                 .reopen(&run.bundle_hash)
-                .map_err(|source| OpenError::Bundle {
-                    run: run.id.clone(),
-                    source: Box::new(source),
+                .map_err(|source| Unresumable::Bundle {
+                    hash: run.bundle_hash.clone(),
+                    source,
                 })?;
-        tracing::info!(run = %run.id, round = run.round, "resuming");
-        self.start(handle, accepted.bounds.clone(), mutation);
-        Ok(())
+        Ok((accepted, mutation))
     }
 }

@@ -17,10 +17,17 @@ pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
         let host = std::fs::read_to_string("/etc/hostname").unwrap_or_else(|_| "worker".into());
         format!("{}-{}", host.trim(), std::process::id())
     });
-    let cache = args
-        .cache
-        .clone()
-        .unwrap_or_else(|| std::env::temp_dir().join("trot-worker-cache"));
+    let cache = match &args.cache {
+        Some(cache) => cache.clone(),
+        None => dirs::cache_dir()
+            .map(|folder| folder.join("trot-worker"))
+            .ok_or_else(|| {
+                crate::exit::InvalidInput(
+                    "this user has no cache folder (is HOME set?): give one with --cache DIR"
+                        .into(),
+                )
+            })?,
+    };
     eprintln!(
         "trot worker '{name}' with {slots} slots, dialling {}",
         args.coordinator.coordinator
