@@ -81,11 +81,12 @@ fn hash_of(bundle: &proto::Bundle) -> String {
 
 #[test]
 fn a_bundle_from_another_client_is_kept_as_received_and_its_run_resumes_after_a_restart() {
-    let mut cluster = Cluster::start(1);
+    // No worker yet: the run is still unfinished when the coordinator restarts.
+    let mut cluster = Cluster::start(0);
     let bundle = hand_made_trotbot(|m| m, "sent by hand");
     let id = create_raw(&cluster.url, spec(8), bundle.clone()).expect("the run is accepted");
-    cluster.wait_for_round(&id, 1);
     cluster.restart_coordinator();
+    cluster.add_worker();
     let resumed = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(resumed["state"], "succeeded", "{resumed}");
 
