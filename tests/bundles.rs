@@ -19,10 +19,8 @@ const URDF: &str = include_str!("../robots/trotbot/trotbot.urdf");
 /// (comments and all) with `./` before its URDF and `manifest_edit` applied, and a file the
 /// robot does not read, holding `notes`.
 fn hand_made_trotbot(manifest_edit: impl Fn(String) -> String, notes: &str) -> proto::Bundle {
-    let manifest = manifest_edit(MANIFEST.replace(
-        "urdf = \"trotbot.urdf\"",
-        "urdf = \"./trotbot.urdf\"",
-    ));
+    let manifest =
+        manifest_edit(MANIFEST.replace("urdf = \"trotbot.urdf\"", "urdf = \"./trotbot.urdf\""));
     let file = |path: &str, content: &[u8]| proto::BundleFile {
         path: path.into(),
         content: content.to_vec(),
@@ -90,8 +88,12 @@ fn a_bundle_from_another_client_is_kept_as_received_and_its_run_resumes_after_a_
     let resumed = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(resumed["state"], "succeeded", "{resumed}");
 
-    let kept = PackedBundle::read_unpacked(&cluster.data_folder().join("bundles"), &hash_of(&bundle));
-    assert_eq!(kept.expect("the bundle as received"), PackedBundle::from(bundle.clone()));
+    let kept =
+        PackedBundle::read_unpacked(&cluster.data_folder().join("bundles"), &hash_of(&bundle));
+    assert_eq!(
+        kept.expect("the bundle as received"),
+        PackedBundle::from(bundle.clone())
+    );
     let twin = create_raw(&cluster.url, spec(8), bundle).expect("the twin is accepted");
     let twin = cluster.wait_for_end(&twin, PATIENCE);
     assert_eq!(results_of(&resumed), results_of(&twin));
@@ -143,8 +145,34 @@ fn a_received_manifest_pointing_out_of_its_bundle_is_refused_and_leaves_nothing(
     let left: Vec<_> = std::fs::read_dir(&bundles)
         .map(|entries| entries.map(|e| e.unwrap().file_name()).collect())
         .unwrap_or_default();
-    assert!(left.is_empty(), "left under {}: {left:?}", bundles.display());
+    assert!(
+        left.is_empty(),
+        "left under {}: {left:?}",
+        bundles.display()
+    );
     cluster.assert_no_runs();
+}
+
+#[test]
+fn the_paper_robot_read_in_place_is_packed_whole_and_its_run_ends() {
+    let Some(robot) = support::paper_robot() else {
+        return;
+    };
+    // Its manifest names a URDF outside its folder (`../../../shared/...`): the CLI packs that
+    // file into the bundle, so the manifest received names one inside it.
+    let cluster = Cluster::start(1);
+    let id = cluster.create_run(&format!("--robot {robot} {TINY_RUN}"));
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(run["state"], "succeeded", "{run}");
+    let hash = run["bundle_hash"].as_str().unwrap();
+    let kept = PackedBundle::read_unpacked(&cluster.data_folder().join("bundles"), hash);
+    let manifest = &kept.expect("the bundle as received").files;
+    let manifest = manifest.iter().find(|(p, _)| p == "robot.toml").unwrap();
+    let manifest = String::from_utf8_lossy(&manifest.1);
+    assert!(
+        manifest.contains("urdf = \"urdf-assembly.urdf\""),
+        "{manifest}"
+    );
 }
 
 /// trotbot as `trot run create --robot robots/trotbot` sends it, unpacked into `cache` as a
@@ -156,7 +184,11 @@ fn plant_weak_trotbot(cache: &std::path::Path) -> std::path::PathBuf {
     let manifest = folder.join("robot.toml");
     let text = std::fs::read_to_string(&manifest).unwrap();
     assert!(text.contains("max_force = 20.0"), "{text}");
-    std::fs::write(&manifest, text.replace("max_force = 20.0", "max_force = 2.0")).unwrap();
+    std::fs::write(
+        &manifest,
+        text.replace("max_force = 20.0", "max_force = 2.0"),
+    )
+    .unwrap();
     folder
 }
 
@@ -187,8 +219,14 @@ fn a_link_in_the_worker_cache_is_refused_and_its_target_left_alone() {
     let hash = planted.file_name().unwrap();
     std::os::unix::fs::symlink(&planted, cache.path().join(hash)).unwrap();
     assert_runs_as_its_twin_with_cache(cache.path());
-    assert!(!cache.path().join(hash).is_symlink(), "the link is still there");
-    assert!(planted.join("robot.toml").exists(), "the link's target was removed");
+    assert!(
+        !cache.path().join(hash).is_symlink(),
+        "the link is still there"
+    );
+    assert!(
+        planted.join("robot.toml").exists(),
+        "the link's target was removed"
+    );
 
     let link = elsewhere.path().join("cache-link");
     std::os::unix::fs::symlink(cache.path(), &link).unwrap();
@@ -229,6 +267,9 @@ fn the_default_worker_cache_is_in_the_users_cache_folder_and_private() {
     assert_eq!(mode & 0o777, 0o700, "mode {mode:o}");
     let id = cluster.create_run(TINY_RUN);
     assert_eq!(cluster.wait_for_end(&id, PATIENCE)["state"], "succeeded");
-    let hash = cluster.run_status(&id)["bundle_hash"].as_str().unwrap().to_string();
+    let hash = cluster.run_status(&id)["bundle_hash"]
+        .as_str()
+        .unwrap()
+        .to_string();
     assert!(cache.join(hash).join("robot.toml").exists());
 }

@@ -177,7 +177,12 @@ mod tests {
         let other = async || Ok(trotbot());
         let error = cache.model(&absent, other).await.unwrap_err();
         assert!(matches!(error, BundleFetchError::Bundle(_)), "{error}");
-        assert!(error.to_string().contains(&format!("does not match {absent}")), "{error}");
+        assert!(
+            error
+                .to_string()
+                .contains(&format!("does not match {absent}")),
+            "{error}"
+        );
     }
 
     #[tokio::test]
@@ -195,7 +200,10 @@ mod tests {
         };
         cache.model(&hash, fetch).await.unwrap();
         assert_eq!(fetches.load(Ordering::SeqCst), 1);
-        assert!(!folder.join("extra").exists(), "the tampered folder was kept");
+        assert!(
+            !folder.join("extra").exists(),
+            "the tampered folder was kept"
+        );
     }
 
     #[test]

@@ -132,7 +132,9 @@ impl PackedBundle {
             })
             .collect();
         match inside {
-            None => named("points outside the bundle: a received bundle's manifest must name a file in it"),
+            None => named(
+                "points outside the bundle: a received bundle's manifest must name a file in it",
+            ),
             Some(parts) if !self.files.iter().any(|(p, _)| *p == parts.join("/")) => {
                 named("is not among the bundle's files")
             }
@@ -202,7 +204,12 @@ mod tests {
     /// trotbot with its manifest's `urdf` line replaced by `urdf`.
     fn trotbot_pointing_at(urdf: &str) -> PackedBundle {
         let mut packed = PackedBundle::pack(&RobotBundle::builtin().unwrap()).unwrap();
-        let manifest = &mut packed.files.iter_mut().find(|(p, _)| p == MANIFEST_FILE).unwrap().1;
+        let manifest = &mut packed
+            .files
+            .iter_mut()
+            .find(|(p, _)| p == MANIFEST_FILE)
+            .unwrap()
+            .1;
         let text = String::from_utf8(manifest.clone()).unwrap();
         *manifest = text
             .replace("urdf = \"trotbot.urdf\"", &format!("urdf = \"{urdf}\""))
@@ -214,13 +221,19 @@ mod tests {
     fn a_received_manifest_names_a_urdf_among_its_files() {
         assert!(trotbot_pointing_at("./trotbot.urdf").check(None).is_ok());
         for outside in ["../x.urdf", "/etc/passwd", "a/../../x.urdf"] {
-            let error = trotbot_pointing_at(outside).check(None).unwrap_err().to_string();
+            let error = trotbot_pointing_at(outside)
+                .check(None)
+                .unwrap_err()
+                .to_string();
             assert!(
                 error.contains(&format!("urdf = \"{outside}\" points outside the bundle")),
                 "{error}"
             );
         }
-        let error = trotbot_pointing_at("other.urdf").check(None).unwrap_err().to_string();
+        let error = trotbot_pointing_at("other.urdf")
+            .check(None)
+            .unwrap_err()
+            .to_string();
         assert!(error.contains("is not among the bundle's files"), "{error}");
     }
 

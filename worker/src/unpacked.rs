@@ -150,7 +150,9 @@ mod tests {
     #[test]
     fn an_unpacked_bundle_reads_back_exactly_and_loads() {
         let mut packed = trotbot();
-        packed.files.push(("notes/README".into(), b"by hand".to_vec()));
+        packed
+            .files
+            .push(("notes/README".into(), b"by hand".to_vec()));
         packed.files.sort();
         let cache = tempfile::tempdir().unwrap();
         let folder = packed.unpack(cache.path()).unwrap();
@@ -171,7 +173,10 @@ mod tests {
         let error = PackedBundle::read_unpacked(cache.path(), &hash).unwrap_err();
         assert!(error.to_string().contains("does not match"), "{error}");
         packed.unpack(cache.path()).unwrap();
-        assert_eq!(PackedBundle::read_unpacked(cache.path(), &hash).unwrap(), packed);
+        assert_eq!(
+            PackedBundle::read_unpacked(cache.path(), &hash).unwrap(),
+            packed
+        );
     }
 
     #[test]
@@ -186,7 +191,10 @@ mod tests {
         assert!(error.to_string().contains("symbolic link"), "{error}");
         packed.unpack(cache.path()).unwrap();
         assert!(!cache.path().join(&hash).is_symlink());
-        assert!(target.join(MANIFEST_FILE).exists(), "the link's target was removed");
+        assert!(
+            target.join(MANIFEST_FILE).exists(),
+            "the link's target was removed"
+        );
 
         let folder = cache.path().join(&hash);
         std::fs::remove_file(folder.join("trotbot.urdf")).unwrap();

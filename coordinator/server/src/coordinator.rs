@@ -219,7 +219,10 @@ impl Coordinator {
             }
             Err(why) => {
                 tracing::error!(run = %run.id, "cannot resume: {why}");
-                let error = match self.store.set_state(&run.id, RunState::Failed, &why.to_string()) {
+                let error = match self
+                    .store
+                    .set_state(&run.id, RunState::Failed, &why.to_string())
+                {
                     Ok(()) => why.to_string(),
                     Err(e) => format!("{why} (and the store could not record the end: {e})"),
                 };
