@@ -50,7 +50,10 @@ pub enum Unresumable {
     Spec(SpecError),
     /// Its bundle is missing from the data folder, or does not hash as it did when received.
     #[error("its robot bundle {hash} cannot be reopened: {source}")]
-    Bundle { hash: String, source: BundleError },
+    Bundle {
+        hash: String,
+        source: Box<BundleError>,
+    },
 }
 
 /// The new runs would take the unfinished ones past `--max-runs`.
@@ -243,7 +246,7 @@ impl Coordinator {
                 .reopen(&run.bundle_hash)
                 .map_err(|source| Unresumable::Bundle {
                     hash: run.bundle_hash.clone(),
-                    source,
+                    source: Box::new(source),
                 })?;
         Ok((accepted, mutation))
     }
