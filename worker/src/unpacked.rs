@@ -11,6 +11,7 @@
 use crate::bundle_error::BundleError;
 use crate::pack::{PackedBundle, check_hash};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 use trot_proto::limits::MAX_BUNDLE_BYTES;
 
 impl PackedBundle {
@@ -23,29 +24,28 @@ impl PackedBundle {
         if PackedBundle::read_unpacked(parent, &hash).is_ok() {
             return Ok(folder);
         }
-        // Written beside, then renamed: a folder named by its hash is always complete.
-        let staging = parent.join(format!(".{hash}.{}", std::process::id()));
+        // Written beside, then renamed: a folder named by its hash is always complete. The
+        // staging name is this unpacking's alone, even beside another thread of this process.
+        static UNPACKINGS: AtomicU64 = AtomicU64::new(0);
+        let unpacking = UNPACKINGS.fetch_add(1, Ordering::Relaxed);
+        let staging = parent.join(format!(".{hash}.{}.{unpacking}", std::process::id()));
         remove(&staging)?;
         if let Err(error) = self.write_into(&staging) {
             remove(&staging).ok();
             return Err(error);
         }
-        remove(&folder)?;
-        match std::fs::rename(&staging, &folder) {
-            Ok(()) => Ok(folder),
+        let placed = match std::fs::rename(&staging, &folder) {
+            Ok(()) => Ok(()),
             // Another process unpacked the same bundle first.
-            Err(_) if PackedBundle::read_unpacked(parent, &hash).is_ok() => {
-                remove(&staging).ok();
-                Ok(folder)
-            }
-            Err(source) => {
-                remove(&staging).ok();
-                Err(BundleError::Io {
-                    path: folder,
-                    source,
-                })
-            }
-        }
+            Err(_) if PackedBundle::read_unpacked(parent, &hash).is_ok() => Ok(()),
+            // What is there is damaged, or a link: replaced. (Only now, so that a process
+            // unpacking the same bundle never removes another's good folder.)
+            Err(_) => remove(&folder).and_then(|()| {
+                std::fs::rename(&staging, &folder).map_err(BundleError::io(&folder))
+            }),
+        };
+        remove(&staging).ok();
+        placed.map(|()| folder)
     }
 
     /// The bundle unpacked in `parent/<hash>`, read back exactly and checked against `hash`.
@@ -202,6 +202,27 @@ mod tests {
             .unwrap();
         let error = PackedBundle::read_unpacked(cache.path(), &hash).unwrap_err();
         assert!(error.to_string().contains("symbolic link"), "{error}");
+    }
+
+    #[test]
+    fn threads_unpacking_the_same_bundle_at_once_all_succeed() {
+        let packed = trotbot();
+        let cache = tempfile::tempdir().unwrap();
+        std::thread::scope(|scope| {
+            let unpackings: Vec<_> = (0..4)
+                .map(|_| scope.spawn(|| packed.unpack(cache.path())))
+                .collect();
+            for unpacking in unpackings {
+                unpacking.join().unwrap().unwrap();
+            }
+        });
+        let read = PackedBundle::read_unpacked(cache.path(), &packed.hash()).unwrap();
+        assert_eq!(read, packed);
+        assert_eq!(
+            std::fs::read_dir(cache.path()).unwrap().count(),
+            1,
+            "staging left"
+        );
     }
 
     #[test]
