@@ -144,15 +144,10 @@ fn sigterm_stops_coordinator_and_workers_cleanly() {
 #[test]
 fn a_task_failing_on_every_worker_fails_its_run_with_their_messages() {
     let mut cluster = Cluster::start(0);
-    // Workers that cannot store the robot they are sent: each cache folder, once made, is
-    // replaced by a file.
+    // Workers that cannot store the robot they are sent.
     let caches = support::temp_dir();
-    for i in 0..3 {
-        let cache = caches.path().join(i.to_string());
-        cluster.add_worker_with(&["--cache", cache.to_str().unwrap()]);
-        wait_until("the worker's cache folder", PATIENCE, || cache.is_dir());
-        std::fs::remove_dir(&cache).unwrap();
-        std::fs::write(&cache, "not a folder").unwrap();
+    for _ in 0..3 {
+        cluster.add_worker_unable_to_cache(caches.path());
     }
     let id = cluster.create_run(TINY_RUN);
     let run = cluster.wait_for_end(&id, PATIENCE);

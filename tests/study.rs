@@ -236,8 +236,9 @@ fn a_study_whose_coordinator_is_killed_mid_study_ends_as_if_undisturbed() {
 fn a_failed_study_still_gets_its_report_and_a_cancelled_one_is_refused() {
     let mut cluster = Cluster::start(0);
     // Workers that cannot store the robot they are sent: every run fails.
+    let caches = temp_dir();
     for _ in 0..3 {
-        cluster.add_worker_with(&["--cache", "/dev/null/cache"]);
+        cluster.add_worker_unable_to_cache(caches.path());
     }
     let out = temp_dir();
     let report = out.path().join("report");

@@ -80,6 +80,17 @@ impl Cluster {
         self.add_worker_via(&[], extra)
     }
 
+    /// Starts a worker that cannot store the robots it is sent, so that every task it takes
+    /// fails as its fault: its cache folder (under `caches`), once made, is replaced by a file.
+    pub fn add_worker_unable_to_cache(&mut self, caches: &Path) -> usize {
+        let cache = caches.join(self.harness.workers().len().to_string());
+        let index = self.add_worker_with(&["--cache", cache.to_str().expect("a UTF-8 path")]);
+        wait_until("the worker's cache folder", PATIENCE, || cache.is_dir());
+        std::fs::remove_dir(&cache).expect("removing the cache folder");
+        std::fs::write(&cache, "not a folder").expect("a file in its place");
+        index
+    }
+
     /// The same, started through the command `prefix` (such as `ip netns exec NAME`, which
     /// must exec the worker so that its process is the worker's).
     pub fn add_worker_via(&mut self, prefix: &[&str], extra: &[&str]) -> usize {
