@@ -168,8 +168,9 @@ fn assert_ends_as_undisturbed(
 fn a_task_failing_on_every_worker_fails_its_run_with_their_messages() {
     let mut cluster = Cluster::start(0);
     // Workers that cannot store the robot they are sent.
+    let caches = support::temp_dir();
     for _ in 0..3 {
-        cluster.add_worker_with(&["--cache", "/dev/null/cache"]);
+        cluster.add_worker_unable_to_cache(caches.path());
     }
     wait_until("the three workers to join", PATIENCE, || {
         cluster.workers().len() == 3

@@ -14,6 +14,7 @@
 //! them again, no fault and no attempt counted), closes its stream and returns.
 
 use crate::bundle_cache::BundleCache;
+pub use crate::bundle_cache::CacheFolderError;
 use crate::pool::{Session, SimulationPool};
 use crate::prepare::{Client, Preparer};
 use std::collections::HashSet;
@@ -41,7 +42,7 @@ pub struct WorkerConfig {
     pub coordinator: String,
     pub name: String,
     pub slots: u32,
-    /// Where fetched bundles are unpacked.
+    /// Where fetched bundles are unpacked (made private to this user: mode 0700).
     pub cache: PathBuf,
     /// The bearer token the coordinator requires of workers, if any.
     pub token: Option<String>,
@@ -71,6 +72,9 @@ pub enum AgentError {
     /// The simulation threads could not be started.
     #[error("starting the simulation threads")]
     Threads(#[source] std::io::Error),
+    /// The bundle cache folder cannot be this user's alone.
+    #[error(transparent)]
+    Cache(CacheFolderError),
 }
 
 /// Runs the worker until `shutdown` resolves, then stops as the module says; reconnects
@@ -98,7 +102,7 @@ async fn serve(
     let pool = SimulationPool::start(config.slots.max(1) as usize, config.episode_timeout)
         .map_err(AgentError::Threads)?;
     let pool = Arc::new(pool);
-    let bundles = Arc::new(BundleCache::new(config.cache.clone()));
+    let bundles = Arc::new(BundleCache::open(config.cache.clone()).map_err(AgentError::Cache)?);
     let mut retry = FIRST_RETRY;
     loop {
         match serve_one_connection(&config, &pool, &bundles, stopping.clone()).await {
