@@ -190,7 +190,7 @@ mod tests {
     #[tokio::test]
     async fn a_bundle_that_makes_no_robot_is_refused_from_memory_the_next_time() {
         let cache_folder = tempfile::tempdir().unwrap();
-        let cache = BundleCache::new(cache_folder.path().to_path_buf());
+        let cache = BundleCache::open(cache_folder.path().to_path_buf()).unwrap();
         let broken = PackedBundle {
             files: vec![(MANIFEST_FILE.to_string(), b"not = [toml".to_vec())],
         };
@@ -212,7 +212,7 @@ mod tests {
     #[tokio::test]
     async fn a_failed_fetch_is_tried_again_by_the_next_task() {
         let cache_folder = tempfile::tempdir().unwrap();
-        let cache = BundleCache::new(cache_folder.path().to_path_buf());
+        let cache = BundleCache::open(cache_folder.path().to_path_buf()).unwrap();
         let packed = trotbot();
         let refuse = async || Err(tonic::Status::unavailable("no coordinator"));
         assert!(cache.model(&packed.hash(), refuse).await.is_err());
