@@ -201,8 +201,9 @@ mod tests {
             Ok(broken.clone())
         };
         let first = cache.model(&hash, fetch).await.unwrap_err().to_string();
-        // Without the unpacked folder, trying again would fetch it again.
-        std::fs::remove_dir_all(cache_folder.path().join(&hash)).unwrap();
+        // A bundle that builds nothing is not kept unpacked, so only the refusal kept in memory
+        // spares the next task a fetch.
+        assert!(!cache_folder.path().join(&hash).exists());
         let second = cache.model(&hash, fetch).await.unwrap_err().to_string();
         assert_eq!(first, second);
         assert!(first.contains(MANIFEST_FILE), "{first}");
