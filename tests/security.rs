@@ -86,8 +86,8 @@ fn unfinished_runs_are_capped() {
     refused_with(&output, 4, "--max-runs 1");
 }
 
-/// PEM files in a folder: a CA, a server certificate it signed for 127.0.0.1 and localhost,
-/// and a client certificate it signed.
+/// The files `trot certs` makes: a CA, a server certificate it signed for 127.0.0.1 and
+/// localhost, and a client certificate it signed.
 struct Pki {
     ca: String,
     cert: String,
@@ -97,46 +97,90 @@ struct Pki {
 }
 
 fn certificates(dir: &std::path::Path) -> Pki {
-    use rcgen::{
-        BasicConstraints, CertificateParams, ExtendedKeyUsagePurpose, IsCa, Issuer, KeyPair,
-    };
-    let ca_key = KeyPair::generate().unwrap();
-    let mut ca_params = CertificateParams::new(Vec::<String>::new()).unwrap();
-    ca_params.is_ca = IsCa::Ca(BasicConstraints::Unconstrained);
-    let ca_cert = ca_params.self_signed(&ca_key).unwrap();
-    let issuer = Issuer::new(ca_params, ca_key);
-    let write = |name: &str, pem: String| {
-        let path = dir.join(name);
-        std::fs::write(&path, pem).unwrap();
-        path.to_string_lossy().into_owned()
-    };
-    let signed = |names: Vec<String>, usage: ExtendedKeyUsagePurpose, stem: &str| {
-        let key = KeyPair::generate().unwrap();
-        let mut params = CertificateParams::new(names).unwrap();
-        params.extended_key_usages = vec![usage];
-        let cert = params.signed_by(&key, &issuer).unwrap();
-        (
-            write(&format!("{stem}.pem"), cert.pem()),
-            write(&format!("{stem}-key.pem"), key.serialize_pem()),
-        )
-    };
-    let (cert, key) = signed(
-        vec!["127.0.0.1".into(), "localhost".into()],
-        ExtendedKeyUsagePurpose::ServerAuth,
-        "server",
-    );
-    let (client_cert, client_key) = signed(
-        vec!["trot-client".into()],
-        ExtendedKeyUsagePurpose::ClientAuth,
-        "client",
-    );
+    let out = dir.join("pki");
+    let output = trot(&["certs", "--out", out.to_str().unwrap()]);
+    assert_eq!(output.status.code(), Some(0), "{output:?}");
+    let file = |name: &str| out.join(name).to_string_lossy().into_owned();
     Pki {
-        ca: write("ca.pem", ca_cert.pem()),
-        cert,
-        key,
-        client_cert,
-        client_key,
+        ca: file("ca.pem"),
+        cert: file("server.pem"),
+        key: file("server-key.pem"),
+        client_cert: file("client.pem"),
+        client_key: file("client-key.pem"),
     }
+}
+
+#[test]
+fn certs_keeps_keys_and_tokens_private_and_never_replaces_them() {
+    use std::os::unix::fs::PermissionsExt;
+    let files = temp_dir();
+    let pki = certificates(files.path());
+    let out = files.path().join("pki");
+    for private in [
+        "ca-key.pem",
+        "server-key.pem",
+        "client-key.pem",
+        "worker-token",
+        "client-token",
+    ] {
+        let mode = std::fs::metadata(out.join(private))
+            .unwrap()
+            .permissions()
+            .mode();
+        assert_eq!(mode & 0o777, 0o600, "{private}: mode {mode:o}");
+    }
+    let tokens: Vec<String> = ["worker-token", "client-token"]
+        .iter()
+        .map(|t| std::fs::read_to_string(out.join(t)).unwrap())
+        .collect();
+    assert_ne!(tokens[0], tokens[1], "the two tokens must differ");
+    assert_eq!(tokens[0].trim().len(), 64, "{}", tokens[0]);
+    let ca_before = std::fs::read(&pki.ca).unwrap();
+    refused_with(
+        &trot(&["certs", "--out", out.to_str().unwrap()]),
+        3,
+        "ca.pem exists",
+    );
+    assert_eq!(
+        std::fs::read(&pki.ca).unwrap(),
+        ca_before,
+        "the CA was replaced"
+    );
+}
+
+#[test]
+fn health_exits_0_only_while_the_coordinator_serves() {
+    let files = temp_dir();
+    let pki = certificates(files.path());
+    let config = coordinator()
+        .args(["--tls-cert", &pki.cert, "--tls-key", &pki.key])
+        .tls(ClientTls {
+            ca: Some(pki.ca.clone().into()),
+            ..ClientTls::default()
+        });
+    let mut cluster = Cluster::start_from(config, 0);
+    let health = |extra: &[&str]| {
+        let mut args = vec!["health", "--coordinator", &cluster.url];
+        args.extend_from_slice(extra);
+        trot(&args)
+    };
+    let serving = health(&["--tls-ca", &pki.ca]);
+    assert_eq!(serving.status.code(), Some(0), "{serving:?}");
+    assert!(String::from_utf8_lossy(&serving.stdout).contains("SERVING"));
+    // Without the CA its certificate cannot be verified: not healthy, as far as a probe knows.
+    assert_eq!(health(&[]).status.code(), Some(1));
+    let url = cluster.url.clone();
+    assert_eq!(cluster.terminate_coordinator(), Some(0));
+    let gone = trot(&[
+        "health",
+        "--coordinator",
+        &url,
+        "--tls-ca",
+        &pki.ca,
+        "--timeout",
+        "2",
+    ]);
+    refused_with(&gone, 1, "no coordinator at");
 }
 
 #[test]

@@ -42,6 +42,18 @@ pub enum Command {
     /// Create, inspect, watch and cancel runs on a coordinator.
     #[command(subcommand)]
     Run(RunCommand),
+    /// Ask a coordinator whether it serves (grpc.health.v1; no token needed): exit 0 if it
+    /// does, 1 if it answers otherwise or not in time. For health checks of containers and jobs.
+    Health {
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+        /// Seconds to wait for the answer.
+        #[arg(long, default_value_t = 5.0)]
+        timeout: f64,
+    },
+    /// Make what a coordinator beyond loopback needs, without openssl: a CA, a server and a
+    /// client certificate it signs, and the worker and client tokens.
+    Certs(CertsArgs),
     /// List the workers connected to a coordinator.
     Workers {
         #[command(flatten)]
@@ -180,6 +192,23 @@ pub struct WorkerArgs {
     /// the episodes in progress; those still running then are handed back to the coordinator.
     #[arg(long, default_value_t = 10.0)]
     pub grace: f64,
+}
+
+#[derive(Debug, Args)]
+pub struct CertsArgs {
+    /// Folder to write them to (created if missing; files already there are never replaced).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// A name (DNS name or IP address) clients and workers dial the coordinator by; repeat for
+    /// several. The first is also the certificate's common name.
+    #[arg(long = "server-name", default_values_t = ["localhost".to_string(), "127.0.0.1".to_string()])]
+    pub server_names: Vec<String>,
+    /// The client certificate's name.
+    #[arg(long, default_value = "trot-client")]
+    pub client_name: String,
+    /// Years the certificates stay valid (until January 1st of the year reached).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u16).range(1..=100))]
+    pub years: u16,
 }
 
 #[derive(Debug, Args)]

@@ -10,11 +10,8 @@ use std::net::SocketAddr;
 use std::path::Path;
 use std::time::{Duration, Instant};
 use tokio::process::Child;
-use tonic_health::pb::HealthCheckRequest;
-use tonic_health::pb::health_check_response::ServingStatus;
-use tonic_health::pb::health_client::HealthClient;
-use trot_proto::dial::{ClientTls, DialError, dial};
-use trot_proto::trot_service_server::SERVICE_NAME;
+use trot_proto::dial::{ClientTls, DialError};
+use trot_proto::health::{HealthError, ServingStatus, check};
 
 /// How long a coordinator may take to open its store, resume its runs and answer.
 pub const READY_TIMEOUT: Duration = Duration::from_secs(60);
@@ -61,7 +58,7 @@ pub(crate) async fn serving(
         let answer = match tokio::time::timeout(remaining, check(url, &tls)).await {
             Ok(Ok(ServingStatus::Serving)) => return Ok(()),
             Ok(Ok(status)) => format!("its health service says {}", status.as_str_name()),
-            Ok(Err(CheckError::Dial(DialError::Invalid(reason)))) => {
+            Ok(Err(HealthError::Dial(DialError::Invalid(reason)))) => {
                 return Err(DialError::Invalid(reason).into());
             }
             Ok(Err(error)) => error.to_string(),
@@ -70,25 +67,6 @@ pub(crate) async fn serving(
         fail_if_late(started, || format!("not SERVING at {url}: {answer}"), log)?;
         tokio::time::sleep(POLL).await;
     }
-}
-
-#[derive(Debug, thiserror::Error)]
-enum CheckError {
-    #[error("{0}")]
-    Dial(#[from] DialError),
-    #[error("its health check failed: {0}")]
-    Status(#[from] tonic::Status),
-}
-
-/// One health check of the client service.
-async fn check(url: &str, tls: &ClientTls) -> Result<ServingStatus, CheckError> {
-    let mut health = HealthClient::new(dial(url, tls).await?);
-    let response = health
-        .check(HealthCheckRequest {
-            service: SERVICE_NAME.into(),
-        })
-        .await?;
-    Ok(response.into_inner().status())
 }
 
 async fn fail_if_exited(child: &mut Child, log: &LogTail) -> Result<(), HarnessError> {

@@ -3,10 +3,12 @@
 mod bench;
 mod bench_cluster;
 mod bench_faults;
+mod certs;
 mod client;
 mod coordinator;
 mod eval;
 mod follow;
+mod health;
 mod local_cluster;
 mod render;
 mod robot;
@@ -41,6 +43,14 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Up(args) => runtime()?.block_on(up::run(&args)),
         Command::Run(command) => runtime()?.block_on(run::run(&command)),
         Command::Study(command) => runtime()?.block_on(study::run(&command)),
+        Command::Health {
+            coordinator,
+            timeout,
+        } => {
+            let timeout = seconds("--timeout", timeout, 0.001..=3600.0)?;
+            runtime()?.block_on(health::run(&coordinator, timeout))
+        }
+        Command::Certs(args) => certs::run(&args),
         Command::Workers { coordinator, json } => {
             runtime()?.block_on(run::workers(&coordinator, json))
         }
