@@ -111,13 +111,7 @@ impl Cluster {
 
     /// Counts, in the coordinator's store, the evaluations and rounds committed for run `id`.
     pub fn stored(&self, id: &str) -> (u64, u64) {
-        let count = |table: &str| {
-            self.count_stored(
-                &format!("SELECT COUNT(*) FROM {table} WHERE run_id = ?1"),
-                [id],
-            )
-        };
-        (count("evaluations"), count("rounds"))
+        stored_in(self.data_folder(), id)
     }
 
     /// Counts, in the coordinator's store, the evaluations of run `id` that failed (that have
@@ -131,11 +125,7 @@ impl Cluster {
 
     /// The count that `query`, given `params`, finds in the coordinator's store.
     fn count_stored(&self, query: &str, params: impl rusqlite::Params) -> u64 {
-        let store =
-            rusqlite::Connection::open(self.data_folder().join("trot.sqlite")).expect("the store");
-        store
-            .query_row(query, params, |r| r.get::<_, i64>(0))
-            .expect("a count") as u64
+        count_in(self.data_folder(), query, params)
     }
 
     /// The workers connected now, as `trot workers --json` prints them.
@@ -325,4 +315,25 @@ pub fn counts_of(run: &serde_json::Value) -> (u64, u64) {
     let evaluations = run["evaluations_done"].as_u64().expect("evaluations_done");
     let rounds = run["total_rounds"].as_u64().expect("total_rounds") + 1;
     (evaluations, rounds)
+}
+
+/// Counts, in the store of the data folder `data`, the evaluations and rounds committed for
+/// run `id`.
+pub fn stored_in(data: &Path, id: &str) -> (u64, u64) {
+    let count = |table: &str| {
+        count_in(
+            data,
+            &format!("SELECT COUNT(*) FROM {table} WHERE run_id = ?1"),
+            [id],
+        )
+    };
+    (count("evaluations"), count("rounds"))
+}
+
+/// The count that `query`, given `params`, finds in the store of the data folder `data`.
+fn count_in(data: &Path, query: &str, params: impl rusqlite::Params) -> u64 {
+    let store = rusqlite::Connection::open(data.join("trot.sqlite")).expect("the store");
+    store
+        .query_row(query, params, |r| r.get::<_, i64>(0))
+        .expect("a count") as u64
 }

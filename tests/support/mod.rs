@@ -8,11 +8,14 @@
 #![allow(dead_code)] // each test file uses its own subset
 
 mod cluster;
+mod compose;
 mod raw_worker;
 mod wait;
 
 #[allow(unused_imports)] // likewise
-pub use cluster::{Cluster, coordinator, counts_of, undisturbed, worker_name};
+pub use cluster::{Cluster, coordinator, counts_of, stored_in, undisturbed, worker_name};
+#[allow(unused_imports)]
+pub use compose::Compose;
 #[allow(unused_imports)]
 pub use raw_worker::{Answer, RawWorker};
 #[allow(unused_imports)]
@@ -35,7 +38,7 @@ pub fn trot_binary() -> &'static Path {
 }
 
 /// Runs `trot` with `args` from the repository root and returns what it did.
-pub fn trot(args: &[&str]) -> Output {
+pub fn trot<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Output {
     Command::new(trot_binary())
         .args(args)
         .current_dir(repo_root())
