@@ -110,6 +110,19 @@ fn certificates(dir: &std::path::Path) -> Pki {
     }
 }
 
+/// A coordinator serving TLS with certificates `trot certs` made in `dir`, no workers yet.
+fn tls_cluster(dir: &std::path::Path) -> (Pki, Cluster) {
+    let pki = certificates(dir);
+    let config = coordinator()
+        .args(["--tls-cert", &pki.cert, "--tls-key", &pki.key])
+        .tls(ClientTls {
+            ca: Some(pki.ca.clone().into()),
+            ..ClientTls::default()
+        });
+    let cluster = Cluster::start_from(config, 0);
+    (pki, cluster)
+}
+
 #[test]
 fn certs_keeps_keys_and_tokens_private_and_never_replaces_them() {
     use std::os::unix::fs::PermissionsExt;
@@ -151,14 +164,7 @@ fn certs_keeps_keys_and_tokens_private_and_never_replaces_them() {
 #[test]
 fn health_exits_0_only_while_the_coordinator_serves() {
     let files = temp_dir();
-    let pki = certificates(files.path());
-    let config = coordinator()
-        .args(["--tls-cert", &pki.cert, "--tls-key", &pki.key])
-        .tls(ClientTls {
-            ca: Some(pki.ca.clone().into()),
-            ..ClientTls::default()
-        });
-    let mut cluster = Cluster::start_from(config, 0);
+    let (pki, mut cluster) = tls_cluster(files.path());
     let health = |extra: &[&str]| {
         let mut args = vec!["health", "--coordinator", &cluster.url];
         args.extend_from_slice(extra);
@@ -186,14 +192,7 @@ fn health_exits_0_only_while_the_coordinator_serves() {
 #[test]
 fn tls_carries_a_run_and_clients_verify_the_coordinator() {
     let files = temp_dir();
-    let pki = certificates(files.path());
-    let config = coordinator()
-        .args(["--tls-cert", &pki.cert, "--tls-key", &pki.key])
-        .tls(ClientTls {
-            ca: Some(pki.ca.clone().into()),
-            ..ClientTls::default()
-        });
-    let mut cluster = Cluster::start_from(config, 0);
+    let (pki, mut cluster) = tls_cluster(files.path());
     assert!(cluster.url.starts_with("https://"), "{}", cluster.url);
     cluster.add_worker_with(&["--tls-ca", &pki.ca]);
     cluster.client_args = vec!["--tls-ca".into(), pki.ca.clone()];
