@@ -3,7 +3,9 @@
 //! after a restart; a stored bundle that is missing or damaged fails only its own run; a
 //! received manifest that points out of its bundle is refused and leaves nothing on disk. A
 //! worker's cache is its user's own: a cached bundle is re-hashed before use, and one that was
-//! tampered with or is a link is fetched again, so the run ends as its twin.
+//! tampered with or is a link is fetched again, so the run ends as its twin. The coordinator
+//! holds only so many bundles in memory; one that has left it is still served, from its data
+//! folder.
 
 use std::process::{Child, Command};
 use std::time::Duration;
@@ -123,6 +125,24 @@ fn a_run_whose_stored_bundle_is_missing_or_damaged_fails_naming_it_and_the_other
     cluster.add_worker();
     let run = cluster.wait_for_end(&healthy.0, PATIENCE);
     assert_eq!(run["state"], "succeeded", "{run}");
+}
+
+#[test]
+fn a_bundle_evicted_from_the_coordinator_s_memory_is_still_served_to_a_worker() {
+    // Room in memory for one of these bundles only: accepting the second evicts the first.
+    let mut cluster = Cluster::start_with(0, &["--bundle-cache-mib", "1"]);
+    let padding = "x".repeat(700 << 10);
+    let runs = ["first", "second"].map(|tag| {
+        let bundle = hand_made_trotbot(|m| m, &format!("{tag} {padding}"));
+        create_raw(&cluster.url, spec(2), bundle).expect("the run is accepted")
+    });
+    // The worker joins after both were accepted, so it fetches the first bundle once it has
+    // left the coordinator's memory.
+    cluster.add_worker();
+    for id in &runs {
+        let run = cluster.wait_for_end(id, PATIENCE);
+        assert_eq!(run["state"], "succeeded", "{run}");
+    }
 }
 
 #[test]

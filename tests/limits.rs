@@ -13,7 +13,7 @@ use trot_proto::worker_service_client::WorkerServiceClient;
 use trot_proto::{self as proto, coordinator_message, worker_message};
 use trot_worker::urdf::MAX_LINKS;
 mod support;
-use support::{Cluster, PATIENCE, assert_refused, temp_dir, trot};
+use support::{Cluster, PATIENCE, assert_invalid_argument, assert_refused, temp_dir, trot};
 
 /// A runtime for one test's own gRPC calls.
 fn runtime() -> tokio::runtime::Runtime {
@@ -242,14 +242,7 @@ fn a_urdf_with_more_links_than_the_cap_is_refused_naming_the_count_and_the_limit
                 .await
         })
         .expect_err("the bundle is refused");
-    assert_eq!(status.code(), Code::InvalidArgument, "{}", status.message());
-    for needle in needles {
-        assert!(
-            status.message().contains(needle),
-            "no '{needle}' in {}",
-            status.message()
-        );
-    }
+    assert_invalid_argument(&status, &needles);
     cluster.assert_no_runs();
 }
 

@@ -3,7 +3,8 @@
 //! [`MAX_MESSAGE_BYTES`], and the coordinator and the worker check bundles against
 //! [`MAX_BUNDLE_BYTES`], so that a bundle one side accepts the others can send and receive.
 //! A worker's stream must say Hello within [`HELLO_TIMEOUT`] and announce at most
-//! [`MAX_SLOTS`] slots, which `trot worker --slots` checks too.
+//! [`MAX_SLOTS`] slots, which `trot worker --slots` checks too. ListRuns answers pages of
+//! [`DEFAULT_PAGE_SIZE`] runs unless asked for another size, of at most [`MAX_PAGE_SIZE`].
 
 use std::time::Duration;
 
@@ -23,3 +24,10 @@ pub const HELLO_TIMEOUT: Duration = Duration::from_secs(5);
 /// machine's cores, few enough that a careless or hostile Hello cannot make the coordinator
 /// hand one peer its whole queue.
 pub const MAX_SLOTS: u32 = 1024;
+
+/// Runs in a ListRuns page whose request leaves `page_size` at 0.
+pub const DEFAULT_PAGE_SIZE: u32 = 100;
+
+/// Most runs in one ListRuns page (a larger `page_size` is refused): a page of summaries stays
+/// far below [`MAX_MESSAGE_BYTES`] and costs the coordinator a bounded amount of work.
+pub const MAX_PAGE_SIZE: u32 = 1000;

@@ -71,6 +71,24 @@ pub fn assert_refused(output: &Output, needles: &[&str]) {
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
 
+/// Asserts that a call was refused as INVALID_ARGUMENT with a message containing every
+/// `needle`.
+pub fn assert_invalid_argument(status: &tonic::Status, needles: &[&str]) {
+    assert_eq!(
+        status.code(),
+        tonic::Code::InvalidArgument,
+        "{}",
+        status.message()
+    );
+    for needle in needles {
+        assert!(
+            status.message().contains(needle),
+            "no '{needle}' in {}",
+            status.message()
+        );
+    }
+}
+
 /// What the determinism contract covers in a run's status (`trot run get --json`): the best
 /// gait and fitness, and each round's best so far, round best and whether it improved.
 pub type RunResults = (

@@ -52,6 +52,9 @@ pub enum Command {
     },
 }
 
+/// `trot coordinator --bundle-cache-mib`'s default: the coordinator library's default cap.
+pub const DEFAULT_BUNDLE_CACHE_MIB: usize = trot_coordinator::bundles::DEFAULT_CACHE_BYTES >> 20;
+
 /// The default address a coordinator listens on and clients dial.
 pub const DEFAULT_LISTEN: &str = "127.0.0.1:50051";
 
@@ -152,6 +155,10 @@ pub struct CoordinatorArgs {
     /// Most runs that may be unfinished at once.
     #[arg(long, default_value_t = 1000)]
     pub max_runs: usize,
+    /// Most MiB of robot bundles held in memory, for workers to fetch; the least recently
+    /// used past it are read back from --data when asked for (0: none held).
+    #[arg(long, value_name = "MIB", default_value_t = DEFAULT_BUNDLE_CACHE_MIB)]
+    pub bundle_cache_mib: usize,
     /// On SIGTERM or Ctrl-C: seconds to wait for connections (clients watching runs, workers
     /// that ignore Goodbye) to end before closing them and exiting.
     #[arg(long, default_value_t = 5.0)]
@@ -488,6 +495,22 @@ pub enum BenchCommand {
     /// What faults cost on real processes: re-issue after a worker's death or hang, the
     /// coordinator's memory with 100 runs, and its resume after SIGKILL.
     Faults(BenchFaultsArgs),
+    /// The coordinator's memory after many runs, each of a distinct robot bundle, finished.
+    Memory(BenchMemoryArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct BenchMemoryArgs {
+    /// Runs to create, each with a bundle of its own.
+    #[arg(long, default_value_t = 1000)]
+    pub runs: usize,
+    /// KiB of padding added to each bundle as an extra file (0: the robot alone, about 8 KiB).
+    #[arg(long, default_value_t = 256)]
+    pub padding_kib: usize,
+    /// Measure this `trot` binary's coordinator and worker instead of this one's (another
+    /// build, for comparison; started with its defaults).
+    #[arg(long)]
+    pub binary: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

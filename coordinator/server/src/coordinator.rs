@@ -4,7 +4,7 @@
 //! atomically by [`crate::capacity`]; a bad bundle) with a domain error that the services
 //! answer as a gRPC status.
 
-use crate::bundles::{Accepted, BundleStore};
+use crate::bundles::{Accepted, BundleStore, Unavailable};
 use crate::capacity::{AtCapacity, Reservation, RunCapacity};
 use crate::climb::{Climber, Mutation};
 use crate::data_folder::{DataFolder, FolderError};
@@ -76,14 +76,15 @@ pub enum BundleRefused {
 
 impl Coordinator {
     /// Opens the coordinator kept in the folder `data` (made if missing): its store
-    /// (`trot.sqlite`) and the bundles it received (`bundles/`). Every run is loaded;
-    /// unfinished ones resume from their last committed round, or fail if their bundle is
-    /// missing or damaged. Workers silent for `lease_timeout` lose their
-    /// leases. Call within a tokio runtime.
+    /// (`trot.sqlite`) and the bundles it received (`bundles/`, at most `bundle_cache_bytes`
+    /// of them held in memory). Every run is loaded; unfinished ones resume from their last
+    /// committed round, or fail if their bundle is missing or damaged. Workers silent for
+    /// `lease_timeout` lose their leases. Call within a tokio runtime.
     pub fn open(
         data: &Path,
         lease_timeout: std::time::Duration,
         max_runs: usize,
+        bundle_cache_bytes: usize,
     ) -> Result<Arc<Coordinator>, OpenError> {
         let folder = DataFolder::claim(data)?;
         let path = folder.store();
@@ -92,7 +93,7 @@ impl Coordinator {
             runs: Runs::default(),
             studies: Studies::default(),
             scheduler: Arc::new(Scheduler::new(lease_timeout)),
-            bundles: BundleStore::new(folder.bundles()),
+            bundles: BundleStore::new(folder.bundles(), bundle_cache_bytes),
             store: Arc::new(store),
             capacity: RunCapacity::new(max_runs),
             _folder: folder,
@@ -137,6 +138,18 @@ impl Coordinator {
             .await
             .map_err(BundleRefused::Interrupted)?
             .map_err(BundleRefused::NotARobot)
+    }
+
+    /// The bundle of `hash` for a worker: from memory, or read back from the data folder.
+    pub async fn fetch_bundle(
+        self: &Arc<Self>,
+        hash: String,
+    ) -> Result<Arc<Accepted>, Unavailable> {
+        let coordinator = self.clone();
+        let reading = hash.clone();
+        tokio::task::spawn_blocking(move || coordinator.bundles.fetch(&reading))
+            .await
+            .map_err(|_| Unavailable::Interrupted(hash))?
     }
 
     /// A new run's first status, under a fresh random id.
@@ -216,10 +229,7 @@ impl Coordinator {
                     Ok(()) => why.to_string(),
                     Err(e) => format!("{why} (and the store could not record the end: {e})"),
                 };
-                handle.update(|r| {
-                    r.set_state(RunState::Failed);
-                    r.error = error;
-                });
+                handle.end(RunState::Failed, error);
             }
         }
     }

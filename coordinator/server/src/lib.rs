@@ -5,17 +5,22 @@
 //! - [`climb`]: the hill-climber of the paper (Algorithm 1): candidate k of round r drawn from
 //!   its own RNG stream, the paper's mutation rule and the seed code's, greedy selection.
 //! - [`spec`]: run specifications, checked field by field before anything is created.
-//! - [`run`]: a run's status (state, rounds, best gait, phase times) and its watchers.
+//! - [`run`]: a run's status (state, rounds, best gait, phase times) and its watchers; a
+//!   finished run keeps its summary only.
+//! - [`run_history`]: a run's rounds, from its status while it runs, from the store once ended.
+//! - [`run_updates`]: what a watch of a run sends: the run whole, then only what changed.
+//! - [`listing`]: ListRuns a page at a time, as summaries.
 //! - [`study`]: studies, named sets of runs (configurations x seeds) and their status.
 //! - [`runner`]: drives one run through its rounds, a state machine from queued to done.
-//! - [`registry`]: runs and studies by id, in creation order.
+//! - [`registry`]: runs and studies by id, in creation order, whole or a page at a time.
 //! - [`scheduler`]: the one queue all runs share, served fairly; worker sessions, their free
 //!   slots and the tasks leased to them.
 //! - [`outcome_check`]: every outcome a worker reports checked before it counts (finite, no
 //!   farther than the top speed allows, the episode's step count).
 //! - [`store`]: the SQLite file that keeps runs, rounds and evaluations across restarts, and
 //!   its append-only schema migrations.
-//! - [`bundles`]: robot bundles by content hash, for workers to fetch.
+//! - [`bundles`]: robot bundles by content hash, for workers to fetch, held in memory up to a
+//!   cap of bytes ([`byte_lru`]) and read back from the data folder past it.
 //! - [`data_folder`]: the data folder, checked writable and locked: one coordinator each.
 //! - [`capacity`]: the `--max-runs` cap, places reserved atomically by concurrent creates.
 //! - [`coordinator`]: [`coordinator::Coordinator`], all of the above on a data folder: opened,
@@ -26,13 +31,17 @@
 //!   until a shutdown signal, so tests start it on port 0.
 
 pub mod bundles;
+pub mod byte_lru;
 pub mod capacity;
 pub mod climb;
 pub mod coordinator;
 pub mod data_folder;
+pub mod listing;
 pub mod outcome_check;
 pub mod registry;
 pub mod run;
+pub mod run_history;
+pub mod run_updates;
 pub mod runner;
 pub mod scheduler;
 pub mod server;

@@ -1,4 +1,5 @@
-//! What the coordinator keeps by id and lists in creation order: its runs and its studies.
+//! What the coordinator keeps by id and lists in creation order: its runs and its studies,
+//! listed whole or a page at a time.
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
@@ -9,15 +10,22 @@ pub struct Registry<T> {
 }
 
 struct Items<T> {
-    by_id: HashMap<String, Arc<T>>,
-    order: Vec<String>,
+    /// Each id's place in `order`.
+    places: HashMap<String, usize>,
+    order: Vec<(String, Arc<T>)>,
+}
+
+/// A page of items, and the id of its last one if more follow it.
+pub struct Page<T> {
+    pub items: Vec<Arc<T>>,
+    pub more_after: Option<String>,
 }
 
 impl<T> Default for Registry<T> {
     fn default() -> Self {
         Registry {
             items: Mutex::new(Items {
-                by_id: HashMap::new(),
+                places: HashMap::new(),
                 order: Vec::new(),
             }),
         }
@@ -25,24 +33,55 @@ impl<T> Default for Registry<T> {
 }
 
 impl<T> Registry<T> {
+    fn lock(&self) -> std::sync::MutexGuard<'_, Items<T>> {
+        self.items.lock().expect("registry")
+    }
+
+    /// Adds `item` at the end, or replaces the item of that id where it is listed.
     pub fn insert(&self, id: &str, item: Arc<T>) {
-        let mut items = self.items.lock().expect("registry");
-        if items.by_id.insert(id.to_string(), item).is_none() {
-            items.order.push(id.to_string());
+        let mut items = self.lock();
+        match items.places.get(id) {
+            Some(&place) => items.order[place].1 = item,
+            None => {
+                let place = items.order.len();
+                items.places.insert(id.to_string(), place);
+                items.order.push((id.to_string(), item));
+            }
         }
     }
 
     pub fn get(&self, id: &str) -> Option<Arc<T>> {
-        self.items.lock().expect("registry").by_id.get(id).cloned()
+        let items = self.lock();
+        let place = *items.places.get(id)?;
+        Some(items.order[place].1.clone())
     }
 
     pub fn list(&self) -> Vec<Arc<T>> {
-        let items = self.items.lock().expect("registry");
-        items
+        self.lock()
             .order
             .iter()
-            .filter_map(|id| items.by_id.get(id).cloned())
+            .map(|(_, item)| item.clone())
             .collect()
+    }
+
+    /// At most `size` items, from the one after `after` (from the first if None); None if
+    /// `after` is not an id listed here. Items are only ever added at the end, so paging on
+    /// from each page's last id lists every item exactly once, however many are added meanwhile.
+    pub fn page(&self, after: Option<&str>, size: usize) -> Option<Page<T>> {
+        let items = self.lock();
+        let start = match after {
+            Some(id) => *items.places.get(id)? + 1,
+            None => 0,
+        };
+        let end = start.saturating_add(size).min(items.order.len());
+        let page = &items.order[start..end];
+        let more_after = (end < items.order.len())
+            .then(|| page.last().map(|(id, _)| id.clone()))
+            .flatten();
+        Some(Page {
+            items: page.iter().map(|(_, item)| item.clone()).collect(),
+            more_after,
+        })
     }
 }
 
@@ -60,5 +99,27 @@ mod tests {
         assert_eq!(listed, [3, 2]);
         assert_eq!(registry.get("a").as_deref(), Some(&2));
         assert!(registry.get("c").is_none());
+    }
+
+    #[test]
+    fn pages_list_every_item_once_also_those_added_between_pages() {
+        let registry = Registry::default();
+        for i in 0..5 {
+            registry.insert(&i.to_string(), Arc::new(i));
+        }
+        let values = |page: &Page<i32>| page.items.iter().map(|v| **v).collect::<Vec<_>>();
+        let first = registry.page(None, 2).unwrap();
+        assert_eq!(values(&first), [0, 1]);
+        assert_eq!(first.more_after.as_deref(), Some("1"));
+        registry.insert("5", Arc::new(5));
+        let second = registry.page(first.more_after.as_deref(), 3).unwrap();
+        assert_eq!(values(&second), [2, 3, 4]);
+        let last = registry.page(second.more_after.as_deref(), 3).unwrap();
+        assert_eq!(values(&last), [5]);
+        assert!(last.more_after.is_none());
+        // A page that ends exactly at the last item says nothing follows.
+        assert!(registry.page(Some("3"), 2).unwrap().more_after.is_none());
+        assert!(registry.page(Some("nope"), 2).is_none());
+        assert!(registry.page(None, 0).unwrap().items.is_empty());
     }
 }

@@ -1,5 +1,9 @@
 //! Runs as the coordinator keeps them: a status (the wire's `Run`) behind a watch channel, so
-//! that clients read it at any time and watchers wake at every round, and a cancel signal.
+//! that clients read it at any time and watchers wake when it changes, and a cancel signal.
+//!
+//! An unfinished run's status holds its rounds; once the run has ended they are dropped from
+//! memory ([`RunHandle::end`]) and read from the store when a client asks for them
+//! ([`crate::run_history`]), so that a finished run costs the coordinator its summary only.
 
 use crate::registry::Registry;
 use std::sync::Arc;
@@ -13,7 +17,11 @@ pub struct RunHandle {
 }
 
 impl RunHandle {
-    pub fn new(run: Run) -> Arc<RunHandle> {
+    /// A run of status `run`; a finished run's rounds are not kept.
+    pub fn new(mut run: Run) -> Arc<RunHandle> {
+        if is_finished(&run) {
+            run.rounds = Vec::new();
+        }
         Arc::new(RunHandle {
             id: run.id.clone(),
             status: watch::Sender::new(run),
@@ -21,6 +29,7 @@ impl RunHandle {
         })
     }
 
+    /// The status as held: with its rounds while the run is unfinished, without once it ended.
     pub fn status(&self) -> Run {
         self.status.borrow().clone()
     }
@@ -30,8 +39,33 @@ impl RunHandle {
         read(&self.status.borrow())
     }
 
+    /// The status without its rounds, as ListRuns and watch updates carry it.
+    pub fn summary(&self) -> Run {
+        self.peek(summary)
+    }
+
     pub fn update(&self, change: impl FnOnce(&mut Run)) {
         self.status.send_modify(change);
+    }
+
+    /// Sets `waiting_for_workers`, waking watchers only if it changed.
+    pub fn set_waiting(&self, waiting: bool) {
+        self.status.send_if_modified(|run| {
+            let changed = run.waiting_for_workers != waiting;
+            run.waiting_for_workers = waiting;
+            changed
+        });
+    }
+
+    /// Ends the run in `state` with `error` (empty unless it failed), and drops its rounds
+    /// from memory: the store holds every one of them.
+    pub fn end(&self, state: RunState, error: String) {
+        self.update(|run| {
+            run.set_state(state);
+            run.error = error;
+            run.waiting_for_workers = false;
+            run.rounds = Vec::new();
+        });
     }
 
     pub fn subscribe(&self) -> watch::Receiver<Run> {
@@ -49,6 +83,41 @@ impl RunHandle {
 
     pub fn cancelled(&self) -> watch::Receiver<bool> {
         self.cancel.subscribe()
+    }
+}
+
+/// `run` without its rounds. Every field is named, so that a field added to `Run` must be
+/// placed here too.
+pub fn summary(run: &Run) -> Run {
+    let Run {
+        id,
+        spec,
+        bundle_hash,
+        state,
+        round,
+        total_rounds,
+        evaluations_done,
+        best_fitness,
+        best_gait,
+        rounds: _,
+        workers,
+        waiting_for_workers,
+        error,
+    } = run;
+    Run {
+        id: id.clone(),
+        spec: spec.clone(),
+        bundle_hash: bundle_hash.clone(),
+        state: *state,
+        round: *round,
+        total_rounds: *total_rounds,
+        evaluations_done: *evaluations_done,
+        best_fitness: *best_fitness,
+        best_gait: best_gait.clone(),
+        rounds: Vec::new(),
+        workers: workers.clone(),
+        waiting_for_workers: *waiting_for_workers,
+        error: error.clone(),
     }
 }
 

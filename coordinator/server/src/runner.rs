@@ -105,11 +105,7 @@ impl Runner {
             Ok(()) => error,
             Err(e) => format!("{error} (and the store could not record the end: {e})"),
         };
-        self.run.update(|r| {
-            r.set_state(state);
-            r.error = error;
-            r.waiting_for_workers = false;
-        });
+        self.run.end(state, error);
     }
 
     async fn climb(&self) -> Result<(), Stop> {
@@ -223,12 +219,11 @@ impl Runner {
                 }
                 _ = cancelled.wait_for(|c| *c) => return Err(Stop::Cancelled),
                 _ = tokio::time::sleep(IDLE_CHECK) => {
-                    let waiting = !self.scheduler.has_workers();
-                    self.run.update(|r| r.waiting_for_workers = waiting);
+                    self.run.set_waiting(!self.scheduler.has_workers());
                 }
             }
         }
-        self.run.update(|r| r.waiting_for_workers = false);
+        self.run.set_waiting(false);
         let done: Vec<Evaluated> = done
             .into_iter()
             .map(|e| e.expect("every candidate"))

@@ -70,7 +70,7 @@ async fn client_of(cluster: &Cluster) -> anyhow::Result<Client> {
 }
 
 /// The coordinator's resident and peak memory (KiB).
-fn coordinator_memory(cluster: &Cluster) -> anyhow::Result<(u64, u64)> {
+pub(super) fn coordinator_memory(cluster: &Cluster) -> anyhow::Result<(u64, u64)> {
     let pid = cluster.coordinator_pid().context("the coordinator's pid")?;
     let status = std::fs::read_to_string(format!("/proc/{pid}/status"))?;
     let field = |name: &str| {
@@ -90,7 +90,7 @@ enum Fault {
 }
 
 /// A run of the built-in robot with episodes of `duration` s after `settle` s.
-fn run_spec(
+pub(super) fn run_spec(
     evaluations: u64,
     candidates: u32,
     duration: f64,

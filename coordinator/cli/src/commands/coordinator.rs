@@ -40,7 +40,13 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
         }
         eprintln!("warning: listening on {address} without TLS and tokens (--insecure)");
     }
-    let coordinator = Coordinator::open(&args.data, lease_timeout, args.max_runs)?;
+    let bundle_cache = args.bundle_cache_mib.checked_mul(1 << 20).ok_or_else(|| {
+        InvalidInput(format!(
+            "--bundle-cache-mib {}: too large for this machine",
+            args.bundle_cache_mib
+        ))
+    })?;
+    let coordinator = Coordinator::open(&args.data, lease_timeout, args.max_runs, bundle_cache)?;
     // Told once the store is open and its runs resumed: from here on, calls are answered.
     match &args.listen_file {
         Some(path) => trot_harness::listen_file::write(path, address)

@@ -67,7 +67,8 @@ async fn follow_with<T: Tracked>(
     }
 }
 
-/// Shows the statuses of one stream until it ends (Ok) or breaks (the status).
+/// Shows the statuses of one stream until it ends (Ok) or breaks (the status). Its first
+/// message gives the whole status (also after a reconnection), each later one what changed.
 async fn show_until_lost<T: Tracked>(
     client: &mut Client,
     id: &str,
@@ -75,10 +76,14 @@ async fn show_until_lost<T: Tracked>(
     last: &mut Option<T>,
     lost_since: &mut Option<Instant>,
 ) -> Result<(), Status> {
-    let mut statuses = T::watch(client, id).await?;
+    let mut updates = T::watch(client, id).await?;
     tracing::info!("following {} {id}", T::NOUN);
-    while let Some(status) = statuses.message().await? {
+    let mut first = true;
+    while let Some(update) = updates.message().await? {
         *lost_since = None;
+        let before = if first { None } else { last.take() };
+        first = false;
+        let status = T::apply(before, update);
         let progress = status.progress();
         bar.set_length(progress.length);
         bar.set_position(progress.position);

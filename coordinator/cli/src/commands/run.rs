@@ -1,14 +1,15 @@
 //! `trot run ...` and `trot workers`: the client commands.
 
-use super::client::{self, connect};
+use super::client::{self, Client, connect};
 use super::print_json_or_text;
 use super::tracked::{cancel, watch};
 use crate::cli::{CoordinatorUrl, RunCommand};
-use crate::views::run::{RunView, describe, history_csv, table};
+use crate::views::run::{RunSummaryView, RunView, describe, history_csv, table};
 use crate::views::worker::{self, WorkerView};
 use crate::views::{KeyOrder, to_json};
 use anyhow::Context;
 use std::path::Path;
+use trot_proto::limits::MAX_PAGE_SIZE;
 use trot_proto::{self as proto, ListRunsRequest, ListWorkersRequest};
 
 pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
@@ -39,13 +40,8 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
             print_json_or_text(*json, || RunView::from(&run), || describe(&run))
         }
         RunCommand::List { coordinator, json } => {
-            let runs = connect(coordinator)
-                .await?
-                .list_runs(ListRunsRequest {})
-                .await?
-                .into_inner()
-                .runs;
-            let views = || runs.iter().map(RunView::from).collect::<Vec<_>>();
+            let runs = list_all(&mut connect(coordinator).await?).await?;
+            let views = || runs.iter().map(RunSummaryView::from).collect::<Vec<_>>();
             print_json_or_text(*json, views, || table(&runs))
         }
         RunCommand::Watch { id, coordinator } => {
@@ -65,6 +61,24 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
                 out.display()
             ))
         }
+    }
+}
+
+/// Every run of the coordinator, as summaries in creation order, a page at a time.
+pub(super) async fn list_all(client: &mut Client) -> anyhow::Result<Vec<proto::Run>> {
+    let mut runs = Vec::new();
+    let mut page_token = String::new();
+    loop {
+        let request = ListRunsRequest {
+            page_size: MAX_PAGE_SIZE,
+            page_token,
+        };
+        let page = client.list_runs(request).await?.into_inner();
+        runs.extend(page.runs);
+        if page.next_page_token.is_empty() {
+            return Ok(runs);
+        }
+        page_token = page.next_page_token;
     }
 }
 

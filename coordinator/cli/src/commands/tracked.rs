@@ -1,6 +1,7 @@
 //! A run or a study, as the client commands handle either by its id: [`Tracked`] holds what
-//! differs between the two (their calls to the coordinator, their words, their progress), and
-//! [`watch`] and [`cancel`] do the same to both. Following is [`super::follow`]'s.
+//! differs between the two (their calls to the coordinator, their words, their progress, how
+//! a watch's messages add up to a status), and [`watch`] and [`cancel`] do the same to both.
+//! Following is [`super::follow`]'s.
 
 use super::client::{Client, connect};
 use super::follow::{Progress, follow};
@@ -16,9 +17,15 @@ pub trait Tracked: Sized {
     const NOUN: &'static str;
     /// The progress bar's template (indicatif's) while it is followed.
     const BAR: &'static str;
+    /// One message of its watch.
+    type Update;
 
-    /// Opens the coordinator's stream of its statuses, the first being the current one.
-    async fn watch(client: &mut Client, id: &str) -> Result<Streaming<Self>, Status>;
+    /// Opens the coordinator's stream of its updates, the first giving the current status.
+    async fn watch(client: &mut Client, id: &str) -> Result<Streaming<Self::Update>, Status>;
+
+    /// The status after `update`, given the one the stream's earlier messages made (None for
+    /// its first message).
+    fn apply(before: Option<Self>, update: Self::Update) -> Self;
 
     /// Cancels what of it is unfinished; returns its status once that has stopped.
     async fn cancel(client: &mut Client, id: &str) -> Result<Self, Status>;
@@ -37,10 +44,21 @@ pub trait Tracked: Sized {
 impl Tracked for proto::Run {
     const NOUN: &'static str = "run";
     const BAR: &'static str = "{spinner} round {pos}/{len} [{bar:30}] {elapsed_precise} {msg}";
+    type Update = proto::RunUpdate;
 
-    async fn watch(client: &mut Client, id: &str) -> Result<Streaming<Self>, Status> {
+    async fn watch(client: &mut Client, id: &str) -> Result<Streaming<Self::Update>, Status> {
         let request = proto::GetRunRequest { id: id.to_string() };
         Ok(client.watch_run(request).await?.into_inner())
+    }
+
+    /// The update's summary, with the rounds so far and the update's new ones.
+    fn apply(before: Option<Self>, update: Self::Update) -> Self {
+        let mut rounds = before.map(|run| run.rounds).unwrap_or_default();
+        rounds.extend(update.rounds);
+        proto::Run {
+            rounds,
+            ..update.run.unwrap_or_default()
+        }
     }
 
     async fn cancel(client: &mut Client, id: &str) -> Result<Self, Status> {
@@ -71,9 +89,16 @@ impl Tracked for proto::Study {
     const BAR: &'static str =
         "{spinner} {pos}/{len} evaluations [{bar:30}] {elapsed_precise} (eta {eta}) {msg}";
 
-    async fn watch(client: &mut Client, id: &str) -> Result<Streaming<Self>, Status> {
+    type Update = proto::Study;
+
+    async fn watch(client: &mut Client, id: &str) -> Result<Streaming<Self::Update>, Status> {
         let request = proto::GetStudyRequest { id: id.to_string() };
         Ok(client.watch_study(request).await?.into_inner())
+    }
+
+    /// Each message is the whole study.
+    fn apply(_before: Option<Self>, update: Self::Update) -> Self {
+        update
     }
 
     async fn cancel(client: &mut Client, id: &str) -> Result<Self, Status> {
@@ -118,4 +143,39 @@ pub async fn watch<T: Tracked>(coordinator: &CoordinatorUrl, id: &str) -> anyhow
 pub async fn cancel<T: Tracked>(coordinator: &CoordinatorUrl, id: &str) -> anyhow::Result<()> {
     let cancelled = T::cancel(&mut connect(coordinator).await?, id).await?;
     super::print(&format!("{id} {}\n", state_name(cancelled.state())))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn round(round: u32) -> proto::RoundRecord {
+        proto::RoundRecord {
+            round,
+            ..Default::default()
+        }
+    }
+
+    fn update(round: u32, rounds: Vec<proto::RoundRecord>) -> proto::RunUpdate {
+        proto::RunUpdate {
+            run: Some(proto::Run {
+                id: "r".into(),
+                round,
+                ..Default::default()
+            }),
+            rounds,
+        }
+    }
+
+    #[test]
+    fn a_run_s_updates_add_up_to_the_whole_run_and_a_first_message_starts_afresh() {
+        let run = proto::Run::apply(None, update(1, vec![round(0), round(1)]));
+        let run = proto::Run::apply(Some(run), update(1, Vec::new()));
+        let run = proto::Run::apply(Some(run), update(3, vec![round(2), round(3)]));
+        assert_eq!(run.round, 3);
+        assert_eq!(run.rounds, (0..4).map(round).collect::<Vec<_>>());
+        // A stream opened again sends the whole run first: what came before is not kept.
+        let again = proto::Run::apply(None, update(3, (0..4).map(round).collect()));
+        assert_eq!(again, run);
+    }
 }

@@ -1,5 +1,6 @@
-//! A run as `trot run create/get/list --json` and run.json show it, as `trot run get` and
-//! `trot run list` print it, and its round history as history.csv.
+//! A run as `trot run create/get --json` and run.json show it (whole), as `trot run list
+//! --json` lists it (its summary: the coordinator lists runs without their rounds), as `trot
+//! run get` and `trot run list` print it, and its round history as history.csv.
 
 use serde::Serialize;
 use std::fmt::Write;
@@ -18,9 +19,17 @@ pub fn state_name(state: RunState) -> &'static str {
     }
 }
 
-/// A run's status, with the best gait in the form `trot eval --gait` reads.
+/// A run's status, with the best gait in the form `trot eval --gait` reads, and its rounds.
 #[derive(Debug, Serialize)]
 pub struct RunView {
+    #[serde(flatten)]
+    summary: RunSummaryView,
+    rounds: Vec<RoundView>,
+}
+
+/// A run's status without its rounds, as `trot run list --json` shows each run.
+#[derive(Debug, Serialize)]
+pub struct RunSummaryView {
     id: String,
     state: &'static str,
     robot: String,
@@ -35,7 +44,6 @@ pub struct RunView {
     workers: Vec<String>,
     waiting_for_workers: bool,
     error: String,
-    rounds: Vec<RoundView>,
 }
 
 #[derive(Debug, Serialize)]
@@ -79,9 +87,18 @@ struct TimesView {
 
 impl From<&proto::Run> for RunView {
     fn from(run: &proto::Run) -> RunView {
+        RunView {
+            summary: RunSummaryView::from(run),
+            rounds: run.rounds.iter().map(RoundView::from).collect(),
+        }
+    }
+}
+
+impl From<&proto::Run> for RunSummaryView {
+    fn from(run: &proto::Run) -> RunSummaryView {
         let spec = run.spec.clone().unwrap_or_default();
         let settings = spec.settings.unwrap_or_default();
-        RunView {
+        RunSummaryView {
             id: run.id.clone(),
             state: state_name(run.state()),
             robot: spec.robot.clone(),
@@ -107,7 +124,6 @@ impl From<&proto::Run> for RunView {
             workers: run.workers.clone(),
             waiting_for_workers: run.waiting_for_workers,
             error: run.error.clone(),
-            rounds: run.rounds.iter().map(RoundView::from).collect(),
         }
     }
 }

@@ -1,13 +1,17 @@
 //! `trot.v1.TrotService`: create, get, list, watch and cancel runs; list workers. Its study
 //! calls are in [`super::studies`].
 //!
-//! Every request is checked before anything changes: a bad spec or bundle is
-//! INVALID_ARGUMENT naming the field, an unknown run NOT_FOUND.
+//! Every request is checked before anything changes: a bad spec or bundle, or a ListRuns page
+//! size or token, is INVALID_ARGUMENT naming the field, an unknown run NOT_FOUND. ListRuns
+//! answers a page of summaries ([`crate::listing`]); WatchRun sends the run whole, then only
+//! what changed ([`crate::run_updates`]).
 
 use super::studies;
 use crate::coordinator::Coordinator;
 use crate::run::{RunHandle, is_finished};
-use crate::spec;
+use crate::run_updates::RunUpdates;
+use crate::store::StoreError;
+use crate::{listing, run_history, spec};
 use std::pin::Pin;
 use std::sync::Arc;
 use tokio::sync::mpsc;
@@ -28,9 +32,21 @@ impl Clients {
             .get(id)
             .ok_or_else(|| Status::not_found(format!("no run with id '{id}'")))
     }
+
+    /// The run whole, its rounds read from the store if it has ended.
+    fn whole(&self, run: &RunHandle) -> Result<proto::Run, Status> {
+        run_history::whole(run, &self.coordinator.store).map_err(unreadable)
+    }
 }
 
-type RunStream = Pin<Box<dyn Stream<Item = Result<proto::Run, Status>> + Send>>;
+/// A run's rounds that the store could not read.
+fn unreadable(error: StoreError) -> Status {
+    Status::internal(format!(
+        "the store could not read the run's rounds: {error}"
+    ))
+}
+
+type RunUpdateStream = Pin<Box<dyn Stream<Item = Result<proto::RunUpdate, Status>> + Send>>;
 
 #[tonic::async_trait]
 impl TrotService for Clients {
@@ -61,39 +77,47 @@ impl TrotService for Clients {
         &self,
         request: Request<proto::GetRunRequest>,
     ) -> Result<Response<proto::Run>, Status> {
-        Ok(Response::new(self.run(&request.into_inner().id)?.status()))
+        let run = self.run(&request.into_inner().id)?;
+        Ok(Response::new(self.whole(&run)?))
     }
 
     async fn list_runs(
         &self,
-        _request: Request<proto::ListRunsRequest>,
+        request: Request<proto::ListRunsRequest>,
     ) -> Result<Response<proto::ListRunsResponse>, Status> {
-        let runs = self
-            .coordinator
-            .runs
-            .list()
-            .iter()
-            .map(|r| r.status())
-            .collect();
-        Ok(Response::new(proto::ListRunsResponse { runs }))
+        let page = listing::page(&self.coordinator.runs, request.get_ref())?;
+        Ok(Response::new(page))
     }
 
-    type WatchRunStream = RunStream;
+    type WatchRunStream = RunUpdateStream;
 
     async fn watch_run(
         &self,
         request: Request<proto::GetRunRequest>,
     ) -> Result<Response<Self::WatchRunStream>, Status> {
-        let mut status = self.run(&request.into_inner().id)?.subscribe();
+        let run = self.run(&request.into_inner().id)?;
+        let mut status = run.subscribe();
+        let store = self.coordinator.store.clone();
         let (events, stream) = mpsc::channel(16);
         tokio::spawn(async move {
+            let mut updates = RunUpdates::default();
             loop {
-                let run = status.borrow_and_update().clone();
-                let finished = is_finished(&run);
-                if events.send(Ok(run)).await.is_err() || finished {
+                status.borrow_and_update();
+                let (summary, rounds) = match run_history::since(&run, &store, updates.next_round())
+                {
+                    Ok(read) => read,
+                    Err(error) => {
+                        events.send(Err(unreadable(error))).await.ok();
+                        return;
+                    }
+                };
+                let finished = is_finished(&summary);
+                if let Some(update) = updates.update(summary, rounds)
+                    && events.send(Ok(update)).await.is_err()
+                {
                     return;
                 }
-                if status.changed().await.is_err() {
+                if finished || status.changed().await.is_err() {
                     return;
                 }
             }
@@ -113,7 +137,7 @@ impl TrotService for Clients {
                 .await
                 .map_err(|e| Status::internal(e.to_string()))?;
         }
-        Ok(Response::new(run.status()))
+        Ok(Response::new(self.whole(&run)?))
     }
 
     async fn create_study(

@@ -1,9 +1,12 @@
 //! How the coordinator's domain errors reach clients: each becomes one gRPC status, here and
-//! nowhere else. A bad spec, study or bundle is INVALID_ARGUMENT (clients exit 3), a full
-//! coordinator RESOURCE_EXHAUSTED (exit 4); the message is the error's, word for word.
+//! nowhere else. A bad spec, study, bundle or ListRuns page is INVALID_ARGUMENT (clients exit
+//! 3), a full coordinator RESOURCE_EXHAUSTED (exit 4), a bundle a worker asks for that was
+//! never accepted NOT_FOUND; the message is the error's, word for word.
 
+use crate::bundles::Unavailable;
 use crate::capacity::AtCapacity;
 use crate::coordinator::BundleRefused;
+use crate::listing::PageError;
 use crate::spec::SpecError;
 use crate::study::StudyError;
 use tonic::Status;
@@ -37,6 +40,22 @@ impl From<BundleRefused> for Status {
     }
 }
 
+impl From<PageError> for Status {
+    fn from(error: PageError) -> Status {
+        Status::invalid_argument(error.to_string())
+    }
+}
+
+impl From<Unavailable> for Status {
+    fn from(error: Unavailable) -> Status {
+        match error {
+            Unavailable::Unknown(_) => Status::not_found(error.to_string()),
+            Unavailable::Damaged { .. } => Status::data_loss(error.to_string()),
+            Unavailable::Interrupted(_) => Status::unavailable(error.to_string()),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -53,6 +72,15 @@ mod tests {
         let bundle = Status::from(BundleRefused::Missing);
         assert_eq!(bundle.code(), Code::InvalidArgument);
         assert_eq!(bundle.message(), "bundle: missing (the robot's files)");
+        let page = Status::from(PageError::Size(1001));
+        assert_eq!(page.code(), Code::InvalidArgument);
+        assert_eq!(
+            page.message(),
+            "page_size = 1001: must be in 0..=1000 (0 means 100)"
+        );
+        let unknown = Status::from(Unavailable::Unknown("abc".into()));
+        assert_eq!(unknown.code(), Code::NotFound);
+        assert_eq!(unknown.message(), "no bundle with hash abc");
         let full = Status::from(AtCapacity {
             unfinished: 2,
             more: 1,

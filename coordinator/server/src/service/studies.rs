@@ -1,19 +1,30 @@
 //! The study calls of `trot.v1.TrotService`: create a study (all its runs at once, or none),
 //! get, list, watch and cancel it.
+//!
+//! A study's status has one short entry per run and no rounds, so its size is bounded by its
+//! run count (at most `--max-runs`, since all its runs are created at once), not by how long
+//! it has run. A watch sends it when it changed, at most every [`WATCH_INTERVAL`] (and at once
+//! when the study ends), so that a study of many runs is not resent after every round of each.
 
 use crate::coordinator::Coordinator;
-use crate::run::{has_ended, is_finished};
+use crate::run::{RunHandle, has_ended, is_finished};
 use crate::spec;
 use crate::study::{self, Member, StudyRecord};
 use std::pin::Pin;
 use std::sync::Arc;
+use std::time::Duration;
 use tokio::sync::mpsc;
-use tokio_stream::wrappers::{ReceiverStream, WatchStream};
-use tokio_stream::{Stream, StreamExt, StreamMap};
+use tokio::sync::mpsc::error::TrySendError;
+use tokio::time::Instant;
+use tokio_stream::Stream;
+use tokio_stream::wrappers::ReceiverStream;
 use tonic::Status;
 use trot_proto as proto;
 
 pub type StudyStream = Pin<Box<dyn Stream<Item = Result<proto::Study, Status>> + Send>>;
+
+/// The shortest time between two messages of a study's watch (but its last).
+pub const WATCH_INTERVAL: Duration = Duration::from_millis(250);
 
 fn find(coordinator: &Coordinator, id: &str) -> Result<Arc<StudyRecord>, Status> {
     coordinator
@@ -80,30 +91,65 @@ pub fn list(coordinator: &Coordinator) -> proto::ListStudiesResponse {
     }
 }
 
-/// Sends the study's status now and whenever one of its runs changes, until all have ended.
+/// Sends the study's status now and whenever one of its runs changed, at most every
+/// [`WATCH_INTERVAL`] but at once when it ends, until all its runs have ended.
 pub fn watch(coordinator: &Arc<Coordinator>, id: &str) -> Result<StudyStream, Status> {
     let record = find(coordinator, id)?;
-    let mut changes = StreamMap::new();
-    for (i, member) in record.runs.iter().enumerate() {
-        if let Some(run) = coordinator.runs.get(&member.run_id) {
-            changes.insert(i, WatchStream::new(run.subscribe()));
-        }
-    }
+    let runs: Vec<_> = record
+        .runs
+        .iter()
+        .filter_map(|member| coordinator.runs.get(&member.run_id))
+        .collect();
+    let mut changes = changes_of(runs);
     let coordinator = coordinator.clone();
     let (events, stream) = mpsc::channel(16);
     tokio::spawn(async move {
+        let mut sent: Option<proto::Study> = None;
+        let mut sent_at = Instant::now();
+        let mut last = false;
         loop {
-            let study = record.status(&coordinator.runs);
+            let mut study = record.status(&coordinator.runs);
+            if sent.is_some() && !has_ended(study.state()) && !last {
+                tokio::time::sleep_until(sent_at + WATCH_INTERVAL).await;
+                study = record.status(&coordinator.runs);
+            }
             let finished = has_ended(study.state());
-            if events.send(Ok(study)).await.is_err() || finished {
+            if sent.as_ref() != Some(&study) {
+                if events.send(Ok(study.clone())).await.is_err() {
+                    return;
+                }
+                (sent, sent_at) = (Some(study), Instant::now());
+            }
+            if finished || last {
                 return;
             }
-            if changes.next().await.is_none() {
-                return;
-            }
+            // None: every run has ended (or is gone); one last status, then the end.
+            last = changes.recv().await.is_none();
         }
     });
     Ok(Box::pin(ReceiverStream::new(stream)))
+}
+
+/// A wake-up whenever one of `runs` changes (several changes before it is read make one),
+/// without copying their statuses; closed once every run has ended or the reader has gone.
+fn changes_of(runs: Vec<Arc<RunHandle>>) -> mpsc::Receiver<()> {
+    let (wake, changes) = mpsc::channel(1);
+    for run in runs {
+        let wake = wake.clone();
+        let mut status = run.subscribe();
+        tokio::spawn(async move {
+            while !is_finished(&status.borrow_and_update()) {
+                tokio::select! {
+                    changed = status.changed() => if changed.is_err() { return },
+                    () = wake.closed() => return,
+                }
+                if let Err(TrySendError::Closed(())) = wake.try_send(()) {
+                    return;
+                }
+            }
+        });
+    }
+    changes
 }
 
 pub async fn cancel(coordinator: &Coordinator, id: &str) -> Result<proto::Study, Status> {

@@ -6,7 +6,8 @@
 //! neither registers anything. After Welcome, the session lives until the stream ends, and
 //! then its leased tasks are issued again. A stopping worker's HandBack re-queues the tasks it
 //! will not finish. A coordinator that is stopping turns new streams away (UNAVAILABLE: the
-//! worker dials again later).
+//! worker dials again later). FetchBundle serves a bundle from memory or, once it has left
+//! the coordinator's bundle cache, from the data folder; a hash never accepted is NOT_FOUND.
 
 use crate::coordinator::Coordinator;
 use std::pin::Pin;
@@ -118,9 +119,7 @@ impl WorkerService for Workers {
         request: Request<proto::FetchBundleRequest>,
     ) -> Result<Response<proto::Bundle>, Status> {
         let hash = request.into_inner().hash;
-        match self.coordinator.bundles.get(&hash) {
-            Some(accepted) => Ok(Response::new(proto::Bundle::from(accepted.packed.as_ref()))),
-            None => Err(Status::not_found(format!("no bundle with hash {hash}"))),
-        }
+        let accepted = self.coordinator.fetch_bundle(hash).await?;
+        Ok(Response::new(proto::Bundle::from(accepted.packed.as_ref())))
     }
 }

@@ -256,18 +256,18 @@ impl Store {
         Ok(())
     }
 
-    /// Every run, in creation order, as its status stands at its last committed round.
+    /// Every run, in creation order, as its status stands at its last committed round: an
+    /// unfinished run with its rounds (it resumes, and watchers read them from memory), a
+    /// finished one without them ([`Store::load_rounds`] reads them on demand).
     pub fn load_runs(&self) -> Result<Vec<proto::Run>, StoreError> {
         let connection = self.lock();
         let mut runs_query = connection.prepare(
             "SELECT id, bundle_hash, total_rounds, state, error, spec FROM runs
              ORDER BY created_unix, rowid",
         )?;
-        let mut rounds_query = connection.prepare(
-            "SELECT round, best_fitness, round_best, improved, best_gait, mutation_s,
-                    evaluation_s, selection_s, waiting_s, wall_s, slowest_candidate_s, episodes_s
-             FROM rounds WHERE run_id = ?1 ORDER BY round",
-        )?;
+        let mut last_round_query = connection.prepare(&format!(
+            "SELECT {ROUND_COLUMNS} FROM rounds WHERE run_id = ?1 ORDER BY round DESC LIMIT 1"
+        ))?;
         let mut evaluated_query = connection.prepare(
             "SELECT COUNT(*), GROUP_CONCAT(DISTINCT worker) FROM evaluations WHERE run_id = ?1",
         )?;
@@ -295,32 +295,18 @@ impl Store {
                 ..Default::default()
             };
             run.set_state(RunState::from_str_name(&state).unwrap_or(RunState::Unspecified));
-            let rounds = rounds_query.query_map([&id], |r| {
-                let times = proto::PhaseTimes {
-                    mutation: r.get(5)?,
-                    evaluation: r.get(6)?,
-                    selection: r.get(7)?,
-                    waiting: r.get(8)?,
-                    wall: r.get(9)?,
-                    slowest_candidate: r.get(10)?,
-                    episodes: r.get(11)?,
-                };
-                let record = proto::RoundRecord {
-                    round: r.get(0)?,
-                    best_fitness: r.get(1)?,
-                    round_best: r.get::<_, Option<f64>>(2)?.unwrap_or(f64::NEG_INFINITY),
-                    improved: r.get(3)?,
-                    times: Some(times),
-                };
-                Ok((record, r.get::<_, String>(4)?))
-            })?;
-            for round in rounds {
-                let (record, gait) = round?;
-                let gait: Gait = serde_json::from_str(&gait)?;
-                run.round = record.round;
-                run.best_fitness = record.best_fitness;
-                run.best_gait = Some(gait.into());
-                run.rounds.push(record);
+            let rounds = if crate::run::is_finished(&run) {
+                read_rounds(&mut last_round_query, &id, None)?
+            } else {
+                read_rounds(&mut *rounds_query(&connection)?, &id, Some(0))?
+            };
+            if let Some((last, gait)) = rounds.last() {
+                run.round = last.round;
+                run.best_fitness = last.best_fitness;
+                run.best_gait = Some(gait.clone().into());
+            }
+            if !crate::run::is_finished(&run) {
+                run.rounds = rounds.into_iter().map(|(record, _)| record).collect();
             }
             let (count, workers): (i64, Option<String>) = evaluated_query
                 .query_row([&id], |r| Ok((r.get(0)?, r.get(1)?)))
@@ -339,6 +325,60 @@ impl Store {
         }
         Ok(runs)
     }
+
+    /// The committed rounds of run `id` from round `from` on, in order.
+    pub fn load_rounds(&self, id: &str, from: u32) -> Result<Vec<proto::RoundRecord>, StoreError> {
+        let connection = self.lock();
+        let rounds = read_rounds(&mut *rounds_query(&connection)?, id, Some(from))?;
+        Ok(rounds.into_iter().map(|(record, _)| record).collect())
+    }
+}
+
+/// The query of a run's rounds from a round on.
+fn rounds_query(connection: &Connection) -> rusqlite::Result<rusqlite::CachedStatement<'_>> {
+    connection.prepare_cached(&format!(
+        "SELECT {ROUND_COLUMNS} FROM rounds WHERE run_id = ?1 AND round >= ?2 ORDER BY round"
+    ))
+}
+
+/// The columns of `rounds` that [`read_rounds`] reads, in its order.
+const ROUND_COLUMNS: &str = "round, best_fitness, round_best, improved, best_gait, mutation_s, \
+    evaluation_s, selection_s, waiting_s, wall_s, slowest_candidate_s, episodes_s";
+
+/// The rounds (each with the best gait after it) that `query` selects for run `id`, given
+/// `from` as its second parameter if it takes one.
+fn read_rounds(
+    query: &mut rusqlite::Statement<'_>,
+    id: &str,
+    from: Option<u32>,
+) -> Result<Vec<(proto::RoundRecord, Gait)>, StoreError> {
+    let read = |r: &rusqlite::Row<'_>| {
+        let times = proto::PhaseTimes {
+            mutation: r.get(5)?,
+            evaluation: r.get(6)?,
+            selection: r.get(7)?,
+            waiting: r.get(8)?,
+            wall: r.get(9)?,
+            slowest_candidate: r.get(10)?,
+            episodes: r.get(11)?,
+        };
+        let record = proto::RoundRecord {
+            round: r.get(0)?,
+            best_fitness: r.get(1)?,
+            round_best: r.get::<_, Option<f64>>(2)?.unwrap_or(f64::NEG_INFINITY),
+            improved: r.get(3)?,
+            times: Some(times),
+        };
+        Ok((record, r.get::<_, String>(4)?))
+    };
+    let rows: rusqlite::Result<Vec<(proto::RoundRecord, String)>> = match from {
+        Some(from) => query.query_map(params![id, from], read)?.collect(),
+        None => query.query_map([id], read)?.collect(),
+    };
+    rows?
+        .into_iter()
+        .map(|(record, gait)| Ok((record, serde_json::from_str(&gait)?)))
+        .collect()
 }
 
 #[cfg(test)]
@@ -446,5 +486,46 @@ mod tests {
         assert_eq!(run.best_gait, Some(gait.into()));
         assert_eq!(run.evaluations_done, 1);
         assert_eq!(run.workers, vec!["w".to_string()]);
+    }
+
+    #[test]
+    fn a_finished_run_loads_without_its_rounds_which_load_on_demand() {
+        let (_dir, path) = scratch();
+        let store = Store::open(&path).unwrap();
+        let run = proto::Run {
+            id: "done".into(),
+            spec: Some(proto::RunSpec::default()),
+            state: RunState::Queued as i32,
+            total_rounds: 2,
+            ..Default::default()
+        };
+        store.insert_run(&run).unwrap();
+        let gait = |omega| Gait {
+            omega,
+            amplitude: vec![0.1],
+            phase: vec![0.2],
+            offset: vec![0.3],
+        };
+        let records: Vec<proto::RoundRecord> = (0..3)
+            .map(|round| proto::RoundRecord {
+                round,
+                best_fitness: f64::from(round) / 10.0,
+                round_best: f64::from(round) / 10.0,
+                improved: true,
+                times: Some(proto::PhaseTimes::default()),
+            })
+            .collect();
+        for record in &records {
+            let best = gait(f64::from(record.round));
+            store.commit_round("done", record, &best, &[]).unwrap();
+        }
+        store.set_state("done", RunState::Succeeded, "").unwrap();
+        let loaded = &store.load_runs().unwrap()[0];
+        assert!(loaded.rounds.is_empty(), "{:?}", loaded.rounds);
+        assert_eq!((loaded.round, loaded.best_fitness), (2, 0.2));
+        assert_eq!(loaded.best_gait, Some(gait(2.0).into()));
+        assert_eq!(store.load_rounds("done", 0).unwrap(), records);
+        assert_eq!(store.load_rounds("done", 1).unwrap(), records[1..]);
+        assert!(store.load_rounds("done", 3).unwrap().is_empty());
     }
 }
