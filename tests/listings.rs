@@ -125,11 +125,15 @@ fn pages_list_every_run_exactly_once_in_creation_order_without_rounds() {
 }
 
 #[test]
-fn a_bad_page_size_or_page_token_is_refused_naming_it() {
+fn a_bad_page_size_or_page_token_is_refused_naming_it_and_0_means_the_default() {
     let cluster = Cluster::start(0);
     runtime().block_on(async {
         let mut client = client(&cluster.url).await;
-        client.create_run(create_request(2)).await.unwrap();
+        // One run more than a default page holds (no worker: they stay queued).
+        let runs = DEFAULT_PAGE_SIZE as usize + 1;
+        for _ in 0..runs {
+            client.create_run(create_request(2)).await.unwrap();
+        }
         let refused = |status: tonic::Status, needles: &[&str]| {
             assert_invalid_argument(&status, needles);
         };
@@ -152,12 +156,14 @@ fn a_bad_page_size_or_page_token_is_refused_naming_it() {
             .expect_err("a made-up token");
         refused(status.clone(), &["page_token 'tttt"]);
         assert!(status.message().len() < 1000, "{}", status.message().len());
-        // The limits themselves are taken: the default and the largest page.
-        for size in [0, MAX_PAGE_SIZE] {
-            let page = client.list_runs(list(size, "")).await.unwrap().into_inner();
-            assert_eq!(page.runs.len(), 1);
-        }
-        assert!(DEFAULT_PAGE_SIZE <= MAX_PAGE_SIZE);
+        // Page size 0 is the default; the largest page is taken.
+        let page = client.list_runs(list(0, "")).await.unwrap().into_inner();
+        assert_eq!(page.runs.len(), DEFAULT_PAGE_SIZE as usize);
+        assert!(!page.next_page_token.is_empty());
+        let page = client.list_runs(list(MAX_PAGE_SIZE, "")).await;
+        let page = page.unwrap().into_inner();
+        assert_eq!(page.runs.len(), runs);
+        assert!(page.next_page_token.is_empty());
     });
 }
 

@@ -32,7 +32,10 @@ pub enum Unavailable {
     Unknown(String),
     /// Its folder is there but no longer reads back as the bundle (damaged on disk).
     #[error("the bundle {hash} in the data folder cannot be read back: {source}")]
-    Damaged { hash: String, source: BundleError },
+    Damaged {
+        hash: String,
+        source: Box<BundleError>,
+    },
     /// The task reading it was lost (the coordinator is shutting down).
     #[error("reading the bundle {0} was interrupted")]
     Interrupted(String),
@@ -94,7 +97,7 @@ impl BundleStore {
         }
         self.reopen(hash).map_err(|source| Unavailable::Damaged {
             hash: hash.to_string(),
-            source,
+            source: Box::new(source),
         })
     }
 
