@@ -61,6 +61,10 @@ fn a_run_waits_for_workers_and_a_worker_joining_mid_run_receives_work() {
         Duration::from_secs(10),
         || cluster.run_status(&id)["waiting_for_workers"] == true,
     );
+    assert_eq!(
+        cluster.run_status(&id)["waiting_reason"],
+        "no worker is connected"
+    );
     cluster.add_worker();
     // The first worker takes the run's work.
     cluster.wait_for_round(&id, 2);
@@ -155,35 +159,71 @@ fn bad_run_specs_are_refused_and_create_nothing() {
     cluster.assert_no_runs();
 }
 
-#[test]
-fn a_worker_of_another_protocol_version_is_refused_naming_both() {
+/// The coordinator's refusal of a worker stream that opens with `hello`.
+fn refusal_of(cluster: &Cluster, hello: trot_proto::Hello) -> tonic::Status {
     use trot_proto::worker_service_client::WorkerServiceClient;
-    use trot_proto::{Hello, WorkerMessage, worker_message::Kind};
-    let cluster = Cluster::start(0);
+    use trot_proto::{WorkerMessage, worker_message::Kind};
     let runtime = tokio::runtime::Runtime::new().unwrap();
-    let status = runtime.block_on(async {
+    runtime.block_on(async {
         let mut client = WorkerServiceClient::connect(cluster.url.clone())
             .await
             .unwrap();
         let hello = WorkerMessage {
-            kind: Some(Kind::Hello(Hello {
-                name: "old".into(),
-                slots: 1,
-                protocol_version: 99,
-                version: "0.0.0".into(),
-            })),
+            kind: Some(Kind::Hello(hello)),
         };
         client
             .attach(tokio_stream::iter([hello]))
             .await
             .expect_err("a refusal")
-    });
+    })
+}
+
+#[test]
+fn a_worker_of_another_protocol_version_is_refused_naming_both() {
+    let cluster = Cluster::start(0);
+    let status = refusal_of(
+        &cluster,
+        trot_proto::Hello {
+            name: "old".into(),
+            slots: 1,
+            protocol_version: 99,
+            version: "0.0.0".into(),
+            ..Default::default()
+        },
+    );
     assert_eq!(status.code(), tonic::Code::FailedPrecondition);
     let message = status.message();
+    let ours = format!("version {}", trot_proto::PROTOCOL_VERSION);
     assert!(
-        message.contains("version 99") && message.contains("version 1"),
+        message.contains("version 99") && message.contains(&ours),
         "{message}"
     );
+    assert_eq!(cluster.workers(), Vec::<serde_json::Value>::new());
+}
+
+#[test]
+fn a_worker_without_a_well_formed_fingerprint_is_refused_naming_the_field() {
+    let cluster = Cluster::start(0);
+    for fingerprint in ["", "D1EF503D8630E26F"] {
+        let status = refusal_of(
+            &cluster,
+            trot_proto::Hello {
+                name: "unmarked".into(),
+                slots: 1,
+                protocol_version: trot_proto::PROTOCOL_VERSION,
+                version: "0.1.0".into(),
+                fingerprint: fingerprint.into(),
+            },
+        );
+        assert_eq!(status.code(), tonic::Code::InvalidArgument);
+        let message = status.message();
+        assert!(
+            message.contains(&format!(
+                "hello.fingerprint: \"{fingerprint}\" is not a fingerprint"
+            )),
+            "{message}"
+        );
+    }
     assert_eq!(cluster.workers(), Vec::<serde_json::Value>::new());
 }
 

@@ -6,7 +6,8 @@
 //! Values that differ from one run of the test to the next are normalised, in both the
 //! output and nothing else, before comparing:
 //! - the ids the test learns (the run's, the study's and its runs', the worker's) become
-//!   `<run>`, `<study>`, `<study-run-N>`, `<worker>` wherever they appear;
+//!   `<run>`, `<study>`, `<study-run-N>`, `<worker>` wherever they appear, and the worker's
+//!   determinism fingerprint (one per build) `<fingerprint>`;
 //! - in JSON, the value of every timing key (`TIMING_KEYS`) becomes `"<time>"`, keeping the
 //!   line's comma; `run create`'s `state` becomes `"<queued or running>"` (the coordinator
 //!   may or may not have started the run by the time it answers);
@@ -204,6 +205,9 @@ fn capture_run(cluster: &mut Cluster, outputs: &mut Outputs, out: &Path) {
     let workers = cluster.workers();
     assert_eq!(workers.len(), 1, "{workers:?}");
     outputs.id(workers[0]["id"].as_str().unwrap(), "<worker>".into());
+    // The build's fingerprint differs from build to build (target, versions).
+    let fingerprint = workers[0]["fingerprint"].as_str().unwrap();
+    outputs.id(fingerprint, "<fingerprint>".into());
     outputs.add_stdout("workers.json", &cluster.client(&["workers", "--json"]));
     let results = out.join("results");
     let written = cluster.client(&["run", "results", &id, "--out", results.to_str().unwrap()]);

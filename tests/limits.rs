@@ -86,6 +86,9 @@ fn a_hello_with_more_slots_than_the_cap_is_refused_naming_the_field_and_range() 
         slots,
         protocol_version: trot_proto::PROTOCOL_VERSION,
         version: "test".into(),
+        fingerprint: trot_worker::Fingerprint::of_this_build()
+            .unwrap()
+            .to_string(),
     };
     let range = format!("1..={max}");
     runtime().block_on(async {

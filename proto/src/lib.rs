@@ -22,4 +22,6 @@ pub const FILE_DESCRIPTOR_SET: &[u8] = tonic::include_file_descriptor_set!("trot
 /// `trot.proto` that would make peers of different builds misread each other: a field removed,
 /// renumbered or retyped, a field's meaning or unit changed, a message or call a peer must now
 /// send or answer. A field or call old peers may ignore needs no bump (docs/cluster.md).
-pub const PROTOCOL_VERSION: u32 = 1;
+///
+/// Version 2: Hello must carry the worker's determinism fingerprint.
+pub const PROTOCOL_VERSION: u32 = 2;

@@ -91,16 +91,29 @@ impl Cluster {
         index
     }
 
+    /// Starts a worker of `slots` slots that passes for another build: its determinism
+    /// fingerprint is perturbed by `salt` (the test-only `TROT_TEST_PERTURB_FINGERPRINT`), its
+    /// episodes are not. Returns its index.
+    pub fn add_worker_of_another_build(&mut self, salt: &str, slots: u32) -> usize {
+        let config = WorkerConfig::new(worker_name(self.harness.workers().len()), slots)
+            .env(trot_worker::fingerprint::PERTURB_ENV, salt);
+        self.add_worker_from(&config)
+    }
+
     /// The same, started through the command `prefix` (such as `ip netns exec NAME`, which
     /// must exec the worker so that its process is the worker's).
     pub fn add_worker_via(&mut self, prefix: &[&str], extra: &[&str]) -> usize {
-        let index = self.harness.workers().len();
-        let config = WorkerConfig::new(worker_name(index), 1)
+        let config = WorkerConfig::new(worker_name(self.harness.workers().len()), 1)
             .args(extra.iter().copied())
             .prefix(prefix.iter().copied());
+        self.add_worker_from(&config)
+    }
+
+    /// Starts the worker `config`; returns its index.
+    fn add_worker_from(&mut self, config: &WorkerConfig) -> usize {
         let _guard = self.runtime.enter();
         self.harness
-            .add_worker(&config)
+            .add_worker(config)
             .unwrap_or_else(|e| panic!("starting a worker: {e}"))
     }
 

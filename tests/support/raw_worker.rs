@@ -78,6 +78,10 @@ async fn serve(
         slots: 1,
         protocol_version: trot_proto::PROTOCOL_VERSION,
         version: "raw".into(),
+        // Of this build, as the coordinator's own, so that it is given tasks.
+        fingerprint: trot_worker::Fingerprint::of_this_build()
+            .expect("this build's fingerprint")
+            .to_string(),
     }))?;
     let mut inbox = client
         .attach(UnboundedReceiverStream::new(outgoing))

@@ -1,8 +1,8 @@
 //! The worker's session with the coordinator: dial, take candidates, send distances back.
 //!
-//! One bidirectional stream per connection: Hello (name, slots, protocol version), then a
-//! work request for every free slot; each task's result frees its slot and asks for the next,
-//! and heartbeats go out in between. Each task is readied off the message loop (`prepare`:
+//! One bidirectional stream per connection: Hello (name, slots, protocol version, the build's
+//! determinism fingerprint), then a work request for every free slot; each task's result frees
+//! its slot and asks for the next, and heartbeats go out in between. Each task is readied off the message loop (`prepare`:
 //! its robot from the bundle cache, fetched by hash over this connection the first time) and
 //! its episode runs on the simulation threads (`pool`). When the coordinator goes away, or
 //! says Goodbye because it is stopping, the worker reconnects with capped exponential backoff;
@@ -15,6 +15,7 @@
 
 use crate::bundle_cache::BundleCache;
 pub use crate::bundle_cache::CacheFolderError;
+use crate::fingerprint::Fingerprint;
 use crate::pool::{Session, SimulationPool};
 use crate::prepare::{Client, Preparer};
 use std::collections::HashSet;
@@ -42,6 +43,9 @@ pub struct WorkerConfig {
     pub coordinator: String,
     pub name: String,
     pub slots: u32,
+    /// The determinism fingerprint announced in Hello: the coordinator gives this worker only
+    /// the tasks of runs with the same fingerprint.
+    pub fingerprint: Fingerprint,
     /// Where fetched bundles are unpacked (made private to this user: mode 0700).
     pub cache: PathBuf,
     /// The bearer token the coordinator requires of workers, if any.
@@ -233,6 +237,7 @@ async fn connect(config: &WorkerConfig) -> Result<Connection, SessionError> {
         slots: config.slots,
         protocol_version: trot_proto::PROTOCOL_VERSION,
         version: env!("CARGO_PKG_VERSION").into(),
+        fingerprint: config.fingerprint.to_string(),
     });
     send(&outbox, hello)?;
     let mut inbox = client

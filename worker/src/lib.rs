@@ -23,6 +23,8 @@
 //!   metrics that say whether to trust it.
 //! - [`trace`]: one episode recorded for pictures: side views of the robot and every joint's
 //!   angle against time.
+//! - [`fingerprint`]: the build's determinism fingerprint (its identity and the bits of a
+//!   reference episode), which workers announce and coordinators match runs against.
 //!
 //! - [`wire`]: conversions between the wire messages and these types.
 //! - [`agent`]: the worker process's session with the coordinator: dial, take candidates,
@@ -33,13 +35,15 @@
 //!
 //! Determinism: rapier is built with `enhanced-determinism`, and nothing here reads the clock
 //! except to report wall time, so the same robot, gait and settings give the same fitness bit
-//! for bit in any process.
+//! for bit in any process of the same build; builds that may differ are told apart by their
+//! [`fingerprint`].
 
 pub mod agent;
 pub mod bundle;
 mod bundle_cache;
 pub mod bundle_error;
 pub mod episode;
+pub mod fingerprint;
 pub mod gait;
 pub mod hull;
 pub mod manifest;
@@ -55,6 +59,7 @@ pub mod wire;
 pub use bundle::RobotBundle;
 pub use bundle_error::BundleError;
 pub use episode::{EpisodeError, EpisodeOutcome, EpisodeSettings, run_episode, run_episode_within};
+pub use fingerprint::Fingerprint;
 pub use gait::{Gait, GaitBounds, GaitError};
 pub use manifest::{Manifest, ManifestError};
 pub use model::RobotModel;

@@ -296,6 +296,8 @@ pub struct StudyArgs {
     pub mutation: MutationArgs,
     #[command(flatten)]
     pub episode: EpisodeArgs,
+    #[command(flatten)]
+    pub pin: WorkerPinArg,
 }
 
 #[derive(Debug, Args)]
@@ -325,6 +327,17 @@ pub struct RunSpecArgs {
     pub mutation: MutationArgs,
     #[command(flatten)]
     pub episode: EpisodeArgs,
+    #[command(flatten)]
+    pub pin: WorkerPinArg,
+}
+
+/// Which build's workers serve a run (docs/reliability.md, determinism).
+#[derive(Debug, Clone, Default, Args)]
+pub struct WorkerPinArg {
+    /// Let only workers of this determinism fingerprint, as `trot workers` shows it, serve the
+    /// run(s): a fleet of another build than the coordinator's (default: the coordinator's own).
+    #[arg(long, value_name = "FINGERPRINT")]
+    pub worker_fingerprint: Option<String>,
 }
 
 #[derive(Debug, Clone, Copy, Args)]
@@ -488,6 +501,15 @@ pub enum BenchCommand {
     /// What faults cost on real processes: re-issue after a worker's death or hang, the
     /// coordinator's memory with 100 runs, and its resume after SIGKILL.
     Faults(BenchFaultsArgs),
+    /// What the determinism fingerprint costs workers and coordinators at start-up.
+    Fingerprint(BenchFingerprintArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct BenchFingerprintArgs {
+    /// Times to compute it; the figure is their median.
+    #[arg(long, default_value_t = 10)]
+    pub trials: u32,
 }
 
 #[derive(Debug, Args)]

@@ -18,6 +18,9 @@ pub struct WorkerConfig {
     /// A command that runs the worker, such as `ip netns exec NAME` (which must exec it, so
     /// that the process signalled is the worker).
     pub prefix: Vec<String>,
+    /// Environment variables set for it (such as the test-only
+    /// `TROT_TEST_PERTURB_FINGERPRINT`), beside those it inherits.
+    pub env: Vec<(String, String)>,
 }
 
 impl WorkerConfig {
@@ -27,6 +30,7 @@ impl WorkerConfig {
             slots,
             args: Vec::new(),
             prefix: Vec::new(),
+            env: Vec::new(),
         }
     }
 
@@ -36,6 +40,11 @@ impl WorkerConfig {
         S: Into<String>,
     {
         self.args.extend(args.into_iter().map(Into::into));
+        self
+    }
+
+    pub fn env(mut self, key: impl Into<String>, value: impl Into<String>) -> WorkerConfig {
+        self.env.push((key.into(), value.into()));
         self
     }
 
@@ -75,6 +84,7 @@ impl WorkerProcess {
             .args(["worker", "--coordinator", url, "--name", &config.name])
             .args(["--slots", &config.slots.to_string()])
             .args(&config.args)
+            .envs(config.env.iter().map(|(key, value)| (key, value)))
             .stderr(Stdio::null());
         let name = format!("worker {}", config.name);
         Ok(WorkerProcess {

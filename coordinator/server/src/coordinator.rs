@@ -1,8 +1,9 @@
-//! The coordinator: everything it holds (runs, studies, the scheduler, bundles, the store) and
-//! its lifecycle on a data folder: open it, restore its runs and resume the unfinished ones,
-//! start new ones, and refuse what it cannot take (more runs than `--max-runs`, reserved
-//! atomically by [`crate::capacity`]; a bad bundle) with a domain error that the services
-//! answer as a gRPC status.
+//! The coordinator: everything it holds (runs, studies, the scheduler, bundles, the store, its
+//! build's determinism fingerprint, computed when it opens, which its runs require of their
+//! workers unless pinned to another) and its lifecycle on a data folder: open it, restore its
+//! runs and resume the unfinished ones, start new ones, and refuse what it cannot take (more
+//! runs than `--max-runs`, reserved atomically by [`crate::capacity`]; a bad bundle) with a
+//! domain error that the services answer as a gRPC status.
 
 use crate::bundles::{Accepted, BundleStore};
 use crate::capacity::{AtCapacity, Reservation, RunCapacity};
@@ -17,7 +18,8 @@ use crate::study::Studies;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use trot_proto::{self as proto, RunState};
-use trot_worker::{BundleError, PackedBundle};
+use trot_worker::fingerprint::FingerprintError;
+use trot_worker::{BundleError, Fingerprint, PackedBundle};
 
 /// Everything a coordinator holds.
 pub struct Coordinator {
@@ -28,6 +30,9 @@ pub struct Coordinator {
     pub store: Arc<Store>,
     /// Most runs that may be unfinished at once (`--max-runs`), reserved atomically.
     pub capacity: RunCapacity,
+    /// This build's determinism fingerprint, computed at start-up: runs not pinned to another
+    /// are served only by workers that announce it.
+    pub fingerprint: Fingerprint,
     /// Claimed while the coordinator lives: one coordinator per data folder.
     _folder: DataFolder,
 }
@@ -42,6 +47,8 @@ pub enum OpenError {
     /// The store opened but its runs or studies could not be read.
     #[error(transparent)]
     Load(StoreError),
+    #[error("computing this build's determinism fingerprint: {0}")]
+    Fingerprint(#[from] FingerprintError),
 }
 
 /// Why a stored unfinished run cannot resume: it fails with this as its error, and the
@@ -85,6 +92,7 @@ impl Coordinator {
         lease_timeout: std::time::Duration,
         max_runs: usize,
     ) -> Result<Arc<Coordinator>, OpenError> {
+        let fingerprint = Fingerprint::of_this_build()?;
         let folder = DataFolder::claim(data)?;
         let path = folder.store();
         let store = Store::open(&path).map_err(|source| OpenError::Store { path, source })?;
@@ -95,6 +103,7 @@ impl Coordinator {
             bundles: BundleStore::new(folder.bundles()),
             store: Arc::new(store),
             capacity: RunCapacity::new(max_runs),
+            fingerprint,
             _folder: folder,
         });
         for run in coordinator.store.load_runs().map_err(OpenError::Load)? {
@@ -187,11 +196,26 @@ impl Coordinator {
                 seed: spec.seed,
             },
             rounds: spec::rounds(&spec),
+            fingerprint: self.serving_fingerprint(&spec),
             spec,
             bundle_hash: status.bundle_hash,
             resume,
         };
         tokio::spawn(runner.drive());
+    }
+
+    /// The fingerprint of the workers that may serve a run of `spec`: its pin, or else this
+    /// coordinator's own.
+    fn serving_fingerprint(&self, spec: &proto::RunSpec) -> String {
+        match spec.worker_fingerprint.as_str() {
+            "" => self.fingerprint.to_string(),
+            pinned => pinned.to_string(),
+        }
+    }
+
+    /// The connected workers, each marked if its fingerprint is not this coordinator's.
+    pub fn workers(&self) -> Vec<proto::WorkerInfo> {
+        self.scheduler.workers(self.fingerprint.as_str())
     }
 
     /// Lists a stored run and, if it is unfinished, resumes it; a run that cannot resume fails

@@ -10,7 +10,8 @@
 //! - [`runner`]: drives one run through its rounds, a state machine from queued to done.
 //! - [`registry`]: runs and studies by id, in creation order.
 //! - [`scheduler`]: the one queue all runs share, served fairly; worker sessions, their free
-//!   slots and the tasks leased to them.
+//!   slots and the tasks leased to them; each run served only by workers of its determinism
+//!   fingerprint.
 //! - [`outcome_check`]: every outcome a worker reports checked before it counts (finite, no
 //!   farther than the top speed allows, the episode's step count).
 //! - [`store`]: the SQLite file that keeps runs, rounds and evaluations across restarts, and

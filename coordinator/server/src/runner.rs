@@ -20,7 +20,8 @@ use tokio::sync::mpsc;
 use trot_proto::{self as proto, RunState};
 use trot_worker::Gait;
 
-/// How often a run waiting on an empty cluster refreshes its `waiting_for_workers` flag.
+/// How often a run waiting for a worker that may serve it refreshes its `waiting_for_workers`
+/// flag and its reason.
 const IDLE_CHECK: Duration = Duration::from_millis(250);
 
 pub struct Runner {
@@ -30,6 +31,9 @@ pub struct Runner {
     pub climber: Climber,
     pub spec: proto::RunSpec,
     pub bundle_hash: String,
+    /// The determinism fingerprint of the workers that may evaluate its candidates: its pin,
+    /// or the coordinator's own.
+    pub fingerprint: String,
     pub rounds: u32,
     /// Where a resumed run stands; None for a new run.
     pub resume: Option<ResumePoint>,
@@ -109,6 +113,7 @@ impl Runner {
             r.set_state(state);
             r.error = error;
             r.waiting_for_workers = false;
+            r.waiting_reason.clear();
         });
     }
 
@@ -208,7 +213,8 @@ impl Runner {
             })
             .collect::<Vec<_>>();
         let count = tasks.len();
-        self.scheduler.submit(&self.run.id, tasks, &reply);
+        self.scheduler
+            .submit(&self.run.id, &self.fingerprint, tasks, &reply);
         let mut cancelled = self.run.cancelled();
         let mut done: Vec<Option<Evaluated>> = vec![None; count];
         let mut remaining = count;
@@ -223,12 +229,18 @@ impl Runner {
                 }
                 _ = cancelled.wait_for(|c| *c) => return Err(Stop::Cancelled),
                 _ = tokio::time::sleep(IDLE_CHECK) => {
-                    let waiting = !self.scheduler.has_workers();
-                    self.run.update(|r| r.waiting_for_workers = waiting);
+                    let unserved = self.scheduler.unserved(&self.fingerprint);
+                    self.run.update(|r| {
+                        r.waiting_for_workers = unserved.is_some();
+                        r.waiting_reason = unserved.map(|u| u.to_string()).unwrap_or_default();
+                    });
                 }
             }
         }
-        self.run.update(|r| r.waiting_for_workers = false);
+        self.run.update(|r| {
+            r.waiting_for_workers = false;
+            r.waiting_reason.clear();
+        });
         let done: Vec<Evaluated> = done
             .into_iter()
             .map(|e| e.expect("every candidate"))

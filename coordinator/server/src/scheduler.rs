@@ -5,6 +5,12 @@
 //! waiting), so a run of single candidates is never starved by one of eight. Slots are
 //! granted by the workers' own work requests.
 //!
+//! Each run is served by one build: its tasks go only to workers whose determinism
+//! fingerprint (`trot_worker::fingerprint`) is the run's ([`Session::serves`], the one place
+//! where workers are matched to runs), so that the first worker to answer cannot choose a
+//! run's bits. A worker of another fingerprint keeps its session but takes no task of the run;
+//! a run that no connected worker may serve says why ([`Unserved`]).
+//!
 //! A task handed out is leased to its worker. The lease ends with a result, with the loss of
 //! the worker's stream, or when the worker has been silent (no heartbeat, no message) for the
 //! lease timeout; the task is then queued again, first in line, with its attempt counted. A
@@ -63,6 +69,8 @@ struct Lease {
 /// A task from submission to its first result.
 struct Outstanding {
     task: proto::Task,
+    /// The fingerprint of the workers that may evaluate it: its run's.
+    fingerprint: String,
     reply: mpsc::UnboundedSender<Evaluated>,
     queued: Instant,
     attempts: u32,
@@ -83,16 +91,20 @@ impl Outstanding {
         self.faults.iter().any(|f| f.worker == worker)
     }
 
-    /// Whether some speaking worker that has not failed this task is connected.
+    /// Whether some speaking worker that serves this task and has not failed it is connected.
     fn has_untried_worker(&self, workers: &BTreeMap<u64, Session>) -> bool {
         workers
             .iter()
-            .any(|(key, s)| !s.silent && !self.faulted_on(*key))
+            .any(|(key, s)| !s.silent && s.serves(&self.fingerprint) && !self.faulted_on(*key))
     }
 
-    /// Whether `worker` may be given this task: it has not failed it, or no other can take it.
+    /// Whether `worker` may be given this task: it serves the task's run, and it has not failed
+    /// the task or no other can take it.
     fn may_go_to(&self, worker: u64, workers: &BTreeMap<u64, Session>) -> bool {
-        !self.faulted_on(worker) || !self.has_untried_worker(workers)
+        workers
+            .get(&worker)
+            .is_some_and(|s| s.serves(&self.fingerprint))
+            && (!self.faulted_on(worker) || !self.has_untried_worker(workers))
     }
 }
 
@@ -100,6 +112,8 @@ struct Session {
     id: String,
     name: String,
     version: String,
+    /// The determinism fingerprint from its Hello.
+    fingerprint: String,
     slots: u32,
     free: u32,
     evaluations: u64,
@@ -107,6 +121,26 @@ struct Session {
     /// Silent past the lease timeout: given no work until it speaks again.
     silent: bool,
     outbox: Outbox,
+}
+
+impl Session {
+    /// Whether this worker may evaluate the tasks of a run whose fingerprint is
+    /// `fingerprint`: only a worker of that very build may.
+    fn serves(&self, fingerprint: &str) -> bool {
+        self.fingerprint == fingerprint
+    }
+}
+
+/// Why a run's tasks wait with no worker that may take them.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Unserved {
+    #[error("no worker is connected")]
+    NoWorker,
+    #[error(
+        "no connected worker has the run's fingerprint {fingerprint}: {others} of other builds \
+         are connected (`trot workers` shows their fingerprints)"
+    )]
+    NoMatch { fingerprint: String, others: usize },
 }
 
 #[derive(Default)]
@@ -153,10 +187,12 @@ impl Scheduler {
         self.state.lock().expect("scheduler state")
     }
 
-    /// Queues `tasks` (their ids are assigned here) for `run`; results arrive on `reply`.
+    /// Queues `tasks` (their ids are assigned here) for `run`, to be evaluated only by workers
+    /// whose fingerprint is `fingerprint`; results arrive on `reply`.
     pub fn submit(
         &self,
         run: &str,
+        fingerprint: &str,
         tasks: Vec<proto::Task>,
         reply: &mpsc::UnboundedSender<Evaluated>,
     ) {
@@ -170,6 +206,7 @@ impl Scheduler {
                 id,
                 Outstanding {
                     task,
+                    fingerprint: fingerprint.to_string(),
                     reply: reply.clone(),
                     queued: now,
                     attempts: 0,
@@ -218,8 +255,16 @@ impl Scheduler {
         }
     }
 
-    /// Registers a worker's session; returns its key and id.
-    pub fn join(&self, name: &str, version: &str, slots: u32, outbox: Outbox) -> (u64, String) {
+    /// Registers a worker's session, of the build whose fingerprint is `fingerprint`; returns
+    /// its key and id.
+    pub fn join(
+        &self,
+        name: &str,
+        version: &str,
+        fingerprint: &str,
+        slots: u32,
+        outbox: Outbox,
+    ) -> (u64, String) {
         let mut state = self.lock();
         state.next_worker += 1;
         let key = state.next_worker;
@@ -230,6 +275,7 @@ impl Scheduler {
                 id: id.clone(),
                 name: name.to_string(),
                 version: version.to_string(),
+                fingerprint: fingerprint.to_string(),
                 slots,
                 free: 0,
                 evaluations: 0,
@@ -413,11 +459,23 @@ impl Scheduler {
         state.dispatch();
     }
 
-    pub fn has_workers(&self) -> bool {
-        self.lock().workers.values().any(|s| !s.silent)
+    /// Why no connected worker may evaluate the tasks of a run whose fingerprint is
+    /// `fingerprint`, or None if some speaking worker may.
+    pub fn unserved(&self, fingerprint: &str) -> Option<Unserved> {
+        let state = self.lock();
+        let mut speaking = state.workers.values().filter(|s| !s.silent).peekable();
+        if speaking.peek().is_none() {
+            return Some(Unserved::NoWorker);
+        }
+        let others = speaking.clone().filter(|s| !s.serves(fingerprint)).count();
+        (others == speaking.count()).then(|| Unserved::NoMatch {
+            fingerprint: fingerprint.to_string(),
+            others,
+        })
     }
 
-    pub fn workers(&self) -> Vec<proto::WorkerInfo> {
+    /// The connected workers, each marked if its fingerprint is not `own` (the coordinator's).
+    pub fn workers(&self, own: &str) -> Vec<proto::WorkerInfo> {
         self.lock()
             .workers
             .values()
@@ -430,6 +488,8 @@ impl Scheduler {
                 evaluations: s.evaluations,
                 last_heard_s: s.last_seen.elapsed().as_secs_f64(),
                 silent: s.silent,
+                fingerprint: s.fingerprint.clone(),
+                fingerprint_mismatch: !s.serves(own),
             })
             .collect()
     }
@@ -590,9 +650,16 @@ mod tests {
         tasks
     }
 
+    /// The fingerprint of the test workers and of the runs they serve.
+    const OWN: &str = "own-build";
+
     fn worker(scheduler: &Scheduler, name: &str, slots: u32) -> (u64, Inbox) {
+        worker_of(scheduler, name, OWN, slots)
+    }
+
+    fn worker_of(scheduler: &Scheduler, name: &str, fingerprint: &str, slots: u32) -> (u64, Inbox) {
         let (outbox, inbox) = mpsc::unbounded_channel();
-        let (key, _) = scheduler.join(name, "test", slots, outbox);
+        let (key, _) = scheduler.join(name, "test", fingerprint, slots, outbox);
         scheduler.grant(key, slots);
         (key, inbox)
     }
@@ -620,7 +687,7 @@ mod tests {
         let mut workers: Vec<(u64, Inbox)> = (0..3)
             .map(|i| worker(&scheduler, &format!("w{i}"), 1))
             .collect();
-        scheduler.submit("run", vec![task("run", 0)], &reply);
+        scheduler.submit("run", OWN, vec![task("run", 0)], &reply);
         for (attempt, (key, inbox)) in workers.iter_mut().enumerate() {
             let issued = dispatched(inbox);
             assert_eq!(issued.len(), 1, "attempt {attempt}");
@@ -642,7 +709,7 @@ mod tests {
         let (reply, mut results) = mpsc::unbounded_channel();
         let (broken, mut broken_inbox) = worker(&scheduler, "broken", 1);
         let (healthy, mut healthy_inbox) = worker(&scheduler, "healthy", 1);
-        scheduler.submit("run", vec![task("run", 0), task("run", 1)], &reply);
+        scheduler.submit("run", OWN, vec![task("run", 0), task("run", 1)], &reply);
         let first = dispatched(&mut broken_inbox);
         let second = dispatched(&mut healthy_inbox);
         scheduler.complete(broken, fault(first[0].task_id));
@@ -664,7 +731,7 @@ mod tests {
         let scheduler = Scheduler::new(Duration::from_secs(10));
         let (reply, mut results) = mpsc::unbounded_channel();
         let (_idle, _idle_inbox) = worker(&scheduler, "never-free", 0);
-        scheduler.submit("run", vec![task("run", 0)], &reply);
+        scheduler.submit("run", OWN, vec![task("run", 0)], &reply);
         for attempt in 0..MAX_WORKER_FAULTS {
             // A new session each time (a worker that reconnects), so never every worker failed.
             assert!(results.try_recv().is_err(), "given up after {attempt}");
@@ -689,7 +756,7 @@ mod tests {
         let (reply, mut results) = mpsc::unbounded_channel();
         let (liar, mut liar_inbox) = worker(&scheduler, "liar", 1);
         let (honest, mut honest_inbox) = worker(&scheduler, "honest", 1);
-        scheduler.submit("run", vec![task("run", 0)], &reply);
+        scheduler.submit("run", OWN, vec![task("run", 0)], &reply);
         let issued = dispatched(&mut liar_inbox);
         let lie = proto::Outcome {
             fitness: f64::INFINITY,
@@ -718,8 +785,8 @@ mod tests {
     fn runs_take_turns_for_free_slots() {
         let scheduler = Scheduler::new(Duration::from_secs(10));
         let (reply, _results) = mpsc::unbounded_channel();
-        scheduler.submit("big", (0..8).map(|k| task("big", k)).collect(), &reply);
-        scheduler.submit("small", vec![task("small", 0)], &reply);
+        scheduler.submit("big", OWN, (0..8).map(|k| task("big", k)).collect(), &reply);
+        scheduler.submit("small", OWN, vec![task("small", 0)], &reply);
         let (_, mut inbox) = worker(&scheduler, "w", 4);
         let runs: Vec<String> = dispatched(&mut inbox)
             .into_iter()
@@ -732,7 +799,7 @@ mod tests {
     fn a_lost_worker_s_tasks_are_issued_again_and_stray_results_ignored() {
         let scheduler = Scheduler::new(Duration::from_secs(10));
         let (reply, mut results) = mpsc::unbounded_channel();
-        scheduler.submit("run", vec![task("run", 0)], &reply);
+        scheduler.submit("run", OWN, vec![task("run", 0)], &reply);
         let (first, mut first_inbox) = worker(&scheduler, "first", 1);
         let issued = dispatched(&mut first_inbox);
         assert_eq!(issued.len(), 1);
@@ -758,7 +825,7 @@ mod tests {
     fn a_silent_worker_s_late_result_counts_once_if_first() {
         let scheduler = Scheduler::new(Duration::from_millis(10));
         let (reply, mut results) = mpsc::unbounded_channel();
-        scheduler.submit("run", vec![task("run", 0)], &reply);
+        scheduler.submit("run", OWN, vec![task("run", 0)], &reply);
         let (sleepy, mut sleepy_inbox) = worker(&scheduler, "sleepy", 1);
         let issued = dispatched(&mut sleepy_inbox);
         std::thread::sleep(Duration::from_millis(20));
@@ -778,7 +845,7 @@ mod tests {
     fn a_handed_back_task_is_issued_again_without_counting_an_attempt() {
         let scheduler = Scheduler::new(Duration::from_secs(10));
         let (reply, mut results) = mpsc::unbounded_channel();
-        scheduler.submit("run", vec![task("run", 0)], &reply);
+        scheduler.submit("run", OWN, vec![task("run", 0)], &reply);
         let (leaving, mut leaving_inbox) = worker(&scheduler, "leaving", 1);
         let issued = dispatched(&mut leaving_inbox);
         let (staying, mut staying_inbox) = worker(&scheduler, "staying", 1);
@@ -796,7 +863,7 @@ mod tests {
             ("staying", 1, false)
         );
         // Handing back frees no slot: the leaving worker is given nothing more.
-        scheduler.submit("run", vec![task("run", 1)], &reply);
+        scheduler.submit("run", OWN, vec![task("run", 1)], &reply);
         assert!(dispatched(&mut leaving_inbox).is_empty());
     }
 
@@ -804,7 +871,7 @@ mod tests {
     fn a_stopping_scheduler_says_goodbye_closes_streams_and_issues_nothing_more() {
         let scheduler = Scheduler::new(Duration::from_secs(10));
         let (reply, mut results) = mpsc::unbounded_channel();
-        scheduler.submit("run", vec![task("run", 0)], &reply);
+        scheduler.submit("run", OWN, vec![task("run", 0)], &reply);
         let (_, mut inbox) = worker(&scheduler, "w", 1);
         assert_eq!(dispatched(&mut inbox).len(), 1);
         scheduler.stop();
@@ -817,10 +884,82 @@ mod tests {
             inbox.try_recv(),
             Err(mpsc::error::TryRecvError::Disconnected)
         ));
-        assert!(scheduler.workers().is_empty());
+        assert!(scheduler.workers(OWN).is_empty());
         let (_, mut late_inbox) = worker(&scheduler, "late", 1);
-        scheduler.submit("run", vec![task("run", 1)], &reply);
+        scheduler.submit("run", OWN, vec![task("run", 1)], &reply);
         assert!(dispatched(&mut late_inbox).is_empty());
         assert!(results.try_recv().is_err());
+    }
+
+    #[test]
+    fn a_worker_of_another_fingerprint_takes_no_task_and_the_run_says_why() {
+        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let (reply, mut results) = mpsc::unbounded_channel();
+        assert_eq!(scheduler.unserved(OWN), Some(Unserved::NoWorker));
+        let (_, mut foreign_inbox) = worker_of(&scheduler, "foreign", "other-build", 2);
+        scheduler.submit("run", OWN, vec![task("run", 0)], &reply);
+        assert!(dispatched(&mut foreign_inbox).is_empty());
+        let unserved = scheduler.unserved(OWN).unwrap();
+        assert_eq!(
+            unserved.to_string(),
+            "no connected worker has the run's fingerprint own-build: 1 of other builds are \
+             connected (`trot workers` shows their fingerprints)"
+        );
+        let listed = scheduler.workers(OWN);
+        assert_eq!(
+            (
+                listed[0].fingerprint.as_str(),
+                listed[0].fingerprint_mismatch
+            ),
+            ("other-build", true)
+        );
+        let (own, mut own_inbox) = worker(&scheduler, "own", 1);
+        assert_eq!(scheduler.unserved(OWN), None);
+        let issued = dispatched(&mut own_inbox);
+        scheduler.complete(own, result(issued[0].task_id));
+        assert_eq!(results.try_recv().unwrap().worker, "own");
+        assert!(dispatched(&mut foreign_inbox).is_empty());
+        assert!(!scheduler.workers(OWN)[1].fingerprint_mismatch);
+    }
+
+    #[test]
+    fn a_pinned_run_goes_only_to_workers_of_its_fingerprint() {
+        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let (reply, _results) = mpsc::unbounded_channel();
+        let (_, mut own_inbox) = worker(&scheduler, "own", 4);
+        let (_, mut foreign_inbox) = worker_of(&scheduler, "foreign", "other-build", 4);
+        scheduler.submit(
+            "pinned",
+            "other-build",
+            (0..2).map(|k| task("pinned", k)).collect(),
+            &reply,
+        );
+        scheduler.submit(
+            "plain",
+            OWN,
+            (0..2).map(|k| task("plain", k)).collect(),
+            &reply,
+        );
+        let runs = |inbox: &mut Inbox| -> Vec<String> {
+            dispatched(inbox).into_iter().map(|t| t.run_id).collect()
+        };
+        assert_eq!(runs(&mut foreign_inbox), ["pinned", "pinned"]);
+        assert_eq!(runs(&mut own_inbox), ["plain", "plain"]);
+    }
+
+    #[test]
+    fn a_task_failed_by_every_worker_of_its_fingerprint_is_given_up_beside_foreign_ones() {
+        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let (reply, mut results) = mpsc::unbounded_channel();
+        let (_, _foreign_inbox) = worker_of(&scheduler, "foreign", "other-build", 1);
+        let (own, mut own_inbox) = worker(&scheduler, "own", 1);
+        scheduler.submit("run", OWN, vec![task("run", 0)], &reply);
+        let issued = dispatched(&mut own_inbox);
+        scheduler.complete(own, fault(issued[0].task_id));
+        let evaluated = results.try_recv().unwrap();
+        assert!(
+            evaluated.given_up,
+            "waiting for a worker that may never take it"
+        );
     }
 }

@@ -4,12 +4,14 @@
 //! answers it with INVALID_ARGUMENT), and nothing is created. The budget rule: `evaluations`
 //! counts the candidates after the initial gait, so a run has `evaluations / candidates`
 //! rounds of `candidates` each, and `evaluations` must be a multiple of `candidates` (no
-//! silent rounding).
+//! silent rounding). A `worker_fingerprint` pin, when given, must be a fingerprint as workers
+//! announce it (it is not checked against the workers connected: a run may wait for its fleet).
 
 use crate::climb::Mutation;
 use trot_proto::{MutationRule, RunSpec};
 use trot_worker::EpisodeSettings;
 use trot_worker::episode::OutOfRange;
+use trot_worker::fingerprint::{Fingerprint, MalformedFingerprint};
 
 pub const MAX_CANDIDATES: u32 = 1024;
 pub const MAX_EVALUATIONS: u64 = 1_000_000;
@@ -44,6 +46,8 @@ pub enum SpecError {
     MissingSettings,
     #[error("settings.{} = {}: must be in [{}, {}]", .0.field, .0.value, .0.min, .0.max)]
     Setting(OutOfRange),
+    #[error("worker_fingerprint: {0} (or empty, for the coordinator's own)")]
+    WorkerFingerprint(MalformedFingerprint),
 }
 
 /// Checks `spec` and returns the mutation it asks for.
@@ -86,6 +90,9 @@ pub fn check(spec: &RunSpec) -> Result<Mutation, SpecError> {
     if let Some(setting) = settings.out_of_range() {
         return Err(SpecError::Setting(setting));
     }
+    if !spec.worker_fingerprint.is_empty() {
+        Fingerprint::parse(&spec.worker_fingerprint).map_err(SpecError::WorkerFingerprint)?;
+    }
     Ok(mutation)
 }
 
@@ -113,6 +120,7 @@ mod tests {
                 settle: 0.5,
                 step_hz: 240.0,
             }),
+            worker_fingerprint: String::new(),
         }
     }
 
@@ -131,6 +139,8 @@ mod tests {
     fn a_good_spec_passes_and_counts_its_rounds() {
         assert_eq!(check(&good()).unwrap(), Mutation::Paper);
         assert_eq!(rounds(&good()), 25);
+        let pinned = good_but(|s| s.worker_fingerprint = "0123456789abcdef".into());
+        assert_eq!(check(&pinned).unwrap(), Mutation::Paper);
     }
 
     #[test]
@@ -163,6 +173,12 @@ mod tests {
             (
                 good_but(|s| s.settings.as_mut().unwrap().step_hz = 10.0),
                 "settings.step_hz = 10: must be in [30, 2000]",
+            ),
+            (
+                good_but(|s| s.worker_fingerprint = "ABC".into()),
+                "worker_fingerprint: \"ABC\" is not a fingerprint: one is 16 lowercase \
+                 hexadecimal digits, as `trot workers` shows them (or empty, for the \
+                 coordinator's own)",
             ),
         ];
         for (spec, message) in cases {

@@ -13,7 +13,7 @@ use super::client::{self, connect};
 use super::local_cluster::LocalCluster;
 use crate::cli::{
     BenchClusterArgs, CoordinatorUrl, EpisodeArgs, MutationArgs, MutationRuleArg, RobotArg,
-    RunSpecArgs,
+    RunSpecArgs, WorkerPinArg,
 };
 use std::fmt::Write;
 use std::time::Instant;
@@ -59,6 +59,7 @@ pub(super) fn spec(
             mutation_rate: 0.9,
         },
         episode,
+        pin: WorkerPinArg::default(),
     }
 }
 

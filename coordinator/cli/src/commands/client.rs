@@ -1,7 +1,7 @@
 //! What client commands share: dialling the coordinator, packing the robot into a request.
 
 use crate::cli::{
-    CoordinatorUrl, EpisodeArgs, MutationArgs, MutationRuleArg, RobotArg, RunSpecArgs,
+    CoordinatorUrl, EpisodeArgs, MutationArgs, MutationRuleArg, RobotArg, RunSpecArgs, WorkerPinArg,
 };
 use crate::exit::InvalidInput;
 use tonic::service::interceptor::InterceptedService;
@@ -36,7 +36,7 @@ pub async fn connect(coordinator: &CoordinatorUrl) -> anyhow::Result<Client> {
 /// The create request for `spec`: the robot is loaded and packed here, so the coordinator
 /// can be on another machine.
 pub fn create_request(spec: &RunSpecArgs) -> anyhow::Result<proto::CreateRunRequest> {
-    let (base, bundle) = base_spec(&spec.robot, &spec.mutation, &spec.episode)?;
+    let (base, bundle) = base_spec(&spec.robot, &spec.mutation, &spec.episode, &spec.pin)?;
     Ok(proto::CreateRunRequest {
         spec: Some(proto::RunSpec {
             evaluations: spec.evaluations,
@@ -48,12 +48,13 @@ pub fn create_request(spec: &RunSpecArgs) -> anyhow::Result<proto::CreateRunRequ
     })
 }
 
-/// The robot loaded and packed, and a spec with its name, the mutation and the episode
-/// settings (the budget and seed left at zero).
+/// The robot loaded and packed, and a spec with its name, the mutation, the episode settings
+/// and the workers' pin (the budget and seed left at zero).
 pub fn base_spec(
     robot: &RobotArg,
     mutation: &MutationArgs,
     episode: &EpisodeArgs,
+    pin: &WorkerPinArg,
 ) -> anyhow::Result<(proto::RunSpec, proto::Bundle)> {
     let bundle = RobotBundle::load(&robot.robot)?;
     let packed = PackedBundle::pack(&bundle)?;
@@ -67,6 +68,7 @@ pub fn base_spec(
         mutation_rule: mutation_rule as i32,
         mutation_rate: mutation.mutation_rate,
         settings: Some(episode.settings().into()),
+        worker_fingerprint: pin.worker_fingerprint.clone().unwrap_or_default(),
         ..Default::default()
     };
     Ok((spec, (&packed).into()))

@@ -46,8 +46,9 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
         Some(path) => trot_harness::listen_file::write(path, address)
             .with_context(|| format!("writing the listen file {}", path.display()))?,
         None => eprintln!(
-            "trot coordinator listening on {address} (data in {})",
-            args.data.display()
+            "trot coordinator listening on {address} (data in {}, fingerprint {})",
+            args.data.display(),
+            coordinator.fingerprint
         ),
     }
     trot_coordinator::server::serve(

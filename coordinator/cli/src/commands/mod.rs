@@ -3,6 +3,7 @@
 mod bench;
 mod bench_cluster;
 mod bench_faults;
+mod bench_fingerprint;
 mod client;
 mod coordinator;
 mod eval;
@@ -36,6 +37,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
             runtime()?.block_on(bench_cluster::run(&args))
         }
         Command::Bench(BenchCommand::Faults(args)) => runtime()?.block_on(bench_faults::run(&args)),
+        Command::Bench(BenchCommand::Fingerprint(args)) => bench_fingerprint::run(&args),
         Command::Coordinator(args) => until_stopped(coordinator::run(&args)),
         Command::Worker(args) => until_stopped(worker::run(&args)),
         Command::Up(args) => runtime()?.block_on(up::run(&args)),

@@ -5,7 +5,7 @@
 use super::client::{Client, connect};
 use super::follow::{Progress, follow};
 use crate::cli::CoordinatorUrl;
-use crate::views::run::state_name;
+use crate::views::run::{state_name, waiting_note};
 use tonic::{Status, Streaming};
 use trot_coordinator::run::has_ended;
 use trot_proto::{self as proto, RunState};
@@ -61,7 +61,10 @@ impl Tracked for proto::Run {
         Progress {
             position: u64::from(self.round),
             length: u64::from(self.total_rounds),
-            message: format!("{best}{}", waiting(self.waiting_for_workers)),
+            message: format!(
+                "{best}{}",
+                waiting_note(self.waiting_for_workers, &self.waiting_reason)
+            ),
         }
     }
 }
@@ -93,17 +96,9 @@ impl Tracked for proto::Study {
             message: format!(
                 "{ended}/{} runs done{}",
                 self.runs.len(),
-                waiting(self.waiting_for_workers)
+                waiting_note(self.waiting_for_workers, "")
             ),
         }
-    }
-}
-
-fn waiting(waiting_for_workers: bool) -> &'static str {
-    if waiting_for_workers {
-        " (waiting for workers)"
-    } else {
-        ""
     }
 }
 

@@ -1,10 +1,15 @@
 //! `trot worker`: join a coordinator and simulate until Ctrl-C, SIGTERM or SIGUSR1 (which
 //! Slurm sends before a job's time limit), then stop within `--grace`.
+//!
+//! At start-up it computes the build's determinism fingerprint, which its Hello carries; for
+//! tests only, `TROT_TEST_PERTURB_FINGERPRINT` perturbs it (`trot_worker::fingerprint`).
 
 use crate::cli::WorkerArgs;
 use std::time::Duration;
 use trot_proto::limits::MAX_SLOTS;
+use trot_worker::Fingerprint;
 use trot_worker::agent::{self, WorkerConfig};
+use trot_worker::fingerprint::PERTURB_ENV;
 
 pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
     let slots = args.slots.unwrap_or_else(|| {
@@ -40,8 +45,9 @@ pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
                 )
             })?,
     };
+    let fingerprint = fingerprint()?;
     eprintln!(
-        "trot worker '{name}' with {slots} slots, dialling {}",
+        "trot worker '{name}' with {slots} slots, fingerprint {fingerprint}, dialling {}",
         args.coordinator.coordinator
     );
     let token = trot_proto::auth::read_token(
@@ -54,6 +60,7 @@ pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
         coordinator: args.coordinator.coordinator.clone(),
         name,
         slots,
+        fingerprint,
         cache,
         token,
         tls: args.coordinator.credentials.tls(),
@@ -61,6 +68,20 @@ pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
         grace,
     };
     Ok(agent::run(config, stop_signal()).await?)
+}
+
+/// This build's fingerprint, perturbed if the test-only variable says so.
+fn fingerprint() -> anyhow::Result<Fingerprint> {
+    let own = Fingerprint::of_this_build()?;
+    match std::env::var(PERTURB_ENV) {
+        Ok(salt) if !salt.is_empty() => {
+            eprintln!(
+                "warning: {PERTURB_ENV} is set: announcing a perturbed fingerprint (tests only)"
+            );
+            Ok(own.perturbed(&salt))
+        }
+        _ => Ok(own),
+    }
 }
 
 /// Resolves on Ctrl-C, SIGTERM or SIGUSR1.

@@ -34,6 +34,8 @@ pub struct RunView {
     best_gait: Gait,
     workers: Vec<String>,
     waiting_for_workers: bool,
+    /// Why it waits ("" unless waiting_for_workers).
+    waiting_reason: String,
     error: String,
     rounds: Vec<RoundView>,
 }
@@ -48,6 +50,8 @@ struct SpecView {
     mutation_rule: &'static str,
     mutation_rate: f64,
     settings: SettingsView,
+    /// The fingerprint of the workers that may serve it; "" for the coordinator's own.
+    worker_fingerprint: String,
 }
 
 #[derive(Debug, Serialize)]
@@ -98,6 +102,7 @@ impl From<&proto::Run> for RunView {
                     settle: settings.settle,
                     step_hz: settings.step_hz,
                 },
+                worker_fingerprint: spec.worker_fingerprint.clone(),
             },
             round: run.round,
             total_rounds: run.total_rounds,
@@ -106,6 +111,7 @@ impl From<&proto::Run> for RunView {
             best_gait: run.best_gait.clone().unwrap_or_default().into(),
             workers: run.workers.clone(),
             waiting_for_workers: run.waiting_for_workers,
+            waiting_reason: run.waiting_reason.clone(),
             error: run.error.clone(),
             rounds: run.rounds.iter().map(RoundView::from).collect(),
         }
@@ -132,6 +138,16 @@ impl From<&proto::RoundRecord> for RoundView {
     }
 }
 
+/// What a status line says of a run or study waiting for workers: nothing if it is not,
+/// else why, when the coordinator said.
+pub fn waiting_note(waiting_for_workers: bool, reason: &str) -> String {
+    match (waiting_for_workers, reason) {
+        (false, _) => String::new(),
+        (true, "") => " (waiting for workers)".into(),
+        (true, reason) => format!(" (waiting for workers: {reason})"),
+    }
+}
+
 /// A run's status as text.
 pub fn describe(run: &proto::Run) -> Result<String, std::fmt::Error> {
     let mut out = String::new();
@@ -148,12 +164,19 @@ pub fn describe(run: &proto::Run) -> Result<String, std::fmt::Error> {
         "budget        {} evaluations, {} candidates per round, seed {}, mutation scale {}",
         spec.evaluations, spec.candidates, spec.seed, spec.mutation_scale
     )?;
-    let waiting = if run.waiting_for_workers {
-        " (waiting for workers)"
-    } else {
-        ""
-    };
-    writeln!(out, "state         {}{waiting}", state_name(run.state()))?;
+    if !spec.worker_fingerprint.is_empty() {
+        writeln!(
+            out,
+            "workers       of fingerprint {} only (pinned)",
+            spec.worker_fingerprint
+        )?;
+    }
+    writeln!(
+        out,
+        "state         {}{}",
+        state_name(run.state()),
+        waiting_note(run.waiting_for_workers, &run.waiting_reason)
+    )?;
     writeln!(
         out,
         "progress      round {} of {}, {} evaluations done",

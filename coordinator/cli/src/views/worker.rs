@@ -15,6 +15,9 @@ pub struct WorkerView {
     evaluations: u64,
     last_heard_s: f64,
     silent: bool,
+    fingerprint: String,
+    /// Of another build than the coordinator's: it serves only runs pinned to its fingerprint.
+    fingerprint_mismatch: bool,
 }
 
 impl From<&proto::WorkerInfo> for WorkerView {
@@ -28,27 +31,37 @@ impl From<&proto::WorkerInfo> for WorkerView {
             evaluations: worker.evaluations,
             last_heard_s: worker.last_heard_s,
             silent: worker.silent,
+            fingerprint: worker.fingerprint.clone(),
+            fingerprint_mismatch: worker.fingerprint_mismatch,
         }
     }
 }
 
-/// Workers as a table: one line each.
+/// Workers as a table: one line each; a worker of another build than the coordinator's has
+/// its fingerprint marked.
 pub fn table(workers: &[proto::WorkerInfo]) -> Result<String, std::fmt::Error> {
     let mut out = String::from(
-        "id                   name                 slots busy evaluations  last heard\n",
+        "id                   name                 slots busy evaluations  fingerprint        last heard\n",
     );
     for w in workers {
         writeln!(
             out,
-            "{:<20} {:<20} {:>5} {:>4} {:>11}  {:.1} s ago{}",
+            "{:<20} {:<20} {:>5} {:>4} {:>11}  {:<16} {} {:.1} s ago{}",
             w.id,
             w.name,
             w.slots,
             w.busy,
             w.evaluations,
+            w.fingerprint,
+            if w.fingerprint_mismatch { '*' } else { ' ' },
             w.last_heard_s,
             if w.silent { " (silent)" } else { "" }
         )?;
+    }
+    if workers.iter().any(|w| w.fingerprint_mismatch) {
+        out.push_str(
+            "* another build than the coordinator's: it serves only runs pinned to its fingerprint\n",
+        );
     }
     Ok(out)
 }

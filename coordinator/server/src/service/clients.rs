@@ -162,7 +162,7 @@ impl TrotService for Clients {
         _request: Request<proto::ListWorkersRequest>,
     ) -> Result<Response<proto::ListWorkersResponse>, Status> {
         Ok(Response::new(proto::ListWorkersResponse {
-            workers: self.coordinator.scheduler.workers(),
+            workers: self.coordinator.workers(),
         }))
     }
 }

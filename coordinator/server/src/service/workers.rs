@@ -2,8 +2,10 @@
 //!
 //! The first message on a stream must be Hello, within [`HELLO_TIMEOUT`] (else
 //! DEADLINE_EXCEEDED); a worker of another protocol version is refused (FAILED_PRECONDITION,
-//! naming both versions), one announcing slots outside `1..=MAX_SLOTS` INVALID_ARGUMENT, and
-//! neither registers anything. After Welcome, the session lives until the stream ends, and
+//! naming both versions), one announcing slots outside `1..=MAX_SLOTS` or a malformed
+//! determinism fingerprint INVALID_ARGUMENT, and neither registers anything. A well-formed
+//! fingerprint other than the coordinator's is accepted: the scheduler gives that worker only
+//! the runs pinned to it. After Welcome, the session lives until the stream ends, and
 //! then its leased tasks are issued again. A stopping worker's HandBack re-queues the tasks it
 //! will not finish. A coordinator that is stopping turns new streams away (UNAVAILABLE: the
 //! worker dials again later).
@@ -18,6 +20,7 @@ use tonic::{Request, Response, Status, Streaming};
 use trot_proto::limits::{HELLO_TIMEOUT, MAX_SLOTS};
 use trot_proto::worker_service_server::WorkerService;
 use trot_proto::{self as proto, coordinator_message, worker_message};
+use trot_worker::Fingerprint;
 
 pub struct Workers {
     pub coordinator: Arc<Coordinator>,
@@ -63,14 +66,22 @@ impl WorkerService for Workers {
                 hello.slots
             )));
         }
+        let fingerprint = Fingerprint::parse(&hello.fingerprint)
+            .map_err(|e| Status::invalid_argument(format!("hello.fingerprint: {e}")))?;
         let (outbox, outgoing) = mpsc::unbounded_channel();
         let scheduler = self.coordinator.scheduler.clone();
-        let (key, id) = scheduler.join(&hello.name, &hello.version, hello.slots, outbox.clone());
+        let (key, id) = scheduler.join(
+            &hello.name,
+            &hello.version,
+            fingerprint.as_str(),
+            hello.slots,
+            outbox.clone(),
+        );
         if scheduler.is_stopping() {
             scheduler.leave(key);
             return Err(Status::unavailable("the coordinator is stopping"));
         }
-        tracing::info!(worker = %id, slots = hello.slots, "worker joined");
+        tracing::info!(worker = %id, slots = hello.slots, %fingerprint, "worker joined");
         outbox
             .send(Ok(proto::CoordinatorMessage {
                 kind: Some(coordinator_message::Kind::Welcome(proto::Welcome {

@@ -24,7 +24,7 @@ pub async fn conduct(
     if let Some(out) = &args.out.out {
         refuse_existing(out, args.out.force)?;
     }
-    let (base, bundle) = client::base_spec(&args.robot, &args.mutation, &args.episode)?;
+    let (base, bundle) = client::base_spec(&args.robot, &args.mutation, &args.episode, &args.pin)?;
     let mut spec = proto::StudySpec {
         name: args.name.clone().unwrap_or_else(|| kind_name(kind).into()),
         base: Some(base),
