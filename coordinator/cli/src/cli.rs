@@ -332,6 +332,8 @@ pub struct StudyArgs {
     pub mutation: MutationArgs,
     #[command(flatten)]
     pub episode: EpisodeArgs,
+    #[command(flatten)]
+    pub pin: WorkerPinArg,
 }
 
 #[derive(Debug, Args)]
@@ -361,6 +363,17 @@ pub struct RunSpecArgs {
     pub mutation: MutationArgs,
     #[command(flatten)]
     pub episode: EpisodeArgs,
+    #[command(flatten)]
+    pub pin: WorkerPinArg,
+}
+
+/// Which build's workers serve a run (docs/reliability.md, determinism).
+#[derive(Debug, Clone, Default, Args)]
+pub struct WorkerPinArg {
+    /// Let only workers of this determinism fingerprint, as `trot workers` shows it, serve the
+    /// run(s): a fleet of another build than the coordinator's (default: the coordinator's own).
+    #[arg(long, value_name = "FINGERPRINT")]
+    pub worker_fingerprint: Option<String>,
 }
 
 #[derive(Debug, Clone, Copy, Args)]
@@ -526,6 +539,8 @@ pub enum BenchCommand {
     Faults(BenchFaultsArgs),
     /// The coordinator's memory after many runs, each of a distinct robot bundle, finished.
     Memory(BenchMemoryArgs),
+    /// What the determinism fingerprint costs workers and coordinators at start-up.
+    Fingerprint(BenchFingerprintArgs),
 }
 
 #[derive(Debug, Args)]
@@ -540,6 +555,13 @@ pub struct BenchMemoryArgs {
     /// build, for comparison; started with its defaults).
     #[arg(long)]
     pub binary: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct BenchFingerprintArgs {
+    /// Times to compute it; the figure is their median.
+    #[arg(long, default_value_t = 10)]
+    pub trials: u32,
 }
 
 #[derive(Debug, Args)]

@@ -48,11 +48,15 @@ impl RunHandle {
         self.status.send_modify(change);
     }
 
-    /// Sets `waiting_for_workers`, waking watchers only if it changed.
-    pub fn set_waiting(&self, waiting: bool) {
+    /// Sets why the run waits for workers (`None`: it does not), waking watchers only if that
+    /// changed.
+    pub fn set_waiting(&self, reason: Option<String>) {
         self.status.send_if_modified(|run| {
-            let changed = run.waiting_for_workers != waiting;
+            let reason = reason.unwrap_or_default();
+            let waiting = !reason.is_empty();
+            let changed = run.waiting_for_workers != waiting || run.waiting_reason != reason;
             run.waiting_for_workers = waiting;
+            run.waiting_reason = reason;
             changed
         });
     }
@@ -64,6 +68,7 @@ impl RunHandle {
             run.set_state(state);
             run.error = error;
             run.waiting_for_workers = false;
+            run.waiting_reason.clear();
             run.rounds = Vec::new();
         });
     }
@@ -103,6 +108,7 @@ pub fn summary(run: &Run) -> Run {
         workers,
         waiting_for_workers,
         error,
+        waiting_reason,
     } = run;
     Run {
         id: id.clone(),
@@ -118,6 +124,7 @@ pub fn summary(run: &Run) -> Run {
         workers: workers.clone(),
         waiting_for_workers: *waiting_for_workers,
         error: error.clone(),
+        waiting_reason: waiting_reason.clone(),
     }
 }
 

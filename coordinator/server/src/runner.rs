@@ -20,7 +20,8 @@ use tokio::sync::mpsc;
 use trot_proto::{self as proto, RunState};
 use trot_worker::Gait;
 
-/// How often a run waiting on an empty cluster refreshes its `waiting_for_workers` flag.
+/// How often a run waiting for a worker that may serve it refreshes its `waiting_for_workers`
+/// flag and its reason.
 const IDLE_CHECK: Duration = Duration::from_millis(250);
 
 pub struct Runner {
@@ -30,6 +31,9 @@ pub struct Runner {
     pub climber: Climber,
     pub spec: proto::RunSpec,
     pub bundle_hash: String,
+    /// The determinism fingerprint of the workers that may evaluate its candidates: its pin,
+    /// or the coordinator's own.
+    pub fingerprint: String,
     pub rounds: u32,
     /// Where a resumed run stands; None for a new run.
     pub resume: Option<ResumePoint>,
@@ -204,7 +208,8 @@ impl Runner {
             })
             .collect::<Vec<_>>();
         let count = tasks.len();
-        self.scheduler.submit(&self.run.id, tasks, &reply);
+        self.scheduler
+            .submit(&self.run.id, &self.fingerprint, tasks, &reply);
         let mut cancelled = self.run.cancelled();
         let mut done: Vec<Option<Evaluated>> = vec![None; count];
         let mut remaining = count;
@@ -219,11 +224,12 @@ impl Runner {
                 }
                 _ = cancelled.wait_for(|c| *c) => return Err(Stop::Cancelled),
                 _ = tokio::time::sleep(IDLE_CHECK) => {
-                    self.run.set_waiting(!self.scheduler.has_workers());
+                    let unserved = self.scheduler.unserved(&self.fingerprint);
+                    self.run.set_waiting(unserved.map(|u| u.to_string()));
                 }
             }
         }
-        self.run.set_waiting(false);
+        self.run.set_waiting(None);
         let done: Vec<Evaluated> = done
             .into_iter()
             .map(|e| e.expect("every candidate"))

@@ -3,6 +3,7 @@
 mod bench;
 mod bench_cluster;
 mod bench_faults;
+mod bench_fingerprint;
 mod bench_memory;
 mod certs;
 mod client;
@@ -40,6 +41,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         }
         Command::Bench(BenchCommand::Faults(args)) => runtime()?.block_on(bench_faults::run(&args)),
         Command::Bench(BenchCommand::Memory(args)) => runtime()?.block_on(bench_memory::run(&args)),
+        Command::Bench(BenchCommand::Fingerprint(args)) => bench_fingerprint::run(&args),
         Command::Coordinator(args) => until_stopped(coordinator::run(&args)),
         Command::Worker(args) => until_stopped(worker::run(&args)),
         Command::Up(args) => runtime()?.block_on(up::run(&args)),
