@@ -54,6 +54,10 @@ pub enum Command {
 
 /// The default address a coordinator listens on and clients dial.
 pub const DEFAULT_LISTEN: &str = "127.0.0.1:50051";
+/// The default mutation scale. The paper gives none; every result in docs/ was measured at 0.1,
+/// though a sweep (docs/study.md, "The mutation scale") found 0.2-0.8 learn faster at 400
+/// evaluations.
+pub const DEFAULT_MUTATION_SCALE: f64 = 0.1;
 
 #[derive(Debug, Args)]
 pub struct CoordinatorUrl {
@@ -329,8 +333,8 @@ pub struct RunSpecArgs {
 
 #[derive(Debug, Clone, Copy, Args)]
 pub struct MutationArgs {
-    /// Mutation scale eps.
-    #[arg(long, default_value_t = 0.1)]
+    /// Mutation scale eps (the paper gives no value; docs/study.md, "The mutation scale").
+    #[arg(long, default_value_t = DEFAULT_MUTATION_SCALE)]
     pub mutation_scale: f64,
     /// Mutation rule: the paper's, or the seed code's (per-parameter probability --mutation-rate).
     #[arg(long, value_enum, default_value_t = MutationRuleArg::Paper)]

@@ -14,6 +14,8 @@
 //!   `U(-scale*range, +scale*range)`.
 //!
 //! Either way the result is clamped to the bounds, except phases, which wrap around theirs.
+//! Relative steps are the paper's as published, side effects included: a parameter at 0 never
+//! moves, and with `scale < 1` none changes sign (docs/cluster.md, "The algorithm").
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -263,6 +265,34 @@ mod tests {
                 "parameter {i} never moved by more than {widest} of its kind's range"
             );
         }
+    }
+
+    /// The paper's rule as published (docs/cluster.md, "The algorithm"): with a scale below 1,
+    /// however many candidates follow one another, a parameter at 0 stays there and every
+    /// other one keeps its sign, so trotbot's hip offsets never cross 0.
+    #[test]
+    fn the_paper_rule_never_moves_a_zero_nor_flips_a_sign() {
+        let c = Climber {
+            scale: 0.9,
+            ..climber(Mutation::Paper)
+        };
+        let mut start = c.initial();
+        start.offset[0] = -0.1;
+        start.offset[1] = 0.1;
+        start.offset[2] = 0.0;
+        start.amplitude[0] = 0.0;
+        start.phase[0] = 0.0;
+        let signs = |g: &Gait| g.to_vector().iter().map(|x| x.signum()).collect::<Vec<_>>();
+        let mut best = start.clone();
+        for round in 1..500 {
+            best = c.candidate(&best, round, 0);
+            assert_eq!(signs(&best), signs(&start), "round {round}: {best:?}");
+            assert_eq!(
+                (best.offset[2], best.amplitude[0], best.phase[0]),
+                (0.0, 0.0, 0.0)
+            );
+        }
+        assert_ne!(best.offset[0], start.offset[0], "the offsets did move");
     }
 
     #[test]

@@ -12,8 +12,8 @@
 use super::client::{self, connect};
 use super::local_cluster::LocalCluster;
 use crate::cli::{
-    BenchClusterArgs, CoordinatorUrl, EpisodeArgs, MutationArgs, MutationRuleArg, RobotArg,
-    RunSpecArgs,
+    BenchClusterArgs, CoordinatorUrl, DEFAULT_MUTATION_SCALE, EpisodeArgs, MutationArgs,
+    MutationRuleArg, RobotArg, RunSpecArgs,
 };
 use std::fmt::Write;
 use std::time::Instant;
@@ -38,7 +38,7 @@ pub async fn run(args: &BenchClusterArgs) -> anyhow::Result<()> {
     super::print(&out)
 }
 
-/// A run spec with the paper's mutation (scale 0.1).
+/// A run spec with the paper's mutation rule at the command line's default scale.
 pub(super) fn spec(
     robot: &RobotArg,
     evaluations: u64,
@@ -54,7 +54,7 @@ pub(super) fn spec(
         candidates,
         seed,
         mutation: MutationArgs {
-            mutation_scale: 0.1,
+            mutation_scale: DEFAULT_MUTATION_SCALE,
             mutation_rule: MutationRuleArg::Paper,
             mutation_rate: 0.9,
         },
