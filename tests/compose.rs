@@ -9,8 +9,8 @@ use std::process::{Command, Stdio};
 use std::time::Instant;
 mod support;
 use support::{
-    Compose, PATIENCE, counts_of, finish_within, json_of, results_of, stored_in, temp_dir,
-    trot_binary, undisturbed, wait_for,
+    Compose, PATIENCE, assert_equal_to_twins, finish_within, json_of, temp_dir, trot_binary,
+    undisturbed, wait_for,
 };
 
 const STUDY: &str = "--evaluations 60 --candidates 1,4 --seeds 1 --duration 10";
@@ -137,18 +137,5 @@ fn a_study_on_compose_outlives_a_killed_worker_a_restarted_coordinator_and_a_cut
         .collect();
     finished.push(resumed);
     compose.compose(&["stop"]);
-    for (run, twin) in finished.iter().zip(&twins) {
-        let id = run["id"].as_str().unwrap();
-        assert_eq!(run["state"], "succeeded", "{run}");
-        assert_eq!(
-            results_of(run),
-            results_of(twin),
-            "run {id} differs from its twin"
-        );
-        assert_eq!(
-            stored_in(&data, id),
-            counts_of(twin),
-            "run {id}: stored once each"
-        );
-    }
+    assert_equal_to_twins(&finished, &twins, &data);
 }

@@ -309,6 +309,35 @@ pub fn undisturbed(specs: &[&str]) -> Vec<serde_json::Value> {
         .collect()
 }
 
+/// Asserts that each of `runs` (final statuses, as `trot run get --json` prints them)
+/// succeeded equal to its twin, the run of the same index in `twins` (as [`undisturbed`] gives
+/// them), with its every evaluation and round stored once in the data folder `data`; returns
+/// the evaluations stored.
+pub fn assert_equal_to_twins(
+    runs: &[serde_json::Value],
+    twins: &[serde_json::Value],
+    data: &Path,
+) -> u64 {
+    assert_eq!(runs.len(), twins.len(), "runs and twins");
+    let mut stored = 0;
+    for (run, twin) in runs.iter().zip(twins) {
+        let id = run["id"].as_str().expect("a run id");
+        assert_eq!(run["state"], "succeeded", "{run}");
+        assert_eq!(
+            super::results_of(run),
+            super::results_of(twin),
+            "run {id} differs from its twin"
+        );
+        assert_eq!(
+            stored_in(data, id),
+            counts_of(twin),
+            "run {id}: stored once each"
+        );
+        stored += stored_in(data, id).0;
+    }
+    stored
+}
+
 /// A run's evaluations and rounds (round 0 included) as its status counts them: what
 /// [`Cluster::stored`] must find for a run that ends as this one did.
 pub fn counts_of(run: &serde_json::Value) -> (u64, u64) {

@@ -10,14 +10,19 @@
 mod cluster;
 mod compose;
 mod raw_worker;
+mod slurm;
 mod wait;
 
 #[allow(unused_imports)] // likewise
-pub use cluster::{Cluster, coordinator, counts_of, stored_in, undisturbed, worker_name};
+pub use cluster::{
+    Cluster, assert_equal_to_twins, coordinator, counts_of, stored_in, undisturbed, worker_name,
+};
 #[allow(unused_imports)]
 pub use compose::Compose;
 #[allow(unused_imports)]
 pub use raw_worker::{Answer, RawWorker};
+#[allow(unused_imports)]
+pub use slurm::{Ended, JobFolder, requeue, restore_backup, signal_batch_shell, slurm_available};
 #[allow(unused_imports)]
 pub use wait::{finish_within, output_within, wait_for, wait_until};
 

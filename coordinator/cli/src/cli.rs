@@ -54,6 +54,11 @@ pub enum Command {
     /// Make what a coordinator beyond loopback needs, without openssl: a CA, a server and a
     /// client certificate it signs, and the worker and client tokens.
     Certs(CertsArgs),
+    /// Copy a coordinator's data folder (store and robot bundles) to another folder, or back,
+    /// with SQLite's online backup API: taken while the coordinator runs, for shared storage
+    /// that cannot hold the live store (deploy/slurm).
+    #[command(subcommand)]
+    Store(StoreCommand),
     /// List the workers connected to a coordinator.
     Workers {
         #[command(flatten)]
@@ -209,6 +214,31 @@ pub struct CertsArgs {
     /// Years the certificates stay valid (until January 1st of the year reached).
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u16).range(1..=100))]
     pub years: u16,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum StoreCommand {
+    /// Copy a data folder, its coordinator running or not, into a folder that then holds the
+    /// store in rollback-journal mode (fit for a network file system) and the bundles; a copy
+    /// already there is replaced whole, once the new one is complete.
+    Backup {
+        /// The coordinator's data folder.
+        #[arg(long)]
+        data: PathBuf,
+        /// The folder to copy into (made if missing).
+        #[arg(long)]
+        to: PathBuf,
+    },
+    /// Copy a folder `trot store backup` wrote into a data folder that has no store yet, for a
+    /// coordinator to start on.
+    Restore {
+        /// The folder a backup was written to.
+        #[arg(long)]
+        from: PathBuf,
+        /// The data folder to restore into (made if missing; refused if it holds a store).
+        #[arg(long)]
+        data: PathBuf,
+    },
 }
 
 #[derive(Debug, Args)]

@@ -57,13 +57,24 @@ impl DataFolder {
 
     /// The store's SQLite file.
     pub fn store(&self) -> PathBuf {
-        self.path.join("trot.sqlite")
+        store_in(&self.path)
     }
 
     /// The folder of unpacked robot bundles.
     pub fn bundles(&self) -> PathBuf {
-        self.path.join("bundles")
+        bundles_in(&self.path)
     }
+}
+
+/// The store's SQLite file in the data folder `folder`, claimed or not (a copy reads it from
+/// the folder of a running coordinator).
+pub fn store_in(folder: &Path) -> PathBuf {
+    folder.join("trot.sqlite")
+}
+
+/// The folder of unpacked robot bundles in the data folder `folder`, claimed or not.
+pub fn bundles_in(folder: &Path) -> PathBuf {
+    folder.join("bundles")
 }
 
 /// Refuses a folder this process cannot write to, before anything is opened in it: SQLite

@@ -13,6 +13,7 @@ mod local_cluster;
 mod render;
 mod robot;
 mod run;
+mod store;
 mod study;
 mod tracked;
 mod up;
@@ -51,6 +52,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
             runtime()?.block_on(health::run(&coordinator, timeout))
         }
         Command::Certs(args) => certs::run(&args),
+        Command::Store(command) => store::run(&command),
         Command::Workers { coordinator, json } => {
             runtime()?.block_on(run::workers(&coordinator, json))
         }

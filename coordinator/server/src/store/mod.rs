@@ -7,6 +7,7 @@
 //! their protobuf bytes, which is what the coordinator reads back. The schema's versions are
 //! [`migrations`].
 
+pub mod backup;
 mod migrations;
 
 use crate::study::{Member, StudyRecord};
