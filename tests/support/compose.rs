@@ -3,7 +3,7 @@
 //! project of its own (its own network and volume), and `trot` client commands run from the
 //! host against it. Everything is removed when dropped.
 
-use super::{PATIENCE, trot_binary, wait_until};
+use super::{PATIENCE, free_port, trot_binary, wait_until};
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
@@ -170,10 +170,4 @@ impl Drop for Compose {
             .env("TROT_SECRETS", self.secrets.path())
             .output();
     }
-}
-
-/// A port free on the host's loopback now.
-fn free_port() -> u16 {
-    let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
-    listener.local_addr().unwrap().port()
 }

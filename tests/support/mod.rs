@@ -122,6 +122,14 @@ pub fn study_id(stderr: &[u8]) -> String {
         .to_string()
 }
 
+/// A port free on the host's loopback now, for a process that must be told its port (it has no
+/// listen file for it). Another process could take the port in between: the process told it
+/// then fails to start, saying so.
+pub fn free_port() -> u16 {
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("a free port");
+    listener.local_addr().expect("its address").port()
+}
+
 /// A temporary folder, removed when dropped.
 pub fn temp_dir() -> tempfile::TempDir {
     tempfile::Builder::new()

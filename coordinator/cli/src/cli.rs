@@ -139,6 +139,11 @@ pub struct CoordinatorArgs {
     /// (`trot up`'s local cluster, the benches, the tests). The file appears whole, at once.
     #[arg(long)]
     pub listen_file: Option<PathBuf>,
+    /// Also listen here for probes, in plain text and without tokens: grpc.health.v1 (for
+    /// Kubernetes' gRPC probes, which speak no TLS) and KEDA's external scaler (its activity
+    /// and the candidates outstanding, for autoscaling workers). Nothing else is served there.
+    #[arg(long, value_name = "ADDR")]
+    pub probe_listen: Option<String>,
     /// Folder for the coordinator's files: its store (trot.sqlite) and robot bundles.
     #[arg(long, default_value = "trot-data")]
     pub data: PathBuf,

@@ -18,18 +18,22 @@
 //! - [`bundles`]: robot bundles by content hash, for workers to fetch.
 //! - [`data_folder`]: the data folder, checked writable and locked: one coordinator each.
 //! - [`capacity`]: the `--max-runs` cap, places reserved atomically by concurrent creates.
+//! - [`demand`]: the work outstanding for workers, as an autoscaler reads it: the candidates
+//!   of unfinished runs, over the slots of one worker.
 //! - [`coordinator`]: [`coordinator::Coordinator`], all of the above on a data folder: opened,
 //!   its runs restored and resumed, new ones started, what it cannot take refused.
-//! - [`service`]: the gRPC services (workers' and clients'), where domain errors become
-//!   statuses.
+//! - [`service`]: the gRPC services (workers', clients' and KEDA's external scaler), where
+//!   domain errors become statuses.
 //! - [`server`]: [`server::serve`] runs them all, with health and reflection, on a listener
-//!   until a shutdown signal, so tests start it on port 0.
+//!   (and health and the external scaler on a plaintext probe listener, if given) until a
+//!   shutdown signal, so tests start it on port 0.
 
 pub mod bundles;
 pub mod capacity;
 pub mod climb;
 pub mod coordinator;
 pub mod data_folder;
+pub mod demand;
 pub mod outcome_check;
 pub mod registry;
 pub mod run;

@@ -1,25 +1,32 @@
 //! The coordinator's gRPC server: the worker and client services, standard health and
 //! reflection (v1 and v1alpha), on a listener the caller binds, until the caller's shutdown
-//! signal.
+//! signal; and, on a second listener if the caller binds one (`--probe-listen`), the probe
+//! port: grpc.health.v1 and KEDA's external scaler, in plain text and without tokens, for
+//! what can speak neither TLS nor tokens (Kubernetes' gRPC probes, KEDA). The probe port
+//! serves nothing else: no run, no worker, no reflection.
 //!
 //! Stopping: once the signal resolves, no task is issued any more, every worker is told Goodbye
-//! and its stream closed, and the server waits for its connections to end (a client watching a
-//! run, a worker that ignores Goodbye) for at most the grace; then the store's log is folded
-//! into its file and `serve` returns. Rounds are committed whole or not at all, so a round in
-//! progress is simply evaluated again by the next coordinator on the folder.
+//! and its stream closed, StreamIsActive streams end, and the servers wait for their
+//! connections to end (a client watching a run, a worker that ignores Goodbye) for at most the
+//! grace; then the store's log is folded into its file and `serve` returns. Rounds are
+//! committed whole or not at all, so a round in progress is simply evaluated again by the next
+//! coordinator on the folder.
 
 use crate::coordinator::Coordinator;
 use crate::service::clients::Clients;
+use crate::service::scaler::Scaler;
 use crate::service::workers::Workers;
 use std::future::Future;
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::net::TcpListener;
-use tokio::sync::Notify;
+use tokio::sync::watch;
 use tokio_stream::wrappers::TcpListenerStream;
 use tonic::service::interceptor::InterceptedService;
 use tonic::transport::{Certificate, Identity, ServerTlsConfig};
+use tonic_health::pb::health_server::{Health, HealthServer};
 use trot_proto::auth::RequireToken;
+use trot_proto::externalscaler::external_scaler_server::ExternalScalerServer;
 use trot_proto::limits::MAX_MESSAGE_BYTES;
 use trot_proto::trot_service_server::TrotServiceServer;
 use trot_proto::worker_service_server::WorkerServiceServer;
@@ -36,6 +43,16 @@ pub struct Tokens {
 pub struct Security {
     pub tokens: Tokens,
     pub tls: Option<ServerTlsConfig>,
+}
+
+/// Where the coordinator listens.
+#[derive(Debug)]
+pub struct Listeners {
+    /// Its services, health and reflection, with the TLS and tokens of its [`Security`].
+    pub main: TcpListener,
+    /// The probe port, if any: grpc.health.v1 and KEDA's external scaler only, plain text,
+    /// no tokens.
+    pub probe: Option<TcpListener>,
 }
 
 /// The TLS configuration for a certificate and key (PEM files) and, to require client
@@ -59,11 +76,11 @@ pub fn tls_config(
     Ok(config)
 }
 
-/// Serves `coordinator` on `listener` until `shutdown` resolves, then stops within `grace`
+/// Serves `coordinator` on `listeners` until `shutdown` resolves, then stops within `grace`
 /// (see the module's documentation). Health and reflection stay open, for probes and tools;
 /// the worker and client services require their tokens.
 pub async fn serve(
-    listener: TcpListener,
+    listeners: Listeners,
     coordinator: Arc<Coordinator>,
     security: Security,
     shutdown: impl Future<Output = ()> + Send + 'static,
@@ -91,24 +108,22 @@ pub async fn serve(
     })
     .max_decoding_message_size(MAX_MESSAGE_BYTES)
     .max_encoding_message_size(MAX_MESSAGE_BYTES);
-    let mut builder = tonic::transport::Server::builder()
-        .http2_keepalive_interval(Some(trot_proto::dial::KEEPALIVE_INTERVAL))
-        .http2_keepalive_timeout(Some(trot_proto::dial::KEEPALIVE_TIMEOUT));
+    let mut builder = server_builder();
     if let Some(tls) = security.tls {
         builder = builder.tls_config(tls)?;
     }
-    let stopped = Arc::new(Notify::new());
+    let (stopping, stopped) = watch::channel(false);
     let stop = {
-        let (coordinator, stopped) = (coordinator.clone(), stopped.clone());
+        let coordinator = coordinator.clone();
         async move {
             shutdown.await;
             tracing::info!("stopping: no more tasks issued, workers told Goodbye");
             coordinator.scheduler.stop();
-            stopped.notify_one();
+            stopping.send_replace(true);
         }
     };
-    let server = builder
-        .add_service(health_service)
+    let main = builder
+        .add_service(health_service.clone())
         .add_service(reflection_v1)
         .add_service(reflection_v1alpha)
         .add_service(InterceptedService::new(
@@ -119,15 +134,58 @@ pub async fn serve(
             workers,
             RequireToken(tokens.worker),
         ))
-        .serve_with_incoming_shutdown(TcpListenerStream::new(listener), stop);
+        .serve_with_incoming_shutdown(TcpListenerStream::new(listeners.main), stop);
+    let probe = async {
+        match listeners.probe {
+            Some(listener) => {
+                let scaler = Scaler {
+                    coordinator: coordinator.clone(),
+                    stopping: stopped.clone(),
+                };
+                serve_probes(listener, health_service, scaler).await
+            }
+            None => Ok(()),
+        }
+    };
+    let served = async {
+        let (main, probe) = tokio::join!(main, probe);
+        main.and(probe)
+    };
     let grace_over = async {
-        stopped.notified().await;
+        once_true(stopped.clone()).await;
         tokio::time::sleep(grace).await;
     };
     tokio::select! {
-        served = server => served?,
+        served = served => served?,
         () = grace_over => tracing::warn!("connections still open {grace:?} after the stop: closed"),
     }
     coordinator.store.checkpoint()?;
     Ok(())
+}
+
+/// Serves the probe port: health and the external scaler, nothing else, in plain text and
+/// without tokens, until the scaler's `stopping` turns true.
+async fn serve_probes(
+    listener: TcpListener,
+    health: HealthServer<impl Health>,
+    scaler: Scaler,
+) -> Result<(), tonic::transport::Error> {
+    let stopped = once_true(scaler.stopping.clone());
+    server_builder()
+        .add_service(health)
+        .add_service(ExternalScalerServer::new(scaler))
+        .serve_with_incoming_shutdown(TcpListenerStream::new(listener), stopped)
+        .await
+}
+
+/// A server with the keepalive every peer of the coordinator expects.
+fn server_builder() -> tonic::transport::Server {
+    tonic::transport::Server::builder()
+        .http2_keepalive_interval(Some(trot_proto::dial::KEEPALIVE_INTERVAL))
+        .http2_keepalive_timeout(Some(trot_proto::dial::KEEPALIVE_TIMEOUT))
+}
+
+/// Resolves once `flag` is true (or its sender is gone).
+async fn once_true(mut flag: watch::Receiver<bool>) {
+    let _ = flag.wait_for(|set| *set).await;
 }

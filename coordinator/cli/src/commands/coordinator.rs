@@ -4,7 +4,7 @@ use crate::cli::CoordinatorArgs;
 use crate::exit::InvalidInput;
 use anyhow::Context;
 use trot_coordinator::coordinator::Coordinator;
-use trot_coordinator::server::{Security, Tokens};
+use trot_coordinator::server::{Listeners, Security, Tokens};
 use trot_proto::auth::{CLIENT_TOKEN_ENV, WORKER_TOKEN_ENV, read_token};
 
 pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
@@ -12,6 +12,14 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
         .await
         .with_context(|| format!("listening on {}", args.listen))?;
     let address = listener.local_addr()?;
+    let probe = match &args.probe_listen {
+        Some(probe) => Some(
+            tokio::net::TcpListener::bind(probe)
+                .await
+                .with_context(|| format!("listening on {probe} (--probe-listen)"))?,
+        ),
+        None => None,
+    };
     let lease_timeout = super::seconds("--lease-timeout", args.lease_timeout, 0.1..=3600.0)?;
     let grace = super::seconds("--grace", args.grace, 0.0..=3600.0)?;
     let tokens = Tokens {
@@ -41,6 +49,12 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
         eprintln!("warning: listening on {address} without TLS and tokens (--insecure)");
     }
     let coordinator = Coordinator::open(&args.data, lease_timeout, args.max_runs)?;
+    if let Some(probe) = &probe {
+        eprintln!(
+            "probes (health, KEDA's external scaler) on {}",
+            probe.local_addr()?
+        );
+    }
     // Told once the store is open and its runs resumed: from here on, calls are answered.
     match &args.listen_file {
         Some(path) => trot_harness::listen_file::write(path, address)
@@ -50,8 +64,12 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
             args.data.display()
         ),
     }
+    let listeners = Listeners {
+        main: listener,
+        probe,
+    };
     trot_coordinator::server::serve(
-        listener,
+        listeners,
         coordinator,
         Security { tokens, tls },
         super::shutdown_signal(),

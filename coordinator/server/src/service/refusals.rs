@@ -1,9 +1,11 @@
 //! How the coordinator's domain errors reach clients: each becomes one gRPC status, here and
 //! nowhere else. A bad spec, study or bundle is INVALID_ARGUMENT (clients exit 3), a full
-//! coordinator RESOURCE_EXHAUSTED (exit 4); the message is the error's, word for word.
+//! coordinator RESOURCE_EXHAUSTED (exit 4); an autoscaler's bad `slotsPerWorker`
+//! INVALID_ARGUMENT and an unknown metric NOT_FOUND; the message is the error's, word for word.
 
 use crate::capacity::AtCapacity;
 use crate::coordinator::BundleRefused;
+use crate::demand::{TargetError, UnknownMetric};
 use crate::spec::SpecError;
 use crate::study::StudyError;
 use tonic::Status;
@@ -37,6 +39,18 @@ impl From<BundleRefused> for Status {
     }
 }
 
+impl From<TargetError> for Status {
+    fn from(error: TargetError) -> Status {
+        Status::invalid_argument(error.to_string())
+    }
+}
+
+impl From<UnknownMetric> for Status {
+    fn from(error: UnknownMetric) -> Status {
+        Status::not_found(error.to_string())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -63,6 +77,15 @@ mod tests {
             full.message(),
             "2 runs are unfinished and 1 more were asked for; this coordinator takes at most 2 \
              at once (--max-runs 2): wait for some to end or cancel them"
+        );
+        let target = Status::from(TargetError::Missing);
+        assert_eq!(target.code(), Code::InvalidArgument);
+        assert_eq!(target.message(), TargetError::Missing.to_string());
+        let metric = Status::from(UnknownMetric("queue".into()));
+        assert_eq!(metric.code(), Code::NotFound);
+        assert_eq!(
+            metric.message(),
+            "no metric named 'queue': this coordinator reports only trot-outstanding-candidates"
         );
     }
 }
