@@ -1,11 +1,13 @@
 //! How the coordinator's domain errors reach clients: each becomes one gRPC status, here and
 //! nowhere else. A bad spec, study, bundle or ListRuns page is INVALID_ARGUMENT (clients exit
 //! 3), a full coordinator RESOURCE_EXHAUSTED (exit 4), a bundle a worker asks for that was
-//! never accepted NOT_FOUND; the message is the error's, word for word.
+//! never accepted NOT_FOUND; an autoscaler's bad `slotsPerWorker` INVALID_ARGUMENT and an
+//! unknown metric NOT_FOUND; the message is the error's, word for word.
 
 use crate::bundles::Unavailable;
 use crate::capacity::AtCapacity;
 use crate::coordinator::BundleRefused;
+use crate::demand::{TargetError, UnknownMetric};
 use crate::listing::PageError;
 use crate::spec::SpecError;
 use crate::study::StudyError;
@@ -46,6 +48,12 @@ impl From<PageError> for Status {
     }
 }
 
+impl From<TargetError> for Status {
+    fn from(error: TargetError) -> Status {
+        Status::invalid_argument(error.to_string())
+    }
+}
+
 impl From<Unavailable> for Status {
     fn from(error: Unavailable) -> Status {
         match error {
@@ -53,6 +61,12 @@ impl From<Unavailable> for Status {
             Unavailable::Damaged { .. } => Status::data_loss(error.to_string()),
             Unavailable::Interrupted(_) => Status::unavailable(error.to_string()),
         }
+    }
+}
+
+impl From<UnknownMetric> for Status {
+    fn from(error: UnknownMetric) -> Status {
+        Status::not_found(error.to_string())
     }
 }
 
@@ -91,6 +105,15 @@ mod tests {
             full.message(),
             "2 runs are unfinished and 1 more were asked for; this coordinator takes at most 2 \
              at once (--max-runs 2): wait for some to end or cancel them"
+        );
+        let target = Status::from(TargetError::Missing);
+        assert_eq!(target.code(), Code::InvalidArgument);
+        assert_eq!(target.message(), TargetError::Missing.to_string());
+        let metric = Status::from(UnknownMetric("queue".into()));
+        assert_eq!(metric.code(), Code::NotFound);
+        assert_eq!(
+            metric.message(),
+            "no metric named 'queue': this coordinator reports only trot-outstanding-candidates"
         );
     }
 }
