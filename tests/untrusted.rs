@@ -6,7 +6,9 @@
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 mod support;
-use support::{Answer, Cluster, PATIENCE, RawWorker, results_of, undisturbed, wait_until};
+use support::{
+    Answer, Cluster, PATIENCE, RawWorker, plausible_outcome, results_of, undisturbed, wait_until,
+};
 use trot_proto::{self as proto, task_result};
 
 const SPEC: &str = "--evaluations 20 --candidates 2 --seed 5 --duration 1";
@@ -29,19 +31,8 @@ fn a_worker_failing_every_task_cannot_fail_a_run_a_healthy_worker_can_finish() {
 fn a_lying_worker_s_results_are_refused_and_the_run_ends_as_its_twin() {
     let lies = AtomicUsize::new(0);
     let liar = move |task: &proto::Task| {
-        let settings = task.settings.unwrap_or_default();
-        let steps = (settings.settle * settings.step_hz).round() as u64
-            + (settings.duration * settings.step_hz).round() as u64;
         // Each lie alone would win its round, and break nothing else.
-        let honest_looking = proto::Outcome {
-            fitness: 5.0,
-            final_height: 0.2,
-            tracking_rms_deg: 1.0,
-            tracking_max_deg: 2.0,
-            steps,
-            wall_time_s: 0.01,
-            ..Default::default()
-        };
+        let honest_looking = plausible_outcome(task);
         let outcome = match lies.fetch_add(1, Ordering::SeqCst) % LIES {
             0 => proto::Outcome {
                 fitness: f64::INFINITY,
@@ -56,7 +47,7 @@ fn a_lying_worker_s_results_are_refused_and_the_run_ends_as_its_twin() {
                 ..honest_looking
             },
             3 => proto::Outcome {
-                steps: steps + 1,
+                steps: honest_looking.steps + 1,
                 ..honest_looking
             },
             _ => proto::Outcome {

@@ -206,6 +206,16 @@ impl Cluster {
         )
     }
 
+    /// Evaluations of run `id` stored with the workers that confirmed them (a verified run's),
+    /// none of them named `not`.
+    pub fn confirmed_without(&self, id: &str, not: &str) -> u64 {
+        self.count_stored(
+            "SELECT COUNT(*) FROM evaluations WHERE run_id = ?1 AND confirmed_by IS NOT NULL
+             AND ',' || confirmed_by || ',' NOT LIKE '%,' || ?2 || ',%'",
+            [id, not],
+        )
+    }
+
     /// Evaluations of run `id` stored as done by the worker named `worker`.
     pub fn stored_by(&self, id: &str, worker: &str) -> u64 {
         self.count_stored(

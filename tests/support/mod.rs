@@ -14,7 +14,7 @@ mod wait;
 #[allow(unused_imports)] // likewise
 pub use cluster::{Cluster, coordinator, counts_of, undisturbed, worker_name};
 #[allow(unused_imports)]
-pub use raw_worker::{Answer, RawWorker};
+pub use raw_worker::{Answer, RawWorker, plausible_outcome};
 #[allow(unused_imports)]
 pub use wait::{finish_within, output_within, wait_for, wait_until};
 

@@ -14,6 +14,24 @@ use trot_proto::{self as proto, coordinator_message, worker_message};
 /// How a raw worker answers a task: the result it sends back.
 pub type Answer = Box<dyn Fn(&proto::Task) -> proto::TaskResult + Send>;
 
+/// A lie no check of a single result can tell: an outcome of `task`'s step count, its metrics
+/// in range, walking 5 m (within the top speed over a window of 0.1 s or more), which would
+/// win its round.
+pub fn plausible_outcome(task: &proto::Task) -> proto::Outcome {
+    let settings = task.settings.unwrap_or_default();
+    let steps = (settings.settle * settings.step_hz).round() as u64
+        + (settings.duration * settings.step_hz).round() as u64;
+    proto::Outcome {
+        fitness: 5.0,
+        final_height: 0.2,
+        tracking_rms_deg: 1.0,
+        tracking_max_deg: 2.0,
+        steps,
+        wall_time_s: 0.01,
+        ..Default::default()
+    }
+}
+
 /// A raw worker of one slot, answering on a thread of its own until dropped.
 pub struct RawWorker {
     answered: Arc<AtomicUsize>,

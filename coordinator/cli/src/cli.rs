@@ -42,13 +42,34 @@ pub enum Command {
     /// Create, inspect, watch and cancel runs on a coordinator.
     #[command(subcommand)]
     Run(RunCommand),
-    /// List the workers connected to a coordinator.
-    Workers {
+    /// List the workers connected to a coordinator (fenced ones marked); clear fences.
+    Workers(WorkersArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct WorkersArgs {
+    #[command(subcommand)]
+    pub command: Option<WorkersCommand>,
+    #[command(flatten)]
+    pub coordinator: CoordinatorUrl,
+    /// Print as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum WorkersCommand {
+    /// Let fenced workers take tasks again: those of one name (every build), or all. A worker
+    /// is fenced when its answer in a verified run (--replicas) disagreed with the others'.
+    Unfence {
+        /// The worker's name, as `trot workers` shows it.
+        #[arg(required_unless_present = "all", conflicts_with = "all")]
+        name: Option<String>,
+        /// Clear every fence.
+        #[arg(long)]
+        all: bool,
         #[command(flatten)]
         coordinator: CoordinatorUrl,
-        /// Print as JSON.
-        #[arg(long)]
-        json: bool,
     },
 }
 
@@ -296,6 +317,19 @@ pub struct StudyArgs {
     pub mutation: MutationArgs,
     #[command(flatten)]
     pub episode: EpisodeArgs,
+    #[command(flatten)]
+    pub verification: VerificationArgs,
+}
+
+/// Verified evaluation, for fleets that are not trusted.
+#[derive(Debug, Clone, Copy, Args)]
+pub struct VerificationArgs {
+    /// Workers that must return the same bits for each candidate before it counts (1: one
+    /// worker's result counts; 2: two different workers must agree, a third decides when
+    /// they differ, and the one that disagreed is fenced off; at most 3). Costs that many
+    /// episodes per candidate at least.
+    #[arg(long, default_value_t = 1)]
+    pub replicas: u32,
 }
 
 #[derive(Debug, Args)]
@@ -325,6 +359,8 @@ pub struct RunSpecArgs {
     pub mutation: MutationArgs,
     #[command(flatten)]
     pub episode: EpisodeArgs,
+    #[command(flatten)]
+    pub verification: VerificationArgs,
 }
 
 #[derive(Debug, Clone, Copy, Args)]
@@ -483,7 +519,8 @@ pub enum RobotCommand {
 pub enum BenchCommand {
     /// Seconds per evaluation and joint tracking of the simulator, against the targets.
     Sim(BenchArgs),
-    /// Parallel speed-up, coordinator overhead and (optionally) learning, on a local cluster.
+    /// Parallel speed-up, coordinator overhead, the cost of verification and (optionally)
+    /// learning, on a local cluster.
     Cluster(BenchClusterArgs),
     /// What faults cost on real processes: re-issue after a worker's death or hang, the
     /// coordinator's memory with 100 runs, and its resume after SIGKILL.
@@ -513,6 +550,9 @@ pub struct BenchClusterArgs {
     /// Skip the overhead measurement.
     #[arg(long)]
     pub skip_overhead: bool,
+    /// Skip the verification measurement (--replicas 2 against an unverified run).
+    #[arg(long)]
+    pub skip_verification: bool,
 }
 
 #[derive(Debug, Args)]

@@ -13,6 +13,10 @@
 //!   slots and the tasks leased to them.
 //! - [`outcome_check`]: every outcome a worker reports checked before it counts (finite, no
 //!   farther than the top speed allows, the episode's step count).
+//! - [`verification`]: verified runs (`replicas` > 1): a candidate's answers compared bit for
+//!   bit, counted once enough different workers agree.
+//! - [`fences`]: workers fenced off every task after disagreeing in a verified run, by name
+//!   and build, until cleared or the coordinator restarts.
 //! - [`store`]: the SQLite file that keeps runs, rounds and evaluations across restarts, and
 //!   its append-only schema migrations.
 //! - [`bundles`]: robot bundles by content hash, for workers to fetch.
@@ -30,6 +34,7 @@ pub mod capacity;
 pub mod climb;
 pub mod coordinator;
 pub mod data_folder;
+pub mod fences;
 pub mod outcome_check;
 pub mod registry;
 pub mod run;
@@ -40,3 +45,4 @@ pub mod service;
 pub mod spec;
 pub mod store;
 pub mod study;
+pub mod verification;

@@ -7,7 +7,9 @@
 //! initial gait fails, the run fails with the worker's message. Each round is committed to
 //! the store before it shows in the status; a resumed run starts after its last committed
 //! round, and since candidates depend only on the seed, the round, the index and the best
-//! gait, it ends exactly as an uninterrupted run would.
+//! gait, it ends exactly as an uninterrupted run would. A verified run (`replicas` > 1) gets
+//! one result per candidate all the same: the scheduler settles each once enough workers
+//! agree, and the round's record names them all.
 
 use crate::climb::{self, Climber};
 use crate::run::RunHandle;
@@ -20,7 +22,7 @@ use tokio::sync::mpsc;
 use trot_proto::{self as proto, RunState};
 use trot_worker::Gait;
 
-/// How often a run waiting on an empty cluster refreshes its `waiting_for_workers` flag.
+/// How often a run whose tasks no worker may take refreshes its `waiting_for_workers` flag.
 const IDLE_CHECK: Duration = Duration::from_millis(250);
 
 pub struct Runner {
@@ -208,7 +210,8 @@ impl Runner {
             })
             .collect::<Vec<_>>();
         let count = tasks.len();
-        self.scheduler.submit(&self.run.id, tasks, &reply);
+        self.scheduler
+            .submit(&self.run.id, self.spec.replicas, tasks, &reply);
         let mut cancelled = self.run.cancelled();
         let mut done: Vec<Option<Evaluated>> = vec![None; count];
         let mut remaining = count;
@@ -223,7 +226,7 @@ impl Runner {
                 }
                 _ = cancelled.wait_for(|c| *c) => return Err(Stop::Cancelled),
                 _ = tokio::time::sleep(IDLE_CHECK) => {
-                    let waiting = !self.scheduler.has_workers();
+                    let waiting = self.scheduler.stalled(&self.run.id);
                     self.run.update(|r| r.waiting_for_workers = waiting);
                 }
             }
@@ -294,6 +297,7 @@ impl Runner {
                 gait: candidates[e.candidate as usize].clone(),
                 result: e.result.clone(),
                 worker: e.worker.clone(),
+                confirmed_by: e.confirmed_by.clone(),
                 waited_s: e.waited.as_secs_f64(),
                 attempts: e.attempts,
             })
@@ -308,7 +312,10 @@ impl Runner {
             r.best_gait = Some(best.clone().into());
             r.rounds.push(record);
             let mut workers: BTreeSet<String> = r.workers.drain(..).collect();
-            workers.extend(results.iter().map(|e| e.worker.clone()));
+            for e in results {
+                workers.insert(e.worker.clone());
+                workers.extend(e.confirmed_by.iter().cloned());
+            }
             r.workers = workers.into_iter().collect();
         });
         Ok(())

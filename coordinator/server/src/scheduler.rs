@@ -9,23 +9,34 @@
 //! the worker's stream, or when the worker has been silent (no heartbeat, no message) for the
 //! lease timeout; the task is then queued again, first in line, with its attempt counted. A
 //! silent worker keeps its leases until its stream goes: if it wakes up, its late result is
-//! accepted if it comes first. The first result for a task wins; any later one, and any result
-//! for a task the worker does not hold, is ignored and logged. Evaluation is deterministic, so
-//! a re-issued task yields the same fitness. Every outcome is checked first
-//! ([`crate::outcome_check`]): one that cannot be an honest episode is refused as the worker's
-//! fault. A failure that is the worker's own (it could not load the robot, it crashed, it
-//! lied) sends the task to another worker: a worker is not given a task it failed while a
-//! speaking worker that has not failed it is connected, busy or not, so one broken worker
-//! cannot use up a task's attempts. The task is given up, with every worker's message, and
-//! its run fails, once every speaking worker has failed it, or after [`MAX_WORKER_FAULTS`]
-//! failures in all.
+//! accepted if it comes first. A task is never leased twice to one worker at once. The first
+//! result for a task wins; any later one, and any result for a task the worker does not hold,
+//! is ignored and logged. Evaluation is deterministic, so a re-issued task yields the same
+//! fitness. Every outcome is checked first ([`crate::outcome_check`]): one that cannot be an
+//! honest episode is refused as the worker's fault. A failure that is the worker's own (it
+//! could not load the robot, it crashed, it lied) sends the task to another worker: a worker
+//! is not given a task it failed while a speaking worker that has not failed it is connected,
+//! busy or not, so one broken worker cannot use up a task's attempts. The task is given up,
+//! with every worker's message, and its run fails, once every speaking worker has failed it,
+//! or after [`MAX_WORKER_FAULTS`] failures in all.
+//!
+//! A verified run's task (`replicas` N > 1) is issued to N different workers at once, and its
+//! result is the answer N of them agree on ([`crate::verification`]): "the first result"
+//! above is then the first agreed answer, and the task stays queued while it wants answers
+//! that its leases will not bring. A worker that answered otherwise is fenced off
+//! ([`crate::fences`]): it gets no task of any run, its leases are withdrawn (the worker is
+//! told to skip them) and its answers still being compared are struck, until an operator
+//! clears the fence or the coordinator restarts. A fenced worker cannot answer, so it is not
+//! counted among the workers that could still take a task.
 //!
 //! A worker that is stopping hands back the tasks it will not finish: they are queued again,
 //! first in line, as if never issued (no fault, no attempt). When the coordinator stops, the
 //! scheduler issues nothing more, says Goodbye to every worker and closes their streams; their
 //! tasks stay queued, unanswered, so their rounds are never committed half done.
 
+use crate::fences::{Cleared, FenceKey, Fences, Unfence, UnfenceError};
 use crate::outcome_check;
+use crate::verification::{self, Answer, Ballot, Tally, Verdict, Vote};
 use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
@@ -45,9 +56,13 @@ pub struct Evaluated {
     pub candidate: u32,
     pub result: Result<proto::Outcome, String>,
     pub worker: String,
-    /// Times the task was issued (1 unless a worker was lost, fell silent or failed).
+    /// For a verified run: the other workers whose answers agreed with `worker`'s.
+    pub confirmed_by: Vec<String>,
+    /// Times the task was issued (1 unless a worker was lost, fell silent or failed, or the
+    /// run is verified: then at least its replicas).
     pub attempts: u32,
-    /// The task was given up after failing on several workers: its run cannot go on.
+    /// The task was given up after failing on several workers, or its answers did not agree:
+    /// its run cannot go on.
     pub given_up: bool,
     /// Time from queueing to the dispatch that produced the result.
     pub waited: Duration,
@@ -60,7 +75,7 @@ struct Lease {
     dispatched: Instant,
 }
 
-/// A task from submission to its first result.
+/// A task from submission to its result.
 struct Outstanding {
     task: proto::Task,
     reply: mpsc::UnboundedSender<Evaluated>,
@@ -69,6 +84,8 @@ struct Outstanding {
     leases: Vec<Lease>,
     /// The workers' own failures on this task.
     faults: Vec<Fault>,
+    /// Its answers so far, until enough agree (one does, for an unverified run).
+    ballot: Ballot,
 }
 
 /// A worker's own failure on a task.
@@ -83,16 +100,50 @@ impl Outstanding {
         self.faults.iter().any(|f| f.worker == worker)
     }
 
-    /// Whether some speaking worker that has not failed this task is connected.
-    fn has_untried_worker(&self, workers: &BTreeMap<u64, Session>) -> bool {
-        workers
-            .iter()
-            .any(|(key, s)| !s.silent && !self.faulted_on(*key))
+    /// Whether the worker `key` could add an answer this task lacks: neither it nor another
+    /// session of the same worker has answered it or holds it.
+    fn may_answer(&self, key: u64, session: &Session, workers: &BTreeMap<u64, Session>) -> bool {
+        let same = |worker: u64| {
+            worker == key
+                || workers
+                    .get(&worker)
+                    .is_some_and(|s| s.fence == session.fence)
+        };
+        !self.ballot.answered_by(&session.fence) && !self.leases.iter().any(|l| same(l.worker))
     }
 
-    /// Whether `worker` may be given this task: it has not failed it, or no other can take it.
-    fn may_go_to(&self, worker: u64, workers: &BTreeMap<u64, Session>) -> bool {
-        !self.faulted_on(worker) || !self.has_untried_worker(workers)
+    /// Whether some available worker that has not failed this task could still answer it (it
+    /// may be evaluating it now).
+    fn has_untried_worker(&self, workers: &BTreeMap<u64, Session>) -> bool {
+        workers.iter().any(|(key, s)| {
+            s.available() && !self.faulted_on(*key) && !self.ballot.answered_by(&s.fence)
+        })
+    }
+
+    /// Whether worker `key` may be given this task: it could answer it, and it has not failed
+    /// it, or no other can take it.
+    fn may_go_to(&self, key: u64, workers: &BTreeMap<u64, Session>) -> bool {
+        workers.get(&key).is_some_and(|session| {
+            self.may_answer(key, session, workers)
+                && (!self.faulted_on(key) || !self.has_untried_worker(workers))
+        })
+    }
+
+    /// Whether the task belongs in the queue: it wants more answers than the leases of
+    /// speaking workers will bring.
+    fn is_short(&self, workers: &BTreeMap<u64, Session>) -> bool {
+        let live = self
+            .leases
+            .iter()
+            .filter(|l| workers.get(&l.worker).is_some_and(|s| !s.silent))
+            .count();
+        self.ballot.wanted() > live
+    }
+
+    /// Ends `worker`'s lease; returns when it was issued, if it held one.
+    fn end_lease(&mut self, worker: u64) -> Option<Instant> {
+        let at = self.leases.iter().position(|l| l.worker == worker)?;
+        Some(self.leases.remove(at).dispatched)
     }
 }
 
@@ -100,6 +151,10 @@ struct Session {
     id: String,
     name: String,
     version: String,
+    /// The worker's identity for fences and for verification.
+    fence: FenceKey,
+    /// Fenced off: given no work until the fence is cleared (mirrors `State::fences`).
+    fenced: bool,
     slots: u32,
     free: u32,
     evaluations: u64,
@@ -107,6 +162,41 @@ struct Session {
     /// Silent past the lease timeout: given no work until it speaks again.
     silent: bool,
     outbox: Outbox,
+}
+
+impl Session {
+    /// Whether it may be given work now (busy or not).
+    fn available(&self) -> bool {
+        !self.silent && !self.fenced
+    }
+
+    fn send(&self, kind: coordinator_message::Kind) -> bool {
+        self.outbox
+            .send(Ok(proto::CoordinatorMessage { kind: Some(kind) }))
+            .is_ok()
+    }
+}
+
+/// How a task ended, for its run.
+struct Settled {
+    result: Answer,
+    worker: String,
+    confirmed_by: Vec<String>,
+    given_up: bool,
+    dispatched: Instant,
+}
+
+impl From<Verdict> for Settled {
+    /// An agreed answer as its run receives it.
+    fn from(verdict: Verdict) -> Settled {
+        Settled {
+            result: verdict.accepted.answer,
+            worker: verdict.accepted.who.name,
+            confirmed_by: verdict.confirmed.into_iter().map(|v| v.who.name).collect(),
+            given_up: false,
+            dispatched: verdict.accepted.dispatched,
+        }
+    }
 }
 
 #[derive(Default)]
@@ -122,6 +212,7 @@ struct State {
     /// Runs with queued tasks, in serving order.
     turns: VecDeque<String>,
     workers: BTreeMap<u64, Session>,
+    fences: Fences,
     /// The coordinator is stopping: nothing more is issued.
     stopping: bool,
 }
@@ -153,10 +244,12 @@ impl Scheduler {
         self.state.lock().expect("scheduler state")
     }
 
-    /// Queues `tasks` (their ids are assigned here) for `run`; results arrive on `reply`.
+    /// Queues `tasks` (their ids are assigned here) for `run`, each to be answered alike by
+    /// `replicas` different workers (0 or 1: by one); results arrive on `reply`.
     pub fn submit(
         &self,
         run: &str,
+        replicas: u32,
         tasks: Vec<proto::Task>,
         reply: &mpsc::UnboundedSender<Evaluated>,
     ) {
@@ -175,6 +268,7 @@ impl Scheduler {
                     attempts: 0,
                     leases: Vec::new(),
                     faults: Vec::new(),
+                    ballot: Ballot::new(replicas),
                 },
             );
             state
@@ -208,28 +302,30 @@ impl Scheduler {
             }
         }
         for (worker, task_ids) in by_worker {
-            if let Some(session) = state.workers.get(&worker) {
-                let cancel = coordinator_message::Kind::Cancel(proto::Cancel { task_ids });
-                session
-                    .outbox
-                    .send(Ok(proto::CoordinatorMessage { kind: Some(cancel) }))
-                    .ok();
-            }
+            state.tell_to_skip(worker, task_ids);
         }
     }
 
-    /// Registers a worker's session; returns its key and id.
+    /// Registers a worker's session; returns its key and id. A worker whose name and build
+    /// are fenced is fenced from the start.
     pub fn join(&self, name: &str, version: &str, slots: u32, outbox: Outbox) -> (u64, String) {
         let mut state = self.lock();
         state.next_worker += 1;
         let key = state.next_worker;
         let id = format!("w{key}-{name}");
+        let fence = FenceKey::of(name, version);
+        let fenced = state.fences.reason(&fence).is_some();
+        if fenced {
+            tracing::warn!(worker = %id, "a fenced worker joined: it is given no work");
+        }
         state.workers.insert(
             key,
             Session {
                 id: id.clone(),
                 name: name.to_string(),
                 version: version.to_string(),
+                fence,
+                fenced,
                 slots,
                 free: 0,
                 evaluations: 0,
@@ -263,7 +359,9 @@ impl Scheduler {
         state.dispatch();
     }
 
-    /// A result from `worker`: delivered to its run if it is the task's first, else ignored.
+    /// A result from `worker`: a fault sends the task to another worker; an answer counts
+    /// toward the task's result, which goes to its run once settled. A result for a task the
+    /// worker does not hold (or no longer) is ignored.
     pub fn complete(&self, worker: u64, result: proto::TaskResult) {
         let mut state = self.lock();
         let held = state
@@ -279,64 +377,20 @@ impl Scheduler {
             return;
         };
         let result = outcome_check::vetted(result, &held.task);
-        let name = state
-            .workers
-            .get(&worker)
-            .map(|s| s.name.clone())
-            .unwrap_or_default();
         if result.worker_fault {
-            let State { tasks, workers, .. } = &mut *state;
-            let task = tasks.get_mut(&result.task_id).expect("held task");
-            let error = match &result.result {
-                Some(task_result::Result::Error(error)) => error.clone(),
+            let error = match result.result {
+                Some(task_result::Result::Error(error)) => error,
                 _ => "unknown worker failure".into(),
             };
-            tracing::warn!(worker = %name, task = result.task_id, "worker failed a task: {error}");
-            task.faults.push(Fault {
-                worker,
-                message: format!("{name}: {error}"),
-            });
-            task.leases.retain(|l| l.worker != worker);
-            if task.faults.len() < MAX_WORKER_FAULTS && task.has_untried_worker(workers) {
-                if task.leases.is_empty() {
-                    state.requeue(result.task_id);
-                }
-                state.dispatch();
-                return;
-            }
+            state.fault(worker, result.task_id, error);
+            return;
         }
-        let task = state.tasks.remove(&result.task_id).expect("held task");
-        let dispatched = task
-            .leases
-            .iter()
-            .find(|l| l.worker == worker)
-            .map_or_else(Instant::now, |l| l.dispatched);
-        let name = match state.workers.get_mut(&worker) {
-            Some(session) => {
-                session.evaluations += 1;
-                session.name.clone()
-            }
-            None => String::new(),
-        };
-        let given_up = result.worker_fault;
-        let outcome = match result.result {
-            _ if given_up => Err(given_up_message(&task.faults)),
+        let answer = match result.result {
             Some(task_result::Result::Outcome(outcome)) => Ok(outcome),
             Some(task_result::Result::Error(error)) => Err(error),
             None => Err("the worker sent an empty result".into()),
         };
-        let evaluated = Evaluated {
-            candidate: task.task.candidate,
-            result: outcome,
-            worker: name,
-            attempts: task.attempts,
-            given_up,
-            waited: dispatched.saturating_duration_since(task.queued),
-            dispatched,
-            finished: Instant::now(),
-        };
-        // A cancelled run has dropped its receiver: the result goes nowhere, harmlessly.
-        task.reply.send(evaluated).ok();
+        state.answer(worker, result.task_id, answer);
     }
 
     /// The worker will not finish `task_ids` (it is stopping): those it holds are queued again,
@@ -347,15 +401,11 @@ impl Scheduler {
             let Some(task) = state.tasks.get_mut(id) else {
                 continue;
             };
-            let before = task.leases.len();
-            task.leases.retain(|l| l.worker != worker);
-            if task.leases.len() == before {
+            if task.end_lease(worker).is_none() {
                 continue;
             }
             task.attempts = task.attempts.saturating_sub(1);
-            if task.leases.is_empty() {
-                state.requeue(*id);
-            }
+            state.requeue_if_short(*id);
         }
         tracing::info!(worker, tasks = task_ids.len(), "worker handed tasks back");
         state.dispatch();
@@ -368,13 +418,7 @@ impl Scheduler {
         state.stopping = true;
         let workers = std::mem::take(&mut state.workers);
         for (key, session) in workers {
-            let goodbye = coordinator_message::Kind::Goodbye(proto::Goodbye {});
-            session
-                .outbox
-                .send(Ok(proto::CoordinatorMessage {
-                    kind: Some(goodbye),
-                }))
-                .ok();
+            session.send(coordinator_message::Kind::Goodbye(proto::Goodbye {}));
             // Dropping the session's outbox ends the stream once Goodbye has gone out.
             state.release_leases_of(key);
         }
@@ -384,7 +428,7 @@ impl Scheduler {
         self.lock().stopping
     }
 
-    /// The worker's stream is gone: its leases end, and tasks left without one are queued again.
+    /// The worker's stream is gone: its leases end, and tasks left short are queued again.
     pub fn leave(&self, worker: u64) {
         let mut state = self.lock();
         state.workers.remove(&worker);
@@ -413,12 +457,41 @@ impl Scheduler {
         state.dispatch();
     }
 
-    pub fn has_workers(&self) -> bool {
-        self.lock().workers.values().any(|s| !s.silent)
+    /// Whether `run` has tasks waiting that no connected worker may take: none is connected,
+    /// those connected are silent or fenced, or they have already answered or failed them.
+    pub fn stalled(&self, run: &str) -> bool {
+        let state = self.lock();
+        let Some(queue) = state.queues.get(run) else {
+            return false;
+        };
+        let takeable = |task: &Outstanding| {
+            state
+                .workers
+                .iter()
+                .any(|(key, s)| s.available() && task.may_go_to(*key, &state.workers))
+        };
+        !queue
+            .iter()
+            .any(|id| state.tasks.get(id).is_some_and(takeable))
+    }
+
+    /// Lets the workers `which` names take tasks again; returns the fences cleared.
+    pub fn unfence(&self, which: &Unfence) -> Result<Vec<Cleared>, UnfenceError> {
+        let mut state = self.lock();
+        let cleared = state.fences.clear(which)?;
+        for session in state.workers.values_mut() {
+            if cleared.iter().any(|c| c.key == session.fence) {
+                tracing::info!(worker = %session.id, "fence cleared");
+                session.fenced = false;
+            }
+        }
+        state.dispatch();
+        Ok(cleared)
     }
 
     pub fn workers(&self) -> Vec<proto::WorkerInfo> {
-        self.lock()
+        let state = self.lock();
+        state
             .workers
             .values()
             .map(|s| proto::WorkerInfo {
@@ -430,6 +503,8 @@ impl Scheduler {
                 evaluations: s.evaluations,
                 last_heard_s: s.last_seen.elapsed().as_secs_f64(),
                 silent: s.silent,
+                fenced: s.fenced,
+                fence_reason: state.fences.reason(&s.fence).unwrap_or_default().into(),
             })
             .collect()
     }
@@ -448,37 +523,182 @@ fn given_up_message(faults: &[Fault]) -> String {
 }
 
 impl State {
-    /// Drops `worker`'s leases; tasks left with no lease are queued again.
-    fn release_leases_of(&mut self, worker: u64) {
-        let mut orphans = Vec::new();
-        for (id, task) in &mut self.tasks {
-            let before = task.leases.len();
-            task.leases.retain(|l| l.worker != worker);
-            if task.leases.len() < before && task.leases.is_empty() {
-                orphans.push(*id);
-            }
+    fn name_of(&self, worker: u64) -> String {
+        self.workers
+            .get(&worker)
+            .map(|s| s.name.clone())
+            .unwrap_or_default()
+    }
+
+    /// `worker` failed task `id` (its own fault, saying `error`): the task goes to another
+    /// worker, or is given up once none is left to try or it has failed too often.
+    fn fault(&mut self, worker: u64, id: u64, error: String) {
+        let name = self.name_of(worker);
+        tracing::warn!(worker = %name, task = id, "worker failed a task: {error}");
+        let State { tasks, workers, .. } = self;
+        let task = tasks.get_mut(&id).expect("held task");
+        task.faults.push(Fault {
+            worker,
+            message: format!("{name}: {error}"),
+        });
+        let dispatched = task.end_lease(worker).unwrap_or_else(Instant::now);
+        if task.faults.len() < MAX_WORKER_FAULTS && task.has_untried_worker(workers) {
+            self.requeue_if_short(id);
+            self.dispatch();
+            return;
         }
-        for id in orphans {
-            self.requeue(id);
+        let task = self.tasks.remove(&id).expect("held task");
+        let settled = Settled {
+            result: Err(given_up_message(&task.faults)),
+            worker: name,
+            confirmed_by: Vec::new(),
+            given_up: true,
+            dispatched,
+        };
+        deliver(task, settled);
+    }
+
+    /// `worker`'s answer to task `id`: counted on the task's ballot; once enough agree, the
+    /// task's result goes to its run and the workers that answered otherwise are fenced off.
+    fn answer(&mut self, worker: u64, id: u64, answer: Answer) {
+        let Some(session) = self.workers.get_mut(&worker) else {
+            return;
+        };
+        session.evaluations += 1;
+        let who = session.fence.clone();
+        let task = self.tasks.get_mut(&id).expect("held task");
+        let dispatched = task.end_lease(worker).unwrap_or_else(Instant::now);
+        if task.ballot.answered_by(&who) {
+            tracing::warn!(
+                worker,
+                task = id,
+                "ignored a second answer from the same worker"
+            );
+            self.requeue_if_short(id);
+            return;
+        }
+        let vote = Vote {
+            worker,
+            who,
+            answer,
+            dispatched,
+        };
+        match task.ballot.cast(vote) {
+            Tally::Open => {
+                self.requeue_if_short(id);
+                self.dispatch();
+            }
+            Tally::Agreed(verdict) => {
+                let task = self.tasks.remove(&id).expect("held task");
+                for dissent in &verdict.dissent {
+                    let reason = verification::dissent_reason(&task.task, &verdict, dissent);
+                    self.fence(&dissent.who, reason);
+                }
+                let fenced = !verdict.dissent.is_empty();
+                deliver(task, Settled::from(verdict));
+                if fenced {
+                    self.dispatch();
+                }
+            }
+            Tally::Hung(why) => {
+                let task = self.tasks.remove(&id).expect("held task");
+                let settled = Settled {
+                    result: Err(why),
+                    worker: self.name_of(worker),
+                    confirmed_by: Vec::new(),
+                    given_up: true,
+                    dispatched,
+                };
+                deliver(task, settled);
+            }
         }
     }
 
-    /// Queues again the tasks whose every lease is held by `worker` (or by silent workers),
-    /// keeping the leases so that a late result can still count.
+    /// Fences `who` off for `reason`: its sessions get no more work, their leases are
+    /// withdrawn (they are told to skip those tasks), and its answers still being compared are
+    /// struck; the tasks this leaves short are queued again.
+    fn fence(&mut self, who: &FenceKey, reason: String) {
+        if !self.fences.raise(who, reason.clone()) {
+            return;
+        }
+        tracing::warn!(worker = %who, "fenced off: {reason}");
+        let sessions: Vec<u64> = self
+            .workers
+            .iter_mut()
+            .filter(|(_, s)| s.fence == *who)
+            .map(|(key, s)| {
+                s.fenced = true;
+                *key
+            })
+            .collect();
+        let mut touched = Vec::new();
+        for (id, task) in &mut self.tasks {
+            let withdrawn: Vec<u64> = sessions
+                .iter()
+                .filter(|key| task.end_lease(**key).is_some())
+                .copied()
+                .collect();
+            let answered = task.ballot.answered_by(who);
+            task.ballot.strike(who);
+            if answered || !withdrawn.is_empty() {
+                touched.push((*id, withdrawn));
+            }
+        }
+        let mut skip: BTreeMap<u64, Vec<u64>> = BTreeMap::new();
+        for (id, withdrawn) in touched {
+            for key in withdrawn {
+                skip.entry(key).or_default().push(id);
+            }
+            self.requeue_if_short(id);
+        }
+        for (key, task_ids) in skip {
+            self.tell_to_skip(key, task_ids);
+        }
+    }
+
+    /// Tells worker `key` to skip `task_ids` (their results are unwanted).
+    fn tell_to_skip(&self, key: u64, task_ids: Vec<u64>) {
+        if let Some(session) = self.workers.get(&key) {
+            session.send(coordinator_message::Kind::Cancel(proto::Cancel {
+                task_ids,
+            }));
+        }
+    }
+
+    /// Drops `worker`'s leases; tasks left short are queued again.
+    fn release_leases_of(&mut self, worker: u64) {
+        let released: Vec<u64> = self
+            .tasks
+            .iter_mut()
+            .filter_map(|(id, task)| task.end_lease(worker).map(|_| *id))
+            .collect();
+        for id in released {
+            self.requeue_if_short(id);
+        }
+    }
+
+    /// Queues again the tasks `worker` (now silent) holds that the leases of speaking workers
+    /// leave short, keeping its leases so that a late result can still count.
     fn requeue_tasks_of(&mut self, worker: u64) {
-        let workers = &self.workers;
-        let stranded: Vec<u64> = self
+        let held: Vec<u64> = self
             .tasks
             .iter()
-            .filter(|(_, t)| {
-                t.leases.iter().any(|l| l.worker == worker)
-                    && t.leases
-                        .iter()
-                        .all(|l| workers.get(&l.worker).is_none_or(|s| s.silent))
-            })
+            .filter(|(_, t)| t.leases.iter().any(|l| l.worker == worker))
             .map(|(id, _)| *id)
             .collect();
-        for id in stranded {
+        for id in held {
+            self.requeue_if_short(id);
+        }
+    }
+
+    /// Queues task `id` again, first in line, if it wants more answers than its leases of
+    /// speaking workers will bring.
+    fn requeue_if_short(&mut self, id: u64) {
+        if self
+            .tasks
+            .get(&id)
+            .is_some_and(|t| t.is_short(&self.workers))
+        {
             self.requeue(id);
         }
     }
@@ -501,8 +721,9 @@ impl State {
         }
     }
 
-    /// Hands queued tasks to free slots of speaking workers, lowest-numbered first, until
-    /// every free slot is used or no queued task may go to a worker with one.
+    /// Hands queued tasks to free slots of available workers, lowest-numbered first, until
+    /// every free slot is used or no queued task may go to a worker with one. A task that
+    /// still wants more answers after a lease (a verified one) stays first in line.
     fn dispatch(&mut self) {
         if self.stopping {
             return;
@@ -510,7 +731,7 @@ impl State {
         let ready: Vec<u64> = self
             .workers
             .iter()
-            .filter(|(_, s)| s.free > 0 && !s.silent)
+            .filter(|(_, s)| s.free > 0 && s.available())
             .map(|(key, _)| *key)
             .collect();
         for key in ready {
@@ -523,10 +744,7 @@ impl State {
                 else {
                     continue;
                 };
-                let message = proto::CoordinatorMessage {
-                    kind: Some(coordinator_message::Kind::Task(task.task.clone())),
-                };
-                if session.outbox.send(Ok(message)).is_err() {
+                if !session.send(coordinator_message::Kind::Task(task.task.clone())) {
                     // The stream is closing; `leave` will follow. Put the task back.
                     session.free = 0;
                     self.requeue(id);
@@ -538,6 +756,7 @@ impl State {
                     worker: key,
                     dispatched: Instant::now(),
                 });
+                self.requeue_if_short(id);
             }
         }
     }
@@ -564,6 +783,23 @@ impl State {
         }
         None
     }
+}
+
+/// Sends a task's end to its run (a cancelled run has dropped its receiver: the result goes
+/// nowhere, harmlessly).
+fn deliver(task: Outstanding, settled: Settled) {
+    let evaluated = Evaluated {
+        candidate: task.task.candidate,
+        result: settled.result,
+        worker: settled.worker,
+        confirmed_by: settled.confirmed_by,
+        attempts: task.attempts,
+        given_up: settled.given_up,
+        waited: settled.dispatched.saturating_duration_since(task.queued),
+        dispatched: settled.dispatched,
+        finished: Instant::now(),
+    };
+    task.reply.send(evaluated).ok();
 }
 
 #[cfg(test)]
@@ -620,7 +856,7 @@ mod tests {
         let mut workers: Vec<(u64, Inbox)> = (0..3)
             .map(|i| worker(&scheduler, &format!("w{i}"), 1))
             .collect();
-        scheduler.submit("run", vec![task("run", 0)], &reply);
+        scheduler.submit("run", 1, vec![task("run", 0)], &reply);
         for (attempt, (key, inbox)) in workers.iter_mut().enumerate() {
             let issued = dispatched(inbox);
             assert_eq!(issued.len(), 1, "attempt {attempt}");
@@ -642,7 +878,7 @@ mod tests {
         let (reply, mut results) = mpsc::unbounded_channel();
         let (broken, mut broken_inbox) = worker(&scheduler, "broken", 1);
         let (healthy, mut healthy_inbox) = worker(&scheduler, "healthy", 1);
-        scheduler.submit("run", vec![task("run", 0), task("run", 1)], &reply);
+        scheduler.submit("run", 1, vec![task("run", 0), task("run", 1)], &reply);
         let first = dispatched(&mut broken_inbox);
         let second = dispatched(&mut healthy_inbox);
         scheduler.complete(broken, fault(first[0].task_id));
@@ -664,7 +900,7 @@ mod tests {
         let scheduler = Scheduler::new(Duration::from_secs(10));
         let (reply, mut results) = mpsc::unbounded_channel();
         let (_idle, _idle_inbox) = worker(&scheduler, "never-free", 0);
-        scheduler.submit("run", vec![task("run", 0)], &reply);
+        scheduler.submit("run", 1, vec![task("run", 0)], &reply);
         for attempt in 0..MAX_WORKER_FAULTS {
             // A new session each time (a worker that reconnects), so never every worker failed.
             assert!(results.try_recv().is_err(), "given up after {attempt}");
@@ -689,7 +925,7 @@ mod tests {
         let (reply, mut results) = mpsc::unbounded_channel();
         let (liar, mut liar_inbox) = worker(&scheduler, "liar", 1);
         let (honest, mut honest_inbox) = worker(&scheduler, "honest", 1);
-        scheduler.submit("run", vec![task("run", 0)], &reply);
+        scheduler.submit("run", 1, vec![task("run", 0)], &reply);
         let issued = dispatched(&mut liar_inbox);
         let lie = proto::Outcome {
             fitness: f64::INFINITY,
@@ -718,8 +954,8 @@ mod tests {
     fn runs_take_turns_for_free_slots() {
         let scheduler = Scheduler::new(Duration::from_secs(10));
         let (reply, _results) = mpsc::unbounded_channel();
-        scheduler.submit("big", (0..8).map(|k| task("big", k)).collect(), &reply);
-        scheduler.submit("small", vec![task("small", 0)], &reply);
+        scheduler.submit("big", 1, (0..8).map(|k| task("big", k)).collect(), &reply);
+        scheduler.submit("small", 1, vec![task("small", 0)], &reply);
         let (_, mut inbox) = worker(&scheduler, "w", 4);
         let runs: Vec<String> = dispatched(&mut inbox)
             .into_iter()
@@ -732,7 +968,7 @@ mod tests {
     fn a_lost_worker_s_tasks_are_issued_again_and_stray_results_ignored() {
         let scheduler = Scheduler::new(Duration::from_secs(10));
         let (reply, mut results) = mpsc::unbounded_channel();
-        scheduler.submit("run", vec![task("run", 0)], &reply);
+        scheduler.submit("run", 1, vec![task("run", 0)], &reply);
         let (first, mut first_inbox) = worker(&scheduler, "first", 1);
         let issued = dispatched(&mut first_inbox);
         assert_eq!(issued.len(), 1);
@@ -758,7 +994,7 @@ mod tests {
     fn a_silent_worker_s_late_result_counts_once_if_first() {
         let scheduler = Scheduler::new(Duration::from_millis(10));
         let (reply, mut results) = mpsc::unbounded_channel();
-        scheduler.submit("run", vec![task("run", 0)], &reply);
+        scheduler.submit("run", 1, vec![task("run", 0)], &reply);
         let (sleepy, mut sleepy_inbox) = worker(&scheduler, "sleepy", 1);
         let issued = dispatched(&mut sleepy_inbox);
         std::thread::sleep(Duration::from_millis(20));
@@ -778,7 +1014,7 @@ mod tests {
     fn a_handed_back_task_is_issued_again_without_counting_an_attempt() {
         let scheduler = Scheduler::new(Duration::from_secs(10));
         let (reply, mut results) = mpsc::unbounded_channel();
-        scheduler.submit("run", vec![task("run", 0)], &reply);
+        scheduler.submit("run", 1, vec![task("run", 0)], &reply);
         let (leaving, mut leaving_inbox) = worker(&scheduler, "leaving", 1);
         let issued = dispatched(&mut leaving_inbox);
         let (staying, mut staying_inbox) = worker(&scheduler, "staying", 1);
@@ -796,7 +1032,7 @@ mod tests {
             ("staying", 1, false)
         );
         // Handing back frees no slot: the leaving worker is given nothing more.
-        scheduler.submit("run", vec![task("run", 1)], &reply);
+        scheduler.submit("run", 1, vec![task("run", 1)], &reply);
         assert!(dispatched(&mut leaving_inbox).is_empty());
     }
 
@@ -804,7 +1040,7 @@ mod tests {
     fn a_stopping_scheduler_says_goodbye_closes_streams_and_issues_nothing_more() {
         let scheduler = Scheduler::new(Duration::from_secs(10));
         let (reply, mut results) = mpsc::unbounded_channel();
-        scheduler.submit("run", vec![task("run", 0)], &reply);
+        scheduler.submit("run", 1, vec![task("run", 0)], &reply);
         let (_, mut inbox) = worker(&scheduler, "w", 1);
         assert_eq!(dispatched(&mut inbox).len(), 1);
         scheduler.stop();
@@ -819,8 +1055,153 @@ mod tests {
         ));
         assert!(scheduler.workers().is_empty());
         let (_, mut late_inbox) = worker(&scheduler, "late", 1);
-        scheduler.submit("run", vec![task("run", 1)], &reply);
+        scheduler.submit("run", 1, vec![task("run", 1)], &reply);
         assert!(dispatched(&mut late_inbox).is_empty());
         assert!(results.try_recv().is_err());
+    }
+
+    /// Answers `task` with an outcome of the final height `height` (the test tasks' zero
+    /// settings leave every other field one value that passes the outcome check).
+    fn answer(scheduler: &Scheduler, worker: u64, task: &proto::Task, height: f64) {
+        let outcome = proto::Outcome {
+            final_height: height,
+            ..proto::Outcome::default()
+        };
+        let result = proto::TaskResult {
+            task_id: task.task_id,
+            result: Some(task_result::Result::Outcome(outcome)),
+            worker_fault: false,
+        };
+        scheduler.complete(worker, result);
+    }
+
+    fn info(scheduler: &Scheduler, name: &str) -> proto::WorkerInfo {
+        let workers = scheduler.workers();
+        workers.into_iter().find(|w| w.name == name).unwrap()
+    }
+
+    #[test]
+    fn a_verified_task_goes_to_two_workers_at_once_and_counts_when_they_agree() {
+        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let (reply, mut results) = mpsc::unbounded_channel();
+        let (a, mut a_inbox) = worker(&scheduler, "a", 2);
+        let (b, mut b_inbox) = worker(&scheduler, "b", 2);
+        scheduler.submit("run", 2, vec![task("run", 0)], &reply);
+        let (to_a, to_b) = (dispatched(&mut a_inbox), dispatched(&mut b_inbox));
+        assert_eq!((to_a.len(), to_b.len()), (1, 1), "not once to each worker");
+        assert_eq!(to_a[0].task_id, to_b[0].task_id);
+        answer(&scheduler, a, &to_a[0], 0.5);
+        assert!(results.try_recv().is_err(), "counted on one answer");
+        answer(&scheduler, b, &to_b[0], 0.5);
+        let evaluated = results.try_recv().unwrap();
+        assert_eq!(evaluated.result.unwrap().final_height, 0.5);
+        assert_eq!(
+            (
+                evaluated.worker.as_str(),
+                evaluated.confirmed_by,
+                evaluated.attempts
+            ),
+            ("a", vec!["b".to_string()], 2)
+        );
+        assert!(scheduler.workers().iter().all(|w| !w.fenced));
+    }
+
+    #[test]
+    fn a_third_worker_decides_and_the_dissenter_is_fenced_off_every_run_until_cleared() {
+        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let (reply, mut results) = mpsc::unbounded_channel();
+        let (liar, mut liar_inbox) = worker(&scheduler, "liar", 2);
+        let (a, mut a_inbox) = worker(&scheduler, "a", 1);
+        scheduler.submit("run", 2, vec![task("run", 0)], &reply);
+        scheduler.submit("run", 2, vec![task("run", 1)], &reply);
+        let (lied, first) = (dispatched(&mut liar_inbox), dispatched(&mut a_inbox));
+        assert_eq!((lied.len(), first.len()), (2, 1));
+        assert_eq!(lied[0].task_id, first[0].task_id);
+        answer(&scheduler, liar, &lied[0], 9.0);
+        answer(&scheduler, a, &first[0], 0.5);
+        let (b, mut b_inbox) = worker(&scheduler, "b", 1);
+        let third = dispatched(&mut b_inbox);
+        assert_eq!(third[0].task_id, lied[0].task_id);
+        answer(&scheduler, b, &third[0], 0.5);
+        let evaluated = results.try_recv().unwrap();
+        assert_eq!(
+            (evaluated.worker.as_str(), evaluated.confirmed_by),
+            ("a", vec!["b".to_string()])
+        );
+
+        // The liar is fenced: its other task is withdrawn (it is told to skip it) and goes to
+        // the honest workers, and it gets nothing of another run.
+        let fenced = info(&scheduler, "liar");
+        assert!(fenced.fenced);
+        assert_eq!(
+            fenced.fence_reason,
+            "disagreed with a and b on candidate 0 of round 0 of run run: final_height = 9.0 \
+             where they found 0.5"
+        );
+        let skipped = liar_inbox.try_recv().unwrap().unwrap();
+        assert!(matches!(
+            skipped.kind,
+            Some(coordinator_message::Kind::Cancel(c)) if c.task_ids == [lied[1].task_id]
+        ));
+        answer(&scheduler, liar, &lied[1], 9.0); // withdrawn: ignored
+        scheduler.submit("other", 1, vec![task("other", 0)], &reply);
+        let mut evaluated = Vec::new();
+        for _ in 0..4 {
+            scheduler.grant(liar, 2);
+            scheduler.grant(a, 1);
+            scheduler.grant(b, 1);
+            assert!(
+                dispatched(&mut liar_inbox).is_empty(),
+                "a fenced worker got work"
+            );
+            for (key, inbox) in [(a, &mut a_inbox), (b, &mut b_inbox)] {
+                for t in dispatched(inbox) {
+                    answer(&scheduler, key, &t, 0.5);
+                }
+            }
+            evaluated.extend(std::iter::from_fn(|| results.try_recv().ok()));
+        }
+        let runs: Vec<(&str, usize)> = evaluated
+            .iter()
+            .map(|e| (e.worker.as_str(), e.confirmed_by.len()))
+            .collect();
+        assert_eq!(runs.len(), 2, "{evaluated:?}");
+        assert!(runs.iter().all(|(w, _)| *w != "liar"));
+        assert_eq!(runs.iter().map(|(_, c)| c).sum::<usize>(), 1);
+
+        // A new session of the same worker is fenced too, until the fence is cleared: of a
+        // task wanting three workers, the honest two take theirs and it waits for a third.
+        scheduler.leave(liar);
+        let (_again, mut again_inbox) = worker(&scheduler, "liar", 1);
+        assert!(info(&scheduler, "liar").fenced);
+        scheduler.submit("third", 3, vec![task("third", 0)], &reply);
+        assert!(dispatched(&mut again_inbox).is_empty());
+        let cleared = scheduler.unfence(&Unfence::Named("liar".into())).unwrap();
+        assert_eq!(cleared.len(), 1);
+        assert!(!info(&scheduler, "liar").fenced);
+        assert_eq!(
+            dispatched(&mut again_inbox).len(),
+            1,
+            "not given work once cleared"
+        );
+    }
+
+    #[test]
+    fn a_verified_task_with_one_worker_waits_for_a_second() {
+        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let (reply, mut results) = mpsc::unbounded_channel();
+        let (only, mut inbox) = worker(&scheduler, "only", 2);
+        scheduler.submit("run", 2, vec![task("run", 0)], &reply);
+        let issued = dispatched(&mut inbox);
+        assert_eq!(issued.len(), 1, "given twice to one worker");
+        answer(&scheduler, only, &issued[0], 0.5);
+        scheduler.grant(only, 1);
+        assert!(dispatched(&mut inbox).is_empty());
+        assert!(scheduler.stalled("run"));
+        assert!(results.try_recv().is_err());
+        let (second, mut second_inbox) = worker(&scheduler, "second", 1);
+        let issued = dispatched(&mut second_inbox);
+        answer(&scheduler, second, &issued[0], 0.5);
+        assert_eq!(results.try_recv().unwrap().confirmed_by, ["second"]);
     }
 }

@@ -4,9 +4,11 @@
 //! answers it with INVALID_ARGUMENT), and nothing is created. The budget rule: `evaluations`
 //! counts the candidates after the initial gait, so a run has `evaluations / candidates`
 //! rounds of `candidates` each, and `evaluations` must be a multiple of `candidates` (no
-//! silent rounding).
+//! silent rounding). `replicas` (verified evaluation, [`crate::verification`]) is 0 or 1 for
+//! unverified runs and at most [`MAX_REPLICAS`].
 
 use crate::climb::Mutation;
+use crate::verification::MAX_REPLICAS;
 use trot_proto::{MutationRule, RunSpec};
 use trot_worker::EpisodeSettings;
 use trot_worker::episode::OutOfRange;
@@ -44,6 +46,11 @@ pub enum SpecError {
     MissingSettings,
     #[error("settings.{} = {}: must be in [{}, {}]", .0.field, .0.value, .0.min, .0.max)]
     Setting(OutOfRange),
+    #[error(
+        "replicas = {0}: must be in 0..={MAX_REPLICAS} (0 or 1: each candidate evaluated once; \
+         2 or more: by that many workers that must agree)"
+    )]
+    Replicas(u32),
 }
 
 /// Checks `spec` and returns the mutation it asks for.
@@ -86,6 +93,9 @@ pub fn check(spec: &RunSpec) -> Result<Mutation, SpecError> {
     if let Some(setting) = settings.out_of_range() {
         return Err(SpecError::Setting(setting));
     }
+    if spec.replicas > MAX_REPLICAS {
+        return Err(SpecError::Replicas(spec.replicas));
+    }
     Ok(mutation)
 }
 
@@ -113,6 +123,7 @@ mod tests {
                 settle: 0.5,
                 step_hz: 240.0,
             }),
+            replicas: 0,
         }
     }
 
@@ -131,6 +142,9 @@ mod tests {
     fn a_good_spec_passes_and_counts_its_rounds() {
         assert_eq!(check(&good()).unwrap(), Mutation::Paper);
         assert_eq!(rounds(&good()), 25);
+        for replicas in 0..=MAX_REPLICAS {
+            assert!(check(&good_but(|s| s.replicas = replicas)).is_ok());
+        }
     }
 
     #[test]
@@ -163,6 +177,11 @@ mod tests {
             (
                 good_but(|s| s.settings.as_mut().unwrap().step_hz = 10.0),
                 "settings.step_hz = 10: must be in [30, 2000]",
+            ),
+            (
+                good_but(|s| s.replicas = 4),
+                "replicas = 4: must be in 0..=3 (0 or 1: each candidate evaluated once; 2 or \
+                 more: by that many workers that must agree)",
             ),
         ];
         for (spec, message) in cases {

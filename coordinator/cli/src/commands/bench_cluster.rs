@@ -6,6 +6,9 @@
 //! - overhead: episodes so short that simulating costs nearly nothing, on 32 worker slots:
 //!   at least 5,000 evaluations per second, and per round at most 2 ms beyond its slowest
 //!   candidate;
+//! - verification: a 100 x 4 run (400 evaluations) unverified and with `--replicas 2` on one
+//!   cluster of 2 workers of one slot; verifying doubles the episodes, and its wall time
+//!   should be at most 2.2x, with the same result;
 //! - learning (`--learning`): 1000-evaluation runs with 1, 2, 4 and 8 candidates on the
 //!   robot, `--seeds` seeds each; the median final distance should reach 1 m.
 
@@ -13,7 +16,7 @@ use super::client::{self, connect};
 use super::local_cluster::LocalCluster;
 use crate::cli::{
     BenchClusterArgs, CoordinatorUrl, EpisodeArgs, MutationArgs, MutationRuleArg, RobotArg,
-    RunSpecArgs,
+    RunSpecArgs, VerificationArgs,
 };
 use std::fmt::Write;
 use std::time::Instant;
@@ -22,6 +25,7 @@ use trot_proto as proto;
 const SPEEDUP_TARGET: f64 = 0.6;
 const THROUGHPUT_TARGET: f64 = 5000.0;
 const OVERHEAD_TARGET_S: f64 = 0.002;
+const VERIFICATION_TARGET: f64 = 2.2;
 const LEARNING_TARGET_M: f64 = 1.0;
 
 pub async fn run(args: &BenchClusterArgs) -> anyhow::Result<()> {
@@ -31,6 +35,9 @@ pub async fn run(args: &BenchClusterArgs) -> anyhow::Result<()> {
     }
     if !args.skip_overhead {
         overhead(&mut out).await?;
+    }
+    if !args.skip_verification {
+        verification(args, &mut out).await?;
     }
     if args.learning {
         learning(args, &mut out).await?;
@@ -59,6 +66,7 @@ pub(super) fn spec(
             mutation_rate: 0.9,
         },
         episode,
+        verification: VerificationArgs { replicas: 1 },
     }
 }
 
@@ -107,15 +115,6 @@ async fn speedup(args: &BenchClusterArgs, out: &mut String) -> anyhow::Result<()
         cluster.stop().await;
     }
     let ratio = runs[1].1 / runs[0].1;
-    // Everything but the timings must match.
-    let results = |run: &proto::Run| -> Vec<(f64, f64, bool)> {
-        run.rounds
-            .iter()
-            .map(|r| (r.best_fitness, r.round_best, r.improved))
-            .collect()
-    };
-    let same =
-        results(&runs[0].0) == results(&runs[1].0) && runs[0].0.best_gait == runs[1].0.best_gait;
     writeln!(
         out,
         "speed-up: 125 x 8 run (1000 evaluations, 10 s episodes) on {}",
@@ -129,12 +128,48 @@ async fn speedup(args: &BenchClusterArgs, out: &mut String) -> anyhow::Result<()
         ratio,
         verdict(ratio <= SPEEDUP_TARGET)
     )?;
+    same_results(out, &runs[0].0, &runs[1].0)
+}
+
+/// Prints whether two runs have the same history and best gait: everything but the timings.
+fn same_results(out: &mut String, a: &proto::Run, b: &proto::Run) -> anyhow::Result<()> {
+    let results = |run: &proto::Run| -> Vec<(f64, f64, bool)> {
+        run.rounds
+            .iter()
+            .map(|r| (r.best_fitness, r.round_best, r.improved))
+            .collect()
+    };
+    let same = results(a) == results(b) && a.best_gait == b.best_gait;
     writeln!(
         out,
         "  same history and best gait: {}",
         if same { "yes" } else { "NO" }
     )?;
     Ok(())
+}
+
+async fn verification(args: &BenchClusterArgs, out: &mut String) -> anyhow::Result<()> {
+    let unverified = spec(&args.robot, 400, 4, 1, full_episode());
+    let verified = RunSpecArgs {
+        verification: VerificationArgs { replicas: 2 },
+        ..unverified.clone()
+    };
+    let cluster = LocalCluster::start_temporary(2, 1).await?;
+    let (plain, plain_s) = timed_run(&cluster, &unverified).await?;
+    let (checked, checked_s) = timed_run(&cluster, &verified).await?;
+    cluster.stop().await;
+    let ratio = checked_s / plain_s;
+    writeln!(
+        out,
+        "verification: 100 x 4 run (400 evaluations, 10 s episodes), 2 workers of one slot"
+    )?;
+    writeln!(out, "  unverified         {plain_s:.1} s")?;
+    writeln!(
+        out,
+        "  --replicas 2       {checked_s:.1} s   ratio {ratio:.2} (twice the episodes)   target <= {VERIFICATION_TARGET}: {}",
+        verdict(ratio <= VERIFICATION_TARGET)
+    )?;
+    same_results(out, &plain, &checked)
 }
 
 async fn overhead(out: &mut String) -> anyhow::Result<()> {

@@ -42,6 +42,7 @@ pub fn create_request(spec: &RunSpecArgs) -> anyhow::Result<proto::CreateRunRequ
             evaluations: spec.evaluations,
             candidates: spec.candidates,
             seed: spec.seed,
+            replicas: spec.verification.replicas,
             ..base
         }),
         bundle: Some(bundle),

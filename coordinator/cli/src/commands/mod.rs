@@ -41,9 +41,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Up(args) => runtime()?.block_on(up::run(&args)),
         Command::Run(command) => runtime()?.block_on(run::run(&command)),
         Command::Study(command) => runtime()?.block_on(study::run(&command)),
-        Command::Workers { coordinator, json } => {
-            runtime()?.block_on(run::workers(&coordinator, json))
-        }
+        Command::Workers(args) => runtime()?.block_on(run::workers(&args)),
     }
 }
 

@@ -1,9 +1,9 @@
-//! `trot run ...` and `trot workers`: the client commands.
+//! `trot run ...` and `trot workers` (and `trot workers unfence`): the client commands.
 
 use super::client::{self, connect};
 use super::print_json_or_text;
 use super::tracked::{cancel, watch};
-use crate::cli::{CoordinatorUrl, RunCommand};
+use crate::cli::{CoordinatorUrl, RunCommand, WorkersArgs, WorkersCommand};
 use crate::views::run::{RunView, describe, history_csv, table};
 use crate::views::worker::{self, WorkerView};
 use crate::views::{KeyOrder, to_json};
@@ -97,13 +97,31 @@ fn write_results(run: &proto::Run, out: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-pub async fn workers(coordinator: &CoordinatorUrl, json: bool) -> anyhow::Result<()> {
-    let workers = connect(coordinator)
+pub async fn workers(args: &WorkersArgs) -> anyhow::Result<()> {
+    if let Some(WorkersCommand::Unfence {
+        name,
+        all,
+        coordinator,
+    }) = &args.command
+    {
+        let request = proto::ClearFencesRequest {
+            name: name.clone().unwrap_or_default(),
+            all: *all,
+        };
+        let cleared = connect(coordinator)
+            .await?
+            .clear_fences(request)
+            .await?
+            .into_inner()
+            .cleared;
+        return super::print(&worker::cleared(&cleared)?);
+    }
+    let workers = connect(&args.coordinator)
         .await?
         .list_workers(ListWorkersRequest {})
         .await?
         .into_inner()
         .workers;
     let views = || workers.iter().map(WorkerView::from).collect::<Vec<_>>();
-    print_json_or_text(json, views, || worker::table(&workers))
+    print_json_or_text(args.json, views, || worker::table(&workers))
 }

@@ -48,6 +48,8 @@ struct SpecView {
     mutation_rule: &'static str,
     mutation_rate: f64,
     settings: SettingsView,
+    /// Workers that must agree on each candidate (0 or 1: unverified).
+    replicas: u32,
 }
 
 #[derive(Debug, Serialize)]
@@ -98,6 +100,7 @@ impl From<&proto::Run> for RunView {
                     settle: settings.settle,
                     step_hz: settings.step_hz,
                 },
+                replicas: spec.replicas,
             },
             round: run.round,
             total_rounds: run.total_rounds,
@@ -148,10 +151,20 @@ pub fn describe(run: &proto::Run) -> Result<String, std::fmt::Error> {
         "budget        {} evaluations, {} candidates per round, seed {}, mutation scale {}",
         spec.evaluations, spec.candidates, spec.seed, spec.mutation_scale
     )?;
-    let waiting = if run.waiting_for_workers {
-        " (waiting for workers)"
-    } else {
-        ""
+    if spec.replicas > 1 {
+        writeln!(
+            out,
+            "verified      each candidate by {} different workers that must agree",
+            spec.replicas
+        )?;
+    }
+    let waiting = match (run.waiting_for_workers, spec.replicas > 1) {
+        (false, _) => String::new(),
+        (true, false) => " (waiting for workers)".into(),
+        (true, true) => format!(
+            " (waiting for workers: each candidate needs {} different ones that are not fenced)",
+            spec.replicas
+        ),
     };
     writeln!(out, "state         {}{waiting}", state_name(run.state()))?;
     writeln!(

@@ -1,5 +1,6 @@
 //! The workers connected to a coordinator, as `trot workers` prints them (`--json` or a
-//! table).
+//! table, fenced workers marked with the reason), and the fences `trot workers unfence`
+//! cleared.
 
 use serde::Serialize;
 use std::fmt::Write;
@@ -15,6 +16,9 @@ pub struct WorkerView {
     evaluations: u64,
     last_heard_s: f64,
     silent: bool,
+    fenced: bool,
+    /// Why it is fenced (empty if it is not).
+    fence_reason: String,
 }
 
 impl From<&proto::WorkerInfo> for WorkerView {
@@ -28,6 +32,8 @@ impl From<&proto::WorkerInfo> for WorkerView {
             evaluations: worker.evaluations,
             last_heard_s: worker.last_heard_s,
             silent: worker.silent,
+            fenced: worker.fenced,
+            fence_reason: worker.fence_reason.clone(),
         }
     }
 }
@@ -48,6 +54,27 @@ pub fn table(workers: &[proto::WorkerInfo]) -> Result<String, std::fmt::Error> {
             w.evaluations,
             w.last_heard_s,
             if w.silent { " (silent)" } else { "" }
+        )?;
+        if w.fenced {
+            writeln!(out, "{:<20} fenced: {}", "", w.fence_reason)?;
+        }
+    }
+    Ok(out)
+}
+
+/// The fences cleared, one line each.
+pub fn cleared(
+    cleared: &[proto::clear_fences_response::Cleared],
+) -> Result<String, std::fmt::Error> {
+    let mut out = String::new();
+    if cleared.is_empty() {
+        writeln!(out, "no worker was fenced")?;
+    }
+    for c in cleared {
+        writeln!(
+            out,
+            "cleared the fence on {} (build {}), fenced as it {}",
+            c.name, c.build, c.reason
         )?;
     }
     Ok(out)

@@ -1,11 +1,13 @@
-//! `trot.v1.TrotService`: create, get, list, watch and cancel runs; list workers. Its study
-//! calls are in [`super::studies`].
+//! `trot.v1.TrotService`: create, get, list, watch and cancel runs; list workers and clear
+//! their fences. Its study calls are in [`super::studies`].
 //!
 //! Every request is checked before anything changes: a bad spec or bundle is
-//! INVALID_ARGUMENT naming the field, an unknown run NOT_FOUND.
+//! INVALID_ARGUMENT naming the field, an unknown run NOT_FOUND, and so is a worker name that
+//! holds no fence.
 
 use super::studies;
 use crate::coordinator::Coordinator;
+use crate::fences::Unfence;
 use crate::run::{RunHandle, is_finished};
 use crate::spec;
 use std::pin::Pin;
@@ -164,5 +166,24 @@ impl TrotService for Clients {
         Ok(Response::new(proto::ListWorkersResponse {
             workers: self.coordinator.scheduler.workers(),
         }))
+    }
+
+    async fn clear_fences(
+        &self,
+        request: Request<proto::ClearFencesRequest>,
+    ) -> Result<Response<proto::ClearFencesResponse>, Status> {
+        let request = request.into_inner();
+        let which = Unfence::of(&request.name, request.all)?;
+        let cleared = self.coordinator.scheduler.unfence(&which)?;
+        tracing::info!(fences = cleared.len(), "fences cleared by a client");
+        let cleared = cleared
+            .into_iter()
+            .map(|c| proto::clear_fences_response::Cleared {
+                name: c.key.name,
+                build: c.key.build,
+                reason: c.reason,
+            })
+            .collect();
+        Ok(Response::new(proto::ClearFencesResponse { cleared }))
     }
 }

@@ -1,9 +1,11 @@
 //! How the coordinator's domain errors reach clients: each becomes one gRPC status, here and
 //! nowhere else. A bad spec, study or bundle is INVALID_ARGUMENT (clients exit 3), a full
-//! coordinator RESOURCE_EXHAUSTED (exit 4); the message is the error's, word for word.
+//! coordinator RESOURCE_EXHAUSTED (exit 4), clearing the fence of a worker that has none
+//! NOT_FOUND (exit 3); the message is the error's, word for word.
 
 use crate::capacity::AtCapacity;
 use crate::coordinator::BundleRefused;
+use crate::fences::UnfenceError;
 use crate::spec::SpecError;
 use crate::study::StudyError;
 use tonic::Status;
@@ -37,6 +39,17 @@ impl From<BundleRefused> for Status {
     }
 }
 
+impl From<UnfenceError> for Status {
+    fn from(error: UnfenceError) -> Status {
+        match error {
+            UnfenceError::NotFenced(_) => Status::not_found(error.to_string()),
+            UnfenceError::NoName | UnfenceError::NameAndAll(_) => {
+                Status::invalid_argument(error.to_string())
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -53,6 +66,13 @@ mod tests {
         let bundle = Status::from(BundleRefused::Missing);
         assert_eq!(bundle.code(), Code::InvalidArgument);
         assert_eq!(bundle.message(), "bundle: missing (the robot's files)");
+        let unfenced = Status::from(UnfenceError::NotFenced("w".into()));
+        assert_eq!(unfenced.code(), Code::NotFound);
+        assert_eq!(unfenced.message(), "no fenced worker is named 'w'");
+        assert_eq!(
+            Status::from(UnfenceError::NoName).code(),
+            Code::InvalidArgument
+        );
         let full = Status::from(AtCapacity {
             unfinished: 2,
             more: 1,

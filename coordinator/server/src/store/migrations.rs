@@ -82,6 +82,9 @@ CREATE TABLE study_runs (
     PRIMARY KEY (study_id, config, seed_index)
 );
 "#,
+    r#"
+ALTER TABLE evaluations ADD COLUMN confirmed_by TEXT;
+"#,
 ];
 
 /// Brings the schema of `connection`, the store at `path`, up to the last migration.

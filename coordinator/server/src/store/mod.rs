@@ -12,6 +12,7 @@ mod migrations;
 use crate::study::{Member, StudyRecord};
 use prost::Message;
 use rusqlite::{Connection, OptionalExtension, params};
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use trot_proto::{self as proto, RunState};
@@ -48,6 +49,8 @@ pub struct EvaluationRow {
     pub gait: Gait,
     pub result: Result<proto::Outcome, String>,
     pub worker: String,
+    /// For a verified run: the other workers whose answers agreed with `worker`'s.
+    pub confirmed_by: Vec<String>,
     pub waited_s: f64,
     /// Times the task was issued before this result.
     pub attempts: u32,
@@ -219,7 +222,7 @@ impl Store {
             };
             tx.prepare_cached(
                 "INSERT INTO evaluations VALUES
-                 (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16)",
+                 (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17)",
             )?
             .execute(params![
                 id,
@@ -238,6 +241,7 @@ impl Store {
                 e.worker,
                 e.waited_s,
                 e.attempts,
+                (!e.confirmed_by.is_empty()).then(|| e.confirmed_by.join(",")),
             ])?;
         }
         tx.execute(
@@ -269,7 +273,8 @@ impl Store {
              FROM rounds WHERE run_id = ?1 ORDER BY round",
         )?;
         let mut evaluated_query = connection.prepare(
-            "SELECT COUNT(*), GROUP_CONCAT(DISTINCT worker) FROM evaluations WHERE run_id = ?1",
+            "SELECT COUNT(*), GROUP_CONCAT(DISTINCT worker), GROUP_CONCAT(DISTINCT confirmed_by)
+             FROM evaluations WHERE run_id = ?1",
         )?;
         let rows: Vec<(String, String, u32, String, String, Vec<u8>)> = runs_query
             .query_map([], |r| {
@@ -322,19 +327,21 @@ impl Store {
                 run.best_gait = Some(gait.into());
                 run.rounds.push(record);
             }
-            let (count, workers): (i64, Option<String>) = evaluated_query
-                .query_row([&id], |r| Ok((r.get(0)?, r.get(1)?)))
-                .optional()?
-                .unwrap_or((0, None));
+            let (count, workers, confirmers): (i64, Option<String>, Option<String>) =
+                evaluated_query
+                    .query_row([&id], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)))
+                    .optional()?
+                    .unwrap_or((0, None, None));
             run.evaluations_done = count as u64;
-            let mut workers: Vec<String> = workers
-                .unwrap_or_default()
-                .split(',')
-                .filter(|w| !w.is_empty())
-                .map(str::to_string)
-                .collect();
-            workers.sort();
-            run.workers = workers;
+            let mut names = BTreeSet::new();
+            for list in [workers, confirmers].into_iter().flatten() {
+                names.extend(
+                    list.split(',')
+                        .filter(|w| !w.is_empty())
+                        .map(str::to_string),
+                );
+            }
+            run.workers = names.into_iter().collect();
             runs.push(run);
         }
         Ok(runs)
@@ -433,8 +440,9 @@ mod tests {
                     ..Default::default()
                 }),
                 worker: "w".into(),
+                confirmed_by: vec!["v".into(), "u".into()],
                 waited_s: 0.0,
-                attempts: 1,
+                attempts: 2,
             };
             store.commit_round("r1", &record, &gait, &[row]).unwrap();
         }
@@ -445,6 +453,6 @@ mod tests {
         assert_eq!(run.rounds, vec![record]);
         assert_eq!(run.best_gait, Some(gait.into()));
         assert_eq!(run.evaluations_done, 1);
-        assert_eq!(run.workers, vec!["w".to_string()]);
+        assert_eq!(run.workers, ["u", "v", "w"]);
     }
 }

@@ -25,6 +25,10 @@ pub async fn conduct(
         refuse_existing(out, args.out.force)?;
     }
     let (base, bundle) = client::base_spec(&args.robot, &args.mutation, &args.episode)?;
+    let base = proto::RunSpec {
+        replicas: args.verification.replicas,
+        ..base
+    };
     let mut spec = proto::StudySpec {
         name: args.name.clone().unwrap_or_else(|| kind_name(kind).into()),
         base: Some(base),
