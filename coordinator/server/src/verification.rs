@@ -91,15 +91,20 @@ impl Ballot {
         self.votes.push(vote);
         let agreeing = self.largest_agreement();
         if agreeing.len() >= self.replicas {
-            let mut votes = std::mem::take(&mut self.votes).into_iter().enumerate();
-            let (mut agreed, dissent): (Vec<_>, Vec<_>) =
-                votes.by_ref().partition(|(i, _)| agreeing.contains(i));
-            let confirmed = agreed.split_off(1).into_iter().map(|(_, v)| v).collect();
-            let accepted = agreed.pop().expect("an agreeing answer").1;
+            let (mut agreed, mut dissent) = (Vec::new(), Vec::new());
+            for (i, vote) in std::mem::take(&mut self.votes).into_iter().enumerate() {
+                if agreeing.contains(&i) {
+                    agreed.push(vote);
+                } else {
+                    dissent.push(vote);
+                }
+            }
+            let confirmed = agreed.split_off(1);
+            let accepted = agreed.pop().expect("an agreeing answer");
             return Tally::Agreed(Verdict {
                 accepted,
                 confirmed,
-                dissent: dissent.into_iter().map(|(_, v)| v).collect(),
+                dissent,
             });
         }
         if self.votes.len() > 2 * self.replicas {

@@ -6,7 +6,7 @@
 //! - overhead: episodes so short that simulating costs nearly nothing, on 32 worker slots:
 //!   at least 5,000 evaluations per second, and per round at most 2 ms beyond its slowest
 //!   candidate;
-//! - verification: a 100 x 4 run (400 evaluations) unverified and with `--replicas 2` on one
+//! - verification: a 50 x 4 run (200 evaluations) unverified and with `--replicas 2` on one
 //!   cluster of 2 workers of one slot; verifying doubles the episodes, and its wall time
 //!   should be at most 2.2x, with the same result;
 //! - learning (`--learning`): 1000-evaluation runs with 1, 2, 4 and 8 candidates on the
@@ -149,7 +149,7 @@ fn same_results(out: &mut String, a: &proto::Run, b: &proto::Run) -> anyhow::Res
 }
 
 async fn verification(args: &BenchClusterArgs, out: &mut String) -> anyhow::Result<()> {
-    let unverified = spec(&args.robot, 400, 4, 1, full_episode());
+    let unverified = spec(&args.robot, 200, 4, 1, full_episode());
     let verified = RunSpecArgs {
         verification: VerificationArgs { replicas: 2 },
         ..unverified.clone()
@@ -161,7 +161,7 @@ async fn verification(args: &BenchClusterArgs, out: &mut String) -> anyhow::Resu
     let ratio = checked_s / plain_s;
     writeln!(
         out,
-        "verification: 100 x 4 run (400 evaluations, 10 s episodes), 2 workers of one slot"
+        "verification: 50 x 4 run (200 evaluations, 10 s episodes), 2 workers of one slot"
     )?;
     writeln!(out, "  unverified         {plain_s:.1} s")?;
     writeln!(

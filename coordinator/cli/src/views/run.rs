@@ -48,7 +48,7 @@ struct SpecView {
     mutation_rule: &'static str,
     mutation_rate: f64,
     settings: SettingsView,
-    /// Workers that must agree on each candidate (0 or 1: unverified).
+    /// Workers that must agree on each candidate: 1 for an unverified run (the wire's 0 too).
     replicas: u32,
 }
 
@@ -100,7 +100,7 @@ impl From<&proto::Run> for RunView {
                     settle: settings.settle,
                     step_hz: settings.step_hz,
                 },
-                replicas: spec.replicas,
+                replicas: spec.replicas.max(1),
             },
             round: run.round,
             total_rounds: run.total_rounds,
