@@ -46,7 +46,10 @@ pub enum Command {
     Workers(WorkersArgs),
 }
 
+/// `trot workers [--json]`, or `trot workers unfence ...` with options of its own (an option
+/// before the subcommand is refused rather than silently not applied to it).
 #[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct WorkersArgs {
     #[command(subcommand)]
     pub command: Option<WorkersCommand>,

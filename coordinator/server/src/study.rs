@@ -292,6 +292,17 @@ mod tests {
         let mut spec = split(&[1]);
         spec.set_kind(StudyKind::Unspecified);
         assert!(refusal(spec).contains("kind"));
+        let mut spec = split(&[1]);
+        spec.base.as_mut().unwrap().replicas = 9;
+        assert!(refusal(spec).starts_with("configs[0] (40x1): replicas = 9: must be in 0..=3"));
+    }
+
+    #[test]
+    fn a_verified_study_verifies_every_run() {
+        let mut spec = split(&[1, 2]);
+        spec.base.as_mut().unwrap().replicas = 2;
+        let (_, plans) = plan(spec).unwrap();
+        assert!(plans.iter().all(|p| p.spec.replicas == 2));
     }
 
     #[test]
