@@ -109,7 +109,7 @@ fn a_fenced_worker_stays_fenced_when_it_reconnects_until_an_operator_clears_the_
     assert_eq!(cluster.wait_for_end(&id, PATIENCE)["state"], "succeeded");
     assert_eq!(worker(&cluster, LIAR)["fenced"], true);
 
-    // The fence holds the name and build, not the connection.
+    // The fence holds the name and fingerprint, not the connection.
     drop(liar);
     wait_for_workers(&cluster, 2);
     let again = start_liar(&cluster);
@@ -126,8 +126,11 @@ fn a_fenced_worker_stays_fenced_when_it_reconnects_until_an_operator_clears_the_
     let cleared = cluster.client(&["workers", "unfence", LIAR]);
     let said = String::from_utf8_lossy(&cleared.stdout);
     assert!(cleared.status.success(), "{cleared:?}");
+    let own = trot_worker::Fingerprint::of_this_build().unwrap();
     assert!(
-        said.starts_with("cleared the fence on liar (build raw), fenced as it disagreed with"),
+        said.starts_with(&format!(
+            "cleared the fence on liar (fingerprint {own}), fenced as it disagreed with"
+        )),
         "{said}"
     );
     let unfenced = worker(&cluster, LIAR);
@@ -158,7 +161,10 @@ fn a_verified_run_with_one_worker_waits_and_says_why_until_a_second_joins() {
     assert_eq!(status["spec"]["replicas"], 2);
     let text = String::from_utf8(cluster.client(&["run", "get", &id]).stdout).unwrap();
     assert!(
-        text.contains("(waiting for workers: each candidate needs 2 different ones"),
+        text.contains(
+            "(waiting for workers: a task needs another worker (2 different ones must answer \
+             each candidate): of the 1 connected workers of the run's fingerprint, 0 are fenced"
+        ),
         "{text}"
     );
     cluster.add_worker();

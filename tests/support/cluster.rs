@@ -91,16 +91,29 @@ impl Cluster {
         index
     }
 
+    /// Starts a worker of `slots` slots that passes for another build: its determinism
+    /// fingerprint is perturbed by `salt` (the test-only `TROT_TEST_PERTURB_FINGERPRINT`), its
+    /// episodes are not. Returns its index.
+    pub fn add_worker_of_another_build(&mut self, salt: &str, slots: u32) -> usize {
+        let config = WorkerConfig::new(worker_name(self.harness.workers().len()), slots)
+            .env(trot_worker::fingerprint::PERTURB_ENV, salt);
+        self.add_worker_from(&config)
+    }
+
     /// The same, started through the command `prefix` (such as `ip netns exec NAME`, which
     /// must exec the worker so that its process is the worker's).
     pub fn add_worker_via(&mut self, prefix: &[&str], extra: &[&str]) -> usize {
-        let index = self.harness.workers().len();
-        let config = WorkerConfig::new(worker_name(index), 1)
+        let config = WorkerConfig::new(worker_name(self.harness.workers().len()), 1)
             .args(extra.iter().copied())
             .prefix(prefix.iter().copied());
+        self.add_worker_from(&config)
+    }
+
+    /// Starts the worker `config`; returns its index.
+    fn add_worker_from(&mut self, config: &WorkerConfig) -> usize {
         let _guard = self.runtime.enter();
         self.harness
-            .add_worker(&config)
+            .add_worker(config)
             .unwrap_or_else(|e| panic!("starting a worker: {e}"))
     }
 
@@ -111,13 +124,7 @@ impl Cluster {
 
     /// Counts, in the coordinator's store, the evaluations and rounds committed for run `id`.
     pub fn stored(&self, id: &str) -> (u64, u64) {
-        let count = |table: &str| {
-            self.count_stored(
-                &format!("SELECT COUNT(*) FROM {table} WHERE run_id = ?1"),
-                [id],
-            )
-        };
-        (count("evaluations"), count("rounds"))
+        stored_in(self.data_folder(), id)
     }
 
     /// Counts, in the coordinator's store, the evaluations of run `id` that failed (that have
@@ -131,11 +138,7 @@ impl Cluster {
 
     /// The count that `query`, given `params`, finds in the coordinator's store.
     fn count_stored(&self, query: &str, params: impl rusqlite::Params) -> u64 {
-        let store =
-            rusqlite::Connection::open(self.data_folder().join("trot.sqlite")).expect("the store");
-        store
-            .query_row(query, params, |r| r.get::<_, i64>(0))
-            .expect("a count") as u64
+        count_in(self.data_folder(), query, params)
     }
 
     /// The workers connected now, as `trot workers --json` prints them.
@@ -335,4 +338,25 @@ pub fn counts_of(run: &serde_json::Value) -> (u64, u64) {
     let evaluations = run["evaluations_done"].as_u64().expect("evaluations_done");
     let rounds = run["total_rounds"].as_u64().expect("total_rounds") + 1;
     (evaluations, rounds)
+}
+
+/// Counts, in the store of the data folder `data`, the evaluations and rounds committed for
+/// run `id`.
+pub fn stored_in(data: &Path, id: &str) -> (u64, u64) {
+    let count = |table: &str| {
+        count_in(
+            data,
+            &format!("SELECT COUNT(*) FROM {table} WHERE run_id = ?1"),
+            [id],
+        )
+    };
+    (count("evaluations"), count("rounds"))
+}
+
+/// The count that `query`, given `params`, finds in the store of the data folder `data`.
+fn count_in(data: &Path, query: &str, params: impl rusqlite::Params) -> u64 {
+    let store = rusqlite::Connection::open(data.join("trot.sqlite")).expect("the store");
+    store
+        .query_row(query, params, |r| r.get::<_, i64>(0))
+        .expect("a count") as u64
 }

@@ -8,11 +8,14 @@
 #![allow(dead_code)] // each test file uses its own subset
 
 mod cluster;
+mod compose;
 mod raw_worker;
 mod wait;
 
 #[allow(unused_imports)] // likewise
-pub use cluster::{Cluster, coordinator, counts_of, undisturbed, worker_name};
+pub use cluster::{Cluster, coordinator, counts_of, stored_in, undisturbed, worker_name};
+#[allow(unused_imports)]
+pub use compose::Compose;
 #[allow(unused_imports)]
 pub use raw_worker::{Answer, RawWorker, plausible_outcome};
 #[allow(unused_imports)]
@@ -35,7 +38,7 @@ pub fn trot_binary() -> &'static Path {
 }
 
 /// Runs `trot` with `args` from the repository root and returns what it did.
-pub fn trot(args: &[&str]) -> Output {
+pub fn trot<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Output {
     Command::new(trot_binary())
         .args(args)
         .current_dir(repo_root())
@@ -69,6 +72,24 @@ pub fn assert_refused(output: &Output, needles: &[&str]) {
         assert!(stderr.contains(needle), "no '{needle}' in: {stderr}");
     }
     assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+/// Asserts that a call was refused as INVALID_ARGUMENT with a message containing every
+/// `needle`.
+pub fn assert_invalid_argument(status: &tonic::Status, needles: &[&str]) {
+    assert_eq!(
+        status.code(),
+        tonic::Code::InvalidArgument,
+        "{}",
+        status.message()
+    );
+    for needle in needles {
+        assert!(
+            status.message().contains(needle),
+            "no '{needle}' in {}",
+            status.message()
+        );
+    }
 }
 
 /// What the determinism contract covers in a run's status (`trot run get --json`): the best

@@ -42,6 +42,18 @@ pub enum Command {
     /// Create, inspect, watch and cancel runs on a coordinator.
     #[command(subcommand)]
     Run(RunCommand),
+    /// Ask a coordinator whether it serves (grpc.health.v1; no token needed): exit 0 if it
+    /// does, 1 if it answers otherwise or not in time. For health checks of containers and jobs.
+    Health {
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+        /// Seconds to wait for the answer.
+        #[arg(long, default_value_t = 5.0)]
+        timeout: f64,
+    },
+    /// Make what a coordinator beyond loopback needs, without openssl: a CA, a server and a
+    /// client certificate it signs, and the worker and client tokens.
+    Certs(CertsArgs),
     /// List the workers connected to a coordinator (fenced ones marked); clear fences.
     Workers(WorkersArgs),
 }
@@ -62,8 +74,9 @@ pub struct WorkersArgs {
 
 #[derive(Debug, Subcommand)]
 pub enum WorkersCommand {
-    /// Let fenced workers take tasks again: those of one name (every build), or all. A worker
-    /// is fenced when its answer in a verified run (--replicas) disagreed with the others'.
+    /// Let fenced workers take tasks again: those of one name (every fingerprint), or all. A
+    /// worker is fenced when its answer in a verified run (--replicas) disagreed with the
+    /// others'.
     Unfence {
         /// The worker's name, as `trot workers` shows it.
         #[arg(required_unless_present = "all", conflicts_with = "all")]
@@ -76,8 +89,15 @@ pub enum WorkersCommand {
     },
 }
 
+/// `trot coordinator --bundle-cache-mib`'s default: the coordinator library's default cap.
+pub const DEFAULT_BUNDLE_CACHE_MIB: usize = trot_coordinator::bundles::DEFAULT_CACHE_BYTES >> 20;
+
 /// The default address a coordinator listens on and clients dial.
 pub const DEFAULT_LISTEN: &str = "127.0.0.1:50051";
+/// The default mutation scale. The paper gives none; every result in docs/ was measured at 0.1,
+/// though a sweep (docs/study.md, "The mutation scale") found 0.2-0.8 learn faster at 400
+/// evaluations.
+pub const DEFAULT_MUTATION_SCALE: f64 = 0.1;
 
 #[derive(Debug, Args)]
 pub struct CoordinatorUrl {
@@ -176,6 +196,10 @@ pub struct CoordinatorArgs {
     /// Most runs that may be unfinished at once.
     #[arg(long, default_value_t = 1000)]
     pub max_runs: usize,
+    /// Most MiB of robot bundles held in memory, for workers to fetch; the least recently
+    /// used past it are read back from --data when asked for (0: none held).
+    #[arg(long, value_name = "MIB", default_value_t = DEFAULT_BUNDLE_CACHE_MIB)]
+    pub bundle_cache_mib: usize,
     /// On SIGTERM or Ctrl-C: seconds to wait for connections (clients watching runs, workers
     /// that ignore Goodbye) to end before closing them and exiting.
     #[arg(long, default_value_t = 5.0)]
@@ -204,6 +228,23 @@ pub struct WorkerArgs {
     /// the episodes in progress; those still running then are handed back to the coordinator.
     #[arg(long, default_value_t = 10.0)]
     pub grace: f64,
+}
+
+#[derive(Debug, Args)]
+pub struct CertsArgs {
+    /// Folder to write them to (created if missing; files already there are never replaced).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// A name (DNS name or IP address) clients and workers dial the coordinator by; repeat for
+    /// several. The first is also the certificate's common name.
+    #[arg(long = "server-name", default_values_t = ["localhost".to_string(), "127.0.0.1".to_string()])]
+    pub server_names: Vec<String>,
+    /// The client certificate's name.
+    #[arg(long, default_value = "trot-client")]
+    pub client_name: String,
+    /// Years the certificates stay valid (until January 1st of the year reached).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u16).range(1..=100))]
+    pub years: u16,
 }
 
 #[derive(Debug, Args)]
@@ -322,6 +363,8 @@ pub struct StudyArgs {
     pub episode: EpisodeArgs,
     #[command(flatten)]
     pub verification: VerificationArgs,
+    #[command(flatten)]
+    pub pin: WorkerPinArg,
 }
 
 /// Verified evaluation, for fleets that are not trusted.
@@ -364,12 +407,23 @@ pub struct RunSpecArgs {
     pub episode: EpisodeArgs,
     #[command(flatten)]
     pub verification: VerificationArgs,
+    #[command(flatten)]
+    pub pin: WorkerPinArg,
+}
+
+/// Which build's workers serve a run (docs/reliability.md, determinism).
+#[derive(Debug, Clone, Default, Args)]
+pub struct WorkerPinArg {
+    /// Let only workers of this determinism fingerprint, as `trot workers` shows it, serve the
+    /// run(s): a fleet of another build than the coordinator's (default: the coordinator's own).
+    #[arg(long, value_name = "FINGERPRINT")]
+    pub worker_fingerprint: Option<String>,
 }
 
 #[derive(Debug, Clone, Copy, Args)]
 pub struct MutationArgs {
-    /// Mutation scale eps.
-    #[arg(long, default_value_t = 0.1)]
+    /// Mutation scale eps (the paper gives no value; docs/study.md, "The mutation scale").
+    #[arg(long, default_value_t = DEFAULT_MUTATION_SCALE)]
     pub mutation_scale: f64,
     /// Mutation rule: the paper's, or the seed code's (per-parameter probability --mutation-rate).
     #[arg(long, value_enum, default_value_t = MutationRuleArg::Paper)]
@@ -528,6 +582,31 @@ pub enum BenchCommand {
     /// What faults cost on real processes: re-issue after a worker's death or hang, the
     /// coordinator's memory with 100 runs, and its resume after SIGKILL.
     Faults(BenchFaultsArgs),
+    /// The coordinator's memory after many runs, each of a distinct robot bundle, finished.
+    Memory(BenchMemoryArgs),
+    /// What the determinism fingerprint costs workers and coordinators at start-up.
+    Fingerprint(BenchFingerprintArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct BenchMemoryArgs {
+    /// Runs to create, each with a bundle of its own.
+    #[arg(long, default_value_t = 1000)]
+    pub runs: usize,
+    /// KiB of padding added to each bundle as an extra file (0: the robot alone, about 8 KiB).
+    #[arg(long, default_value_t = 256)]
+    pub padding_kib: usize,
+    /// Measure this `trot` binary's coordinator and worker instead of this one's (another
+    /// build, for comparison; started with its defaults).
+    #[arg(long)]
+    pub binary: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct BenchFingerprintArgs {
+    /// Times to compute it; the figure is their median.
+    #[arg(long, default_value_t = 10)]
+    pub trials: u32,
 }
 
 #[derive(Debug, Args)]

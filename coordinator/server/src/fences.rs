@@ -1,43 +1,43 @@
 //! Fences: workers kept from every task after their answer to a verified task disagreed with
 //! the answers that agreed ([`crate::verification`]).
 //!
-//! A fence holds a worker's identity, [`FenceKey`] (its name and its build), not one
-//! connection, so a fenced worker that reconnects is still fenced. Fences live in the
+//! A fence holds a worker's identity, [`FenceKey`] (its name and its determinism
+//! fingerprint), not one connection, so a fenced worker that reconnects is still fenced. Fences live in the
 //! coordinator's memory: they end when it restarts, or when an operator clears them
 //! (`ClearFences`, `trot workers unfence`). Clearing goes by name, lifting the fences of every
-//! build of that name.
+//! fingerprint of that name.
 
 use std::collections::BTreeMap;
 
 /// Who a fence stops, and who counts as a different worker for verification: a worker's name
-/// and the build it announced.
+/// and the determinism fingerprint it announced (its build, as far as its bits go).
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct FenceKey {
     pub name: String,
-    pub build: String,
+    pub fingerprint: String,
 }
 
 impl FenceKey {
-    /// The key of a worker whose Hello gave `name` and `version`: the one place a session's
-    /// identity is made.
-    pub fn of(name: &str, version: &str) -> FenceKey {
+    /// The key of a worker whose Hello gave `name` and `fingerprint`: the one place a
+    /// session's identity is made.
+    pub fn of(name: &str, fingerprint: &str) -> FenceKey {
         FenceKey {
             name: name.to_string(),
-            build: version.to_string(),
+            fingerprint: fingerprint.to_string(),
         }
     }
 }
 
 impl std::fmt::Display for FenceKey {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} (build {})", self.name, self.build)
+        write!(f, "{} (fingerprint {})", self.name, self.fingerprint)
     }
 }
 
 /// Which fences an operator clears.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Unfence {
-    /// Those on this worker name, of every build.
+    /// Those on this worker name, of every fingerprint.
     Named(String),
     All,
 }
@@ -122,7 +122,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_fence_holds_a_name_and_build_until_cleared_by_name_or_all() {
+    fn a_fence_holds_a_name_and_fingerprint_until_cleared_by_name_or_all() {
         let mut fences = Fences::default();
         let liar = FenceKey::of("liar", "raw");
         assert!(fences.raise(&liar, "first".into()));
@@ -133,8 +133,8 @@ mod tests {
         assert_eq!(fences.reason(&FenceKey::of("honest", "raw")), None);
 
         let cleared = fences.clear(&Unfence::Named("liar".into())).unwrap();
-        let builds: Vec<&str> = cleared.iter().map(|c| c.key.build.as_str()).collect();
-        assert_eq!(builds, ["other", "raw"]);
+        let fingerprints: Vec<&str> = cleared.iter().map(|c| c.key.fingerprint.as_str()).collect();
+        assert_eq!(fingerprints, ["other", "raw"]);
         assert_eq!(fences.reason(&liar), None);
         assert_eq!(
             fences.clear(&Unfence::Named("liar".into())),

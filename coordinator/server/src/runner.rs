@@ -22,7 +22,8 @@ use tokio::sync::mpsc;
 use trot_proto::{self as proto, RunState};
 use trot_worker::Gait;
 
-/// How often a run whose tasks no worker may take refreshes its `waiting_for_workers` flag.
+/// How often a run whose queued tasks no worker may take refreshes its `waiting_for_workers`
+/// flag and its reason.
 const IDLE_CHECK: Duration = Duration::from_millis(250);
 
 pub struct Runner {
@@ -32,6 +33,9 @@ pub struct Runner {
     pub climber: Climber,
     pub spec: proto::RunSpec,
     pub bundle_hash: String,
+    /// The determinism fingerprint of the workers that may evaluate its candidates: its pin,
+    /// or the coordinator's own.
+    pub fingerprint: String,
     pub rounds: u32,
     /// Where a resumed run stands; None for a new run.
     pub resume: Option<ResumePoint>,
@@ -107,11 +111,7 @@ impl Runner {
             Ok(()) => error,
             Err(e) => format!("{error} (and the store could not record the end: {e})"),
         };
-        self.run.update(|r| {
-            r.set_state(state);
-            r.error = error;
-            r.waiting_for_workers = false;
-        });
+        self.run.end(state, error);
     }
 
     async fn climb(&self) -> Result<(), Stop> {
@@ -210,8 +210,13 @@ impl Runner {
             })
             .collect::<Vec<_>>();
         let count = tasks.len();
-        self.scheduler
-            .submit(&self.run.id, self.spec.replicas, tasks, &reply);
+        self.scheduler.submit(
+            &self.run.id,
+            &self.fingerprint,
+            self.spec.replicas,
+            tasks,
+            &reply,
+        );
         let mut cancelled = self.run.cancelled();
         let mut done: Vec<Option<Evaluated>> = vec![None; count];
         let mut remaining = count;
@@ -226,12 +231,12 @@ impl Runner {
                 }
                 _ = cancelled.wait_for(|c| *c) => return Err(Stop::Cancelled),
                 _ = tokio::time::sleep(IDLE_CHECK) => {
-                    let waiting = self.scheduler.stalled(&self.run.id);
-                    self.run.update(|r| r.waiting_for_workers = waiting);
+                    let unserved = self.scheduler.unserved(&self.run.id);
+                    self.run.set_waiting(unserved.map(|u| u.to_string()));
                 }
             }
         }
-        self.run.update(|r| r.waiting_for_workers = false);
+        self.run.set_waiting(None);
         let done: Vec<Evaluated> = done
             .into_iter()
             .map(|e| e.expect("every candidate"))

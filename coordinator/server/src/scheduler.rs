@@ -5,6 +5,12 @@
 //! waiting), so a run of single candidates is never starved by one of eight. Slots are
 //! granted by the workers' own work requests.
 //!
+//! Each run is served by one build: its tasks go only to workers whose determinism
+//! fingerprint (`trot_worker::fingerprint`) is the run's ([`Session::serves`], the one place
+//! where workers are matched to runs), so that the first worker to answer cannot choose a
+//! run's bits. A worker of another fingerprint keeps its session but takes no task of the run.
+//! A run whose queued tasks no connected worker may take says why ([`Unserved`]).
+//!
 //! A task handed out is leased to its worker. The lease ends with a result, with the loss of
 //! the worker's stream, or when the worker has been silent (no heartbeat, no message) for the
 //! lease timeout; the task is then queued again, first in line, with its attempt counted. A
@@ -78,6 +84,8 @@ struct Lease {
 /// A task from submission to its result.
 struct Outstanding {
     task: proto::Task,
+    /// The fingerprint of the workers that may evaluate it: its run's.
+    fingerprint: String,
     reply: mpsc::UnboundedSender<Evaluated>,
     queued: Instant,
     attempts: u32,
@@ -112,19 +120,23 @@ impl Outstanding {
         !self.ballot.answered_by(&session.fence) && !self.leases.iter().any(|l| same(l.worker))
     }
 
-    /// Whether some available worker that has not failed this task could still answer it (it
-    /// may be evaluating it now).
+    /// Whether some available worker that serves this task and has not failed it could still
+    /// answer it (it may be evaluating it now).
     fn has_untried_worker(&self, workers: &BTreeMap<u64, Session>) -> bool {
         workers.iter().any(|(key, s)| {
-            s.available() && !self.faulted_on(*key) && !self.ballot.answered_by(&s.fence)
+            s.available()
+                && s.serves(&self.fingerprint)
+                && !self.faulted_on(*key)
+                && !self.ballot.answered_by(&s.fence)
         })
     }
 
-    /// Whether worker `key` may be given this task: it could answer it, and it has not failed
-    /// it, or no other can take it.
+    /// Whether worker `key` may be given this task: it serves the task's run and could answer
+    /// it, and it has not failed it, or no other can take it.
     fn may_go_to(&self, key: u64, workers: &BTreeMap<u64, Session>) -> bool {
         workers.get(&key).is_some_and(|session| {
-            self.may_answer(key, session, workers)
+            session.serves(&self.fingerprint)
+                && self.may_answer(key, session, workers)
                 && (!self.faulted_on(key) || !self.has_untried_worker(workers))
         })
     }
@@ -151,6 +163,8 @@ struct Session {
     id: String,
     name: String,
     version: String,
+    /// The determinism fingerprint from its Hello.
+    fingerprint: String,
     /// The worker's identity for fences and for verification.
     fence: FenceKey,
     /// Fenced off: given no work until the fence is cleared (mirrors `State::fences`).
@@ -170,11 +184,45 @@ impl Session {
         !self.silent && !self.fenced
     }
 
+    /// Whether this worker may evaluate the tasks of a run whose fingerprint is
+    /// `fingerprint`: only a worker of that very build may.
+    fn serves(&self, fingerprint: &str) -> bool {
+        self.fingerprint == fingerprint
+    }
+
     fn send(&self, kind: coordinator_message::Kind) -> bool {
         self.outbox
             .send(Ok(proto::CoordinatorMessage { kind: Some(kind) }))
             .is_ok()
     }
+}
+
+/// Why a run's queued tasks wait with no connected worker that may take them, the most
+/// useful reason first.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Unserved {
+    #[error("no worker is connected")]
+    NoWorker,
+    #[error(
+        "no connected worker has the run's fingerprint {fingerprint}: {others} of other builds \
+         are connected (`trot workers` shows their fingerprints)"
+    )]
+    NoMatch { fingerprint: String, others: usize },
+    #[error(
+        "every connected worker of the run's fingerprint is fenced ({fenced}; `trot workers \
+         unfence` clears them)"
+    )]
+    Fenced { fenced: usize },
+    #[error(
+        "a task needs another worker ({replicas} different ones must answer each candidate): of \
+         the {serving} connected workers of the run's fingerprint, {fenced} are fenced and the \
+         others already answered it or hold it"
+    )]
+    Answered {
+        replicas: usize,
+        serving: usize,
+        fenced: usize,
+    },
 }
 
 /// How a task ended, for its run.
@@ -244,11 +292,13 @@ impl Scheduler {
         self.state.lock().expect("scheduler state")
     }
 
-    /// Queues `tasks` (their ids are assigned here) for `run`, each to be answered alike by
-    /// `replicas` different workers (0 or 1: by one); results arrive on `reply`.
+    /// Queues `tasks` (their ids are assigned here) for `run`, to be evaluated only by workers
+    /// whose fingerprint is `fingerprint`, each answered alike by `replicas` different workers
+    /// (0 or 1: by one); results arrive on `reply`.
     pub fn submit(
         &self,
         run: &str,
+        fingerprint: &str,
         replicas: u32,
         tasks: Vec<proto::Task>,
         reply: &mpsc::UnboundedSender<Evaluated>,
@@ -263,6 +313,7 @@ impl Scheduler {
                 id,
                 Outstanding {
                     task,
+                    fingerprint: fingerprint.to_string(),
                     reply: reply.clone(),
                     queued: now,
                     attempts: 0,
@@ -306,14 +357,21 @@ impl Scheduler {
         }
     }
 
-    /// Registers a worker's session; returns its key and id. A worker whose name and build
-    /// are fenced is fenced from the start.
-    pub fn join(&self, name: &str, version: &str, slots: u32, outbox: Outbox) -> (u64, String) {
+    /// Registers a worker's session, of the build whose fingerprint is `fingerprint`; returns
+    /// its key and id. A worker whose name and fingerprint are fenced is fenced from the start.
+    pub fn join(
+        &self,
+        name: &str,
+        version: &str,
+        fingerprint: &str,
+        slots: u32,
+        outbox: Outbox,
+    ) -> (u64, String) {
         let mut state = self.lock();
         state.next_worker += 1;
         let key = state.next_worker;
         let id = format!("w{key}-{name}");
-        let fence = FenceKey::of(name, version);
+        let fence = FenceKey::of(name, fingerprint);
         let fenced = state.fences.reason(&fence).is_some();
         if fenced {
             tracing::warn!(worker = %id, "a fenced worker joined: it is given no work");
@@ -324,6 +382,7 @@ impl Scheduler {
                 id: id.clone(),
                 name: name.to_string(),
                 version: version.to_string(),
+                fingerprint: fingerprint.to_string(),
                 fence,
                 fenced,
                 slots,
@@ -457,22 +516,51 @@ impl Scheduler {
         state.dispatch();
     }
 
-    /// Whether `run` has tasks waiting that no connected worker may take: none is connected,
-    /// those connected are silent or fenced, or they have already answered or failed them.
-    pub fn stalled(&self, run: &str) -> bool {
+    /// Why `run` has tasks waiting that no connected worker may take, or None if some queued
+    /// task of it may go to one (or none is queued): no worker is connected (or only silent
+    /// ones), none is of the run's fingerprint, those that are are fenced, or they have
+    /// already answered or hold the tasks (a verified run wanting more different workers).
+    pub fn unserved(&self, run: &str) -> Option<Unserved> {
         let state = self.lock();
-        let Some(queue) = state.queues.get(run) else {
-            return false;
-        };
-        let takeable = |task: &Outstanding| {
+        let queued: Vec<&Outstanding> = state
+            .queues
+            .get(run)?
+            .iter()
+            .filter_map(|id| state.tasks.get(id))
+            .collect();
+        let takeable = |task: &&Outstanding| {
             state
                 .workers
                 .iter()
                 .any(|(key, s)| s.available() && task.may_go_to(*key, &state.workers))
         };
-        !queue
+        let first = *queued.first()?;
+        if queued.iter().any(takeable) {
+            return None;
+        }
+        let speaking: Vec<&Session> = state.workers.values().filter(|s| !s.silent).collect();
+        let serving: Vec<&Session> = speaking
             .iter()
-            .any(|id| state.tasks.get(id).is_some_and(takeable))
+            .copied()
+            .filter(|s| s.serves(&first.fingerprint))
+            .collect();
+        let fenced = serving.iter().filter(|s| s.fenced).count();
+        Some(if speaking.is_empty() {
+            Unserved::NoWorker
+        } else if serving.is_empty() {
+            Unserved::NoMatch {
+                fingerprint: first.fingerprint.clone(),
+                others: speaking.len(),
+            }
+        } else if fenced == serving.len() {
+            Unserved::Fenced { fenced }
+        } else {
+            Unserved::Answered {
+                replicas: first.ballot.replicas(),
+                serving: serving.len(),
+                fenced,
+            }
+        })
     }
 
     /// Lets the workers `which` names take tasks again; returns the fences cleared.
@@ -489,7 +577,8 @@ impl Scheduler {
         Ok(cleared)
     }
 
-    pub fn workers(&self) -> Vec<proto::WorkerInfo> {
+    /// The connected workers, each marked if its fingerprint is not `own` (the coordinator's).
+    pub fn workers(&self, own: &str) -> Vec<proto::WorkerInfo> {
         let state = self.lock();
         state
             .workers
@@ -503,6 +592,8 @@ impl Scheduler {
                 evaluations: s.evaluations,
                 last_heard_s: s.last_seen.elapsed().as_secs_f64(),
                 silent: s.silent,
+                fingerprint: s.fingerprint.clone(),
+                fingerprint_mismatch: !s.serves(own),
                 fenced: s.fenced,
                 fence_reason: state.fences.reason(&s.fence).unwrap_or_default().into(),
             })
@@ -826,9 +917,16 @@ mod tests {
         tasks
     }
 
+    /// The fingerprint of the test workers and of the runs they serve.
+    const OWN: &str = "own-build";
+
     fn worker(scheduler: &Scheduler, name: &str, slots: u32) -> (u64, Inbox) {
+        worker_of(scheduler, name, OWN, slots)
+    }
+
+    fn worker_of(scheduler: &Scheduler, name: &str, fingerprint: &str, slots: u32) -> (u64, Inbox) {
         let (outbox, inbox) = mpsc::unbounded_channel();
-        let (key, _) = scheduler.join(name, "test", slots, outbox);
+        let (key, _) = scheduler.join(name, "test", fingerprint, slots, outbox);
         scheduler.grant(key, slots);
         (key, inbox)
     }
@@ -856,7 +954,7 @@ mod tests {
         let mut workers: Vec<(u64, Inbox)> = (0..3)
             .map(|i| worker(&scheduler, &format!("w{i}"), 1))
             .collect();
-        scheduler.submit("run", 1, vec![task("run", 0)], &reply);
+        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
         for (attempt, (key, inbox)) in workers.iter_mut().enumerate() {
             let issued = dispatched(inbox);
             assert_eq!(issued.len(), 1, "attempt {attempt}");
@@ -878,7 +976,7 @@ mod tests {
         let (reply, mut results) = mpsc::unbounded_channel();
         let (broken, mut broken_inbox) = worker(&scheduler, "broken", 1);
         let (healthy, mut healthy_inbox) = worker(&scheduler, "healthy", 1);
-        scheduler.submit("run", 1, vec![task("run", 0), task("run", 1)], &reply);
+        scheduler.submit("run", OWN, 1, vec![task("run", 0), task("run", 1)], &reply);
         let first = dispatched(&mut broken_inbox);
         let second = dispatched(&mut healthy_inbox);
         scheduler.complete(broken, fault(first[0].task_id));
@@ -900,7 +998,7 @@ mod tests {
         let scheduler = Scheduler::new(Duration::from_secs(10));
         let (reply, mut results) = mpsc::unbounded_channel();
         let (_idle, _idle_inbox) = worker(&scheduler, "never-free", 0);
-        scheduler.submit("run", 1, vec![task("run", 0)], &reply);
+        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
         for attempt in 0..MAX_WORKER_FAULTS {
             // A new session each time (a worker that reconnects), so never every worker failed.
             assert!(results.try_recv().is_err(), "given up after {attempt}");
@@ -925,7 +1023,7 @@ mod tests {
         let (reply, mut results) = mpsc::unbounded_channel();
         let (liar, mut liar_inbox) = worker(&scheduler, "liar", 1);
         let (honest, mut honest_inbox) = worker(&scheduler, "honest", 1);
-        scheduler.submit("run", 1, vec![task("run", 0)], &reply);
+        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
         let issued = dispatched(&mut liar_inbox);
         let lie = proto::Outcome {
             fitness: f64::INFINITY,
@@ -954,8 +1052,14 @@ mod tests {
     fn runs_take_turns_for_free_slots() {
         let scheduler = Scheduler::new(Duration::from_secs(10));
         let (reply, _results) = mpsc::unbounded_channel();
-        scheduler.submit("big", 1, (0..8).map(|k| task("big", k)).collect(), &reply);
-        scheduler.submit("small", 1, vec![task("small", 0)], &reply);
+        scheduler.submit(
+            "big",
+            OWN,
+            1,
+            (0..8).map(|k| task("big", k)).collect(),
+            &reply,
+        );
+        scheduler.submit("small", OWN, 1, vec![task("small", 0)], &reply);
         let (_, mut inbox) = worker(&scheduler, "w", 4);
         let runs: Vec<String> = dispatched(&mut inbox)
             .into_iter()
@@ -968,7 +1072,7 @@ mod tests {
     fn a_lost_worker_s_tasks_are_issued_again_and_stray_results_ignored() {
         let scheduler = Scheduler::new(Duration::from_secs(10));
         let (reply, mut results) = mpsc::unbounded_channel();
-        scheduler.submit("run", 1, vec![task("run", 0)], &reply);
+        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
         let (first, mut first_inbox) = worker(&scheduler, "first", 1);
         let issued = dispatched(&mut first_inbox);
         assert_eq!(issued.len(), 1);
@@ -994,7 +1098,7 @@ mod tests {
     fn a_silent_worker_s_late_result_counts_once_if_first() {
         let scheduler = Scheduler::new(Duration::from_millis(10));
         let (reply, mut results) = mpsc::unbounded_channel();
-        scheduler.submit("run", 1, vec![task("run", 0)], &reply);
+        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
         let (sleepy, mut sleepy_inbox) = worker(&scheduler, "sleepy", 1);
         let issued = dispatched(&mut sleepy_inbox);
         std::thread::sleep(Duration::from_millis(20));
@@ -1014,7 +1118,7 @@ mod tests {
     fn a_handed_back_task_is_issued_again_without_counting_an_attempt() {
         let scheduler = Scheduler::new(Duration::from_secs(10));
         let (reply, mut results) = mpsc::unbounded_channel();
-        scheduler.submit("run", 1, vec![task("run", 0)], &reply);
+        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
         let (leaving, mut leaving_inbox) = worker(&scheduler, "leaving", 1);
         let issued = dispatched(&mut leaving_inbox);
         let (staying, mut staying_inbox) = worker(&scheduler, "staying", 1);
@@ -1032,7 +1136,7 @@ mod tests {
             ("staying", 1, false)
         );
         // Handing back frees no slot: the leaving worker is given nothing more.
-        scheduler.submit("run", 1, vec![task("run", 1)], &reply);
+        scheduler.submit("run", OWN, 1, vec![task("run", 1)], &reply);
         assert!(dispatched(&mut leaving_inbox).is_empty());
     }
 
@@ -1040,7 +1144,7 @@ mod tests {
     fn a_stopping_scheduler_says_goodbye_closes_streams_and_issues_nothing_more() {
         let scheduler = Scheduler::new(Duration::from_secs(10));
         let (reply, mut results) = mpsc::unbounded_channel();
-        scheduler.submit("run", 1, vec![task("run", 0)], &reply);
+        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
         let (_, mut inbox) = worker(&scheduler, "w", 1);
         assert_eq!(dispatched(&mut inbox).len(), 1);
         scheduler.stop();
@@ -1053,9 +1157,9 @@ mod tests {
             inbox.try_recv(),
             Err(mpsc::error::TryRecvError::Disconnected)
         ));
-        assert!(scheduler.workers().is_empty());
+        assert!(scheduler.workers(OWN).is_empty());
         let (_, mut late_inbox) = worker(&scheduler, "late", 1);
-        scheduler.submit("run", 1, vec![task("run", 1)], &reply);
+        scheduler.submit("run", OWN, 1, vec![task("run", 1)], &reply);
         assert!(dispatched(&mut late_inbox).is_empty());
         assert!(results.try_recv().is_err());
     }
@@ -1076,7 +1180,7 @@ mod tests {
     }
 
     fn info(scheduler: &Scheduler, name: &str) -> proto::WorkerInfo {
-        let workers = scheduler.workers();
+        let workers = scheduler.workers(OWN);
         workers.into_iter().find(|w| w.name == name).unwrap()
     }
 
@@ -1086,7 +1190,7 @@ mod tests {
         let (reply, mut results) = mpsc::unbounded_channel();
         let (a, mut a_inbox) = worker(&scheduler, "a", 2);
         let (b, mut b_inbox) = worker(&scheduler, "b", 2);
-        scheduler.submit("run", 2, vec![task("run", 0)], &reply);
+        scheduler.submit("run", OWN, 2, vec![task("run", 0)], &reply);
         let (to_a, to_b) = (dispatched(&mut a_inbox), dispatched(&mut b_inbox));
         assert_eq!((to_a.len(), to_b.len()), (1, 1), "not once to each worker");
         assert_eq!(to_a[0].task_id, to_b[0].task_id);
@@ -1103,7 +1207,7 @@ mod tests {
             ),
             ("a", vec!["b".to_string()], 2)
         );
-        assert!(scheduler.workers().iter().all(|w| !w.fenced));
+        assert!(scheduler.workers(OWN).iter().all(|w| !w.fenced));
     }
 
     #[test]
@@ -1112,8 +1216,8 @@ mod tests {
         let (reply, mut results) = mpsc::unbounded_channel();
         let (liar, mut liar_inbox) = worker(&scheduler, "liar", 2);
         let (a, mut a_inbox) = worker(&scheduler, "a", 1);
-        scheduler.submit("run", 2, vec![task("run", 0)], &reply);
-        scheduler.submit("run", 2, vec![task("run", 1)], &reply);
+        scheduler.submit("run", OWN, 2, vec![task("run", 0)], &reply);
+        scheduler.submit("run", OWN, 2, vec![task("run", 1)], &reply);
         let (lied, first) = (dispatched(&mut liar_inbox), dispatched(&mut a_inbox));
         assert_eq!((lied.len(), first.len()), (2, 1));
         assert_eq!(lied[0].task_id, first[0].task_id);
@@ -1144,7 +1248,7 @@ mod tests {
             Some(coordinator_message::Kind::Cancel(c)) if c.task_ids == [lied[1].task_id]
         ));
         answer(&scheduler, liar, &lied[1], 9.0); // withdrawn: ignored
-        scheduler.submit("other", 1, vec![task("other", 0)], &reply);
+        scheduler.submit("other", OWN, 1, vec![task("other", 0)], &reply);
         let mut evaluated = Vec::new();
         for _ in 0..4 {
             scheduler.grant(liar, 2);
@@ -1174,8 +1278,26 @@ mod tests {
         scheduler.leave(liar);
         let (_again, mut again_inbox) = worker(&scheduler, "liar", 1);
         assert!(info(&scheduler, "liar").fenced);
-        scheduler.submit("third", 3, vec![task("third", 0)], &reply);
+        // The fence holds the name and the fingerprint: the same name of another build is not
+        // fenced.
+        let (_other_build, _) = worker_of(&scheduler, "liar", "other-build", 1);
+        let listed = scheduler.workers(OWN);
+        let fenced: Vec<(&str, bool)> = listed
+            .iter()
+            .filter(|w| w.name == "liar")
+            .map(|w| (w.fingerprint.as_str(), w.fenced))
+            .collect();
+        assert_eq!(fenced, [(OWN, true), ("other-build", false)]);
+        scheduler.submit("third", OWN, 3, vec![task("third", 0)], &reply);
         assert!(dispatched(&mut again_inbox).is_empty());
+        assert_eq!(
+            scheduler.unserved("third"),
+            Some(Unserved::Answered {
+                replicas: 3,
+                serving: 3,
+                fenced: 1
+            })
+        );
         let cleared = scheduler.unfence(&Unfence::Named("liar".into())).unwrap();
         assert_eq!(cleared.len(), 1);
         assert!(!info(&scheduler, "liar").fenced);
@@ -1191,17 +1313,119 @@ mod tests {
         let scheduler = Scheduler::new(Duration::from_secs(10));
         let (reply, mut results) = mpsc::unbounded_channel();
         let (only, mut inbox) = worker(&scheduler, "only", 2);
-        scheduler.submit("run", 2, vec![task("run", 0)], &reply);
+        scheduler.submit("run", OWN, 2, vec![task("run", 0)], &reply);
         let issued = dispatched(&mut inbox);
         assert_eq!(issued.len(), 1, "given twice to one worker");
         answer(&scheduler, only, &issued[0], 0.5);
         scheduler.grant(only, 1);
         assert!(dispatched(&mut inbox).is_empty());
-        assert!(scheduler.stalled("run"));
+        assert_eq!(
+            scheduler.unserved("run").unwrap().to_string(),
+            "a task needs another worker (2 different ones must answer each candidate): of the \
+             1 connected workers of the run's fingerprint, 0 are fenced and the others already \
+             answered it or hold it"
+        );
         assert!(results.try_recv().is_err());
         let (second, mut second_inbox) = worker(&scheduler, "second", 1);
         let issued = dispatched(&mut second_inbox);
         answer(&scheduler, second, &issued[0], 0.5);
         assert_eq!(results.try_recv().unwrap().confirmed_by, ["second"]);
+    }
+
+    #[test]
+    fn a_run_whose_only_workers_of_its_fingerprint_are_fenced_waits_saying_so() {
+        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let (reply, mut results) = mpsc::unbounded_channel();
+        let (liar, mut liar_inbox) = worker(&scheduler, "liar", 1);
+        let (a, mut a_inbox) = worker(&scheduler, "a", 1);
+        scheduler.submit("run", OWN, 2, vec![task("run", 0)], &reply);
+        answer(&scheduler, liar, &dispatched(&mut liar_inbox)[0], 9.0);
+        answer(&scheduler, a, &dispatched(&mut a_inbox)[0], 0.5);
+        let (b, mut b_inbox) = worker(&scheduler, "b", 1);
+        answer(&scheduler, b, &dispatched(&mut b_inbox)[0], 0.5);
+        assert!(results.try_recv().is_ok());
+        scheduler.leave(a);
+        scheduler.leave(b);
+        let (_foreign, _) = worker_of(&scheduler, "foreign", "other-build", 1);
+        scheduler.submit("plain", OWN, 1, vec![task("plain", 0)], &reply);
+        assert_eq!(
+            scheduler.unserved("plain").unwrap().to_string(),
+            "every connected worker of the run's fingerprint is fenced (1; `trot workers \
+             unfence` clears them)"
+        );
+    }
+
+    #[test]
+    fn a_worker_of_another_fingerprint_takes_no_task_and_the_run_says_why() {
+        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let (reply, mut results) = mpsc::unbounded_channel();
+        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
+        assert_eq!(scheduler.unserved("run"), Some(Unserved::NoWorker));
+        let (_, mut foreign_inbox) = worker_of(&scheduler, "foreign", "other-build", 2);
+        assert!(dispatched(&mut foreign_inbox).is_empty());
+        let unserved = scheduler.unserved("run").unwrap();
+        assert_eq!(
+            unserved.to_string(),
+            "no connected worker has the run's fingerprint own-build: 1 of other builds are \
+             connected (`trot workers` shows their fingerprints)"
+        );
+        let listed = scheduler.workers(OWN);
+        assert_eq!(
+            (
+                listed[0].fingerprint.as_str(),
+                listed[0].fingerprint_mismatch
+            ),
+            ("other-build", true)
+        );
+        let (own, mut own_inbox) = worker(&scheduler, "own", 1);
+        assert_eq!(scheduler.unserved("run"), None);
+        let issued = dispatched(&mut own_inbox);
+        scheduler.complete(own, result(issued[0].task_id));
+        assert_eq!(results.try_recv().unwrap().worker, "own");
+        assert!(dispatched(&mut foreign_inbox).is_empty());
+        assert!(!scheduler.workers(OWN)[1].fingerprint_mismatch);
+    }
+
+    #[test]
+    fn a_pinned_run_goes_only_to_workers_of_its_fingerprint() {
+        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let (reply, _results) = mpsc::unbounded_channel();
+        let (_, mut own_inbox) = worker(&scheduler, "own", 4);
+        let (_, mut foreign_inbox) = worker_of(&scheduler, "foreign", "other-build", 4);
+        scheduler.submit(
+            "pinned",
+            "other-build",
+            1,
+            (0..2).map(|k| task("pinned", k)).collect(),
+            &reply,
+        );
+        scheduler.submit(
+            "plain",
+            OWN,
+            1,
+            (0..2).map(|k| task("plain", k)).collect(),
+            &reply,
+        );
+        let runs = |inbox: &mut Inbox| -> Vec<String> {
+            dispatched(inbox).into_iter().map(|t| t.run_id).collect()
+        };
+        assert_eq!(runs(&mut foreign_inbox), ["pinned", "pinned"]);
+        assert_eq!(runs(&mut own_inbox), ["plain", "plain"]);
+    }
+
+    #[test]
+    fn a_task_failed_by_every_worker_of_its_fingerprint_is_given_up_beside_foreign_ones() {
+        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let (reply, mut results) = mpsc::unbounded_channel();
+        let (_, _foreign_inbox) = worker_of(&scheduler, "foreign", "other-build", 1);
+        let (own, mut own_inbox) = worker(&scheduler, "own", 1);
+        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
+        let issued = dispatched(&mut own_inbox);
+        scheduler.complete(own, fault(issued[0].task_id));
+        let evaluated = results.try_recv().unwrap();
+        assert!(
+            evaluated.given_up,
+            "waiting for a worker that may never take it"
+        );
     }
 }

@@ -5,13 +5,16 @@
 //! counts the candidates after the initial gait, so a run has `evaluations / candidates`
 //! rounds of `candidates` each, and `evaluations` must be a multiple of `candidates` (no
 //! silent rounding). `replicas` (verified evaluation, [`crate::verification`]) is 0 or 1 for
-//! unverified runs and at most [`MAX_REPLICAS`].
+//! unverified runs and at most [`MAX_REPLICAS`]. A `worker_fingerprint` pin, when given, must
+//! be a fingerprint as workers announce it (it is not checked against the workers connected: a
+//! run may wait for its fleet).
 
 use crate::climb::Mutation;
 use crate::verification::MAX_REPLICAS;
 use trot_proto::{MutationRule, RunSpec};
 use trot_worker::EpisodeSettings;
 use trot_worker::episode::OutOfRange;
+use trot_worker::fingerprint::{Fingerprint, MalformedFingerprint};
 
 pub const MAX_CANDIDATES: u32 = 1024;
 pub const MAX_EVALUATIONS: u64 = 1_000_000;
@@ -51,6 +54,8 @@ pub enum SpecError {
          2 or more: by that many workers that must agree)"
     )]
     Replicas(u32),
+    #[error("worker_fingerprint: {0} (or empty, for the coordinator's own)")]
+    WorkerFingerprint(MalformedFingerprint),
 }
 
 /// Checks `spec` and returns the mutation it asks for.
@@ -96,6 +101,9 @@ pub fn check(spec: &RunSpec) -> Result<Mutation, SpecError> {
     if spec.replicas > MAX_REPLICAS {
         return Err(SpecError::Replicas(spec.replicas));
     }
+    if !spec.worker_fingerprint.is_empty() {
+        Fingerprint::parse(&spec.worker_fingerprint).map_err(SpecError::WorkerFingerprint)?;
+    }
     Ok(mutation)
 }
 
@@ -124,6 +132,7 @@ mod tests {
                 step_hz: 240.0,
             }),
             replicas: 0,
+            worker_fingerprint: String::new(),
         }
     }
 
@@ -145,6 +154,8 @@ mod tests {
         for replicas in 0..=MAX_REPLICAS {
             assert!(check(&good_but(|s| s.replicas = replicas)).is_ok());
         }
+        let pinned = good_but(|s| s.worker_fingerprint = "0123456789abcdef".into());
+        assert_eq!(check(&pinned).unwrap(), Mutation::Paper);
     }
 
     #[test]
@@ -182,6 +193,12 @@ mod tests {
                 good_but(|s| s.replicas = 4),
                 "replicas = 4: must be in 0..=3 (0 or 1: each candidate evaluated once; 2 or \
                  more: by that many workers that must agree)",
+            ),
+            (
+                good_but(|s| s.worker_fingerprint = "ABC".into()),
+                "worker_fingerprint: \"ABC\" is not a fingerprint: one is 16 lowercase \
+                 hexadecimal digits, as `trot workers` shows them (or empty, for the \
+                 coordinator's own)",
             ),
         ];
         for (spec, message) in cases {

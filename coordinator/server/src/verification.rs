@@ -3,7 +3,7 @@
 //!
 //! Episodes are bit-exact (docs/physics.md), so honest workers of one build return the same
 //! bits for a task; a worker that returns other bits is wrong. Each task keeps a [`Ballot`] of
-//! the answers it got, one per worker identity ([`FenceKey`]: name and build, so a worker that
+//! the answers it got, one per worker identity ([`FenceKey`]: name and fingerprint, so a worker that
 //! reconnects cannot answer twice). Two answers agree when they are the same error, or
 //! outcomes equal bit for bit in every field but the wall time. While no N answers agree the
 //! task wants more, from workers that have not answered it; once N agree, their answer is the
@@ -69,6 +69,11 @@ impl Ballot {
             replicas: replicas.max(1) as usize,
             votes: Vec::new(),
         }
+    }
+
+    /// How many different workers must agree.
+    pub fn replicas(&self) -> usize {
+        self.replicas
     }
 
     /// Whether `who` has answered (any session of that worker).
@@ -325,7 +330,7 @@ mod tests {
         ));
         assert_eq!(ballot.wanted(), 1);
         assert!(ballot.answered_by(&FenceKey::of("liar", "test")));
-        assert!(!ballot.answered_by(&FenceKey::of("liar", "another build")));
+        assert!(!ballot.answered_by(&FenceKey::of("liar", "another-fingerprint")));
         assert!(matches!(
             ballot.cast(vote("honest", Ok(outcome(0.3)))),
             Tally::Open

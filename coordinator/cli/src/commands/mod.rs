@@ -3,10 +3,14 @@
 mod bench;
 mod bench_cluster;
 mod bench_faults;
+mod bench_fingerprint;
+mod bench_memory;
+mod certs;
 mod client;
 mod coordinator;
 mod eval;
 mod follow;
+mod health;
 mod local_cluster;
 mod render;
 mod robot;
@@ -36,11 +40,21 @@ pub fn run(command: Command) -> anyhow::Result<()> {
             runtime()?.block_on(bench_cluster::run(&args))
         }
         Command::Bench(BenchCommand::Faults(args)) => runtime()?.block_on(bench_faults::run(&args)),
+        Command::Bench(BenchCommand::Memory(args)) => runtime()?.block_on(bench_memory::run(&args)),
+        Command::Bench(BenchCommand::Fingerprint(args)) => bench_fingerprint::run(&args),
         Command::Coordinator(args) => until_stopped(coordinator::run(&args)),
         Command::Worker(args) => until_stopped(worker::run(&args)),
         Command::Up(args) => runtime()?.block_on(up::run(&args)),
         Command::Run(command) => runtime()?.block_on(run::run(&command)),
         Command::Study(command) => runtime()?.block_on(study::run(&command)),
+        Command::Health {
+            coordinator,
+            timeout,
+        } => {
+            let timeout = seconds("--timeout", timeout, 0.001..=3600.0)?;
+            runtime()?.block_on(health::run(&coordinator, timeout))
+        }
+        Command::Certs(args) => certs::run(&args),
         Command::Workers(args) => runtime()?.block_on(run::workers(&args)),
     }
 }

@@ -1,5 +1,6 @@
-//! A run as `trot run create/get/list --json` and run.json show it, as `trot run get` and
-//! `trot run list` print it, and its round history as history.csv.
+//! A run as `trot run create/get --json` and run.json show it (whole), as `trot run list
+//! --json` lists it (its summary: the coordinator lists runs without their rounds), as `trot
+//! run get` and `trot run list` print it, and its round history as history.csv.
 
 use serde::Serialize;
 use std::fmt::Write;
@@ -18,9 +19,17 @@ pub fn state_name(state: RunState) -> &'static str {
     }
 }
 
-/// A run's status, with the best gait in the form `trot eval --gait` reads.
+/// A run's status, with the best gait in the form `trot eval --gait` reads, and its rounds.
 #[derive(Debug, Serialize)]
 pub struct RunView {
+    #[serde(flatten)]
+    summary: RunSummaryView,
+    rounds: Vec<RoundView>,
+}
+
+/// A run's status without its rounds, as `trot run list --json` shows each run.
+#[derive(Debug, Serialize)]
+pub struct RunSummaryView {
     id: String,
     state: &'static str,
     robot: String,
@@ -34,8 +43,9 @@ pub struct RunView {
     best_gait: Gait,
     workers: Vec<String>,
     waiting_for_workers: bool,
+    /// Why it waits ("" unless waiting_for_workers).
+    waiting_reason: String,
     error: String,
-    rounds: Vec<RoundView>,
 }
 
 #[derive(Debug, Serialize)]
@@ -50,6 +60,8 @@ struct SpecView {
     settings: SettingsView,
     /// Workers that must agree on each candidate: 1 for an unverified run (the wire's 0 too).
     replicas: u32,
+    /// The fingerprint of the workers that may serve it; "" for the coordinator's own.
+    worker_fingerprint: String,
 }
 
 #[derive(Debug, Serialize)]
@@ -81,9 +93,18 @@ struct TimesView {
 
 impl From<&proto::Run> for RunView {
     fn from(run: &proto::Run) -> RunView {
+        RunView {
+            summary: RunSummaryView::from(run),
+            rounds: run.rounds.iter().map(RoundView::from).collect(),
+        }
+    }
+}
+
+impl From<&proto::Run> for RunSummaryView {
+    fn from(run: &proto::Run) -> RunSummaryView {
         let spec = run.spec.clone().unwrap_or_default();
         let settings = spec.settings.unwrap_or_default();
-        RunView {
+        RunSummaryView {
             id: run.id.clone(),
             state: state_name(run.state()),
             robot: spec.robot.clone(),
@@ -101,6 +122,7 @@ impl From<&proto::Run> for RunView {
                     step_hz: settings.step_hz,
                 },
                 replicas: spec.replicas.max(1),
+                worker_fingerprint: spec.worker_fingerprint.clone(),
             },
             round: run.round,
             total_rounds: run.total_rounds,
@@ -109,8 +131,8 @@ impl From<&proto::Run> for RunView {
             best_gait: run.best_gait.clone().unwrap_or_default().into(),
             workers: run.workers.clone(),
             waiting_for_workers: run.waiting_for_workers,
+            waiting_reason: run.waiting_reason.clone(),
             error: run.error.clone(),
-            rounds: run.rounds.iter().map(RoundView::from).collect(),
         }
     }
 }
@@ -132,6 +154,16 @@ impl From<&proto::RoundRecord> for RoundView {
                 slowest_candidate: t.slowest_candidate,
             },
         }
+    }
+}
+
+/// What a status line says of a run or study waiting for workers: nothing if it is not,
+/// else why, when the coordinator said.
+pub fn waiting_note(waiting_for_workers: bool, reason: &str) -> String {
+    match (waiting_for_workers, reason) {
+        (false, _) => String::new(),
+        (true, "") => " (waiting for workers)".into(),
+        (true, reason) => format!(" (waiting for workers: {reason})"),
     }
 }
 
@@ -158,15 +190,19 @@ pub fn describe(run: &proto::Run) -> Result<String, std::fmt::Error> {
             spec.replicas
         )?;
     }
-    let waiting = match (run.waiting_for_workers, spec.replicas > 1) {
-        (false, _) => String::new(),
-        (true, false) => " (waiting for workers)".into(),
-        (true, true) => format!(
-            " (waiting for workers: each candidate needs {} different ones that are not fenced)",
-            spec.replicas
-        ),
-    };
-    writeln!(out, "state         {}{waiting}", state_name(run.state()))?;
+    if !spec.worker_fingerprint.is_empty() {
+        writeln!(
+            out,
+            "workers       of fingerprint {} only (pinned)",
+            spec.worker_fingerprint
+        )?;
+    }
+    writeln!(
+        out,
+        "state         {}{}",
+        state_name(run.state()),
+        waiting_note(run.waiting_for_workers, &run.waiting_reason)
+    )?;
     writeln!(
         out,
         "progress      round {} of {}, {} evaluations done",

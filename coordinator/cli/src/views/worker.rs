@@ -19,6 +19,9 @@ pub struct WorkerView {
     fenced: bool,
     /// Why it is fenced (empty if it is not).
     fence_reason: String,
+    fingerprint: String,
+    /// Of another build than the coordinator's: it serves only runs pinned to its fingerprint.
+    fingerprint_mismatch: bool,
 }
 
 impl From<&proto::WorkerInfo> for WorkerView {
@@ -34,30 +37,40 @@ impl From<&proto::WorkerInfo> for WorkerView {
             silent: worker.silent,
             fenced: worker.fenced,
             fence_reason: worker.fence_reason.clone(),
+            fingerprint: worker.fingerprint.clone(),
+            fingerprint_mismatch: worker.fingerprint_mismatch,
         }
     }
 }
 
-/// Workers as a table: one line each.
+/// Workers as a table: one line each; a worker of another build than the coordinator's has
+/// its fingerprint marked.
 pub fn table(workers: &[proto::WorkerInfo]) -> Result<String, std::fmt::Error> {
     let mut out = String::from(
-        "id                   name                 slots busy evaluations  last heard\n",
+        "id                   name                 slots busy evaluations  fingerprint        last heard\n",
     );
     for w in workers {
         writeln!(
             out,
-            "{:<20} {:<20} {:>5} {:>4} {:>11}  {:.1} s ago{}",
+            "{:<20} {:<20} {:>5} {:>4} {:>11}  {:<16} {} {:.1} s ago{}",
             w.id,
             w.name,
             w.slots,
             w.busy,
             w.evaluations,
+            w.fingerprint,
+            if w.fingerprint_mismatch { '*' } else { ' ' },
             w.last_heard_s,
             if w.silent { " (silent)" } else { "" }
         )?;
         if w.fenced {
             writeln!(out, "{:<20} fenced: {}", "", w.fence_reason)?;
         }
+    }
+    if workers.iter().any(|w| w.fingerprint_mismatch) {
+        out.push_str(
+            "* another build than the coordinator's: it serves only runs pinned to its fingerprint\n",
+        );
     }
     Ok(out)
 }
@@ -73,8 +86,8 @@ pub fn cleared(
     for c in cleared {
         writeln!(
             out,
-            "cleared the fence on {} (build {}), fenced as it {}",
-            c.name, c.build, c.reason
+            "cleared the fence on {} (fingerprint {}), fenced as it {}",
+            c.name, c.fingerprint, c.reason
         )?;
     }
     Ok(out)
