@@ -20,7 +20,7 @@ pub use cluster::{
 #[allow(unused_imports)]
 pub use compose::Compose;
 #[allow(unused_imports)]
-pub use raw_worker::{Answer, RawWorker};
+pub use raw_worker::{Answer, RawWorker, plausible_outcome};
 #[allow(unused_imports)]
 pub use slurm::{Ended, JobFolder, requeue, restore_backup, signal_batch_shell, slurm_available};
 #[allow(unused_imports)]

@@ -57,9 +57,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         }
         Command::Certs(args) => certs::run(&args),
         Command::Store(command) => store::run(&command),
-        Command::Workers { coordinator, json } => {
-            runtime()?.block_on(run::workers(&coordinator, json))
-        }
+        Command::Workers(args) => runtime()?.block_on(run::workers(&args)),
     }
 }
 

@@ -58,6 +58,8 @@ struct SpecView {
     mutation_rule: &'static str,
     mutation_rate: f64,
     settings: SettingsView,
+    /// Workers that must agree on each candidate: 1 for an unverified run (the wire's 0 too).
+    replicas: u32,
     /// The fingerprint of the workers that may serve it; "" for the coordinator's own.
     worker_fingerprint: String,
 }
@@ -119,6 +121,7 @@ impl From<&proto::Run> for RunSummaryView {
                     settle: settings.settle,
                     step_hz: settings.step_hz,
                 },
+                replicas: spec.replicas.max(1),
                 worker_fingerprint: spec.worker_fingerprint.clone(),
             },
             round: run.round,
@@ -180,6 +183,13 @@ pub fn describe(run: &proto::Run) -> Result<String, std::fmt::Error> {
         "budget        {} evaluations, {} candidates per round, seed {}, mutation scale {}",
         spec.evaluations, spec.candidates, spec.seed, spec.mutation_scale
     )?;
+    if spec.replicas > 1 {
+        writeln!(
+            out,
+            "verified      each candidate by {} different workers that must agree",
+            spec.replicas
+        )?;
+    }
     if !spec.worker_fingerprint.is_empty() {
         writeln!(
             out,

@@ -1,13 +1,15 @@
 //! How the coordinator's domain errors reach clients: each becomes one gRPC status, here and
 //! nowhere else. A bad spec, study, bundle or ListRuns page is INVALID_ARGUMENT (clients exit
 //! 3), a full coordinator RESOURCE_EXHAUSTED (exit 4), a bundle a worker asks for that was
-//! never accepted NOT_FOUND; an autoscaler's bad `slotsPerWorker` INVALID_ARGUMENT and an
-//! unknown metric NOT_FOUND; the message is the error's, word for word.
+//! never accepted NOT_FOUND, and so is clearing the fence of a worker that has none (exit 3);
+//! an autoscaler's bad `slotsPerWorker` is INVALID_ARGUMENT and an unknown metric NOT_FOUND;
+//! the message is the error's, word for word.
 
 use crate::bundles::Unavailable;
 use crate::capacity::AtCapacity;
 use crate::coordinator::BundleRefused;
 use crate::demand::{TargetError, UnknownMetric};
+use crate::fences::UnfenceError;
 use crate::listing::PageError;
 use crate::spec::SpecError;
 use crate::study::StudyError;
@@ -36,6 +38,17 @@ impl From<BundleRefused> for Status {
         match error {
             BundleRefused::Interrupted(_) => Status::internal(error.to_string()),
             BundleRefused::Missing | BundleRefused::Malformed(_) | BundleRefused::NotARobot(_) => {
+                Status::invalid_argument(error.to_string())
+            }
+        }
+    }
+}
+
+impl From<UnfenceError> for Status {
+    fn from(error: UnfenceError) -> Status {
+        match error {
+            UnfenceError::NotFenced(_) => Status::not_found(error.to_string()),
+            UnfenceError::NoName | UnfenceError::NameAndAll(_) => {
                 Status::invalid_argument(error.to_string())
             }
         }
@@ -86,6 +99,13 @@ mod tests {
         let bundle = Status::from(BundleRefused::Missing);
         assert_eq!(bundle.code(), Code::InvalidArgument);
         assert_eq!(bundle.message(), "bundle: missing (the robot's files)");
+        let unfenced = Status::from(UnfenceError::NotFenced("w".into()));
+        assert_eq!(unfenced.code(), Code::NotFound);
+        assert_eq!(unfenced.message(), "no fenced worker is named 'w'");
+        assert_eq!(
+            Status::from(UnfenceError::NoName).code(),
+            Code::InvalidArgument
+        );
         let page = Status::from(PageError::Size(1001));
         assert_eq!(page.code(), Code::InvalidArgument);
         assert_eq!(
