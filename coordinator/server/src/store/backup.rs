@@ -347,6 +347,7 @@ mod tests {
                 gait: gait.clone(),
                 result: Ok(proto::Outcome::default()),
                 worker: "w".into(),
+                confirmed_by: Vec::new(),
                 waited_s: 0.0,
                 attempts: 1,
             })
