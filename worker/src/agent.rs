@@ -24,6 +24,7 @@ use std::sync::Arc;
 use std::time::Duration;
 use tokio::sync::{mpsc as async_mpsc, watch};
 use tokio_stream::wrappers::UnboundedReceiverStream;
+use tracing::Instrument;
 use trot_proto::auth::PresentToken;
 use trot_proto::dial::DialError;
 use trot_proto::worker_service_client::WorkerServiceClient;
@@ -88,7 +89,9 @@ pub async fn run(
     shutdown: impl std::future::Future<Output = ()>,
 ) -> Result<(), AgentError> {
     let (stop, stopping) = watch::channel(false);
-    let agent = serve(config, stopping);
+    // Every line the worker logs carries its name; a task's lines its run, round and id too.
+    let span = tracing::info_span!("worker", worker = %config.name);
+    let agent = serve(config, stopping).instrument(span);
     tokio::pin!(agent, shutdown);
     tokio::select! {
         outcome = &mut agent => return outcome,

@@ -19,7 +19,7 @@ use std::collections::HashSet;
 use std::sync::{Arc, Mutex, mpsc};
 use std::time::Duration;
 use tokio::sync::mpsc as async_mpsc;
-use trot_proto as proto;
+use trot_proto::{self as proto, task_result};
 
 /// Where a task's result goes: the connection it came from.
 pub(crate) type ResultSender = async_mpsc::UnboundedSender<proto::TaskResult>;
@@ -64,6 +64,8 @@ struct Job {
     task: proto::Task,
     model: Result<Arc<RobotModel>, BundleFetchError>,
     session: Session,
+    /// The task's span, entered while it is simulated.
+    span: tracing::Span,
 }
 
 /// `slots` OS threads taking episodes from one queue.
@@ -89,11 +91,23 @@ impl SimulationPool {
                         // The queue's lock is released before the job runs.
                         let next = queue.lock().expect("job queue").recv();
                         let Ok(job) = next else { return };
+                        let _in_task = job.span.enter();
                         let skip = job.session.take_cancelled(job.task.task_id);
-                        job.session
-                            .reply
-                            .send(run_job(&job, skip, episode_timeout))
-                            .ok();
+                        let result = run_job(&job, skip, episode_timeout);
+                        match &result.result {
+                            Some(task_result::Result::Outcome(o)) => {
+                                tracing::debug!(
+                                    fitness = o.fitness,
+                                    wall_s = o.wall_time_s,
+                                    "evaluated"
+                                );
+                            }
+                            Some(task_result::Result::Error(e)) => {
+                                tracing::debug!(worker_fault = result.worker_fault, "failed: {e}");
+                            }
+                            None => {}
+                        }
+                        job.session.reply.send(result).ok();
                     }
                 })?;
         }
@@ -106,6 +120,7 @@ impl SimulationPool {
         task: proto::Task,
         model: Result<Arc<RobotModel>, BundleFetchError>,
         session: &Session,
+        span: tracing::Span,
     ) {
         let session = session.clone();
         self.jobs
@@ -113,6 +128,7 @@ impl SimulationPool {
                 task,
                 model,
                 session,
+                span,
             })
             .ok();
     }
@@ -193,7 +209,12 @@ mod tests {
         let pool = SimulationPool::start(1, Duration::MAX).unwrap();
         let (reply, mut results) = async_mpsc::unbounded_channel();
         let missing = BundleError::Robot("the robot has no collision shape to stand on".into());
-        pool.submit(task(7), Err(missing.into()), &Session::new(reply));
+        pool.submit(
+            task(7),
+            Err(missing.into()),
+            &Session::new(reply),
+            tracing::Span::none(),
+        );
         let result = results.blocking_recv().unwrap();
         assert_eq!(result.task_id, 7);
         assert!(result.worker_fault);
@@ -211,7 +232,12 @@ mod tests {
         session.cancel(&[3]);
         // Even without its model: a cancelled task is not looked at.
         let missing = BundleError::Robot("no model".into());
-        pool.submit(task(3), Err(missing.into()), &session);
+        pool.submit(
+            task(3),
+            Err(missing.into()),
+            &session,
+            tracing::Span::none(),
+        );
         let result = results.blocking_recv().unwrap();
         assert!(!result.worker_fault);
         assert_eq!(error_of(&result), "cancelled");
@@ -224,7 +250,12 @@ mod tests {
         Session::new(old_reply).cancel(&[5]);
         let (reply, mut results) = async_mpsc::unbounded_channel();
         let missing = BundleError::Robot("no model".into());
-        pool.submit(task(5), Err(missing.into()), &Session::new(reply));
+        pool.submit(
+            task(5),
+            Err(missing.into()),
+            &Session::new(reply),
+            tracing::Span::none(),
+        );
         let result = results.blocking_recv().unwrap();
         assert_eq!(error_of(&result), "no model", "skipped as cancelled");
     }

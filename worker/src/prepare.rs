@@ -10,6 +10,7 @@ use crate::pool::{Session, SimulationPool};
 use std::sync::Arc;
 use tokio::sync::mpsc;
 use tonic::transport::Channel;
+use tracing::{Instrument, Span};
 use trot_proto as proto;
 use trot_proto::auth::PresentToken;
 use trot_proto::worker_service_client::WorkerServiceClient;
@@ -20,7 +21,7 @@ pub(crate) type Client =
 
 /// One connection's task readier; dropping it stops readying (a fetch in progress is dropped).
 pub(crate) struct Preparer {
-    tasks: mpsc::UnboundedSender<proto::Task>,
+    tasks: mpsc::UnboundedSender<(proto::Task, Span)>,
     readying: tokio::task::JoinHandle<()>,
 }
 
@@ -32,25 +33,35 @@ impl Preparer {
         pool: Arc<SimulationPool>,
         session: Session,
     ) -> Preparer {
-        let (tasks, mut queue) = mpsc::unbounded_channel::<proto::Task>();
+        let (tasks, mut queue) = mpsc::unbounded_channel::<(proto::Task, Span)>();
         let readying = tokio::spawn(async move {
-            while let Some(task) = queue.recv().await {
+            while let Some((task, span)) = queue.recv().await {
                 let hash = task.bundle_hash.clone();
                 let fetch = async || {
                     let request = proto::FetchBundleRequest { hash: hash.clone() };
                     let bundle = client.clone().fetch_bundle(request).await?.into_inner();
                     Ok(PackedBundle::from(bundle))
                 };
-                let model = bundles.model(&hash, fetch).await;
-                pool.submit(task, model, &session);
+                let model = bundles.model(&hash, fetch).instrument(span.clone()).await;
+                pool.submit(task, model, &session, span);
             }
         });
         Preparer { tasks, readying }
     }
 
-    /// Queues `task` to be readied and simulated.
+    /// Queues `task` to be readied and simulated. What is logged about it, here and on its
+    /// simulation thread, is in a span of its own (run, round, candidate, task id) inside the
+    /// current one (the worker's).
     pub(crate) fn prepare(&self, task: proto::Task) {
-        self.tasks.send(task).ok();
+        let span = tracing::info_span!(
+            "task",
+            run = %task.run_id,
+            round = task.round,
+            candidate = task.candidate,
+            // A string: JSON numbers past 2^53 lose digits in many readers.
+            task = %task.task_id
+        );
+        self.tasks.send((task, span)).ok();
     }
 }
 

@@ -6,24 +6,20 @@
 //! - [`cli`]: the command line (clap), every command and flag with its help text;
 //! - [`commands`]: one module per command, each taking its parsed arguments;
 //! - [`views`]: what the commands print, as JSON (typed views) and as text;
-//! - [`exit`]: what the process's exit code means.
+//! - [`exit`]: what the process's exit code means;
+//! - [`logs`]: where log lines go, as text or JSON.
 
 mod cli;
 mod commands;
 mod exit;
+mod logs;
 mod views;
 
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
     let cli = cli::Cli::parse();
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
-        )
-        .with_writer(std::io::stderr)
-        .init();
+    logs::init(cli.log_format);
     match commands::run(cli.command) {
         Ok(()) => exit::SUCCESS,
         Err(error) => {

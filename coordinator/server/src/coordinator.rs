@@ -17,6 +17,7 @@ use crate::store::{Store, StoreError};
 use crate::study::Studies;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use tracing::Instrument;
 use trot_proto::{self as proto, RunState};
 use trot_worker::fingerprint::FingerprintError;
 use trot_worker::{BundleError, Fingerprint, PackedBundle};
@@ -214,7 +215,9 @@ impl Coordinator {
             bundle_hash: status.bundle_hash,
             resume,
         };
-        tokio::spawn(runner.drive());
+        // Every line a run's runner logs carries its id; a round's lines the round too.
+        let span = tracing::info_span!("run", run = %runner.run.id);
+        tokio::spawn(runner.drive().instrument(span));
     }
 
     /// The fingerprint of the workers that may serve a run of `spec`: its pin, or else this

@@ -19,6 +19,7 @@ use std::collections::BTreeSet;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use tokio::sync::mpsc;
+use tracing::Instrument;
 use trot_proto::{self as proto, RunState};
 use trot_worker::Gait;
 
@@ -126,7 +127,10 @@ impl Runner {
                 .map(|k| self.climber.candidate(&best, round, k))
                 .collect();
             let mutation = round_started.elapsed();
-            let results = self.evaluate(round, candidates.clone()).await?;
+            let results = self
+                .evaluate(round, candidates.clone())
+                .instrument(tracing::info_span!("round", round))
+                .await?;
             let started = Instant::now();
             let fitness: Vec<Option<f64>> = results
                 .iter()
@@ -163,7 +167,10 @@ impl Runner {
         let started = Instant::now();
         let initial = self.climber.initial();
         let mutation = started.elapsed();
-        let results = self.evaluate(0, vec![initial.clone()]).await?;
+        let results = self
+            .evaluate(0, vec![initial.clone()])
+            .instrument(tracing::info_span!("round", round = 0))
+            .await?;
         let timing = Timing {
             started,
             mutation,
@@ -267,6 +274,7 @@ impl Runner {
             round_best,
             improved,
         } = summary;
+        tracing::info!(round, best_fitness, round_best, improved, "round committed");
         let first = results.iter().map(|e| e.dispatched).min();
         let last = results.iter().map(|e| e.finished).max();
         let evaluation = match (first, last) {

@@ -841,6 +841,14 @@ impl State {
                     self.requeue(id);
                     break;
                 }
+                tracing::debug!(
+                    task = %id,
+                    run = %task.task.run_id,
+                    round = task.task.round,
+                    candidate = task.task.candidate,
+                    worker = %session.name,
+                    "task issued"
+                );
                 session.free -= 1;
                 task.attempts += 1;
                 task.leases.push(Lease {

@@ -2,6 +2,7 @@
 
 use crate::cli::CoordinatorArgs;
 use crate::exit::InvalidInput;
+use crate::logs::say;
 use anyhow::Context;
 use trot_coordinator::coordinator::Coordinator;
 use trot_coordinator::server::{Listeners, Security, Tokens};
@@ -46,7 +47,10 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
             ))
             .into());
         }
-        eprintln!("warning: listening on {address} without TLS and tokens (--insecure)");
+        say(
+            true,
+            &format!("listening on {address} without TLS and tokens (--insecure)"),
+        );
     }
     let bundle_cache = args.bundle_cache_mib.checked_mul(1 << 20).ok_or_else(|| {
         InvalidInput(format!(
@@ -56,19 +60,25 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
     })?;
     let coordinator = Coordinator::open(&args.data, lease_timeout, args.max_runs, bundle_cache)?;
     if let Some(probe) = &probe {
-        eprintln!(
-            "probes (health, KEDA's external scaler) on {}",
-            probe.local_addr()?
+        say(
+            false,
+            &format!(
+                "probes (health, KEDA's external scaler) on {}",
+                probe.local_addr()?
+            ),
         );
     }
     // Told once the store is open and its runs resumed: from here on, calls are answered.
     match &args.listen_file {
         Some(path) => trot_harness::listen_file::write(path, address)
             .with_context(|| format!("writing the listen file {}", path.display()))?,
-        None => eprintln!(
-            "trot coordinator listening on {address} (data in {}, fingerprint {})",
-            args.data.display(),
-            coordinator.fingerprint
+        None => say(
+            false,
+            &format!(
+                "trot coordinator listening on {address} (data in {}, fingerprint {})",
+                args.data.display(),
+                coordinator.fingerprint
+            ),
         ),
     }
     let listeners = Listeners {

@@ -5,6 +5,7 @@
 //! tests only, `TROT_TEST_PERTURB_FINGERPRINT` perturbs it (`trot_worker::fingerprint`).
 
 use crate::cli::WorkerArgs;
+use crate::logs::say;
 use std::time::Duration;
 use trot_proto::limits::MAX_SLOTS;
 use trot_worker::Fingerprint;
@@ -46,9 +47,12 @@ pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
             })?,
     };
     let fingerprint = fingerprint()?;
-    eprintln!(
-        "trot worker '{name}' with {slots} slots, fingerprint {fingerprint}, dialling {}",
-        args.coordinator.coordinator
+    say(
+        false,
+        &format!(
+            "trot worker '{name}' with {slots} slots, fingerprint {fingerprint}, dialling {}",
+            args.coordinator.coordinator
+        ),
     );
     let token = trot_proto::auth::read_token(
         args.coordinator.credentials.token_file.as_deref(),
@@ -75,8 +79,9 @@ fn fingerprint() -> anyhow::Result<Fingerprint> {
     let own = Fingerprint::of_this_build()?;
     match std::env::var(PERTURB_ENV) {
         Ok(salt) if !salt.is_empty() => {
-            eprintln!(
-                "warning: {PERTURB_ENV} is set: announcing a perturbed fingerprint (tests only)"
+            say(
+                true,
+                &format!("{PERTURB_ENV} is set: announcing a perturbed fingerprint (tests only)"),
             );
             Ok(own.perturbed(&salt))
         }
