@@ -5,22 +5,11 @@
 //! coordinator issued are the tasks the worker evaluated.
 
 use std::collections::BTreeSet;
-use std::process::{Child, Command, Stdio};
 mod support;
-use support::{PATIENCE, TINY_RUN, json_of, temp_dir, trot, trot_binary, wait_for};
+use support::{Cluster, PATIENCE, TINY_RUN, coordinator, temp_dir};
+use trot_harness::{Log, WorkerConfig};
 
 const LOG_FILTER: &str = "trot_coordinator=debug,trot_worker=debug";
-
-fn start(args: &[&str], log: &std::path::Path) -> Child {
-    Command::new(trot_binary())
-        .args(args)
-        .args(["--log-format", "json"])
-        .env("RUST_LOG", LOG_FILTER)
-        .stdout(Stdio::null())
-        .stderr(std::fs::File::create(log).unwrap())
-        .spawn()
-        .unwrap()
-}
 
 /// Every line of `log` as JSON; fails the test on a line that is not.
 fn lines_of(log: &std::path::Path) -> Vec<serde_json::Value> {
@@ -48,52 +37,20 @@ fn span_field<'a>(
 fn json_logs_let_a_run_be_followed_from_coordinator_to_worker() {
     let folder = temp_dir();
     let (coordinator_log, worker_log) = (folder.path().join("c.log"), folder.path().join("w.log"));
-    let listen = folder.path().join("listen");
-    let data = folder.path().join("data");
-    let mut coordinator = start(
-        &[
-            "coordinator",
-            "--listen",
-            "127.0.0.1:0",
-            "--listen-file",
-            listen.to_str().unwrap(),
-            "--data",
-            data.to_str().unwrap(),
-        ],
-        &coordinator_log,
+    let config = coordinator()
+        .args(["--log-format", "json"])
+        .env("RUST_LOG", LOG_FILTER)
+        .log(Log::File(coordinator_log.clone()));
+    let mut cluster = Cluster::start_from(config, 0);
+    cluster.add_worker_from(
+        &WorkerConfig::new("logged", 1)
+            .args(["--log-format", "json"])
+            .env("RUST_LOG", LOG_FILTER)
+            .log_file(&worker_log),
     );
-    let url = wait_for("the coordinator's listen file", PATIENCE, || {
-        let address = std::fs::read_to_string(&listen).ok()?;
-        (address.ends_with('\n')).then(|| format!("http://{}", address.trim()))
-    });
-    let mut worker = start(
-        &[
-            "worker",
-            "--coordinator",
-            &url,
-            "--slots",
-            "1",
-            "--name",
-            "logged",
-        ],
-        &worker_log,
-    );
-    let mut create = vec!["run", "create", "--coordinator", &url];
-    create.extend(TINY_RUN.split_whitespace());
-    let created = trot(&create);
-    assert!(created.status.success(), "{created:?}");
-    let id = String::from_utf8(created.stdout)
-        .unwrap()
-        .trim()
-        .to_string();
-    wait_for("the run to succeed", PATIENCE, || {
-        let run = json_of(&trot(&["run", "get", &id, "--json", "--coordinator", &url]));
-        (run["state"] == "succeeded").then_some(())
-    });
-    for child in [&mut worker, &mut coordinator] {
-        child.kill().unwrap();
-        child.wait().unwrap();
-    }
+    let id = cluster.create_run(TINY_RUN);
+    assert_eq!(cluster.wait_for_end(&id, PATIENCE)["state"], "succeeded");
+    drop(cluster);
 
     let coordinator_lines = lines_of(&coordinator_log);
     let committed: Vec<&serde_json::Value> = coordinator_lines

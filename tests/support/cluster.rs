@@ -110,7 +110,7 @@ impl Cluster {
     }
 
     /// Starts the worker `config`; returns its index.
-    fn add_worker_from(&mut self, config: &WorkerConfig) -> usize {
+    pub fn add_worker_from(&mut self, config: &WorkerConfig) -> usize {
         let _guard = self.runtime.enter();
         self.harness
             .add_worker(config)

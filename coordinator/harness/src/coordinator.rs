@@ -12,12 +12,15 @@ use tokio::process::Command;
 use trot_proto::dial::ClientTls;
 
 /// Where a coordinator's log (its stderr) goes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Log {
     /// Kept out of sight; its last lines explain a coordinator that exits before it is ready.
     Captured,
     /// To this process's stderr, as if it ran here (`trot up`'s local cluster).
     Inherited,
+    /// Into this file, whole, for a test to read (a coordinator that exits before it is ready
+    /// is then explained by the file alone).
+    File(PathBuf),
 }
 
 /// How to start a coordinator.
@@ -34,6 +37,8 @@ pub struct CoordinatorConfig {
     /// How to dial it, when it serves TLS (its URL is then `https://`).
     pub tls: Option<ClientTls>,
     pub log: Log,
+    /// Environment variables set for it (such as RUST_LOG), beside those it inherits.
+    pub env: Vec<(String, String)>,
 }
 
 impl CoordinatorConfig {
@@ -47,6 +52,7 @@ impl CoordinatorConfig {
             args: Vec::new(),
             tls: None,
             log: Log::Captured,
+            env: Vec::new(),
         }
     }
 
@@ -76,6 +82,11 @@ impl CoordinatorConfig {
 
     pub fn log(mut self, log: Log) -> CoordinatorConfig {
         self.log = log;
+        self
+    }
+
+    pub fn env(mut self, key: impl Into<String>, value: impl Into<String>) -> CoordinatorConfig {
+        self.env.push((key.into(), value.into()));
         self
     }
 
@@ -113,9 +124,11 @@ impl CoordinatorProcess {
             .arg("--listen-file")
             .arg(&listen_file)
             .args(&config.args)
-            .stderr(match config.log {
+            .envs(config.env.iter().map(|(key, value)| (key, value)))
+            .stderr(match &config.log {
                 Log::Captured => Stdio::piped(),
                 Log::Inherited => Stdio::inherit(),
+                Log::File(path) => log_file(path)?.into(),
             });
         let mut process = Process::spawn(
             &mut command,
@@ -151,4 +164,12 @@ impl CoordinatorProcess {
         }
         self.process.wait().await
     }
+}
+
+/// A new file at `path` for a process's stderr.
+pub(crate) fn log_file(path: &Path) -> Result<std::fs::File, HarnessError> {
+    std::fs::File::create(path).map_err(|source| HarnessError::LogFile {
+        path: path.display().to_string(),
+        source,
+    })
 }

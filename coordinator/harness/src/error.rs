@@ -7,6 +7,12 @@ use std::time::Duration;
 pub enum HarnessError {
     #[error("creating a temporary folder for the cluster: {0}")]
     TemporaryFolder(#[source] std::io::Error),
+    #[error("creating the log file {path}: {source}")]
+    LogFile {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("starting {what}: {source}")]
     Spawn {
         what: String,

@@ -3,7 +3,7 @@
 
 use crate::process::Process;
 use crate::{HarnessError, Signal};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{ExitStatus, Stdio};
 use tokio::process::Command;
 
@@ -21,6 +21,8 @@ pub struct WorkerConfig {
     /// Environment variables set for it (such as the test-only
     /// `TROT_TEST_PERTURB_FINGERPRINT`), beside those it inherits.
     pub env: Vec<(String, String)>,
+    /// A file for its stderr (its log); `None`: discarded.
+    pub log: Option<PathBuf>,
 }
 
 impl WorkerConfig {
@@ -31,6 +33,7 @@ impl WorkerConfig {
             args: Vec::new(),
             prefix: Vec::new(),
             env: Vec::new(),
+            log: None,
         }
     }
 
@@ -40,6 +43,11 @@ impl WorkerConfig {
         S: Into<String>,
     {
         self.args.extend(args.into_iter().map(Into::into));
+        self
+    }
+
+    pub fn log_file(mut self, path: impl Into<PathBuf>) -> WorkerConfig {
+        self.log = Some(path.into());
         self
     }
 
@@ -85,7 +93,10 @@ impl WorkerProcess {
             .args(["--slots", &config.slots.to_string()])
             .args(&config.args)
             .envs(config.env.iter().map(|(key, value)| (key, value)))
-            .stderr(Stdio::null());
+            .stderr(match &config.log {
+                Some(path) => crate::coordinator::log_file(path)?.into(),
+                None => Stdio::null(),
+            });
         let name = format!("worker {}", config.name);
         Ok(WorkerProcess {
             name: config.name.clone(),
