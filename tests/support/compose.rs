@@ -75,14 +75,8 @@ impl Compose {
 
     /// `docker-compose` on the project with `args`; fails the test if it fails.
     pub fn compose(&self, args: &[&str]) -> Output {
-        let output = Command::new("docker-compose")
-            .args(["-p", &self.project, "-f"])
-            .arg(super::repo_root().join("deploy/compose/compose.yaml"))
-            .args(args)
-            .env("TROT_IMAGE", IMAGE)
-            .env("TROT_PORT", self.port.to_string())
-            .env("TROT_SECRETS", self.secrets.path())
-            .env("TROT_LEASE_TIMEOUT", self.lease_timeout)
+        let output = self
+            .docker_compose(args)
             .output()
             .expect("running docker-compose");
         assert!(
@@ -90,6 +84,20 @@ impl Compose {
             "docker-compose {args:?}: {output:?}"
         );
         output
+    }
+
+    /// `docker-compose ARGS` on the project's file, with its settings in the environment.
+    fn docker_compose(&self, args: &[&str]) -> Command {
+        let mut command = Command::new("docker-compose");
+        command
+            .args(["-p", &self.project, "-f"])
+            .arg(super::repo_root().join("deploy/compose/compose.yaml"))
+            .args(args)
+            .env("TROT_IMAGE", IMAGE)
+            .env("TROT_PORT", self.port.to_string())
+            .env("TROT_SECRETS", self.secrets.path())
+            .env("TROT_LEASE_TIMEOUT", self.lease_timeout);
+        command
     }
 
     /// Starts the coordinator and `workers` workers and waits for the coordinator to be healthy.
@@ -162,12 +170,8 @@ impl Compose {
 
 impl Drop for Compose {
     fn drop(&mut self) {
-        let _ = Command::new("docker-compose")
-            .args(["-p", &self.project, "-f"])
-            .arg(super::repo_root().join("deploy/compose/compose.yaml"))
-            .args(["down", "--volumes", "--timeout", "1"])
-            .env("TROT_IMAGE", IMAGE)
-            .env("TROT_SECRETS", self.secrets.path())
+        let _ = self
+            .docker_compose(&["down", "--volumes", "--timeout", "1"])
             .output();
     }
 }
