@@ -41,19 +41,35 @@ pub struct RequireToken(pub Option<String>);
 
 impl Interceptor for RequireToken {
     fn call(&mut self, request: Request<()>) -> Result<Request<()>, Status> {
-        let Some(expected) = &self.0 else {
-            return Ok(request);
-        };
-        let presented = request
+        let header = request
             .metadata()
             .get("authorization")
-            .and_then(|v| v.to_str().ok())
-            .and_then(|v| v.strip_prefix("Bearer "));
-        match presented {
-            Some(token) if same(token.as_bytes(), expected.as_bytes()) => Ok(request),
-            Some(_) => Err(Status::unauthenticated("wrong bearer token")),
-            None => Err(Status::unauthenticated("a bearer token is required")),
-        }
+            .and_then(|v| v.to_str().ok());
+        check_bearer(self.0.as_deref(), header)
+            .map(|()| request)
+            .map_err(|refusal| Status::unauthenticated(refusal.to_string()))
+    }
+}
+
+/// Why a call was refused its bearer token.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum TokenRefusal {
+    #[error("a bearer token is required")]
+    Missing,
+    #[error("wrong bearer token")]
+    Wrong,
+}
+
+/// Checks an `authorization` header's value (`Bearer TOKEN`) against the token `expected`, if
+/// one is required: the one rule of the gRPC services and the HTTP port alike.
+pub fn check_bearer(expected: Option<&str>, header: Option<&str>) -> Result<(), TokenRefusal> {
+    let Some(expected) = expected else {
+        return Ok(());
+    };
+    match header.and_then(|v| v.strip_prefix("Bearer ")) {
+        Some(token) if same(token.as_bytes(), expected.as_bytes()) => Ok(()),
+        Some(_) => Err(TokenRefusal::Wrong),
+        None => Err(TokenRefusal::Missing),
     }
 }
 

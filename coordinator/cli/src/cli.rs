@@ -191,6 +191,14 @@ pub struct CoordinatorArgs {
     /// and the candidates outstanding, for autoscaling workers). Nothing else is served there.
     #[arg(long, value_name = "ADDR")]
     pub probe_listen: Option<String>,
+    /// Also serve HTTP here: Prometheus metrics at /metrics and the dashboard at /, with the
+    /// client token as a bearer header and the TLS certificate, if the coordinator has them;
+    /// beyond loopback, the same rule as --listen (TLS and tokens, or --insecure).
+    #[arg(long, value_name = "ADDR")]
+    pub http_listen: Option<String>,
+    /// Once ready, write the HTTP address bound (IP:PORT) to this file, as --listen-file.
+    #[arg(long, value_name = "PATH", requires = "http_listen")]
+    pub http_listen_file: Option<PathBuf>,
     /// Folder for the coordinator's files: its store (trot.sqlite) and robot bundles.
     #[arg(long, default_value = "trot-data")]
     pub data: PathBuf,

@@ -64,6 +64,19 @@ impl Cluster {
         &self.url
     }
 
+    /// The URL of the coordinator's HTTP port (metrics, dashboard), if it serves one
+    /// ([`CoordinatorConfig::http`]); it changes when the coordinator restarts.
+    pub fn http_url(&self) -> Option<String> {
+        let scheme = if self.config.tls.is_some() {
+            "https"
+        } else {
+            "http"
+        };
+        self.coordinator
+            .http_address()
+            .map(|address| format!("{scheme}://{address}"))
+    }
+
     /// The coordinator's data folder.
     pub fn data_folder(&self) -> &Path {
         self.data.path()

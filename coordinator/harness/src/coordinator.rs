@@ -39,6 +39,8 @@ pub struct CoordinatorConfig {
     pub log: Log,
     /// Environment variables set for it (such as RUST_LOG), beside those it inherits.
     pub env: Vec<(String, String)>,
+    /// Whether it also serves its HTTP port (metrics, dashboard), on a free loopback port.
+    pub http: bool,
 }
 
 impl CoordinatorConfig {
@@ -53,7 +55,14 @@ impl CoordinatorConfig {
             tls: None,
             log: Log::Captured,
             env: Vec::new(),
+            http: false,
         }
+    }
+
+    /// Also serve the HTTP port, on a free loopback port ([`CoordinatorProcess::http_address`]).
+    pub fn http(mut self) -> CoordinatorConfig {
+        self.http = true;
+        self
     }
 
     pub fn listen(mut self, address: impl Into<String>) -> CoordinatorConfig {
@@ -102,6 +111,7 @@ impl CoordinatorConfig {
 pub struct CoordinatorProcess {
     process: Process,
     address: SocketAddr,
+    http_address: Option<SocketAddr>,
 }
 
 impl CoordinatorProcess {
@@ -117,6 +127,7 @@ impl CoordinatorProcess {
             .tempdir()
             .map_err(HarnessError::TemporaryFolder)?;
         let listen_file = folder.path().join("address");
+        let http_listen_file = folder.path().join("http-address");
         let mut command = Command::new(&config.binary);
         command
             .args(["coordinator", "--listen", listen, "--data"])
@@ -124,6 +135,16 @@ impl CoordinatorProcess {
             .arg("--listen-file")
             .arg(&listen_file)
             .args(&config.args)
+            .args(if config.http {
+                vec![
+                    "--http-listen".into(),
+                    "127.0.0.1:0".into(),
+                    "--http-listen-file".into(),
+                    http_listen_file.clone().into_os_string(),
+                ]
+            } else {
+                Vec::new()
+            })
             .envs(config.env.iter().map(|(key, value)| (key, value)))
             .stderr(match &config.log {
                 Log::Captured => Stdio::piped(),
@@ -139,7 +160,26 @@ impl CoordinatorProcess {
         let log = child.stderr.take().map(LogTail::follow).unwrap_or_default();
         let address = readiness::listen_address(child, &listen_file, &log).await?;
         readiness::serving(child, &config.url(address), config.tls.as_ref(), &log).await?;
-        Ok(CoordinatorProcess { process, address })
+        // Written before the listen file, so present once that is.
+        let http_address = match config.http {
+            true => crate::listen_file::read(&http_listen_file).map_err(|e| {
+                HarnessError::ListenFile {
+                    path: http_listen_file.display().to_string(),
+                    reason: e.to_string(),
+                }
+            })?,
+            false => None,
+        };
+        Ok(CoordinatorProcess {
+            process,
+            address,
+            http_address,
+        })
+    }
+
+    /// The address of its HTTP port, if it serves one ([`CoordinatorConfig::http`]).
+    pub fn http_address(&self) -> Option<SocketAddr> {
+        self.http_address
     }
 
     /// The address it listens on.

@@ -37,6 +37,7 @@
 //! - [`server`]: [`server::serve`] runs them all, with health and reflection, on a listener
 //!   (and health and the external scaler on a plaintext probe listener, if given) until a
 //!   shutdown signal, so tests start it on port 0.
+//! - [`http`]: the HTTP port (`--http-listen`), behind the client token, plain text or TLS.
 
 pub mod bundles;
 pub mod byte_lru;
@@ -46,6 +47,7 @@ pub mod coordinator;
 pub mod data_folder;
 pub mod demand;
 pub mod fences;
+pub mod http;
 pub mod listing;
 pub mod outcome_check;
 pub mod registry;

@@ -3,7 +3,8 @@
 //! signal; and, on a second listener if the caller binds one (`--probe-listen`), the probe
 //! port: grpc.health.v1 and KEDA's external scaler, in plain text and without tokens, for
 //! what can speak neither TLS nor tokens (Kubernetes' gRPC probes, KEDA). The probe port
-//! serves nothing else: no run, no worker, no reflection.
+//! serves nothing else: no run, no worker, no reflection. On a third listener, if bound
+//! (`--http-listen`), the HTTP port ([`crate::http`]), behind the client token.
 //!
 //! Stopping: once the signal resolves, no task is issued any more, every worker is told Goodbye
 //! and its stream closed, StreamIsActive streams end, and the servers wait for their
@@ -16,6 +17,7 @@ use crate::coordinator::Coordinator;
 use crate::service::clients::Clients;
 use crate::service::scaler::Scaler;
 use crate::service::workers::Workers;
+use axum_server::tls_rustls::RustlsConfig;
 use std::future::Future;
 use std::sync::Arc;
 use std::time::Duration;
@@ -43,6 +45,8 @@ pub struct Tokens {
 pub struct Security {
     pub tokens: Tokens,
     pub tls: Option<ServerTlsConfig>,
+    /// The HTTP port's TLS: the same certificate and key, offering HTTP/1.1 and HTTP/2.
+    pub http_tls: Option<RustlsConfig>,
 }
 
 /// Where the coordinator listens.
@@ -53,6 +57,8 @@ pub struct Listeners {
     /// The probe port, if any: grpc.health.v1 and KEDA's external scaler only, plain text,
     /// no tokens.
     pub probe: Option<TcpListener>,
+    /// The HTTP port, if any, with the client token and TLS of the [`Security`].
+    pub http: Option<TcpListener>,
 }
 
 /// The TLS configuration for a certificate and key (PEM files) and, to require client
@@ -128,7 +134,7 @@ pub async fn serve(
         .add_service(reflection_v1alpha)
         .add_service(InterceptedService::new(
             clients,
-            RequireToken(tokens.client),
+            RequireToken(tokens.client.clone()),
         ))
         .add_service(InterceptedService::new(
             workers,
@@ -147,9 +153,27 @@ pub async fn serve(
             None => Ok(()),
         }
     };
+    let http = async {
+        match listeners.http {
+            Some(listener) => {
+                let app = crate::http::router(coordinator.clone(), tokens.client.clone());
+                crate::http::serve_http(
+                    listener,
+                    app,
+                    security.http_tls,
+                    once_true(stopped.clone()),
+                    grace,
+                )
+                .await
+                .map_err(anyhow::Error::from)
+            }
+            None => Ok(()),
+        }
+    };
     let served = async {
-        let (main, probe) = tokio::join!(main, probe);
-        main.and(probe)
+        let (main, probe, http) = tokio::join!(main, probe, http);
+        main.and(probe)?;
+        http
     };
     let grace_over = async {
         once_true(stopped.clone()).await;

@@ -13,14 +13,8 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
         .await
         .with_context(|| format!("listening on {}", args.listen))?;
     let address = listener.local_addr()?;
-    let probe = match &args.probe_listen {
-        Some(probe) => Some(
-            tokio::net::TcpListener::bind(probe)
-                .await
-                .with_context(|| format!("listening on {probe} (--probe-listen)"))?,
-        ),
-        None => None,
-    };
+    let probe = bind_optional(args.probe_listen.as_deref(), "--probe-listen").await?;
+    let http = bind_optional(args.http_listen.as_deref(), "--http-listen").await?;
     let lease_timeout = super::seconds("--lease-timeout", args.lease_timeout, 0.1..=3600.0)?;
     let grace = super::seconds("--grace", args.grace, 0.0..=3600.0)?;
     let tokens = Tokens {
@@ -37,21 +31,18 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
         _ => None,
     };
     let protected = tls.is_some() && tokens.worker.is_some() && tokens.client.is_some();
-    if !address.ip().is_loopback() && !protected {
-        if !args.insecure {
-            return Err(InvalidInput(format!(
-                "refusing to listen on {address}, which is not a loopback address, without TLS \
-                 (--tls-cert, --tls-key) and both tokens (worker and client): anyone reaching \
-                 it could submit and read runs. Pass --insecure to accept that, on a network \
-                 you trust"
-            ))
-            .into());
-        }
-        say(
-            true,
-            &format!("listening on {address} without TLS and tokens (--insecure)"),
-        );
+    check_exposure(address, protected, args.insecure)?;
+    if let Some(http) = &http {
+        check_exposure(http.local_addr()?, protected, args.insecure)?;
     }
+    let http_tls = match (&args.certificate.tls_cert, &args.certificate.tls_key) {
+        (Some(cert), Some(key)) => Some(
+            trot_coordinator::http::tls_config(cert, key)
+                .await
+                .map_err(|e| InvalidInput(e.to_string()))?,
+        ),
+        _ => None,
+    };
     let bundle_cache = args.bundle_cache_mib.checked_mul(1 << 20).ok_or_else(|| {
         InvalidInput(format!(
             "--bundle-cache-mib {}: too large for this machine",
@@ -81,16 +72,71 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
             ),
         ),
     }
+    if let Some(http) = &http {
+        let http_address = http.local_addr()?;
+        match &args.http_listen_file {
+            Some(path) => trot_harness::listen_file::write(path, http_address)
+                .with_context(|| format!("writing the HTTP listen file {}", path.display()))?,
+            None => say(
+                false,
+                &format!("HTTP (metrics, dashboard) on {http_address}"),
+            ),
+        }
+    }
     let listeners = Listeners {
         main: listener,
         probe,
+        http,
     };
     trot_coordinator::server::serve(
         listeners,
         coordinator,
-        Security { tokens, tls },
+        Security {
+            tokens,
+            tls,
+            http_tls,
+        },
         super::shutdown_signal(),
         grace,
     )
     .await
+}
+
+/// A listener on `address`, if one is given (`flag` names it in errors).
+async fn bind_optional(
+    address: Option<&str>,
+    flag: &str,
+) -> anyhow::Result<Option<tokio::net::TcpListener>> {
+    let Some(address) = address else {
+        return Ok(None);
+    };
+    let listener = tokio::net::TcpListener::bind(address)
+        .await
+        .with_context(|| format!("listening on {address} ({flag})"))?;
+    Ok(Some(listener))
+}
+
+/// Refuses to listen on `address` beyond loopback unless the coordinator is `protected` (TLS
+/// and both tokens), or the user accepted that (`insecure`) and is warned.
+fn check_exposure(
+    address: std::net::SocketAddr,
+    protected: bool,
+    insecure: bool,
+) -> anyhow::Result<()> {
+    if address.ip().is_loopback() || protected {
+        return Ok(());
+    }
+    if !insecure {
+        return Err(InvalidInput(format!(
+            "refusing to listen on {address}, which is not a loopback address, without TLS \
+             (--tls-cert, --tls-key) and both tokens (worker and client): anyone reaching it \
+             could submit and read runs. Pass --insecure to accept that, on a network you trust"
+        ))
+        .into());
+    }
+    say(
+        true,
+        &format!("listening on {address} without TLS and tokens (--insecure)"),
+    );
+    Ok(())
 }
