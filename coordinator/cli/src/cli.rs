@@ -632,6 +632,9 @@ pub enum BenchCommand {
     /// Parallel speed-up, coordinator overhead, the cost of verification and (optionally)
     /// learning, on a local cluster.
     Cluster(BenchClusterArgs),
+    /// The coordinator alone under load: many simulated worker sessions, each its own
+    /// connection, answering at once; connection time, evaluations/s, CPU, memory, overhead.
+    Coordinator(BenchCoordinatorArgs),
     /// What faults cost on real processes: re-issue after a worker's death or hang, the
     /// coordinator's memory with 100 runs, and its resume after SIGKILL.
     Faults(BenchFaultsArgs),
@@ -639,6 +642,34 @@ pub enum BenchCommand {
     Memory(BenchMemoryArgs),
     /// What the determinism fingerprint costs workers and coordinators at start-up.
     Fingerprint(BenchFingerprintArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct BenchCoordinatorArgs {
+    /// Worker sessions to simulate, one load (and one coordinator) per count, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "10000")]
+    pub sessions: Vec<u32>,
+    /// Slots each session announces.
+    #[arg(long, default_value_t = 1)]
+    pub slots: u32,
+    /// Candidates per round of each run (the loads' runs; the overhead run has 32).
+    #[arg(long, default_value_t = 1000)]
+    pub candidates: u32,
+    /// Milliseconds each session takes to answer a task.
+    #[arg(long, default_value_t = 0.0)]
+    pub delay_ms: f64,
+    /// Seconds each load is measured for, once every session has work.
+    #[arg(long, default_value_t = 10.0)]
+    pub seconds: f64,
+    /// Skip the round overhead measurement (M = 32 on 32 sessions).
+    #[arg(long)]
+    pub skip_overhead: bool,
+    /// Write each load's figures to this CSV file.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Draw performance-scaling.svg and .png into this folder from the --csv file.
+    #[arg(long, requires = "csv")]
+    pub plot: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

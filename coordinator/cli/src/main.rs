@@ -7,11 +7,13 @@
 //! - [`commands`]: one module per command, each taking its parsed arguments;
 //! - [`views`]: what the commands print, as JSON (typed views) and as text;
 //! - [`exit`]: what the process's exit code means;
-//! - [`logs`]: where log lines go, as text or JSON.
+//! - [`logs`]: where log lines go, as text or JSON;
+//! - [`fd_limit`]: the open-file limit raised to its hard limit (the coordinator, the bench).
 
 mod cli;
 mod commands;
 mod exit;
+mod fd_limit;
 mod logs;
 mod views;
 

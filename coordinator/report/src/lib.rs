@@ -12,6 +12,8 @@
 //! - [`filmstrip`], [`joints`]: drawings of one episode's trace, for `trot render` and for
 //!   a study's best gait.
 //! - [`folder`]: writing the output folder whole or not at all.
+//! - [`scaling`]: `trot bench coordinator`'s CSV rows and its plot of the coordinator's CPU
+//!   per evaluation and memory against worker sessions.
 
 pub mod chart;
 pub mod compare;
@@ -24,6 +26,7 @@ pub mod joints;
 pub mod markdown;
 pub mod paper;
 pub mod plots;
+pub mod scaling;
 pub mod stats;
 pub mod summary;
 pub mod tables;

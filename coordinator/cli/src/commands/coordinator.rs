@@ -9,6 +9,11 @@ use trot_coordinator::server::{Listeners, Security, Tokens};
 use trot_proto::auth::{CLIENT_TOKEN_ENV, WORKER_TOKEN_ENV, read_token};
 
 pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
+    // A socket per worker session: as servers do, take the open-file limit up to the hard one.
+    match crate::fd_limit::raise_to_hard() {
+        Ok(limit) => tracing::info!(before = limit.before, now = limit.now, "open-file limit"),
+        Err(error) => tracing::warn!("could not raise the open-file limit: {error}"),
+    }
     let listener = tokio::net::TcpListener::bind(&args.listen)
         .await
         .with_context(|| format!("listening on {}", args.listen))?;

@@ -2,6 +2,7 @@
 
 mod bench;
 mod bench_cluster;
+mod bench_coordinator;
 mod bench_faults;
 mod bench_fingerprint;
 mod bench_memory;
@@ -39,6 +40,9 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Bench(BenchCommand::Sim(args)) => bench::run(&args),
         Command::Bench(BenchCommand::Cluster(args)) => {
             runtime()?.block_on(bench_cluster::run(&args))
+        }
+        Command::Bench(BenchCommand::Coordinator(args)) => {
+            runtime()?.block_on(bench_coordinator::run(&args))
         }
         Command::Bench(BenchCommand::Faults(args)) => runtime()?.block_on(bench_faults::run(&args)),
         Command::Bench(BenchCommand::Memory(args)) => runtime()?.block_on(bench_memory::run(&args)),

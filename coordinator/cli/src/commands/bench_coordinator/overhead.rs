@@ -1,0 +1,76 @@
+//! Round overhead: one run of M = 32 candidates on 32 simulated sessions of one slot, whose
+//! answers take no time, so that a round's wall time beyond its slowest answer is what the
+//! coordinator spends issuing, collecting, selecting and committing it.
+
+use super::session::{Tally, Worker};
+use crate::cli::CoordinatorUrl;
+use crate::commands::bench_faults::run_spec;
+use crate::commands::client::connect;
+use anyhow::Context;
+use std::sync::Arc;
+use std::time::Duration;
+use tokio::sync::Semaphore;
+use tokio::task::JoinSet;
+use trot_harness::{Cluster, CoordinatorConfig, Log};
+use trot_proto::{self as proto, RunState};
+
+pub const CANDIDATES: u32 = 32;
+/// Rounds measured (after the initial gait's round 0).
+const ROUNDS: u64 = 2000;
+
+/// Round overheads (s) at their median and 99th percentile, and the rounds measured.
+pub struct Overhead {
+    pub median: f64,
+    pub p99: f64,
+    pub rounds: usize,
+}
+
+pub async fn measure(fingerprint: &str, delay: Duration) -> anyhow::Result<Overhead> {
+    let binary = std::env::current_exe().context("locating the trot binary")?;
+    let cluster = Cluster::start(CoordinatorConfig::new(binary).log(Log::Captured)).await?;
+    let url = cluster.url().to_string();
+    let tally = Arc::new(Tally::new());
+    let dialling = Arc::new(Semaphore::new(CANDIDATES as usize));
+    let mut sessions = JoinSet::new();
+    for i in 0..CANDIDATES {
+        let worker = Worker {
+            url: url.clone(),
+            name: format!("overhead-{i}"),
+            slots: 1,
+            fingerprint: fingerprint.to_string(),
+            delay,
+        };
+        sessions.spawn(worker.serve(dialling.clone(), tally.clone()));
+    }
+    let request = run_spec(ROUNDS * u64::from(CANDIDATES), CANDIDATES, 0.01, 0.0)?;
+    let coordinator = CoordinatorUrl::local(&url);
+    let id = connect(&coordinator)
+        .await?
+        .create_run(request)
+        .await?
+        .into_inner()
+        .id;
+    let run: proto::Run = crate::commands::tracked::watch(&coordinator, &id).await?;
+    sessions.abort_all();
+    cluster.stop().await?;
+    anyhow::ensure!(
+        run.state() == RunState::Succeeded,
+        "the overhead run ended {:?}: {}",
+        run.state(),
+        run.error
+    );
+    let mut overheads: Vec<f64> = run
+        .rounds
+        .iter()
+        .skip(1)
+        .filter_map(|r| r.times.map(|t| t.wall - t.slowest_candidate))
+        .collect();
+    overheads.sort_by(f64::total_cmp);
+    anyhow::ensure!(!overheads.is_empty(), "the overhead run timed no round");
+    let at = |q: f64| overheads[((overheads.len() - 1) as f64 * q).round() as usize];
+    Ok(Overhead {
+        median: at(0.5),
+        p99: at(0.99),
+        rounds: overheads.len(),
+    })
+}
