@@ -118,7 +118,7 @@ fn bad_run_specs_are_refused_and_create_nothing() {
     for (args, needles) in [
         (
             create(&["--candidates", "0"]),
-            vec!["candidates = 0", "1..=1024"],
+            vec!["candidates = 0", "1..=10000"],
         ),
         (
             create(&["--evaluations", "2", "--candidates", "4"]),

@@ -670,6 +670,10 @@ pub struct BenchCoordinatorArgs {
     /// Draw performance-scaling.svg and .png into this folder from the --csv file.
     #[arg(long, requires = "csv")]
     pub plot: Option<PathBuf>,
+    /// Load this program's coordinator instead of this binary's: another build, or a wrapper
+    /// script that runs it under a profiler (it is given `coordinator` and its options).
+    #[arg(long)]
+    pub coordinator_binary: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

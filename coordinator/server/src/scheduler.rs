@@ -35,6 +35,18 @@
 //! clears the fence or the coordinator restarts. A fenced worker cannot answer, so it is not
 //! counted among the workers that could still take a task.
 //!
+//! No per-task or per-heartbeat step visits every worker or every task (issue 13; the profile
+//! in docs/performance.md found dispatch on every message scanning every worker to be the
+//! coordinator's bottleneck): a message from a speaking worker only moves it in the order of
+//! workers by when they were last heard (lease expiry looks at the front of that order); a
+//! work request offers the queue to that worker alone; new or re-queued tasks are offered to
+//! the ready workers of their fingerprint (available, with a free slot) longest waiting first,
+//! so that a fleet shares the work rather than the lowest-numbered workers taking it all; each
+//! session knows the tasks it holds and each run its outstanding tasks, so that a worker's loss
+//! and a run's cancellation touch those alone. Only rare events still look further: a fence
+//! (every task's ballot), a worker's fault (whether another could take the task) and a run
+//! that has waited without results (why no worker takes its tasks).
+//!
 //! A worker that is stopping hands back the tasks it will not finish: they are queued again,
 //! first in line, as if never issued (no fault, no attempt). When the coordinator stops, the
 //! scheduler issues nothing more, says Goodbye to every worker and closes their streams; their
@@ -43,7 +55,7 @@
 use crate::fences::{Cleared, FenceKey, Fences, Unfence, UnfenceError};
 use crate::outcome_check;
 use crate::verification::{self, Answer, Ballot, Tally, Verdict, Vote};
-use std::collections::{BTreeMap, HashMap, VecDeque};
+use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet, VecDeque};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 use tokio::sync::mpsc;
@@ -94,6 +106,8 @@ struct Outstanding {
     faults: Vec<Fault>,
     /// Its answers so far, until enough agree (one does, for an unverified run).
     ballot: Ballot,
+    /// In its run's queue now.
+    in_queue: bool,
 }
 
 /// A worker's own failure on a task.
@@ -175,6 +189,10 @@ struct Session {
     last_seen: Instant,
     /// Silent past the lease timeout: given no work until it speaks again.
     silent: bool,
+    /// The tasks it holds a lease on.
+    leases: HashSet<u64>,
+    /// Its place in its fingerprint's ready queue, while it is ready.
+    ready_at: Option<u64>,
     outbox: Outbox,
 }
 
@@ -182,6 +200,11 @@ impl Session {
     /// Whether it may be given work now (busy or not).
     fn available(&self) -> bool {
         !self.silent && !self.fenced
+    }
+
+    /// Whether it may be given a task now: available, with a free slot.
+    fn ready(&self) -> bool {
+        self.free > 0 && self.available()
     }
 
     /// Whether this worker may evaluate the tasks of a run whose fingerprint is
@@ -260,6 +283,17 @@ struct State {
     /// Runs with queued tasks, in serving order.
     turns: VecDeque<String>,
     workers: BTreeMap<u64, Session>,
+    /// Per fingerprint, the workers that may be given a task now ([`Session::ready`]), by when
+    /// they became ready (a place in line, to worker key), longest waiting first: dispatch
+    /// visits these, never every worker, and spreads tasks over the fleet.
+    ready: HashMap<String, BTreeMap<u64, u64>>,
+    /// The next place in a ready queue.
+    next_ready: u64,
+    /// The speaking workers by when they were last heard, longest silent first: lease expiry
+    /// looks at the front only.
+    heard: BTreeSet<(Instant, u64)>,
+    /// Per run, the ids of its outstanding tasks (queued or leased), for its cancellation.
+    run_tasks: HashMap<String, HashSet<u64>>,
     fences: Fences,
     /// The coordinator is stopping: nothing more is issued.
     stopping: bool,
@@ -309,6 +343,11 @@ impl Scheduler {
             state.next_task = state.next_task.wrapping_add(1);
             let id = state.next_task;
             task.task_id = id;
+            state
+                .run_tasks
+                .entry(run.to_string())
+                .or_default()
+                .insert(id);
             state.tasks.insert(
                 id,
                 Outstanding {
@@ -320,6 +359,7 @@ impl Scheduler {
                     leases: Vec::new(),
                     faults: Vec::new(),
                     ballot: Ballot::new(replicas),
+                    in_queue: true,
                 },
             );
             state
@@ -339,15 +379,12 @@ impl Scheduler {
         let mut state = self.lock();
         state.queues.remove(run);
         state.turns.retain(|r| r != run);
-        let ids: Vec<u64> = state
-            .tasks
-            .iter()
-            .filter(|(_, t)| t.task.run_id == run)
-            .map(|(id, _)| *id)
-            .collect();
+        let ids = state.run_tasks.get(run).cloned().unwrap_or_default();
         let mut by_worker: BTreeMap<u64, Vec<u64>> = BTreeMap::new();
         for id in ids {
-            let task = state.tasks.remove(&id).expect("task");
+            let Some(task) = state.remove_task(id) else {
+                continue;
+            };
             for lease in task.leases {
                 by_worker.entry(lease.worker).or_default().push(id);
             }
@@ -373,6 +410,7 @@ impl Scheduler {
         let id = format!("w{key}-{name}");
         let fence = FenceKey::of(name, fingerprint);
         let fenced = state.fences.reason(&fence).is_some();
+        let now = Instant::now();
         if fenced {
             tracing::warn!(worker = %id, "a fenced worker joined: it is given no work");
         }
@@ -388,25 +426,39 @@ impl Scheduler {
                 slots,
                 free: 0,
                 evaluations: 0,
-                last_seen: Instant::now(),
+                last_seen: now,
                 silent: false,
+                leases: HashSet::new(),
+                ready_at: None,
                 outbox,
             },
         );
+        state.heard.insert((now, key));
         (key, id)
     }
 
-    /// The worker said something (any message counts as a heartbeat).
+    /// The worker said something (any message counts as a heartbeat). A silent worker that
+    /// speaks again may be given work again; anyone else's message changes nothing to give.
     pub fn touch(&self, worker: u64) {
         let mut state = self.lock();
-        if let Some(session) = state.workers.get_mut(&worker) {
-            session.last_seen = Instant::now();
-            if session.silent {
-                tracing::info!(worker = %session.id, "silent worker speaks again");
-                session.silent = false;
-            }
+        let State { workers, heard, .. } = &mut *state;
+        let Some(session) = workers.get_mut(&worker) else {
+            return;
+        };
+        let now = Instant::now();
+        let woke = session.silent;
+        if woke {
+            tracing::info!(worker = %session.id, "silent worker speaks again");
+            session.silent = false;
+        } else {
+            heard.remove(&(session.last_seen, worker));
         }
-        state.dispatch();
+        session.last_seen = now;
+        heard.insert((now, worker));
+        if woke {
+            state.reindex(worker);
+            state.dispatch_to(worker);
+        }
     }
 
     /// The worker has `slots` more free slots.
@@ -415,7 +467,8 @@ impl Scheduler {
         if let Some(session) = state.workers.get_mut(&worker) {
             session.free = (session.free + slots).min(session.slots);
         }
-        state.dispatch();
+        state.reindex(worker);
+        state.dispatch_to(worker);
     }
 
     /// A result from `worker`: a fault sends the task to another worker; an answer counts
@@ -424,9 +477,10 @@ impl Scheduler {
     pub fn complete(&self, worker: u64, result: proto::TaskResult) {
         let mut state = self.lock();
         let held = state
-            .tasks
-            .get(&result.task_id)
-            .filter(|t| t.leases.iter().any(|l| l.worker == worker));
+            .workers
+            .get(&worker)
+            .filter(|s| s.leases.contains(&result.task_id))
+            .and_then(|_| state.tasks.get(&result.task_id));
         let Some(held) = held else {
             tracing::warn!(
                 worker,
@@ -457,13 +511,12 @@ impl Scheduler {
     pub fn hand_back(&self, worker: u64, task_ids: &[u64]) {
         let mut state = self.lock();
         for id in task_ids {
-            let Some(task) = state.tasks.get_mut(id) else {
-                continue;
-            };
-            if task.end_lease(worker).is_none() {
+            if state.end_lease(*id, worker).is_none() {
                 continue;
             }
-            task.attempts = task.attempts.saturating_sub(1);
+            if let Some(task) = state.tasks.get_mut(id) {
+                task.attempts = task.attempts.saturating_sub(1);
+            }
             state.requeue_if_short(*id);
         }
         tracing::info!(worker, tasks = task_ids.len(), "worker handed tasks back");
@@ -475,11 +528,13 @@ impl Scheduler {
     pub fn stop(&self) {
         let mut state = self.lock();
         state.stopping = true;
+        state.ready.clear();
+        state.heard.clear();
         let workers = std::mem::take(&mut state.workers);
         for (key, session) in workers {
             session.send(coordinator_message::Kind::Goodbye(proto::Goodbye {}));
             // Dropping the session's outbox ends the stream once Goodbye has gone out.
-            state.release_leases_of(key);
+            state.release_leases(key, &session.leases);
         }
     }
 
@@ -490,8 +545,16 @@ impl Scheduler {
     /// The worker's stream is gone: its leases end, and tasks left short are queued again.
     pub fn leave(&self, worker: u64) {
         let mut state = self.lock();
-        state.workers.remove(&worker);
-        state.release_leases_of(worker);
+        let Some(session) = state.workers.remove(&worker) else {
+            return;
+        };
+        if let (Some(ready), Some(at)) =
+            (state.ready.get_mut(&session.fingerprint), session.ready_at)
+        {
+            ready.remove(&at);
+        }
+        state.heard.remove(&(session.last_seen, worker));
+        state.release_leases(worker, &session.leases);
         state.dispatch();
     }
 
@@ -500,17 +563,23 @@ impl Scheduler {
     pub fn expire_silent(&self) {
         let mut state = self.lock();
         let now = Instant::now();
-        let silent: Vec<u64> = state
-            .workers
-            .iter_mut()
-            .filter(|(_, s)| !s.silent && now.duration_since(s.last_seen) > self.lease_timeout)
-            .map(|(key, s)| {
+        let mut silent = Vec::new();
+        while let Some(&(seen, key)) = state.heard.first() {
+            if now.duration_since(seen) <= self.lease_timeout {
+                break;
+            }
+            state.heard.pop_first();
+            if let Some(s) = state.workers.get_mut(&key) {
                 tracing::warn!(worker = %s.id, "no heartbeat for {:?}: its tasks are issued again", self.lease_timeout);
                 s.silent = true;
-                *key
-            })
-            .collect();
+                silent.push(key);
+            }
+        }
+        if silent.is_empty() {
+            return;
+        }
         for worker in silent {
+            state.reindex(worker);
             state.requeue_tasks_of(worker);
         }
         state.dispatch();
@@ -567,11 +636,16 @@ impl Scheduler {
     pub fn unfence(&self, which: &Unfence) -> Result<Vec<Cleared>, UnfenceError> {
         let mut state = self.lock();
         let cleared = state.fences.clear(which)?;
-        for session in state.workers.values_mut() {
+        let mut unfenced = Vec::new();
+        for (key, session) in state.workers.iter_mut() {
             if cleared.iter().any(|c| c.key == session.fence) {
                 tracing::info!(worker = %session.id, "fence cleared");
                 session.fenced = false;
+                unfenced.push(*key);
             }
+        }
+        for key in unfenced {
+            state.reindex(key);
         }
         state.dispatch();
         Ok(cleared)
@@ -626,19 +700,18 @@ impl State {
     fn fault(&mut self, worker: u64, id: u64, error: String) {
         let name = self.name_of(worker);
         tracing::warn!(worker = %name, task = id, "worker failed a task: {error}");
-        let State { tasks, workers, .. } = self;
-        let task = tasks.get_mut(&id).expect("held task");
+        let dispatched = self.end_lease(id, worker).unwrap_or_else(Instant::now);
+        let task = self.tasks.get_mut(&id).expect("held task");
         task.faults.push(Fault {
             worker,
             message: format!("{name}: {error}"),
         });
-        let dispatched = task.end_lease(worker).unwrap_or_else(Instant::now);
-        if task.faults.len() < MAX_WORKER_FAULTS && task.has_untried_worker(workers) {
+        if task.faults.len() < MAX_WORKER_FAULTS && task.has_untried_worker(&self.workers) {
             self.requeue_if_short(id);
             self.dispatch();
             return;
         }
-        let task = self.tasks.remove(&id).expect("held task");
+        let task = self.remove_task(id).expect("held task");
         let settled = Settled {
             result: Err(given_up_message(&task.faults)),
             worker: name,
@@ -657,8 +730,8 @@ impl State {
         };
         session.evaluations += 1;
         let who = session.fence.clone();
+        let dispatched = self.end_lease(id, worker).unwrap_or_else(Instant::now);
         let task = self.tasks.get_mut(&id).expect("held task");
-        let dispatched = task.end_lease(worker).unwrap_or_else(Instant::now);
         if task.ballot.answered_by(&who) {
             tracing::warn!(
                 worker,
@@ -666,6 +739,7 @@ impl State {
                 "ignored a second answer from the same worker"
             );
             self.requeue_if_short(id);
+            self.dispatch();
             return;
         }
         let vote = Vote {
@@ -680,7 +754,7 @@ impl State {
                 self.dispatch();
             }
             Tally::Agreed(verdict) => {
-                let task = self.tasks.remove(&id).expect("held task");
+                let task = self.remove_task(id).expect("held task");
                 for dissent in &verdict.dissent {
                     let reason = verification::dissent_reason(&task.task, &verdict, dissent);
                     self.fence(&dissent.who, reason);
@@ -692,7 +766,7 @@ impl State {
                 }
             }
             Tally::Hung(why) => {
-                let task = self.tasks.remove(&id).expect("held task");
+                let task = self.remove_task(id).expect("held task");
                 let settled = Settled {
                     result: Err(why),
                     worker: self.name_of(worker),
@@ -722,6 +796,9 @@ impl State {
                 *key
             })
             .collect();
+        for key in &sessions {
+            self.reindex(*key);
+        }
         let mut touched = Vec::new();
         for (id, task) in &mut self.tasks {
             let withdrawn: Vec<u64> = sessions
@@ -738,6 +815,9 @@ impl State {
         let mut skip: BTreeMap<u64, Vec<u64>> = BTreeMap::new();
         for (id, withdrawn) in touched {
             for key in withdrawn {
+                if let Some(session) = self.workers.get_mut(&key) {
+                    session.leases.remove(&id);
+                }
                 skip.entry(key).or_default().push(id);
             }
             self.requeue_if_short(id);
@@ -756,15 +836,14 @@ impl State {
         }
     }
 
-    /// Drops `worker`'s leases; tasks left short are queued again.
-    fn release_leases_of(&mut self, worker: u64) {
-        let released: Vec<u64> = self
-            .tasks
-            .iter_mut()
-            .filter_map(|(id, task)| task.end_lease(worker).map(|_| *id))
-            .collect();
-        for id in released {
-            self.requeue_if_short(id);
+    /// Drops the leases of `worker` (whose session is gone) on tasks `held`; tasks left short
+    /// are queued again.
+    fn release_leases(&mut self, worker: u64, held: &HashSet<u64>) {
+        for id in held {
+            if let Some(task) = self.tasks.get_mut(id) {
+                task.end_lease(worker);
+                self.requeue_if_short(*id);
+            }
         }
     }
 
@@ -772,13 +851,67 @@ impl State {
     /// leave short, keeping its leases so that a late result can still count.
     fn requeue_tasks_of(&mut self, worker: u64) {
         let held: Vec<u64> = self
-            .tasks
-            .iter()
-            .filter(|(_, t)| t.leases.iter().any(|l| l.worker == worker))
-            .map(|(id, _)| *id)
-            .collect();
+            .workers
+            .get(&worker)
+            .map(|s| s.leases.iter().copied().collect())
+            .unwrap_or_default();
         for id in held {
             self.requeue_if_short(id);
+        }
+    }
+
+    /// Ends `worker`'s lease on task `id`; returns when it was issued, if it held one.
+    fn end_lease(&mut self, id: u64, worker: u64) -> Option<Instant> {
+        let dispatched = self.tasks.get_mut(&id)?.end_lease(worker)?;
+        if let Some(session) = self.workers.get_mut(&worker) {
+            session.leases.remove(&id);
+        }
+        Some(dispatched)
+    }
+
+    /// Forgets task `id` (settled, given up or cancelled): its run's set and its workers'
+    /// leases no longer hold it.
+    fn remove_task(&mut self, id: u64) -> Option<Outstanding> {
+        let task = self.tasks.remove(&id)?;
+        for lease in &task.leases {
+            if let Some(session) = self.workers.get_mut(&lease.worker) {
+                session.leases.remove(&id);
+            }
+        }
+        let run = &task.task.run_id;
+        if let Some(ids) = self.run_tasks.get_mut(run) {
+            ids.remove(&id);
+            if ids.is_empty() {
+                self.run_tasks.remove(run);
+            }
+        }
+        Some(task)
+    }
+
+    /// Puts worker `key` at the end of its fingerprint's ready queue, or takes it out, as
+    /// [`Session::ready`] says: call it after any change to its free slots, silence or fence.
+    /// A worker still ready keeps its place.
+    fn reindex(&mut self, key: u64) {
+        let Some(session) = self.workers.get_mut(&key) else {
+            return;
+        };
+        match (session.ready(), session.ready_at) {
+            (true, None) => {
+                let at = self.next_ready;
+                self.next_ready += 1;
+                session.ready_at = Some(at);
+                self.ready
+                    .entry(session.fingerprint.clone())
+                    .or_default()
+                    .insert(at, key);
+            }
+            (false, Some(at)) => {
+                session.ready_at = None;
+                if let Some(ready) = self.ready.get_mut(&session.fingerprint) {
+                    ready.remove(&at);
+                }
+            }
+            _ => {}
         }
     }
 
@@ -799,65 +932,96 @@ impl State {
             return;
         };
         if task.reply.is_closed() {
-            self.tasks.remove(&id);
+            self.remove_task(id);
+            return;
+        }
+        if task.in_queue {
             return;
         }
         let run = task.task.run_id.clone();
-        let queue = self.queues.entry(run.clone()).or_default();
-        if !queue.contains(&id) {
-            queue.push_front(id);
-        }
+        self.tasks.get_mut(&id).expect("a task").in_queue = true;
+        self.queues.entry(run.clone()).or_default().push_front(id);
         if !self.turns.contains(&run) {
             self.turns.push_front(run);
         }
     }
 
-    /// Hands queued tasks to free slots of available workers, lowest-numbered first, until
-    /// every free slot is used or no queued task may go to a worker with one. A task that
-    /// still wants more answers after a lease (a verified one) stays first in line.
+    /// Hands queued tasks to the ready workers of their runs' fingerprints, longest waiting
+    /// first, until no queued task of a fingerprint is left or every ready worker of it has
+    /// been offered the queue. Only ready workers are visited ([`State::ready`]), each once.
     fn dispatch(&mut self) {
         if self.stopping {
             return;
         }
-        let ready: Vec<u64> = self
-            .workers
+        let fingerprints: BTreeSet<String> = self
+            .turns
             .iter()
-            .filter(|(_, s)| s.free > 0 && s.available())
-            .map(|(key, _)| *key)
+            .filter_map(|run| self.queued_fingerprint(run).cloned())
             .collect();
-        for key in ready {
-            while self.workers.get(&key).is_some_and(|s| s.free > 0) {
-                let Some(id) = self.next_task_for(key) else {
-                    break;
-                };
-                let (Some(task), Some(session)) =
-                    (self.tasks.get_mut(&id), self.workers.get_mut(&key))
-                else {
-                    continue;
-                };
-                if !session.send(coordinator_message::Kind::Task(task.task.clone())) {
-                    // The stream is closing; `leave` will follow. Put the task back.
-                    session.free = 0;
-                    self.requeue(id);
+        for fingerprint in fingerprints {
+            let mut from = 0;
+            while let Some((&at, &key)) = self
+                .ready
+                .get(&fingerprint)
+                .and_then(|ready| ready.range(from..).next())
+            {
+                from = at + 1;
+                self.dispatch_to(key);
+                if !self
+                    .turns
+                    .iter()
+                    .any(|run| self.queued_fingerprint(run) == Some(&fingerprint))
+                {
                     break;
                 }
-                tracing::debug!(
-                    task = %id,
-                    run = %task.task.run_id,
-                    round = task.task.round,
-                    candidate = task.task.candidate,
-                    worker = %session.name,
-                    "task issued"
-                );
-                session.free -= 1;
-                task.attempts += 1;
-                task.leases.push(Lease {
-                    worker: key,
-                    dispatched: Instant::now(),
-                });
-                self.requeue_if_short(id);
             }
         }
+    }
+
+    /// The fingerprint of `run`'s queued tasks, if it has some queued.
+    fn queued_fingerprint(&self, run: &str) -> Option<&String> {
+        let id = self.queues.get(run)?.front()?;
+        self.tasks.get(id).map(|t| &t.fingerprint)
+    }
+
+    /// Hands queued tasks to worker `key` while it is ready and a queued task may go to it. A
+    /// task that still wants more answers after a lease (a verified one) stays first in line.
+    fn dispatch_to(&mut self, key: u64) {
+        if self.stopping {
+            return;
+        }
+        while self.workers.get(&key).is_some_and(Session::ready) {
+            let Some(id) = self.next_task_for(key) else {
+                break;
+            };
+            let (Some(task), Some(session)) = (self.tasks.get_mut(&id), self.workers.get_mut(&key))
+            else {
+                continue;
+            };
+            if !session.send(coordinator_message::Kind::Task(task.task.clone())) {
+                // The stream is closing; `leave` will follow. Put the task back.
+                session.free = 0;
+                self.requeue(id);
+                break;
+            }
+            tracing::debug!(
+                task = %id,
+                run = %task.task.run_id,
+                round = task.task.round,
+                candidate = task.task.candidate,
+                worker = %session.name,
+                "task issued"
+            );
+            session.free -= 1;
+            session.leases.insert(id);
+            task.attempts += 1;
+            task.leases.push(Lease {
+                worker: key,
+                dispatched: Instant::now(),
+            });
+            self.requeue_if_short(id);
+        }
+        self.reindex(key);
     }
 
     /// The next queued task id that may go to `worker`, in round-robin order over runs: the
@@ -877,6 +1041,9 @@ impl State {
                 queues.remove(&run);
             } else {
                 self.turns.push_back(run);
+            }
+            if let Some(task) = self.tasks.get_mut(&id) {
+                task.in_queue = false;
             }
             return Some(id);
         }
@@ -1120,6 +1287,90 @@ mod tests {
         scheduler.complete(awake, result(issued[0].task_id));
         assert_eq!(results.try_recv().unwrap().worker, "sleepy");
         assert!(results.try_recv().is_err());
+    }
+
+    #[test]
+    fn a_silent_worker_that_speaks_again_is_given_queued_work_at_once() {
+        let scheduler = Scheduler::new(Duration::from_millis(10));
+        let (reply, _results) = mpsc::unbounded_channel();
+        let (sleepy, mut inbox) = worker(&scheduler, "sleepy", 2);
+        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
+        let first = dispatched(&mut inbox);
+        std::thread::sleep(Duration::from_millis(20));
+        scheduler.expire_silent();
+        scheduler.submit("run", OWN, 1, vec![task("run", 1)], &reply);
+        assert!(
+            dispatched(&mut inbox).is_empty(),
+            "a silent worker got work"
+        );
+        // Any message wakes it: its free slot takes the new task (it still holds the first).
+        scheduler.touch(sleepy);
+        let again = dispatched(&mut inbox);
+        assert_eq!(again.len(), 1);
+        assert_ne!(again[0].task_id, first[0].task_id);
+        assert_eq!(again[0].candidate, 1);
+    }
+
+    #[test]
+    fn tasks_go_to_the_workers_that_have_waited_longest_not_the_lowest_numbered() {
+        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let (reply, _results) = mpsc::unbounded_channel();
+        let mut workers: Vec<(u64, Inbox)> = (0..4)
+            .map(|i| worker(&scheduler, &format!("w{i}"), 1))
+            .collect();
+        // w0 and w1 take a task each, answer and ask again: now w2 and w3 have waited longest.
+        scheduler.submit("run", OWN, 1, vec![task("run", 0), task("run", 1)], &reply);
+        for (key, inbox) in workers.iter_mut().take(2) {
+            let issued = dispatched(inbox);
+            scheduler.complete(*key, result(issued[0].task_id));
+            scheduler.grant(*key, 1);
+        }
+        scheduler.submit("run", OWN, 1, vec![task("run", 2), task("run", 3)], &reply);
+        let counts: Vec<usize> = workers
+            .iter_mut()
+            .map(|(_, inbox)| dispatched(inbox).len())
+            .collect();
+        assert_eq!(counts, [0, 0, 1, 1]);
+    }
+
+    #[test]
+    fn a_round_of_the_largest_allowed_size_is_issued_once_each_and_every_result_arrives() {
+        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let (reply, mut results) = mpsc::unbounded_channel();
+        let candidates = crate::spec::MAX_CANDIDATES;
+        let mut workers: Vec<(u64, Inbox)> = (0..100)
+            .map(|i| worker(&scheduler, &format!("w{i}"), 7))
+            .collect();
+        scheduler.submit(
+            "big",
+            OWN,
+            1,
+            (0..candidates).map(|k| task("big", k)).collect(),
+            &reply,
+        );
+        let mut issued = std::collections::BTreeSet::new();
+        while issued.len() < candidates as usize {
+            let before = issued.len();
+            for (key, inbox) in workers.iter_mut() {
+                for t in dispatched(inbox) {
+                    assert!(
+                        issued.insert(t.candidate),
+                        "candidate {} issued twice",
+                        t.candidate
+                    );
+                    scheduler.complete(*key, result(t.task_id));
+                    scheduler.grant(*key, 1);
+                }
+            }
+            assert!(issued.len() > before, "stalled at {before} of {candidates}");
+        }
+        let evaluated: Vec<Evaluated> = std::iter::from_fn(|| results.try_recv().ok()).collect();
+        assert_eq!(evaluated.len(), candidates as usize);
+        assert!(
+            evaluated
+                .iter()
+                .all(|e| e.result.is_ok() && e.attempts == 1)
+        );
     }
 
     #[test]

@@ -16,7 +16,10 @@ use trot_worker::EpisodeSettings;
 use trot_worker::episode::OutOfRange;
 use trot_worker::fingerprint::{Fingerprint, MalformedFingerprint};
 
-pub const MAX_CANDIDATES: u32 = 1024;
+/// Most candidates per round: a round of this many is issued to as many worker sessions at
+/// once (`trot bench coordinator` loads 10,000 of them); the scheduler's cost per task does
+/// not grow with it.
+pub const MAX_CANDIDATES: u32 = 10_000;
 pub const MAX_EVALUATIONS: u64 = 1_000_000;
 pub const MAX_MUTATION_SCALE: f64 = 10.0;
 
@@ -148,6 +151,21 @@ mod tests {
     }
 
     #[test]
+    fn rounds_of_ten_thousand_candidates_are_accepted_and_one_more_refused() {
+        let at_cap = good_but(|s| {
+            s.candidates = 10_000;
+            s.evaluations = 20_000;
+        });
+        assert_eq!(check(&at_cap).unwrap(), Mutation::Paper);
+        assert_eq!(rounds(&at_cap), 2);
+        let over = good_but(|s| {
+            s.candidates = 10_001;
+            s.evaluations = 20_002;
+        });
+        assert_eq!(refused(over), "candidates = 10001: must be in 1..=10000");
+    }
+
+    #[test]
     fn a_good_spec_passes_and_counts_its_rounds() {
         assert_eq!(check(&good()).unwrap(), Mutation::Paper);
         assert_eq!(rounds(&good()), 25);
@@ -212,7 +230,7 @@ mod tests {
         let cases: [(RunSpec, &[&str]); 9] = [
             (
                 good_but(|s| s.candidates = 0),
-                &["candidates = 0", "1..=1024"],
+                &["candidates = 0", "1..=10000"],
             ),
             (
                 good_but(|s| s.evaluations = 2),

@@ -92,7 +92,7 @@ mod tests {
     fn each_refusal_keeps_its_code_and_its_message() {
         let spec = Status::from(SpecError::Candidates(0));
         assert_eq!(spec.code(), Code::InvalidArgument);
-        assert_eq!(spec.message(), "candidates = 0: must be in 1..=1024");
+        assert_eq!(spec.message(), "candidates = 0: must be in 1..=10000");
         let study = Status::from(StudyError::EmptyName);
         assert_eq!(study.code(), Code::InvalidArgument);
         assert_eq!(study.message(), "name: empty");

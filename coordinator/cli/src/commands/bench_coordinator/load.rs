@@ -9,6 +9,7 @@ use crate::cli::CoordinatorUrl;
 use crate::commands::bench_faults::{coordinator_memory, run_spec};
 use crate::commands::client::{Client, connect};
 use anyhow::Context;
+use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
@@ -30,15 +31,17 @@ const EPISODE_S: f64 = 0.01;
 
 /// What one load is made of.
 #[derive(Debug, Clone, Copy)]
-pub struct Load {
+pub struct Load<'a> {
     pub sessions: u32,
     pub slots: u32,
     pub candidates: u32,
     pub delay: Duration,
     pub window: Duration,
+    /// The coordinator's program.
+    pub binary: &'a Path,
 }
 
-impl Load {
+impl Load<'_> {
     /// Runs enough to keep every slot busy while one of them commits its round.
     pub fn runs(&self) -> u32 {
         (self.sessions * self.slots).div_ceil(self.candidates) + 1
@@ -46,8 +49,7 @@ impl Load {
 
     pub async fn measure(&self, fingerprint: &str) -> anyhow::Result<Row> {
         let runs = self.runs();
-        let binary = std::env::current_exe().context("locating the trot binary")?;
-        let config = CoordinatorConfig::new(binary)
+        let config = CoordinatorConfig::new(self.binary)
             .args(["--max-runs", &(runs + 1).to_string()])
             .log(Log::Captured);
         let cluster = Cluster::start(config).await?;
@@ -80,11 +82,11 @@ impl Load {
         }
         let all = u64::from(self.sessions);
         wait_for(&mut sessions, "every session to be welcomed", || {
-            tally.welcomed.load(Ordering::Relaxed) == all
+            (tally.welcomed.load(Ordering::Relaxed), all)
         })
         .await?;
         wait_for(&mut sessions, "every session to receive a task", || {
-            tally.working.load(Ordering::Relaxed) == all
+            (tally.working.load(Ordering::Relaxed), all)
         })
         .await?;
         tokio::time::sleep(WARM_UP).await;
@@ -103,6 +105,10 @@ impl Load {
         );
         let elapsed = started.elapsed().as_secs_f64();
         let (resident, peak) = coordinator_memory(&cluster)?;
+        let reconnects = tally.reconnects.load(Ordering::Relaxed);
+        if reconnects > 0 {
+            eprintln!("warning: {reconnects} connections were lost and dialled again");
+        }
         sessions.abort_all();
         cluster.stop().await?;
 
@@ -127,25 +133,31 @@ impl Load {
     }
 }
 
-/// Waits until `done` holds, failing with the first session that ended, or after
-/// [`CONNECT_PATIENCE`].
+/// Waits until `progress` says (done, all) are equal, failing with the first session that
+/// ended, or after [`CONNECT_PATIENCE`].
 async fn wait_for(
     sessions: &mut JoinSet<Result<(), super::session::SessionError>>,
     what: &str,
-    done: impl Fn() -> bool,
+    progress: impl Fn() -> (u64, u64),
 ) -> anyhow::Result<()> {
     let deadline = Instant::now() + CONNECT_PATIENCE;
-    while !done() {
+    loop {
+        let (done, all) = progress();
+        if done == all {
+            return Ok(());
+        }
         if let Some(ended) = sessions.try_join_next() {
             ended
                 .context("a session panicked")?
                 .context("a session ended")?;
             anyhow::bail!("a session ended while waiting for {what}");
         }
-        anyhow::ensure!(Instant::now() < deadline, "timed out waiting for {what}");
+        anyhow::ensure!(
+            Instant::now() < deadline,
+            "timed out after {CONNECT_PATIENCE:?} waiting for {what}: {done} of {all}"
+        );
         tokio::time::sleep(POLL).await;
     }
-    Ok(())
 }
 
 /// The evaluations the coordinator has stored (committed with their rounds) for runs `ids`.

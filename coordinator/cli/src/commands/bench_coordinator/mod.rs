@@ -24,6 +24,7 @@ mod session;
 
 use crate::cli::BenchCoordinatorArgs;
 use crate::exit::InvalidInput;
+use anyhow::Context;
 use load::Load;
 use std::fmt::Write;
 use std::time::Duration;
@@ -49,6 +50,10 @@ pub async fn run(args: &BenchCoordinatorArgs) -> anyhow::Result<()> {
         .into());
     }
     let fingerprint = trot_worker::Fingerprint::of_this_build()?.to_string();
+    let binary = match &args.coordinator_binary {
+        Some(binary) => binary.clone(),
+        None => std::env::current_exe().context("locating the trot binary")?,
+    };
     let delay = Duration::from_secs_f64(args.delay_ms / 1e3);
     let mut out = String::new();
     writeln!(
@@ -65,6 +70,7 @@ pub async fn run(args: &BenchCoordinatorArgs) -> anyhow::Result<()> {
             candidates: args.candidates,
             delay,
             window: Duration::from_secs_f64(args.seconds),
+            binary: &binary,
         };
         let m = load.measure(&fingerprint).await?;
         report(&mut out, &m)?;
@@ -80,7 +86,7 @@ pub async fn run(args: &BenchCoordinatorArgs) -> anyhow::Result<()> {
         }
     }
     if !args.skip_overhead {
-        let o = overhead::measure(&fingerprint, delay).await?;
+        let o = overhead::measure(&binary, &fingerprint, delay).await?;
         writeln!(
             out,
             "round overhead: M = {} on {} sessions of 1 slot, {} rounds (round wall time minus its slowest answer)",

@@ -6,7 +6,7 @@ use super::session::{Tally, Worker};
 use crate::cli::CoordinatorUrl;
 use crate::commands::bench_faults::run_spec;
 use crate::commands::client::connect;
-use anyhow::Context;
+use std::path::Path;
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::sync::Semaphore;
@@ -25,8 +25,11 @@ pub struct Overhead {
     pub rounds: usize,
 }
 
-pub async fn measure(fingerprint: &str, delay: Duration) -> anyhow::Result<Overhead> {
-    let binary = std::env::current_exe().context("locating the trot binary")?;
+pub async fn measure(
+    binary: &Path,
+    fingerprint: &str,
+    delay: Duration,
+) -> anyhow::Result<Overhead> {
     let cluster = Cluster::start(CoordinatorConfig::new(binary).log(Log::Captured)).await?;
     let url = cluster.url().to_string();
     let tally = Arc::new(Tally::new());

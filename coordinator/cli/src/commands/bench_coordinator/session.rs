@@ -26,6 +26,8 @@ pub struct Tally {
     pub welcomed: AtomicU64,
     pub working: AtomicU64,
     pub answered: AtomicU64,
+    /// Connections lost and dialled again.
+    pub reconnects: AtomicU64,
     /// Microseconds from the start to the last Welcome and to the last first task.
     last_welcome_us: AtomicU64,
     last_first_task_us: AtomicU64,
@@ -38,6 +40,7 @@ impl Tally {
             welcomed: AtomicU64::new(0),
             working: AtomicU64::new(0),
             answered: AtomicU64::new(0),
+            reconnects: AtomicU64::new(0),
             last_welcome_us: AtomicU64::new(0),
             last_first_task_us: AtomicU64::new(0),
         }
@@ -65,13 +68,29 @@ impl Tally {
 pub enum SessionError {
     #[error("dialling the coordinator: {0}")]
     Dial(#[from] trot_proto::dial::DialError),
-    #[error("the coordinator refused the session: {0}")]
+    #[error("the coordinator refused the session or broke its stream: {0}")]
     Refused(#[from] tonic::Status),
     #[error("the coordinator sent no Welcome")]
     NoWelcome,
     #[error("fetching bundle {hash}: {status}")]
     Bundle { hash: String, status: tonic::Status },
 }
+
+/// What a session has done, across its connections: each is counted once.
+#[derive(Default)]
+struct Marks {
+    welcomed: bool,
+    working: bool,
+    /// The bundles fetched: a worker's cache.
+    bundles: HashSet<String>,
+}
+
+/// An open stream: its connection, what goes out on it and what comes in.
+type Attached = (
+    Channel,
+    mpsc::UnboundedSender<proto::WorkerMessage>,
+    tonic::Streaming<proto::CoordinatorMessage>,
+);
 
 /// A simulated worker as the coordinator sees it.
 #[derive(Clone)]
@@ -85,12 +104,46 @@ pub struct Worker {
 }
 
 impl Worker {
-    /// Dials (at most `dialling` sessions dial at once, so that the coordinator's listen
-    /// backlog does not overflow) and serves the coordinator until the stream ends.
+    /// Serves the coordinator until it says Goodbye or closes the stream, dialling again (as
+    /// `trot worker` does) when the connection is lost; at most `dialling` sessions dial at
+    /// once, so that the coordinator's listen backlog does not overflow.
     pub async fn serve(
         self,
         dialling: Arc<Semaphore>,
         tally: Arc<Tally>,
+    ) -> Result<(), SessionError> {
+        let mut marks = Marks::default();
+        loop {
+            match self
+                .serve_one_connection(&dialling, &tally, &mut marks)
+                .await
+            {
+                // What `trot worker` takes for a refusal that retrying cannot mend.
+                Err(SessionError::Refused(status))
+                    if matches!(
+                        status.code(),
+                        tonic::Code::FailedPrecondition
+                            | tonic::Code::InvalidArgument
+                            | tonic::Code::Unauthenticated
+                    ) =>
+                {
+                    return Err(SessionError::Refused(status));
+                }
+                Err(error) => {
+                    tracing::debug!(worker = %self.name, "{error}; dialling again");
+                    tally.reconnects.fetch_add(1, Ordering::Relaxed);
+                    tokio::time::sleep(DIAL_RETRY).await;
+                }
+                ended => return ended,
+            }
+        }
+    }
+
+    async fn serve_one_connection(
+        &self,
+        dialling: &Semaphore,
+        tally: &Arc<Tally>,
+        marks: &mut Marks,
     ) -> Result<(), SessionError> {
         let (channel, outbox, mut inbox) = {
             let _permit = dialling.acquire().await.ok();
@@ -102,27 +155,28 @@ impl Worker {
             }) => welcome,
             _ => return Err(SessionError::NoWelcome),
         };
-        tally.mark(&tally.welcomed, &tally.last_welcome_us);
+        if !std::mem::replace(&mut marks.welcomed, true) {
+            tally.mark(&tally.welcomed, &tally.last_welcome_us);
+        }
         send(&outbox, work_request(self.slots));
         let period = Duration::from_millis(u64::from(welcome.heartbeat_interval_ms.max(1)));
         let mut heartbeat = tokio::time::interval(period);
-        let mut client = WorkerServiceClient::new(channel);
-        let mut bundles: HashSet<String> = HashSet::new();
-        let mut first = true;
+        let mut client = WorkerServiceClient::new(channel)
+            .max_decoding_message_size(trot_proto::limits::MAX_MESSAGE_BYTES);
         loop {
             tokio::select! {
                 message = inbox.message() => {
                     let Some(message) = message? else { return Ok(()) };
                     match message.kind {
                         Some(coordinator_message::Kind::Task(task)) => {
-                            if first {
-                                first = false;
+                            if !std::mem::replace(&mut marks.working, true) {
                                 tally.mark(&tally.working, &tally.last_first_task_us);
                             }
-                            if bundles.insert(task.bundle_hash.clone()) {
+                            if !marks.bundles.contains(&task.bundle_hash) {
                                 fetch(&mut client, &task.bundle_hash).await?;
+                                marks.bundles.insert(task.bundle_hash.clone());
                             }
-                            self.answer(task, &outbox, &tally);
+                            self.answer(task, &outbox, tally);
                         }
                         Some(coordinator_message::Kind::Goodbye(_)) => return Ok(()),
                         // Cancelled tasks are answered already or soon: their results are
@@ -139,16 +193,7 @@ impl Worker {
 
     /// Dials a connection of its own, says Hello and opens the stream, retrying while the
     /// coordinator is unreachable.
-    async fn attach(
-        &self,
-    ) -> Result<
-        (
-            Channel,
-            mpsc::UnboundedSender<proto::WorkerMessage>,
-            tonic::Streaming<proto::CoordinatorMessage>,
-        ),
-        SessionError,
-    > {
+    async fn attach(&self) -> Result<Attached, SessionError> {
         let deadline = Instant::now() + DIAL_PATIENCE;
         loop {
             match self.try_attach().await {
@@ -165,16 +210,7 @@ impl Worker {
         }
     }
 
-    async fn try_attach(
-        &self,
-    ) -> Result<
-        (
-            Channel,
-            mpsc::UnboundedSender<proto::WorkerMessage>,
-            tonic::Streaming<proto::CoordinatorMessage>,
-        ),
-        SessionError,
-    > {
+    async fn try_attach(&self) -> Result<Attached, SessionError> {
         let channel = trot_proto::dial::dial(&self.url, &ClientTls::default()).await?;
         let (outbox, outgoing) = mpsc::unbounded_channel();
         send(
