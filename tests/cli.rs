@@ -1,7 +1,7 @@
 //! The `trot` command line, run as real processes: evaluation reproducible across processes,
 //! robots shown, gaits rendered to pictures, bad input refused with exit code 3 and a message
-//! naming what is wrong, and `trot run watch` following a run through a restart of its
-//! coordinator.
+//! naming what is wrong, `trot run watch` following a run through a restart of its
+//! coordinator, and `trot bench coordinator` loading a real coordinator with simulated sessions.
 
 use serde_json::Value;
 use std::io::{BufRead, BufReader};
@@ -271,4 +271,52 @@ fn lines_of(pipe: impl std::io::Read + Send + 'static) -> std::sync::mpsc::Recei
         }
     });
     receive
+}
+
+#[test]
+fn bench_coordinator_loads_a_real_coordinator_with_simulated_sessions_and_stores_their_answers() {
+    let folder = tempfile::tempdir().unwrap();
+    let csv = folder.path().join("scaling.csv");
+    let output = trot(&[
+        "bench",
+        "coordinator",
+        "--sessions",
+        "3,6",
+        "--slots",
+        "2",
+        "--candidates",
+        "8",
+        "--seconds",
+        "1",
+        "--skip-overhead",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--plot",
+        folder.path().to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(stdout.contains("6 sessions x 2 slot(s)"), "{stdout}");
+    let rows: Vec<Vec<String>> = std::fs::read_to_string(&csv)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    assert_eq!(rows.len(), 2);
+    for (row, sessions) in rows.iter().zip(["3", "6"]) {
+        assert_eq!(row[0], sessions);
+        let stored: f64 = row[6].parse().unwrap();
+        assert!(stored > 0.0, "no evaluation stored: {row:?}");
+    }
+    assert!(folder.path().join("performance-scaling.svg").is_file());
+    // A load of no session is refused before anything starts.
+    assert_refused(
+        &trot(&["bench", "coordinator", "--sessions", "0"]),
+        &["--sessions"],
+    );
 }

@@ -22,6 +22,9 @@ pub struct Row {
     pub answered_per_s: f64,
     /// Coordinator CPU (user + system) per stored evaluation, in microseconds.
     pub cpu_us_per_evaluation: f64,
+    /// Cores the coordinator kept busy over the window, and the load generator.
+    pub coordinator_cores: f64,
+    pub generator_cores: f64,
     pub resident_mib: f64,
     pub peak_mib: f64,
 }
@@ -58,6 +61,9 @@ pub fn plot(csv: &Path, dir: &Path) -> Result<chart::Plot, ReportError> {
     chart::save(&Scaling(rows), dir)
 }
 
+/// A panel of the figure: its title, its y axis and the value it plots of each row.
+type Panel = (&'static str, &'static str, fn(&Row) -> f64);
+
 /// CPU per evaluation and memory against sessions, side by side.
 pub struct Scaling(pub Vec<Row>);
 
@@ -76,7 +82,7 @@ impl Figure for Scaling {
 
     fn draw<DB: Backend>(&self, root: &Area<DB>) -> Draw {
         let panels = GRID.split(root, Self::TITLE)?;
-        let series: [(&str, &str, fn(&Row) -> f64); 2] = [
+        let series: [Panel; 2] = [
             (
                 "CPU per evaluation",
                 "coordinator CPU (us per evaluation)",
@@ -131,6 +137,8 @@ mod tests {
             stored_per_s: 1000.0,
             answered_per_s: 1000.0,
             cpu_us_per_evaluation: cpu,
+            coordinator_cores: 0.5,
+            generator_cores: 0.6,
             resident_mib: 20.0,
             peak_mib: 21.0,
         }

@@ -103,7 +103,20 @@ async fn timed_run(
     Ok((run, started.elapsed().as_secs_f64()))
 }
 
-fn verdict(ok: bool) -> &'static str {
+/// Each round's overhead after round 0 (its wall time beyond its slowest episode), in seconds,
+/// smallest first.
+pub(super) fn round_overheads(run: &proto::Run) -> Vec<f64> {
+    let mut overheads: Vec<f64> = run
+        .rounds
+        .iter()
+        .skip(1)
+        .filter_map(|r| r.times.map(|t| t.wall - t.slowest_candidate))
+        .collect();
+    overheads.sort_by(f64::total_cmp);
+    overheads
+}
+
+pub(super) fn verdict(ok: bool) -> &'static str {
     if ok { "meets" } else { "MISSES" }
 }
 
@@ -202,13 +215,7 @@ async fn overhead(out: &mut String) -> anyhow::Result<()> {
     let (run, wall) = timed_run(&cluster, &spec).await?;
     cluster.stop().await;
     let rate = run.evaluations_done as f64 / wall;
-    let mut overheads: Vec<f64> = run
-        .rounds
-        .iter()
-        .skip(1)
-        .filter_map(|r| r.times.map(|t| t.wall - t.slowest_candidate))
-        .collect();
-    overheads.sort_by(f64::total_cmp);
+    let overheads = round_overheads(&run);
     let median = overheads
         .get(overheads.len() / 2)
         .copied()

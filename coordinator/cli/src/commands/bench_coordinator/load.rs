@@ -91,17 +91,20 @@ impl Load<'_> {
         .await?;
         tokio::time::sleep(WARM_UP).await;
 
-        let (stored_before, answered_before, cpu_before) = (
+        let own = std::process::id();
+        let (stored_before, answered_before, cpu_before, own_before) = (
             stored(&mut client, &ids).await?,
             tally.answered.load(Ordering::Relaxed),
             cpu_seconds(pid)?,
+            cpu_seconds(own)?,
         );
         let started = Instant::now();
         tokio::time::sleep(self.window).await;
-        let (stored_after, answered_after, cpu_after) = (
+        let (stored_after, answered_after, cpu_after, own_after) = (
             stored(&mut client, &ids).await?,
             tally.answered.load(Ordering::Relaxed),
             cpu_seconds(pid)?,
+            cpu_seconds(own)?,
         );
         let elapsed = started.elapsed().as_secs_f64();
         let (resident, peak) = coordinator_memory(&cluster)?;
@@ -127,6 +130,8 @@ impl Load<'_> {
             stored_per_s: evaluations / elapsed,
             answered_per_s: (answered_after - answered_before) as f64 / elapsed,
             cpu_us_per_evaluation: (cpu_after - cpu_before) / evaluations * 1e6,
+            coordinator_cores: (cpu_after - cpu_before) / elapsed,
+            generator_cores: (own_after - own_before) / elapsed,
             resident_mib: resident as f64 / 1024.0,
             peak_mib: peak as f64 / 1024.0,
         })

@@ -22,6 +22,7 @@ mod overhead;
 mod process_stats;
 mod session;
 
+use super::bench_cluster::verdict;
 use crate::cli::BenchCoordinatorArgs;
 use crate::exit::InvalidInput;
 use anyhow::Context;
@@ -145,10 +146,6 @@ fn check(args: &BenchCoordinatorArgs) -> Result<(), InvalidInput> {
     Ok(())
 }
 
-fn verdict(ok: bool) -> &'static str {
-    if ok { "meets" } else { "MISSES" }
-}
-
 fn report(out: &mut String, m: &Row) -> anyhow::Result<()> {
     writeln!(
         out,
@@ -185,6 +182,13 @@ fn report(out: &mut String, m: &Row) -> anyhow::Result<()> {
         out,
         "  CPU            {:.1} us of coordinator CPU per evaluation   target: reported, to compare across session counts",
         m.cpu_us_per_evaluation
+    )?;
+    writeln!(
+        out,
+        "  cores busy     coordinator {:.2}, load generator {:.2} (of {} on this machine, shared)",
+        m.coordinator_cores,
+        m.generator_cores,
+        std::thread::available_parallelism().map_or(0, |n| n.get())
     )?;
     Ok(())
 }

@@ -62,13 +62,7 @@ pub async fn measure(
         run.state(),
         run.error
     );
-    let mut overheads: Vec<f64> = run
-        .rounds
-        .iter()
-        .skip(1)
-        .filter_map(|r| r.times.map(|t| t.wall - t.slowest_candidate))
-        .collect();
-    overheads.sort_by(f64::total_cmp);
+    let overheads = crate::commands::bench_cluster::round_overheads(&run);
     anyhow::ensure!(!overheads.is_empty(), "the overhead run timed no round");
     let at = |q: f64| overheads[((overheads.len() - 1) as f64 * q).round() as usize];
     Ok(Overhead {
