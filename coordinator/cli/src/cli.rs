@@ -71,6 +71,23 @@ pub enum Command {
     Store(StoreCommand),
     /// List the workers connected to a coordinator (fenced ones marked); clear fences.
     Workers(WorkersArgs),
+    /// Fetch a consistent copy of a running coordinator's store (SQLite's online backup) into
+    /// one file, which `trot store restore --from FILE` puts in a data folder. Robot bundles
+    /// are not in it (docs/store.md, "Backups").
+    Backup(BackupArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct BackupArgs {
+    #[command(flatten)]
+    pub coordinator: CoordinatorUrl,
+    /// The file to write (written beside it, then renamed into place once complete and
+    /// checked); refused if it exists, unless --force.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Replace --out if it exists.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `trot workers [--json]`, or `trot workers unfence ...` with options of its own (an option
@@ -373,6 +390,14 @@ pub enum StudyCommand {
         #[command(flatten)]
         coordinator: CoordinatorUrl,
     },
+    /// Delete a finished study and all its runs from the coordinator and its store (refused
+    /// while any of its runs is queued or running), and its robot bundle if no other run uses
+    /// it.
+    Delete {
+        id: String,
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+    },
     /// Write a finished study's report (CSV, JSON, plots, report.md).
     Report {
         id: String,
@@ -529,6 +554,14 @@ pub enum RunCommand {
     },
     /// Cancel a run.
     Cancel {
+        id: String,
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+    },
+    /// Delete a finished run from the coordinator and its store (refused while it is queued or
+    /// running, and for a run of a study: `trot study delete` deletes those), and its robot
+    /// bundle if no other run uses it.
+    Delete {
         id: String,
         #[command(flatten)]
         coordinator: CoordinatorUrl,

@@ -3,8 +3,9 @@
 //! - 0: success;
 //! - 1: the command failed while running (a simulation diverged, a file could not be written);
 //! - 2: the command line itself is wrong (clap's usage errors);
-//! - 4: the coordinator did not let the call in (UNAUTHENTICATED, PERMISSION_DENIED) or is
-//!   full (RESOURCE_EXHAUSTED);
+//! - 4: the coordinator did not let the call in (UNAUTHENTICATED, PERMISSION_DENIED), is
+//!   full (RESOURCE_EXHAUSTED) or refused it in the state things are in (FAILED_PRECONDITION:
+//!   deleting a run that is still running, say);
 //! - 3: an input was refused (a robot bundle, a gait, a setting, a run spec, an unknown run
 //!   id, an output folder that exists, a coordinator URL or TLS file that cannot be used):
 //!   nothing was run or changed.
@@ -59,6 +60,7 @@ pub fn code_for(error: &anyhow::Error) -> ExitCode {
                 tonic::Code::Unauthenticated
                     | tonic::Code::PermissionDenied
                     | tonic::Code::ResourceExhausted
+                    | tonic::Code::FailedPrecondition
             )
         })
     });

@@ -8,10 +8,19 @@
 //! least recently used evicted first, so that a coordinator's memory does not grow with every
 //! bundle it was ever sent. A bundle not in the cache is read back from the data folder
 //! (re-hashed and built again) when a worker fetches it or a run of it resumes.
+//!
+//! A bundle no run names any more (its last run was deleted) is [removed](BundleStore::remove)
+//! from memory and from the folder; on opening, the coordinator [sweeps](BundleStore::sweep)
+//! away the folders of bundles no stored run names (left by a deletion interrupted before its
+//! bundle went). Creates [claim](BundleStore::claim) the bundles while they accept one and
+//! record its run, and a removal waits for the claims, so that it never takes away a bundle
+//! that a run being created is about to name.
 
 use crate::byte_lru::ByteLru;
+use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
+use tokio::sync::{OwnedRwLockReadGuard, OwnedRwLockWriteGuard, RwLock};
 use trot_worker::pack::check_hash;
 use trot_worker::{BundleError, GaitBounds, PackedBundle, RobotBundle, RobotModel, unpacked};
 
@@ -44,6 +53,19 @@ pub enum Unavailable {
 pub struct BundleStore {
     folder: PathBuf,
     cache: Mutex<ByteLru<Arc<Accepted>>>,
+    /// Read by creates from accepting a bundle to recording its run; written by removals.
+    claims: Arc<RwLock<()>>,
+}
+
+/// Held by a create from accepting its bundle until its run is recorded: no bundle is removed
+/// meanwhile.
+pub struct BundleClaim {
+    _held: OwnedRwLockReadGuard<()>,
+}
+
+/// Held while bundles are removed: no create holds a claim meanwhile.
+pub struct Removal {
+    _held: OwnedRwLockWriteGuard<()>,
 }
 
 impl BundleStore {
@@ -52,7 +74,57 @@ impl BundleStore {
         BundleStore {
             folder,
             cache: Mutex::new(ByteLru::new(cache_bytes)),
+            claims: Arc::new(RwLock::new(())),
         }
+    }
+
+    /// A claim for a create, taken before it accepts its bundle and dropped once its run is
+    /// recorded in the store.
+    pub async fn claim(&self) -> BundleClaim {
+        BundleClaim {
+            _held: self.claims.clone().read_owned().await,
+        }
+    }
+
+    /// Waits for the creates in progress to record their runs, and holds off new ones while
+    /// the returned guard lives: what [`BundleStore::remove`] needs to find unused bundles.
+    pub async fn removal(&self) -> Removal {
+        Removal {
+            _held: self.claims.clone().write_owned().await,
+        }
+    }
+
+    /// Removes the bundle `hash` from memory and from the data folder (blocking); the caller
+    /// holds a [`Removal`] and has found that no run names it.
+    pub fn remove(&self, hash: &str, _removal: &Removal) -> Result<(), BundleError> {
+        check_hash(hash)?;
+        self.cache.lock().expect("bundle cache").remove(hash);
+        unpacked::remove(&self.folder.join(hash))
+    }
+
+    /// Removes from the data folder every bundle not in `in_use` (blocking, on opening, before
+    /// any create); returns their hashes. Hidden entries (unpackings) and names that are not
+    /// bundle hashes are left alone.
+    pub fn sweep(&self, in_use: &BTreeSet<String>) -> Result<Vec<String>, BundleError> {
+        let unreadable = |source| BundleError::Io {
+            path: self.folder.clone(),
+            source,
+        };
+        let entries = match std::fs::read_dir(&self.folder) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+            listed => listed.map_err(unreadable)?,
+        };
+        let mut removed = Vec::new();
+        for entry in entries {
+            let name = entry.map_err(unreadable)?.file_name();
+            let Some(name) = name.to_str() else { continue };
+            if check_hash(name).is_ok() && !in_use.contains(name) {
+                unpacked::remove(&self.folder.join(name))?;
+                removed.push(name.to_string());
+            }
+        }
+        removed.sort();
+        Ok(removed)
     }
 
     /// Checks, unpacks and loads `packed` (blocking: building a robot reads its meshes).
@@ -179,5 +251,39 @@ mod tests {
             damaged.contains(&hash_b) && damaged.contains("does not match"),
             "{damaged}"
         );
+    }
+
+    #[tokio::test]
+    async fn a_removed_bundle_leaves_memory_and_folder_and_the_sweep_keeps_those_in_use() {
+        let folder = tempfile::tempdir().unwrap();
+        let store = BundleStore::new(folder.path().to_path_buf(), 1 << 30);
+        let (used, _) = store.accept(padded(1, 10)).unwrap();
+        let (unused, _) = store.accept(padded(2, 10)).unwrap();
+        let (removed, _) = store.accept(padded(3, 10)).unwrap();
+        std::fs::create_dir(folder.path().join(".unpacking")).unwrap();
+        {
+            let removal = store.removal().await;
+            store.remove(&removed, &removal).unwrap();
+            assert!(store.remove("../x", &removal).is_err());
+        }
+        assert!(!folder.path().join(&removed).exists());
+        assert!(matches!(
+            store.fetch(&removed),
+            Err(Unavailable::Unknown(_))
+        ));
+        let swept = store.sweep(&BTreeSet::from([used.clone()])).unwrap();
+        assert_eq!(swept, std::slice::from_ref(&unused));
+        assert!(folder.path().join(&used).is_dir());
+        assert!(!folder.path().join(&unused).exists());
+        assert!(
+            folder.path().join(".unpacking").is_dir(),
+            "a hidden entry was swept"
+        );
+        // A claim held by a create keeps removals waiting.
+        let claim = store.claim().await;
+        let waiting = tokio::time::timeout(std::time::Duration::from_millis(50), store.removal());
+        assert!(waiting.await.is_err(), "a removal went ahead of a claim");
+        drop(claim);
+        drop(store.removal().await);
     }
 }

@@ -74,7 +74,8 @@ impl<V: Clone> ByteLru<V> {
         evicted
     }
 
-    fn remove(&mut self, key: &str) {
+    /// Drops the value of `key`, if held.
+    pub fn remove(&mut self, key: &str) {
         if let Some(entry) = self.entries.remove(key) {
             self.uses.remove(&entry.used_at);
             self.used -= entry.bytes;

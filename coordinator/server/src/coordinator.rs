@@ -5,13 +5,14 @@
 //! runs than `--max-runs`, reserved atomically by [`crate::capacity`]; a bad bundle) with a
 //! domain error that the services answer as a gRPC status.
 
-use crate::bundles::{Accepted, BundleStore, Unavailable};
+use crate::bundles::{Accepted, BundleClaim, BundleStore, Unavailable};
 use crate::capacity::{AtCapacity, Reservation, RunCapacity};
 use crate::climb::{Climber, Mutation};
 use crate::data_folder::{DataFolder, FolderError};
 use crate::run::{RunHandle, Runs, is_finished};
 use crate::runner::{ResumePoint, Runner};
 use crate::scheduler::Scheduler;
+use crate::snapshot::{self, Snapshot, SnapshotError};
 use crate::spec::{self, SpecError};
 use crate::store::{Store, StoreError};
 use crate::study::Studies;
@@ -35,7 +36,15 @@ pub struct Coordinator {
     /// are served only by workers that announce it.
     pub fingerprint: Fingerprint,
     /// Claimed while the coordinator lives: one coordinator per data folder.
-    _folder: DataFolder,
+    folder: DataFolder,
+}
+
+/// A bundle accepted for a create, claimed (no removal takes it) until the create's run is
+/// recorded: keep it until then.
+pub struct ClaimedBundle {
+    pub hash: String,
+    pub accepted: Arc<Accepted>,
+    _claim: BundleClaim,
 }
 
 /// Why a coordinator cannot open its data folder.
@@ -106,8 +115,9 @@ impl Coordinator {
             store: Arc::new(store),
             capacity: RunCapacity::new(max_runs),
             fingerprint,
-            _folder: folder,
+            folder,
         });
+        coordinator.sweep();
         for run in coordinator.store.load_runs().map_err(OpenError::Load)? {
             coordinator.restore(run);
         }
@@ -136,18 +146,57 @@ impl Coordinator {
         self.capacity.reserve(&self.runs, more)
     }
 
-    /// Checks, unpacks and loads a robot bundle sent by a client; returns its hash.
+    /// Checks, unpacks and loads a robot bundle sent by a client, claimed until the run that
+    /// will name it is recorded.
     pub async fn accept_bundle(
         self: &Arc<Self>,
         bundle: Option<proto::Bundle>,
-    ) -> Result<(String, Arc<Accepted>), BundleRefused> {
+    ) -> Result<ClaimedBundle, BundleRefused> {
         let packed = PackedBundle::from(bundle.ok_or(BundleRefused::Missing)?);
         packed.check(None).map_err(BundleRefused::Malformed)?;
+        let claim = self.bundles.claim().await;
         let coordinator = self.clone();
-        tokio::task::spawn_blocking(move || coordinator.bundles.accept(packed))
+        let (hash, accepted) =
+            tokio::task::spawn_blocking(move || coordinator.bundles.accept(packed))
+                .await
+                .map_err(BundleRefused::Interrupted)?
+                .map_err(BundleRefused::NotARobot)?;
+        Ok(ClaimedBundle {
+            hash,
+            accepted,
+            _claim: claim,
+        })
+    }
+
+    /// A consistent copy of the store, taken while runs go on, in a folder of its own that
+    /// goes when the copy is dropped.
+    pub async fn snapshot(self: &Arc<Self>) -> Result<Snapshot, SnapshotError> {
+        let (store, snapshots) = (self.folder.store(), self.folder.snapshots());
+        tokio::task::spawn_blocking(move || snapshot::take(&store, &snapshots))
             .await
-            .map_err(BundleRefused::Interrupted)?
-            .map_err(BundleRefused::NotARobot)
+            .map_err(|_| SnapshotError::Interrupted)?
+    }
+
+    /// On opening: removes the copies of the store that a backup left unsent, and the bundles
+    /// no stored run or study names (a deletion stopped before removing its bundle). What
+    /// cannot be removed is logged and stays.
+    fn sweep(&self) {
+        if let Err(e) = snapshot::clear_leftovers(&self.folder.snapshots()) {
+            tracing::warn!("removing the unsent backups: {e}");
+        }
+        let swept = self
+            .store
+            .bundles_in_use()
+            .map_err(|e| e.to_string())
+            .and_then(|in_use| self.bundles.sweep(&in_use).map_err(|e| e.to_string()));
+        match swept {
+            Ok(removed) => {
+                for hash in removed {
+                    tracing::info!(bundle = %hash, "bundle removed: no stored run uses it");
+                }
+            }
+            Err(e) => tracing::warn!("sweeping unused bundles: {e}"),
+        }
     }
 
     /// The bundle of `hash` for a worker: from memory, or read back from the data folder.

@@ -64,6 +64,11 @@ impl DataFolder {
     pub fn bundles(&self) -> PathBuf {
         bundles_in(&self.path)
     }
+
+    /// The folder where online backups stage their copies of the store while they are sent.
+    pub fn snapshots(&self) -> PathBuf {
+        self.path.join("snapshots")
+    }
 }
 
 /// The store's SQLite file in the data folder `folder`, claimed or not (a copy reads it from

@@ -22,10 +22,14 @@
 //!   bit, counted once enough different workers agree.
 //! - [`fences`]: workers fenced off every task after disagreeing in a verified run, by name
 //!   and fingerprint, until cleared or the coordinator restarts.
-//! - [`store`]: the SQLite file that keeps runs, rounds and evaluations across restarts, and
-//!   its append-only schema migrations.
+//! - [`store`]: the SQLite file that keeps runs, rounds and evaluations across restarts, its
+//!   append-only schema migrations, deletions and copies (online backups).
+//! - [`deletion`]: finished runs and studies deleted from the store and the registry, and the
+//!   bundles no run uses any more removed.
+//! - [`snapshot`]: a copy of the running store for `trot backup`, staged in the data folder.
 //! - [`bundles`]: robot bundles by content hash, for workers to fetch, held in memory up to a
-//!   cap of bytes ([`byte_lru`]) and read back from the data folder past it.
+//!   cap of bytes ([`byte_lru`]) and read back from the data folder past it; those no run uses
+//!   removed.
 //! - [`data_folder`]: the data folder, checked writable and locked: one coordinator each.
 //! - [`capacity`]: the `--max-runs` cap, places reserved atomically by concurrent creates.
 //! - [`demand`]: the work outstanding for workers, as an autoscaler reads it: the candidates
@@ -45,6 +49,7 @@ pub mod capacity;
 pub mod climb;
 pub mod coordinator;
 pub mod data_folder;
+pub mod deletion;
 pub mod demand;
 pub mod fences;
 pub mod http;
@@ -58,6 +63,7 @@ pub mod runner;
 pub mod scheduler;
 pub mod server;
 pub mod service;
+pub mod snapshot;
 pub mod spec;
 pub mod store;
 pub mod study;

@@ -1,7 +1,12 @@
 //! What the coordinator keeps by id and lists in creation order: its runs and its studies,
-//! listed whole or a page at a time.
+//! listed whole or a page at a time, and removed when deleted.
+//!
+//! Each item has a place, a number that only grows: paging on from an id lists the items after
+//! its place. A removed item's place is remembered (a few bytes per deleted id, until the
+//! coordinator restarts), so that a page token naming a run deleted meanwhile still pages on
+//! from where that run was listed.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, Mutex};
 
 /// Items by id, listed in the order they were inserted.
@@ -10,9 +15,12 @@ pub struct Registry<T> {
 }
 
 struct Items<T> {
-    /// Each id's place in `order`.
-    places: HashMap<String, usize>,
-    order: Vec<(String, Arc<T>)>,
+    /// Each listed id's place in `order`.
+    places: HashMap<String, u64>,
+    /// The places of ids that were listed and removed.
+    removed: HashMap<String, u64>,
+    order: BTreeMap<u64, (String, Arc<T>)>,
+    next_place: u64,
 }
 
 /// A page of items, and the id of its last one if more follow it.
@@ -26,7 +34,9 @@ impl<T> Default for Registry<T> {
         Registry {
             items: Mutex::new(Items {
                 places: HashMap::new(),
-                order: Vec::new(),
+                removed: HashMap::new(),
+                order: BTreeMap::new(),
+                next_place: 0,
             }),
         }
     }
@@ -41,43 +51,56 @@ impl<T> Registry<T> {
     pub fn insert(&self, id: &str, item: Arc<T>) {
         let mut items = self.lock();
         match items.places.get(id) {
-            Some(&place) => items.order[place].1 = item,
+            Some(&place) => {
+                items.order.insert(place, (id.to_string(), item));
+            }
             None => {
-                let place = items.order.len();
+                let place = items.next_place;
+                items.next_place += 1;
+                items.removed.remove(id);
                 items.places.insert(id.to_string(), place);
-                items.order.push((id.to_string(), item));
+                items.order.insert(place, (id.to_string(), item));
             }
         }
     }
 
     pub fn get(&self, id: &str) -> Option<Arc<T>> {
         let items = self.lock();
-        let place = *items.places.get(id)?;
+        let place = items.places.get(id)?;
         Some(items.order[place].1.clone())
+    }
+
+    /// Takes the item of `id` off the list; returns it, or None if it was not listed.
+    pub fn remove(&self, id: &str) -> Option<Arc<T>> {
+        let mut items = self.lock();
+        let place = items.places.remove(id)?;
+        items.removed.insert(id.to_string(), place);
+        items.order.remove(&place).map(|(_, item)| item)
     }
 
     pub fn list(&self) -> Vec<Arc<T>> {
         self.lock()
             .order
-            .iter()
+            .values()
             .map(|(_, item)| item.clone())
             .collect()
     }
 
     /// At most `size` items, from the one after `after` (from the first if None); None if
-    /// `after` is not an id listed here. Items are only ever added at the end, so paging on
-    /// from each page's last id lists every item exactly once, however many are added meanwhile.
+    /// `after` is not an id listed here (or removed since this coordinator started). Items are
+    /// only ever added at the end, so paging on from each page's last id lists every item
+    /// still listed exactly once, however many are added or removed meanwhile.
     pub fn page(&self, after: Option<&str>, size: usize) -> Option<Page<T>> {
         let items = self.lock();
         let start = match after {
-            Some(id) => *items.places.get(id)? + 1,
+            Some(id) => *items.places.get(id).or_else(|| items.removed.get(id))? + 1,
             None => 0,
         };
-        let end = start.saturating_add(size).min(items.order.len());
-        let page = &items.order[start..end];
-        let more_after = (end < items.order.len())
-            .then(|| page.last().map(|(id, _)| id.clone()))
-            .flatten();
+        let mut following = items.order.range(start..);
+        let page: Vec<&(String, Arc<T>)> = following.by_ref().take(size).map(|(_, e)| e).collect();
+        let more_after = following
+            .next()
+            .and_then(|_| page.last().map(|(id, _)| id.clone()));
         Some(Page {
             items: page.iter().map(|(_, item)| item.clone()).collect(),
             more_after,
@@ -121,5 +144,28 @@ mod tests {
         assert!(registry.page(Some("3"), 2).unwrap().more_after.is_none());
         assert!(registry.page(Some("nope"), 2).is_none());
         assert!(registry.page(None, 0).unwrap().items.is_empty());
+    }
+
+    #[test]
+    fn a_removed_item_is_gone_and_a_token_naming_it_still_pages_on() {
+        let registry = Registry::default();
+        for i in 0..4 {
+            registry.insert(&i.to_string(), Arc::new(i));
+        }
+        let values = |page: &Page<i32>| page.items.iter().map(|v| **v).collect::<Vec<_>>();
+        let first = registry.page(None, 2).unwrap();
+        assert_eq!(first.more_after.as_deref(), Some("1"));
+        assert_eq!(registry.remove("1").as_deref(), Some(&1));
+        assert!(registry.remove("1").is_none());
+        assert!(registry.get("1").is_none());
+        let listed: Vec<i32> = registry.list().iter().map(|v| **v).collect();
+        assert_eq!(listed, [0, 2, 3]);
+        let second = registry.page(first.more_after.as_deref(), 2).unwrap();
+        assert_eq!(values(&second), [2, 3]);
+        assert!(second.more_after.is_none());
+        // Listed again under the removed id, it goes at the end.
+        registry.insert("1", Arc::new(10));
+        let listed: Vec<i32> = registry.list().iter().map(|v| **v).collect();
+        assert_eq!(listed, [0, 2, 3, 10]);
     }
 }

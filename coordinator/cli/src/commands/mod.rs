@@ -1,5 +1,6 @@
 //! One module per command; [`run`] dispatches.
 
+mod backup;
 mod bench;
 mod bench_cluster;
 mod bench_faults;
@@ -58,6 +59,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Certs(args) => certs::run(&args),
         Command::Store(command) => store::run(&command),
         Command::Workers(args) => runtime()?.block_on(run::workers(&args)),
+        Command::Backup(args) => runtime()?.block_on(backup::run(&args)),
     }
 }
 

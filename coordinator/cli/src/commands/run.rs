@@ -6,7 +6,7 @@ use super::tracked::{cancel, watch};
 use crate::cli::{CoordinatorUrl, RunCommand, WorkersArgs, WorkersCommand};
 use crate::views::run::{RunSummaryView, RunView, describe, history_csv, table};
 use crate::views::worker::{self, WorkerView};
-use crate::views::{KeyOrder, to_json};
+use crate::views::{self, KeyOrder, to_json};
 use anyhow::Context;
 use std::path::Path;
 use trot_proto::limits::MAX_PAGE_SIZE;
@@ -49,6 +49,15 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
             super::print(&describe(&run)?)
         }
         RunCommand::Cancel { id, coordinator } => cancel::<proto::Run>(coordinator, id).await,
+        RunCommand::Delete { id, coordinator } => {
+            let request = proto::DeleteRunRequest { id: id.clone() };
+            let deleted = connect(coordinator)
+                .await?
+                .delete_run(request)
+                .await?
+                .into_inner();
+            super::print(&views::data::deleted(&deleted)?)
+        }
         RunCommand::Results {
             id,
             coordinator,

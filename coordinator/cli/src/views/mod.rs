@@ -4,6 +4,7 @@
 //! once, here, and tests/golden.rs holds the output byte for byte.
 
 pub mod bench;
+pub mod data;
 pub mod eval;
 pub mod robot;
 pub mod run;

@@ -1,13 +1,15 @@
-//! `trot.v1.TrotService`: create, get, list, watch and cancel runs; list workers and clear
-//! their fences. Its study calls are in [`super::studies`].
+//! `trot.v1.TrotService`: create, get, list, watch, cancel and delete runs; list workers and
+//! clear their fences. Its study calls are in [`super::studies`], its Backup in
+//! [`super::backups`]; deletions are [`crate::deletion`]'s.
 //!
 //! Every request is checked before anything changes: a bad spec or bundle, or a ListRuns page
 //! size or token, is INVALID_ARGUMENT naming the field, an unknown run NOT_FOUND, and so is a
 //! worker name that holds no fence. ListRuns answers a page of summaries ([`crate::listing`]);
 //! WatchRun sends the run whole, then only what changed ([`crate::run_updates`]).
 
-use super::studies;
+use super::{backups, studies};
 use crate::coordinator::Coordinator;
+use crate::deletion::{self, Deleted};
 use crate::fences::Unfence;
 use crate::run::{RunHandle, is_finished};
 use crate::run_updates::RunUpdates;
@@ -47,6 +49,14 @@ fn unreadable(error: StoreError) -> Status {
     ))
 }
 
+fn deleted(deleted: Deleted) -> proto::DeleteResponse {
+    proto::DeleteResponse {
+        run_ids: deleted.runs,
+        study_id: deleted.study.unwrap_or_default(),
+        bundles_removed: deleted.bundles,
+    }
+}
+
 type RunUpdateStream = Pin<Box<dyn Stream<Item = Result<proto::RunUpdate, Status>> + Send>>;
 
 #[tonic::async_trait]
@@ -61,14 +71,14 @@ impl TrotService for Clients {
             .ok_or_else(|| Status::invalid_argument("spec: missing"))?;
         let mutation = spec::check(&spec)?;
         let reservation = self.coordinator.reserve(1)?;
-        let (hash, accepted) = self.coordinator.accept_bundle(request.bundle).await?;
-        let run = Coordinator::new_run(spec, &hash);
+        let bundle = self.coordinator.accept_bundle(request.bundle).await?;
+        let run = Coordinator::new_run(spec, &bundle.hash);
         self.coordinator
             .store
             .insert_run(&run.status())
             .map_err(|e| Status::internal(format!("the store could not record the run: {e}")))?;
         self.coordinator
-            .launch(reservation, vec![run.clone()], &accepted, mutation);
+            .launch(reservation, vec![run.clone()], &bundle.accepted, mutation);
         let id = &run.id;
         tracing::info!(run = %id, "run created");
         Ok(Response::new(run.status()))
@@ -208,5 +218,30 @@ impl TrotService for Clients {
             })
             .collect();
         Ok(Response::new(proto::ClearFencesResponse { cleared }))
+    }
+
+    async fn delete_run(
+        &self,
+        request: Request<proto::DeleteRunRequest>,
+    ) -> Result<Response<proto::DeleteResponse>, Status> {
+        let done = deletion::delete_run(&self.coordinator, &request.into_inner().id).await?;
+        Ok(Response::new(deleted(done)))
+    }
+
+    async fn delete_study(
+        &self,
+        request: Request<proto::DeleteStudyRequest>,
+    ) -> Result<Response<proto::DeleteResponse>, Status> {
+        let done = deletion::delete_study(&self.coordinator, &request.into_inner().id).await?;
+        Ok(Response::new(deleted(done)))
+    }
+
+    type BackupStream = backups::BackupStream;
+
+    async fn backup(
+        &self,
+        _request: Request<proto::BackupRequest>,
+    ) -> Result<Response<Self::BackupStream>, Status> {
+        backups::start(&self.coordinator).await.map(Response::new)
     }
 }

@@ -4,9 +4,11 @@
 //! - [`workers`]: `trot.v1.WorkerService`, the workers' stream and bundle fetch;
 //! - [`clients`]: `trot.v1.TrotService`, runs and workers for clients;
 //! - [`studies`]: its study calls;
+//! - [`backups`]: its Backup call, a copy of the store streamed in chunks;
 //! - [`scaler`]: `externalscaler.ExternalScaler`, KEDA's external scaler, on the probe port;
 //! - [`refusals`]: the status each domain error is answered with.
 
+pub mod backups;
 pub mod clients;
 mod refusals;
 pub mod scaler;

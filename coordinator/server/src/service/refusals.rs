@@ -3,15 +3,21 @@
 //! 3), a full coordinator RESOURCE_EXHAUSTED (exit 4), a bundle a worker asks for that was
 //! never accepted NOT_FOUND, and so is clearing the fence of a worker that has none (exit 3);
 //! an autoscaler's bad `slotsPerWorker` is INVALID_ARGUMENT and an unknown metric NOT_FOUND;
-//! the message is the error's, word for word.
+//! deleting an unknown run or study is NOT_FOUND, an unfinished one (or a run of a study)
+//! FAILED_PRECONDITION (clients exit 4); a backup the store could not give, INTERNAL (or
+//! UNAVAILABLE while the store stays locked, to try again); the message is the error's, word
+//! for word.
 
 use crate::bundles::Unavailable;
 use crate::capacity::AtCapacity;
 use crate::coordinator::BundleRefused;
+use crate::deletion::DeleteError;
 use crate::demand::{TargetError, UnknownMetric};
 use crate::fences::UnfenceError;
 use crate::listing::PageError;
+use crate::snapshot::SnapshotError;
 use crate::spec::SpecError;
+use crate::store::backup::BackupError;
 use crate::study::StudyError;
 use tonic::Status;
 
@@ -83,6 +89,31 @@ impl From<UnknownMetric> for Status {
     }
 }
 
+impl From<DeleteError> for Status {
+    fn from(error: DeleteError) -> Status {
+        match error {
+            DeleteError::UnknownRun(_) | DeleteError::UnknownStudy(_) => {
+                Status::not_found(error.to_string())
+            }
+            DeleteError::RunUnfinished { .. }
+            | DeleteError::InStudy { .. }
+            | DeleteError::StudyUnfinished { .. } => Status::failed_precondition(error.to_string()),
+            DeleteError::Store(_) => Status::internal(error.to_string()),
+        }
+    }
+}
+
+impl From<SnapshotError> for Status {
+    fn from(error: SnapshotError) -> Status {
+        match error {
+            SnapshotError::Copy(BackupError::Busy { .. }) | SnapshotError::Interrupted => {
+                Status::unavailable(error.to_string())
+            }
+            _ => Status::internal(error.to_string()),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -129,6 +160,21 @@ mod tests {
         let target = Status::from(TargetError::Missing);
         assert_eq!(target.code(), Code::InvalidArgument);
         assert_eq!(target.message(), TargetError::Missing.to_string());
+        let unknown = Status::from(DeleteError::UnknownRun("r1".into()));
+        assert_eq!(unknown.code(), Code::NotFound);
+        assert_eq!(unknown.message(), "no run with id 'r1'");
+        let running = Status::from(DeleteError::RunUnfinished {
+            id: "r1".into(),
+            state: "running",
+        });
+        assert_eq!(running.code(), Code::FailedPrecondition);
+        assert!(running.message().starts_with("run r1 is running:"));
+        let member = Status::from(DeleteError::InStudy {
+            run: "r1".into(),
+            study: "s1".into(),
+        });
+        assert_eq!(member.code(), Code::FailedPrecondition);
+        assert!(member.message().contains("trot study delete s1"));
         let metric = Status::from(UnknownMetric("queue".into()));
         assert_eq!(metric.code(), Code::NotFound);
         assert_eq!(

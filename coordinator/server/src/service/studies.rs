@@ -45,15 +45,15 @@ pub async fn create(
     let (spec, plans) = study::plan(spec)?;
     let reservation = coordinator.reserve(plans.len())?;
     let mutation = spec::check(&plans[0].spec)?;
-    let (hash, accepted) = coordinator.accept_bundle(request.bundle).await?;
+    let bundle = coordinator.accept_bundle(request.bundle).await?;
     let runs: Vec<_> = plans
         .iter()
-        .map(|plan| Coordinator::new_run(plan.spec.clone(), &hash))
+        .map(|plan| Coordinator::new_run(plan.spec.clone(), &bundle.hash))
         .collect();
     let record = StudyRecord {
         id: uuid::Uuid::new_v4().simple().to_string()[..12].to_string(),
         spec,
-        bundle_hash: hash,
+        bundle_hash: bundle.hash.clone(),
         runs: plans
             .iter()
             .zip(&runs)
@@ -71,7 +71,7 @@ pub async fn create(
         .map_err(|e| Status::internal(format!("the store could not record the study: {e}")))?;
     let record = Arc::new(record);
     coordinator.studies.insert(&record.id, record.clone());
-    coordinator.launch(reservation, runs, &accepted, mutation);
+    coordinator.launch(reservation, runs, &bundle.accepted, mutation);
     tracing::info!(study = %record.id, runs = record.runs.len(), "study created");
     Ok(record.status(&coordinator.runs))
 }

@@ -15,6 +15,7 @@
 //! to, so that no coordinator uses it meanwhile and two copies never write it at once; the
 //! folder read from is not claimed (its coordinator holds it). Restoring writes only into a
 //! data folder that has no store yet: it never replaces rounds a coordinator committed there.
+//! A restore also takes a store file alone, as `trot backup` fetches it from a coordinator.
 
 use crate::data_folder::{DataFolder, FolderError, bundles_in, store_in};
 use rusqlite::backup::{Backup, StepResult};
@@ -81,7 +82,9 @@ pub fn back_up(data: &Path, to: &Path) -> Result<Copied, BackupError> {
 }
 
 /// Copies the folder `from` (a copy [`back_up`] made, or any data folder no coordinator runs
-/// on) into the data folder `data`, made if missing; refused if `data` holds a store.
+/// on), or the store file `from` that `trot backup` wrote, into the data folder `data`, made
+/// if missing; refused if `data` holds a store. A store file brings no bundles: those of its
+/// unfinished runs must be in `data`'s bundles folder already for them to resume.
 pub fn restore(from: &Path, data: &Path) -> Result<Copied, BackupError> {
     let target = DataFolder::claim(data)?;
     if target.store().exists() {
@@ -92,7 +95,16 @@ pub fn restore(from: &Path, data: &Path) -> Result<Copied, BackupError> {
     copy(from, &target)
 }
 
+/// Copies `from`, a data folder or a store file alone (as `trot backup` writes it), into `to`.
 fn copy(from: &Path, to: &DataFolder) -> Result<Copied, BackupError> {
+    if from.is_file() {
+        let runs = copy_store(from, &to.store())?;
+        return Ok(Copied {
+            runs,
+            bundles: 0,
+            damaged: Vec::new(),
+        });
+    }
     let store = store_in(from);
     if !store.is_file() {
         return Err(BackupError::NoStore {
@@ -146,9 +158,10 @@ fn copy_bundles(from: &Path, to: &Path) -> Result<(usize, Vec<String>), BackupEr
 const BUSY_PATIENCE: Duration = Duration::from_secs(10);
 const BUSY_PAUSE: Duration = Duration::from_millis(20);
 
-/// Copies the store `from` to `to` with the online backup API, through a checked file beside
-/// `to` renamed into place; returns the copy's count of runs.
-fn copy_store(from: &Path, to: &Path) -> Result<u64, BackupError> {
+/// Copies the store `from` (its coordinator may be running) to `to` with the online backup
+/// API, through a checked file beside `to` renamed into place; returns the copy's count of
+/// runs. `trot backup` sends such a copy ([`crate::snapshot`]).
+pub fn copy_store(from: &Path, to: &Path) -> Result<u64, BackupError> {
     let sqlite = sqlite(from, to);
     let staging = to.with_file_name("trot.sqlite.partial");
     remove_if_present(&staging)?;

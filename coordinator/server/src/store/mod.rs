@@ -5,10 +5,11 @@
 //!
 //! Gaits are stored as JSON (exact: serde_json prints and parses f64 losslessly); specs also as
 //! their protobuf bytes, which is what the coordinator reads back. The schema's versions are
-//! [`migrations`].
+//! [`migrations`]; deleting runs and studies is [`removal`], copies are [`backup`].
 
 pub mod backup;
 mod migrations;
+mod removal;
 
 use crate::study::{Member, StudyRecord};
 use prost::Message;

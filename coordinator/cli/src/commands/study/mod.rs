@@ -80,6 +80,15 @@ pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
             super::print(&describe(&study)?)
         }
         StudyCommand::Cancel { id, coordinator } => cancel::<proto::Study>(coordinator, id).await,
+        StudyCommand::Delete { id, coordinator } => {
+            let request = proto::DeleteStudyRequest { id: id.clone() };
+            let deleted = connect(coordinator)
+                .await?
+                .delete_study(request)
+                .await?
+                .into_inner();
+            super::print(&crate::views::data::deleted(&deleted)?)
+        }
         StudyCommand::Report {
             id,
             coordinator,

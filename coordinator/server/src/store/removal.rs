@@ -1,0 +1,175 @@
+//! Runs and studies deleted from the store, and the bundles its runs still name: a deletion
+//! takes a run's evaluations, rounds and study membership with it in one transaction, so that
+//! no copy or reader ever sees half a deleted run.
+
+use super::{Store, StoreError};
+use rusqlite::{Transaction, params};
+use std::collections::BTreeSet;
+
+/// Deletes run `id` and everything stored of it, within `tx`; false if no such run was stored.
+fn delete_run(tx: &Transaction<'_>, id: &str) -> rusqlite::Result<bool> {
+    for table in ["evaluations", "rounds", "study_runs"] {
+        tx.prepare_cached(&format!("DELETE FROM {table} WHERE run_id = ?1"))?
+            .execute([id])?;
+    }
+    Ok(tx.execute("DELETE FROM runs WHERE id = ?1", [id])? > 0)
+}
+
+impl Store {
+    /// Deletes run `id` with its rounds and evaluations, all or nothing; false if it was not
+    /// stored.
+    pub fn delete_run(&self, id: &str) -> Result<bool, StoreError> {
+        let mut connection = self.lock();
+        let tx = connection.transaction()?;
+        let deleted = delete_run(&tx, id)?;
+        tx.commit()?;
+        Ok(deleted)
+    }
+
+    /// Deletes study `id` and every run of it (`runs`), with their rounds and evaluations,
+    /// all or nothing.
+    pub fn delete_study(&self, id: &str, runs: &[String]) -> Result<(), StoreError> {
+        let mut connection = self.lock();
+        let tx = connection.transaction()?;
+        for run in runs {
+            delete_run(&tx, run)?;
+        }
+        tx.execute("DELETE FROM study_runs WHERE study_id = ?1", [id])?;
+        tx.execute("DELETE FROM studies WHERE id = ?1", [id])?;
+        tx.commit()?;
+        Ok(())
+    }
+
+    /// Whether some stored run or study still names the bundle `hash`.
+    pub fn bundle_in_use(&self, hash: &str) -> Result<bool, StoreError> {
+        Ok(self.lock().query_row(
+            "SELECT EXISTS (SELECT 1 FROM runs WHERE bundle_hash = ?1)
+                 OR EXISTS (SELECT 1 FROM studies WHERE bundle_hash = ?1)",
+            params![hash],
+            |r| r.get(0),
+        )?)
+    }
+
+    /// Every bundle hash a stored run or study names.
+    pub fn bundles_in_use(&self) -> Result<BTreeSet<String>, StoreError> {
+        let connection = self.lock();
+        let mut query = connection
+            .prepare("SELECT bundle_hash FROM runs UNION SELECT bundle_hash FROM studies")?;
+        let hashes = query
+            .query_map([], |r| r.get(0))?
+            .collect::<Result<_, _>>()?;
+        Ok(hashes)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::EvaluationRow;
+    use super::*;
+    use crate::study::{Member, StudyRecord};
+    use trot_proto::{self as proto, RunState};
+    use trot_worker::Gait;
+
+    fn run(id: &str, bundle: &str) -> proto::Run {
+        proto::Run {
+            id: id.into(),
+            spec: Some(proto::RunSpec::default()),
+            bundle_hash: bundle.into(),
+            state: RunState::Queued as i32,
+            total_rounds: 1,
+            ..Default::default()
+        }
+    }
+
+    fn commit_a_round(store: &Store, id: &str) {
+        let gait = Gait {
+            omega: 1.0,
+            amplitude: vec![0.1],
+            phase: vec![0.2],
+            offset: vec![0.3],
+        };
+        let row = EvaluationRow {
+            candidate: 0,
+            gait: gait.clone(),
+            result: Ok(proto::Outcome::default()),
+            worker: "w".into(),
+            confirmed_by: Vec::new(),
+            waited_s: 0.0,
+            attempts: 1,
+        };
+        let record = proto::RoundRecord {
+            times: Some(proto::PhaseTimes::default()),
+            ..Default::default()
+        };
+        store.commit_round(id, &record, &gait, &[row]).unwrap();
+    }
+
+    fn stored_ids(store: &Store) -> Vec<String> {
+        store
+            .load_runs()
+            .unwrap()
+            .into_iter()
+            .map(|r| r.id)
+            .collect()
+    }
+
+    fn count(store: &Store, query: &str) -> i64 {
+        store.lock().query_row(query, [], |r| r.get(0)).unwrap()
+    }
+
+    #[test]
+    fn a_deleted_run_leaves_nothing_behind_and_the_others_keep_theirs() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(&dir.path().join("trot.sqlite")).unwrap();
+        store.insert_run(&run("a", "h1")).unwrap();
+        store.insert_run(&run("b", "h1")).unwrap();
+        store.insert_run(&run("c", "h2")).unwrap();
+        for id in ["a", "b", "c"] {
+            commit_a_round(&store, id);
+        }
+        assert!(store.delete_run("c").unwrap());
+        assert!(!store.delete_run("c").unwrap(), "deleted twice");
+        assert_eq!(count(&store, "SELECT COUNT(*) FROM evaluations"), 2);
+        assert_eq!(count(&store, "SELECT COUNT(*) FROM rounds"), 2);
+        assert!(!store.bundle_in_use("h2").unwrap());
+        assert!(store.delete_run("a").unwrap());
+        assert!(store.bundle_in_use("h1").unwrap(), "b still uses it");
+        assert_eq!(stored_ids(&store), ["b"]);
+        assert_eq!(
+            store.bundles_in_use().unwrap(),
+            BTreeSet::from(["h1".into()])
+        );
+    }
+
+    #[test]
+    fn a_deleted_study_takes_its_runs_with_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(&dir.path().join("trot.sqlite")).unwrap();
+        let study = StudyRecord {
+            id: "s".into(),
+            spec: proto::StudySpec::default(),
+            bundle_hash: "h".into(),
+            runs: ["x", "y"]
+                .iter()
+                .enumerate()
+                .map(|(i, id)| Member {
+                    run_id: id.to_string(),
+                    config: i as u32,
+                    seed_index: 0,
+                })
+                .collect(),
+        };
+        store
+            .insert_study(&study, &[run("x", "h"), run("y", "h")])
+            .unwrap();
+        commit_a_round(&store, "x");
+        store.insert_run(&run("alone", "h")).unwrap();
+        store
+            .delete_study("s", &["x".to_string(), "y".to_string()])
+            .unwrap();
+        assert!(store.load_studies().unwrap().is_empty());
+        assert_eq!(stored_ids(&store), ["alone"]);
+        assert_eq!(count(&store, "SELECT COUNT(*) FROM study_runs"), 0);
+        assert_eq!(count(&store, "SELECT COUNT(*) FROM evaluations"), 0);
+    }
+}
