@@ -53,9 +53,18 @@ fn tokens_keep_out_workers_and_clients_without_them() {
     cluster.client_args = vec!["--token-file".into(), wrong];
     refused_with(&cluster.try_create_run(TINY_RUN), 4, "wrong bearer token");
 
-    cluster.client_args = vec!["--token-file".into(), clients];
+    cluster.client_args = vec!["--token-file".into(), clients.clone()];
     let id = cluster.create_run(TINY_RUN);
     assert_eq!(cluster.wait_for_end(&id, PATIENCE)["state"], "succeeded");
+    // Deleting and backing up need the token too; the refused delete deleted nothing.
+    cluster.client_args.clear();
+    let needle = "a bearer token is required";
+    refused_with(&cluster.client(&["run", "delete", &id]), 4, needle);
+    let backup = secrets.path().join("backup.sqlite");
+    let backup = backup.to_str().unwrap();
+    refused_with(&cluster.client(&["backup", "--out", backup]), 4, needle);
+    assert!(!std::path::Path::new(backup).exists());
+    cluster.client_args = vec!["--token-file".into(), clients];
     let runs = json_of(&cluster.client(&["run", "list", "--json"]));
     assert_eq!(runs.as_array().unwrap().len(), 1, "{runs}");
     let listed = json_of(&cluster.client(&["workers", "--json"]));

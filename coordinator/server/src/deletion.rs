@@ -9,7 +9,7 @@
 
 use crate::bundles::Removal;
 use crate::coordinator::Coordinator;
-use crate::run::is_finished;
+use crate::run::{RunHandle, is_finished};
 use crate::store::StoreError;
 use std::collections::BTreeSet;
 use trot_proto::RunState;
@@ -66,6 +66,17 @@ fn state_name(state: RunState) -> &'static str {
     }
 }
 
+/// The bundle of `run` if it has ended, else its state's name.
+fn ended(run: &RunHandle) -> Result<String, &'static str> {
+    run.peek(|r| {
+        if is_finished(r) {
+            Ok(r.bundle_hash.clone())
+        } else {
+            Err(state_name(r.state()))
+        }
+    })
+}
+
 /// Deletes the finished run `id`, which belongs to no study.
 pub async fn delete_run(coordinator: &Coordinator, id: &str) -> Result<Deleted, DeleteError> {
     let removal = coordinator.bundles.removal().await;
@@ -73,14 +84,10 @@ pub async fn delete_run(coordinator: &Coordinator, id: &str) -> Result<Deleted, 
         .runs
         .get(id)
         .ok_or_else(|| DeleteError::UnknownRun(id.to_string()))?;
-    let (finished, state, bundle) =
-        run.peek(|r| (is_finished(r), r.state(), r.bundle_hash.clone()));
-    if !finished {
-        return Err(DeleteError::RunUnfinished {
-            id: id.to_string(),
-            state: state_name(state),
-        });
-    }
+    let bundle = ended(&run).map_err(|state| DeleteError::RunUnfinished {
+        id: id.to_string(),
+        state,
+    })?;
     if let Some(study) = coordinator
         .studies
         .list()
@@ -114,15 +121,11 @@ pub async fn delete_study(coordinator: &Coordinator, id: &str) -> Result<Deleted
         let Some(run) = coordinator.runs.get(&member.run_id) else {
             continue;
         };
-        let (finished, state, bundle) =
-            run.peek(|r| (is_finished(r), r.state(), r.bundle_hash.clone()));
-        if !finished {
-            return Err(DeleteError::StudyUnfinished {
-                study: id.to_string(),
-                run: member.run_id.clone(),
-                state: state_name(state),
-            });
-        }
+        let bundle = ended(&run).map_err(|state| DeleteError::StudyUnfinished {
+            study: id.to_string(),
+            run: member.run_id.clone(),
+            state,
+        })?;
         bundles.insert(bundle);
     }
     let runs: Vec<String> = study.runs.iter().map(|m| m.run_id.clone()).collect();

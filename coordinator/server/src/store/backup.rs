@@ -314,10 +314,10 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> BackupError + '_ {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::store::{EvaluationRow, Store};
+    use crate::store::{Store, commit_test_round};
     use std::sync::atomic::{AtomicBool, Ordering};
     use trot_proto::{self as proto, RunState};
-    use trot_worker::{Gait, RobotBundle};
+    use trot_worker::RobotBundle;
 
     const CANDIDATES: u32 = 4;
 
@@ -348,31 +348,7 @@ mod tests {
 
     /// Commits round `round` of run r1, all [`CANDIDATES`] evaluations with it.
     fn commit(store: &Store, round: u32) {
-        let gait = Gait {
-            omega: 1.0,
-            amplitude: vec![0.1],
-            phase: vec![0.2],
-            offset: vec![0.3],
-        };
-        let evaluations: Vec<EvaluationRow> = (0..CANDIDATES)
-            .map(|candidate| EvaluationRow {
-                candidate,
-                gait: gait.clone(),
-                result: Ok(proto::Outcome::default()),
-                worker: "w".into(),
-                confirmed_by: Vec::new(),
-                waited_s: 0.0,
-                attempts: 1,
-            })
-            .collect();
-        let record = proto::RoundRecord {
-            round,
-            times: Some(proto::PhaseTimes::default()),
-            ..Default::default()
-        };
-        store
-            .commit_round("r1", &record, &gait, &evaluations)
-            .unwrap();
+        commit_test_round(store, "r1", round, CANDIDATES);
     }
 
     fn count(connection: &Connection, table: &str) -> u64 {

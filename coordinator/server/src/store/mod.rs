@@ -390,6 +390,37 @@ fn read_rounds(
         .collect()
 }
 
+/// For the store's tests: commits round `round` of run `id`, with `candidates` evaluations of
+/// one gait.
+#[cfg(test)]
+pub(crate) fn commit_test_round(store: &Store, id: &str, round: u32, candidates: u32) {
+    let gait = Gait {
+        omega: 1.0,
+        amplitude: vec![0.1],
+        phase: vec![0.2],
+        offset: vec![0.3],
+    };
+    let evaluations: Vec<EvaluationRow> = (0..candidates)
+        .map(|candidate| EvaluationRow {
+            candidate,
+            gait: gait.clone(),
+            result: Ok(proto::Outcome::default()),
+            worker: "w".into(),
+            confirmed_by: Vec::new(),
+            waited_s: 0.0,
+            attempts: 1,
+        })
+        .collect();
+    let record = proto::RoundRecord {
+        round,
+        times: Some(proto::PhaseTimes::default()),
+        ..Default::default()
+    };
+    store
+        .commit_round(id, &record, &gait, &evaluations)
+        .unwrap();
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

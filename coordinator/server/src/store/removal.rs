@@ -64,11 +64,10 @@ impl Store {
 
 #[cfg(test)]
 mod tests {
-    use super::super::EvaluationRow;
+    use super::super::commit_test_round;
     use super::*;
     use crate::study::{Member, StudyRecord};
     use trot_proto::{self as proto, RunState};
-    use trot_worker::Gait;
 
     fn run(id: &str, bundle: &str) -> proto::Run {
         proto::Run {
@@ -82,26 +81,7 @@ mod tests {
     }
 
     fn commit_a_round(store: &Store, id: &str) {
-        let gait = Gait {
-            omega: 1.0,
-            amplitude: vec![0.1],
-            phase: vec![0.2],
-            offset: vec![0.3],
-        };
-        let row = EvaluationRow {
-            candidate: 0,
-            gait: gait.clone(),
-            result: Ok(proto::Outcome::default()),
-            worker: "w".into(),
-            confirmed_by: Vec::new(),
-            waited_s: 0.0,
-            attempts: 1,
-        };
-        let record = proto::RoundRecord {
-            times: Some(proto::PhaseTimes::default()),
-            ..Default::default()
-        };
-        store.commit_round(id, &record, &gait, &[row]).unwrap();
+        commit_test_round(store, id, 0, 1);
     }
 
     fn stored_ids(store: &Store) -> Vec<String> {
