@@ -2,7 +2,7 @@
 //! [`MAX_PAGE_SIZE`] per page, so that one call's answer and cost stay bounded however many
 //! runs the coordinator holds. A page's token is the id of its last run: opaque to clients,
 //! valid as long as the run is listed (across restarts too, since runs are restored in
-//! creation order).
+//! creation order), and, once the run is deleted, until the coordinator restarts.
 
 use crate::run::Runs;
 use trot_proto::limits::{DEFAULT_PAGE_SIZE, MAX_PAGE_SIZE};
