@@ -9,6 +9,7 @@ use crate::bundles::{Accepted, BundleStore, Unavailable};
 use crate::capacity::{AtCapacity, Reservation, RunCapacity};
 use crate::climb::{Climber, Mutation};
 use crate::data_folder::{DataFolder, FolderError};
+use crate::metrics::{Metrics, RunProgress, Snapshot};
 use crate::run::{RunHandle, Runs, is_finished};
 use crate::runner::{ResumePoint, Runner};
 use crate::scheduler::Scheduler;
@@ -34,6 +35,9 @@ pub struct Coordinator {
     /// This build's determinism fingerprint, computed at start-up: runs not pinned to another
     /// are served only by workers that announce it.
     pub fingerprint: Fingerprint,
+    /// Its Prometheus metrics, counted by the scheduler and the runners, the rest read from
+    /// here at each scrape ([`Coordinator::snapshot`]).
+    pub metrics: Arc<Metrics>,
     /// Claimed while the coordinator lives: one coordinator per data folder.
     _folder: DataFolder,
 }
@@ -98,15 +102,22 @@ impl Coordinator {
         let folder = DataFolder::claim(data)?;
         let path = folder.store();
         let store = Store::open(&path).map_err(|source| OpenError::Store { path, source })?;
-        let coordinator = Arc::new(Coordinator {
-            runs: Runs::default(),
-            studies: Studies::default(),
-            scheduler: Arc::new(Scheduler::new(lease_timeout)),
-            bundles: BundleStore::new(folder.bundles(), bundle_cache_bytes),
-            store: Arc::new(store),
-            capacity: RunCapacity::new(max_runs),
-            fingerprint,
-            _folder: folder,
+        let coordinator = Arc::new_cyclic(|this: &std::sync::Weak<Coordinator>| {
+            let mut metrics = Metrics::new();
+            let this = this.clone();
+            metrics.collect(move || this.upgrade().map(|c| c.snapshot()));
+            let metrics = Arc::new(metrics);
+            Coordinator {
+                runs: Runs::default(),
+                studies: Studies::default(),
+                scheduler: Arc::new(Scheduler::new(lease_timeout, metrics.clone())),
+                bundles: BundleStore::new(folder.bundles(), bundle_cache_bytes),
+                store: Arc::new(store),
+                capacity: RunCapacity::new(max_runs),
+                fingerprint,
+                metrics,
+                _folder: folder,
+            }
         });
         for run in coordinator.store.load_runs().map_err(OpenError::Load)? {
             coordinator.restore(run);
@@ -203,6 +214,7 @@ impl Coordinator {
             run,
             scheduler: self.scheduler.clone(),
             store: self.store.clone(),
+            metrics: self.metrics.clone(),
             climber: Climber {
                 bounds,
                 mutation,
@@ -226,6 +238,42 @@ impl Coordinator {
         match spec.worker_fingerprint.as_str() {
             "" => self.fingerprint.to_string(),
             pinned => pinned.to_string(),
+        }
+    }
+
+    /// What the metrics read at a scrape: the scheduler's load, the store's size on disk (its
+    /// file and write-ahead log) and where each unfinished run stands.
+    pub fn snapshot(&self) -> Snapshot {
+        let load = self.scheduler.load();
+        let store = self._folder.store();
+        let mut wal = store.clone().into_os_string();
+        wal.push("-wal");
+        let bytes = |path: &Path| std::fs::metadata(path).map_or(0, |m| m.len());
+        let runs = self
+            .runs
+            .list()
+            .iter()
+            .filter_map(|run| {
+                run.peek(|r| {
+                    (!is_finished(r)).then(|| RunProgress {
+                        id: r.id.clone(),
+                        best_fitness: (!r.rounds.is_empty()).then_some(r.best_fitness),
+                        rounds_done: u64::from(r.round),
+                        rounds_total: u64::from(r.total_rounds),
+                    })
+                })
+            })
+            .collect();
+        Snapshot {
+            tasks_queued: load.tasks_queued,
+            tasks_in_flight: load.tasks_in_flight,
+            workers: load.workers,
+            workers_silent: load.workers_silent,
+            workers_fenced: load.workers_fenced,
+            slots: load.slots,
+            slots_busy: load.slots_busy,
+            store_bytes: bytes(&store) + bytes(Path::new(&wal)),
+            runs,
         }
     }
 

@@ -37,7 +37,10 @@
 //! - [`server`]: [`server::serve`] runs them all, with health and reflection, on a listener
 //!   (and health and the external scaler on a plaintext probe listener, if given) until a
 //!   shutdown signal, so tests start it on port 0.
-//! - [`http`]: the HTTP port (`--http-listen`), behind the client token, plain text or TLS.
+//! - [`metrics`]: the Prometheus metrics, counted where things happen (scheduler, runners)
+//!   and read from the coordinator at each scrape; per-run series for unfinished runs only.
+//! - [`http`]: the HTTP port (`--http-listen`), behind the client token, plain text or TLS:
+//!   `/metrics` ([`http::metrics`], also what a worker's `--metrics-listen` serves).
 
 pub mod bundles;
 pub mod byte_lru;
@@ -49,6 +52,7 @@ pub mod demand;
 pub mod fences;
 pub mod http;
 pub mod listing;
+pub mod metrics;
 pub mod outcome_check;
 pub mod registry;
 pub mod run;

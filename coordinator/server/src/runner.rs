@@ -12,6 +12,7 @@
 //! agree, and the round's record names them all.
 
 use crate::climb::{self, Climber};
+use crate::metrics::Metrics;
 use crate::run::RunHandle;
 use crate::scheduler::{Evaluated, Scheduler};
 use crate::store::{EvaluationRow, Store, StoreError};
@@ -31,6 +32,8 @@ pub struct Runner {
     pub run: Arc<RunHandle>,
     pub scheduler: Arc<Scheduler>,
     pub store: Arc<Store>,
+    /// Counts its committed rounds and evaluations, and its end.
+    pub metrics: Arc<Metrics>,
     pub climber: Climber,
     pub spec: proto::RunSpec,
     pub bundle_hash: String,
@@ -113,6 +116,7 @@ impl Runner {
             Err(e) => format!("{error} (and the store could not record the end: {e})"),
         };
         self.run.end(state, error);
+        self.metrics.run_ended(state);
     }
 
     async fn climb(&self) -> Result<(), Stop> {
@@ -315,9 +319,11 @@ impl Runner {
                 attempts: e.attempts,
             })
             .collect();
+        let committing = Instant::now();
         self.store
             .commit_round(&self.run.id, &record, best, &rows)
             .map_err(|error| Failure::Commit { round, error })?;
+        self.count(committing.elapsed(), results);
         self.run.update(|r| {
             r.round = round;
             r.evaluations_done += results.len() as u64;
@@ -332,5 +338,18 @@ impl Runner {
             r.workers = workers.into_iter().collect();
         });
         Ok(())
+    }
+
+    /// Counts a round committed in `took`, and its evaluations.
+    fn count(&self, took: Duration, results: &[Evaluated]) {
+        let metrics = &self.metrics;
+        metrics.round_commit_seconds.observe(took.as_secs_f64());
+        metrics.rounds_committed.inc();
+        for e in results {
+            metrics.evaluated(e.finished - e.dispatched, e.waited);
+            if e.result.is_err() {
+                metrics.episodes_failed.inc();
+            }
+        }
     }
 }

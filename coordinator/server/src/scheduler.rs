@@ -41,10 +41,11 @@
 //! tasks stay queued, unanswered, so their rounds are never committed half done.
 
 use crate::fences::{Cleared, FenceKey, Fences, Unfence, UnfenceError};
+use crate::metrics::Metrics;
 use crate::outcome_check;
 use crate::verification::{self, Answer, Ballot, Tally, Verdict, Vote};
 use std::collections::{BTreeMap, HashMap, VecDeque};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use tokio::sync::mpsc;
 use tonic::Status;
@@ -263,6 +264,20 @@ struct State {
     fences: Fences,
     /// The coordinator is stopping: nothing more is issued.
     stopping: bool,
+    /// Counts faults, re-issues, expired leases and refused results as they happen.
+    metrics: Arc<Metrics>,
+}
+
+/// How much work is queued and leased, and the workers' slots, as metrics report them.
+#[derive(Debug, Default, Clone, PartialEq)]
+pub struct Load {
+    pub tasks_queued: u64,
+    pub tasks_in_flight: u64,
+    pub workers: u64,
+    pub workers_silent: u64,
+    pub workers_fenced: u64,
+    pub slots: u64,
+    pub slots_busy: u64,
 }
 
 pub struct Scheduler {
@@ -271,10 +286,12 @@ pub struct Scheduler {
 }
 
 impl Scheduler {
-    /// A scheduler that ends the leases of workers silent for `lease_timeout`.
-    pub fn new(lease_timeout: Duration) -> Scheduler {
+    /// A scheduler that ends the leases of workers silent for `lease_timeout`, counting what
+    /// happens in `metrics`.
+    pub fn new(lease_timeout: Duration, metrics: Arc<Metrics>) -> Scheduler {
         let state = State {
             next_task: rand::random(),
+            metrics,
             ..State::default()
         };
         Scheduler {
@@ -428,6 +445,7 @@ impl Scheduler {
             .get(&result.task_id)
             .filter(|t| t.leases.iter().any(|l| l.worker == worker));
         let Some(held) = held else {
+            state.metrics.rejected_unheld.inc();
             tracing::warn!(
                 worker,
                 task = result.task_id,
@@ -435,7 +453,11 @@ impl Scheduler {
             );
             return;
         };
+        let answered = matches!(result.result, Some(task_result::Result::Outcome(_)));
         let result = outcome_check::vetted(result, &held.task);
+        if answered && result.worker_fault {
+            state.metrics.rejected_implausible.inc();
+        }
         if result.worker_fault {
             let error = match result.result {
                 Some(task_result::Result::Error(error)) => error,
@@ -511,7 +533,8 @@ impl Scheduler {
             })
             .collect();
         for worker in silent {
-            state.requeue_tasks_of(worker);
+            let held = state.requeue_tasks_of(worker);
+            state.metrics.leases_expired.inc_by(held);
         }
         state.dispatch();
     }
@@ -577,6 +600,21 @@ impl Scheduler {
         Ok(cleared)
     }
 
+    /// What is queued and leased, and the connected workers' slots.
+    pub fn load(&self) -> Load {
+        let state = self.lock();
+        let sessions = state.workers.values();
+        Load {
+            tasks_queued: state.queues.values().map(|q| q.len() as u64).sum(),
+            tasks_in_flight: state.tasks.values().map(|t| t.leases.len() as u64).sum(),
+            workers: state.workers.len() as u64,
+            workers_silent: sessions.clone().filter(|s| s.silent).count() as u64,
+            workers_fenced: sessions.clone().filter(|s| s.fenced).count() as u64,
+            slots: sessions.clone().map(|s| u64::from(s.slots)).sum(),
+            slots_busy: sessions.map(|s| u64::from(s.slots - s.free)).sum(),
+        }
+    }
+
     /// The connected workers, each marked if its fingerprint is not `own` (the coordinator's).
     pub fn workers(&self, own: &str) -> Vec<proto::WorkerInfo> {
         let state = self.lock();
@@ -626,6 +664,7 @@ impl State {
     fn fault(&mut self, worker: u64, id: u64, error: String) {
         let name = self.name_of(worker);
         tracing::warn!(worker = %name, task = id, "worker failed a task: {error}");
+        self.metrics.worker_faults.inc();
         let State { tasks, workers, .. } = self;
         let task = tasks.get_mut(&id).expect("held task");
         task.faults.push(Fault {
@@ -769,17 +808,20 @@ impl State {
     }
 
     /// Queues again the tasks `worker` (now silent) holds that the leases of speaking workers
-    /// leave short, keeping its leases so that a late result can still count.
-    fn requeue_tasks_of(&mut self, worker: u64) {
+    /// leave short, keeping its leases so that a late result can still count; returns how many
+    /// it holds.
+    fn requeue_tasks_of(&mut self, worker: u64) -> u64 {
         let held: Vec<u64> = self
             .tasks
             .iter()
             .filter(|(_, t)| t.leases.iter().any(|l| l.worker == worker))
             .map(|(id, _)| *id)
             .collect();
+        let count = held.len() as u64;
         for id in held {
             self.requeue_if_short(id);
         }
+        count
     }
 
     /// Queues task `id` again, first in line, if it wants more answers than its leases of
@@ -850,6 +892,9 @@ impl State {
                     "task issued"
                 );
                 session.free -= 1;
+                if task.attempts as usize >= task.ballot.replicas() {
+                    self.metrics.tasks_reissued.inc();
+                }
                 task.attempts += 1;
                 task.leases.push(Lease {
                     worker: key,
@@ -957,7 +1002,7 @@ mod tests {
 
     #[test]
     fn a_task_failing_on_every_worker_is_given_up_with_their_messages() {
-        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
         let mut workers: Vec<(u64, Inbox)> = (0..3)
             .map(|i| worker(&scheduler, &format!("w{i}"), 1))
@@ -980,7 +1025,7 @@ mod tests {
 
     #[test]
     fn a_task_is_not_given_again_to_a_worker_that_failed_it_while_another_can_take_it() {
-        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
         let (broken, mut broken_inbox) = worker(&scheduler, "broken", 1);
         let (healthy, mut healthy_inbox) = worker(&scheduler, "healthy", 1);
@@ -1003,7 +1048,7 @@ mod tests {
 
     #[test]
     fn a_task_is_given_up_after_a_bounded_number_of_faults_in_all() {
-        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
         let (_idle, _idle_inbox) = worker(&scheduler, "never-free", 0);
         scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
@@ -1027,7 +1072,7 @@ mod tests {
 
     #[test]
     fn an_implausible_outcome_is_the_worker_s_fault_and_goes_to_another_worker() {
-        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
         let (liar, mut liar_inbox) = worker(&scheduler, "liar", 1);
         let (honest, mut honest_inbox) = worker(&scheduler, "honest", 1);
@@ -1058,7 +1103,7 @@ mod tests {
 
     #[test]
     fn runs_take_turns_for_free_slots() {
-        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, _results) = mpsc::unbounded_channel();
         scheduler.submit(
             "big",
@@ -1078,7 +1123,7 @@ mod tests {
 
     #[test]
     fn a_lost_worker_s_tasks_are_issued_again_and_stray_results_ignored() {
-        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
         scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
         let (first, mut first_inbox) = worker(&scheduler, "first", 1);
@@ -1103,8 +1148,67 @@ mod tests {
     }
 
     #[test]
+    fn re_issues_expired_leases_faults_and_refused_results_are_counted() {
+        let metrics = Arc::new(Metrics::new());
+        let scheduler = Scheduler::new(Duration::from_millis(10), metrics.clone());
+        let (reply, _results) = mpsc::unbounded_channel();
+        scheduler.submit("run", OWN, 1, vec![task("run", 0), task("run", 1)], &reply);
+        let (first, mut first_inbox) = worker(&scheduler, "first", 2);
+        let issued = dispatched(&mut first_inbox);
+        assert_eq!(metrics.tasks_reissued.get(), 0);
+        std::thread::sleep(Duration::from_millis(20));
+        scheduler.expire_silent();
+        assert_eq!(metrics.leases_expired.get(), 2);
+        let (second, mut second_inbox) = worker(&scheduler, "second", 2);
+        let again = dispatched(&mut second_inbox);
+        assert_eq!(again.len(), 2);
+        assert_eq!(metrics.tasks_reissued.get(), 2);
+        scheduler.complete(second, fault(again[0].task_id));
+        assert_eq!(metrics.worker_faults.get(), 1);
+        let mut implausible = result(again[1].task_id);
+        if let Some(task_result::Result::Outcome(outcome)) = &mut implausible.result {
+            outcome.fitness = f64::INFINITY;
+        }
+        scheduler.complete(second, implausible);
+        assert_eq!(metrics.rejected_implausible.get(), 1);
+        assert_eq!(metrics.worker_faults.get(), 2);
+        scheduler.leave(first);
+        scheduler.complete(first, result(issued[0].task_id));
+        assert_eq!(metrics.rejected_unheld.get(), 1);
+    }
+
+    #[test]
+    fn the_load_counts_queued_tasks_leases_and_busy_slots() {
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
+        let (reply, _results) = mpsc::unbounded_channel();
+        scheduler.submit(
+            "run",
+            OWN,
+            1,
+            (0..5).map(|k| task("run", k)).collect(),
+            &reply,
+        );
+        let (_, _inbox) = worker(&scheduler, "w", 3);
+        let (outbox, _idle) = mpsc::unbounded_channel();
+        scheduler.join("idle", "test", OWN, 4, outbox);
+        let load = scheduler.load();
+        assert_eq!(
+            load,
+            Load {
+                tasks_queued: 2,
+                tasks_in_flight: 3,
+                workers: 2,
+                workers_silent: 0,
+                workers_fenced: 0,
+                slots: 7,
+                slots_busy: 7,
+            }
+        );
+    }
+
+    #[test]
     fn a_silent_worker_s_late_result_counts_once_if_first() {
-        let scheduler = Scheduler::new(Duration::from_millis(10));
+        let scheduler = Scheduler::new(Duration::from_millis(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
         scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
         let (sleepy, mut sleepy_inbox) = worker(&scheduler, "sleepy", 1);
@@ -1124,7 +1228,7 @@ mod tests {
 
     #[test]
     fn a_handed_back_task_is_issued_again_without_counting_an_attempt() {
-        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
         scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
         let (leaving, mut leaving_inbox) = worker(&scheduler, "leaving", 1);
@@ -1150,7 +1254,7 @@ mod tests {
 
     #[test]
     fn a_stopping_scheduler_says_goodbye_closes_streams_and_issues_nothing_more() {
-        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
         scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
         let (_, mut inbox) = worker(&scheduler, "w", 1);
@@ -1194,7 +1298,7 @@ mod tests {
 
     #[test]
     fn a_verified_task_goes_to_two_workers_at_once_and_counts_when_they_agree() {
-        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
         let (a, mut a_inbox) = worker(&scheduler, "a", 2);
         let (b, mut b_inbox) = worker(&scheduler, "b", 2);
@@ -1220,7 +1324,7 @@ mod tests {
 
     #[test]
     fn a_third_worker_decides_and_the_dissenter_is_fenced_off_every_run_until_cleared() {
-        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
         let (liar, mut liar_inbox) = worker(&scheduler, "liar", 2);
         let (a, mut a_inbox) = worker(&scheduler, "a", 1);
@@ -1318,7 +1422,7 @@ mod tests {
 
     #[test]
     fn a_verified_task_with_one_worker_waits_for_a_second() {
-        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
         let (only, mut inbox) = worker(&scheduler, "only", 2);
         scheduler.submit("run", OWN, 2, vec![task("run", 0)], &reply);
@@ -1342,7 +1446,7 @@ mod tests {
 
     #[test]
     fn a_run_whose_only_workers_of_its_fingerprint_are_fenced_waits_saying_so() {
-        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
         let (liar, mut liar_inbox) = worker(&scheduler, "liar", 1);
         let (a, mut a_inbox) = worker(&scheduler, "a", 1);
@@ -1365,7 +1469,7 @@ mod tests {
 
     #[test]
     fn a_worker_of_another_fingerprint_takes_no_task_and_the_run_says_why() {
-        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
         scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
         assert_eq!(scheduler.unserved("run"), Some(Unserved::NoWorker));
@@ -1396,7 +1500,7 @@ mod tests {
 
     #[test]
     fn a_pinned_run_goes_only_to_workers_of_its_fingerprint() {
-        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, _results) = mpsc::unbounded_channel();
         let (_, mut own_inbox) = worker(&scheduler, "own", 4);
         let (_, mut foreign_inbox) = worker_of(&scheduler, "foreign", "other-build", 4);
@@ -1423,7 +1527,7 @@ mod tests {
 
     #[test]
     fn a_task_failed_by_every_worker_of_its_fingerprint_is_given_up_beside_foreign_ones() {
-        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
         let (_, _foreign_inbox) = worker_of(&scheduler, "foreign", "other-build", 1);
         let (own, mut own_inbox) = worker(&scheduler, "own", 1);

@@ -2,9 +2,10 @@
 //! read, on one router. Everything on it asks for the client token as a bearer header when the
 //! coordinator has one, the one rule of the gRPC client service ([`access`]); it is served in
 //! plain text or, with the coordinator's certificate, TLS offering both HTTP/1.1 and HTTP/2
-//! ([`serve_http`]).
+//! ([`serve_http`]). It serves Prometheus metrics at `/metrics` ([`metrics`]).
 
 pub mod access;
+pub mod metrics;
 
 use crate::coordinator::Coordinator;
 use axum::Router;
@@ -30,11 +31,12 @@ pub async fn tls_config(
 
 /// Everything the HTTP port serves for `coordinator`, behind the client token.
 pub fn router(coordinator: Arc<Coordinator>, client_token: Option<String>) -> Router {
-    let _ = coordinator;
-    Router::new().layer(axum::middleware::from_fn_with_state(
-        access::Token(client_token.map(Arc::from)),
-        access::require_token,
-    ))
+    Router::new()
+        .merge(metrics::router(coordinator.metrics.clone()))
+        .layer(axum::middleware::from_fn_with_state(
+            access::Token(client_token.map(Arc::from)),
+            access::require_token,
+        ))
 }
 
 /// Serves `app` on `listener` (TLS if `tls` is given) until `shutdown` resolves, then lets the
