@@ -16,6 +16,7 @@
 use crate::bundle_cache::BundleCache;
 pub use crate::bundle_cache::CacheFolderError;
 use crate::fingerprint::Fingerprint;
+use crate::metrics::WorkerMetrics;
 use crate::pool::{Session, SimulationPool};
 use crate::prepare::{Client, Preparer};
 use std::collections::HashSet;
@@ -57,6 +58,8 @@ pub struct WorkerConfig {
     pub episode_timeout: Duration,
     /// Once told to stop, how long to go on with the tasks in progress before handing them back.
     pub grace: Duration,
+    /// Where its simulation threads count their episodes.
+    pub metrics: Arc<WorkerMetrics>,
 }
 
 /// The default of [`WorkerConfig::episode_timeout`]: ten minutes, about 30 times what the
@@ -106,8 +109,12 @@ async fn serve(
     config: WorkerConfig,
     mut stopping: watch::Receiver<bool>,
 ) -> Result<(), AgentError> {
-    let pool = SimulationPool::start(config.slots.max(1) as usize, config.episode_timeout)
-        .map_err(AgentError::Threads)?;
+    let pool = SimulationPool::start(
+        config.slots.max(1) as usize,
+        config.episode_timeout,
+        config.metrics.clone(),
+    )
+    .map_err(AgentError::Threads)?;
     let pool = Arc::new(pool);
     let bundles = Arc::new(BundleCache::open(config.cache.clone()).map_err(AgentError::Cache)?);
     let mut retry = FIRST_RETRY;

@@ -26,6 +26,7 @@
 //! - [`fingerprint`]: the build's determinism fingerprint (its identity and the bits of a
 //!   reference episode), which workers announce and coordinators match runs against.
 //!
+//! - [`metrics`]: the worker's Prometheus metrics (episodes, their seconds, slots busy).
 //! - [`wire`]: conversions between the wire messages and these types.
 //! - [`agent`]: the worker process's session with the coordinator: dial, take candidates,
 //!   send the distances back, reconnect when it goes away, stop within a grace. It uses three
@@ -47,6 +48,7 @@ pub mod fingerprint;
 pub mod gait;
 pub mod hull;
 pub mod manifest;
+pub mod metrics;
 pub mod model;
 pub mod pack;
 mod pool;

@@ -14,6 +14,7 @@
 use crate::bundle_cache::BundleFetchError;
 use crate::episode::{EpisodeError, run_episode_within};
 use crate::gait::Gait;
+use crate::metrics::WorkerMetrics;
 use crate::model::RobotModel;
 use std::collections::HashSet;
 use std::sync::{Arc, Mutex, mpsc};
@@ -75,15 +76,17 @@ pub(crate) struct SimulationPool {
 
 impl SimulationPool {
     /// Starts `threads` simulation threads, each episode capped at `episode_timeout` of wall
-    /// time; they end when the pool is dropped.
+    /// time and counted in `metrics`; they end when the pool is dropped.
     pub(crate) fn start(
         threads: usize,
         episode_timeout: Duration,
+        metrics: Arc<WorkerMetrics>,
     ) -> std::io::Result<SimulationPool> {
         let (jobs, queue) = mpsc::channel::<Job>();
         let queue = Arc::new(Mutex::new(queue));
         for i in 0..threads {
             let queue = queue.clone();
+            let metrics = metrics.clone();
             std::thread::Builder::new()
                 .name(format!("trot-sim-{i}"))
                 .spawn(move || {
@@ -93,7 +96,10 @@ impl SimulationPool {
                         let Ok(job) = next else { return };
                         let _in_task = job.span.enter();
                         let skip = job.session.take_cancelled(job.task.task_id);
-                        let result = run_job(&job, skip, episode_timeout);
+                        let result = match skip {
+                            true => run_job(&job, true, episode_timeout),
+                            false => metrics.episode(|| run_job(&job, false, episode_timeout)),
+                        };
                         match &result.result {
                             Some(task_result::Result::Outcome(o)) => {
                                 tracing::debug!(
@@ -206,7 +212,8 @@ mod tests {
 
     #[test]
     fn a_task_without_its_model_fails_as_the_worker_s_fault_with_the_reason() {
-        let pool = SimulationPool::start(1, Duration::MAX).unwrap();
+        let pool =
+            SimulationPool::start(1, Duration::MAX, Arc::new(WorkerMetrics::new(1))).unwrap();
         let (reply, mut results) = async_mpsc::unbounded_channel();
         let missing = BundleError::Robot("the robot has no collision shape to stand on".into());
         pool.submit(
@@ -226,7 +233,8 @@ mod tests {
 
     #[test]
     fn a_cancelled_task_is_skipped_and_not_the_worker_s_fault() {
-        let pool = SimulationPool::start(1, Duration::MAX).unwrap();
+        let pool =
+            SimulationPool::start(1, Duration::MAX, Arc::new(WorkerMetrics::new(1))).unwrap();
         let (reply, mut results) = async_mpsc::unbounded_channel();
         let session = Session::new(reply);
         session.cancel(&[3]);
@@ -245,7 +253,8 @@ mod tests {
 
     #[test]
     fn a_new_session_does_not_inherit_an_old_session_s_cancellations() {
-        let pool = SimulationPool::start(1, Duration::MAX).unwrap();
+        let pool =
+            SimulationPool::start(1, Duration::MAX, Arc::new(WorkerMetrics::new(1))).unwrap();
         let (old_reply, _old_results) = async_mpsc::unbounded_channel();
         Session::new(old_reply).cancel(&[5]);
         let (reply, mut results) = async_mpsc::unbounded_channel();

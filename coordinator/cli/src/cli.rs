@@ -256,6 +256,17 @@ pub struct WorkerArgs {
     /// the episodes in progress; those still running then are handed back to the coordinator.
     #[arg(long, default_value_t = 10.0)]
     pub grace: f64,
+    /// Also serve this worker's Prometheus metrics at http://ADDR/metrics (plain text, no
+    /// token); beyond loopback only with --insecure.
+    #[arg(long, value_name = "ADDR")]
+    pub metrics_listen: Option<String>,
+    /// Once listening, write the metrics address bound (IP:PORT) to this file.
+    #[arg(long, value_name = "PATH", requires = "metrics_listen")]
+    pub metrics_listen_file: Option<PathBuf>,
+    /// Serve --metrics-listen on a non-loopback address: anyone who reaches it may read how
+    /// busy this worker is.
+    #[arg(long, requires = "metrics_listen")]
+    pub insecure: bool,
 }
 
 #[derive(Debug, Args)]

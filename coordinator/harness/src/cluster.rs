@@ -115,6 +115,15 @@ impl Cluster {
         &self.workers
     }
 
+    /// The address of worker `index`'s metrics port ([`WorkerConfig::metrics`]), once it
+    /// listens.
+    pub async fn worker_metrics_address(
+        &mut self,
+        index: usize,
+    ) -> Result<std::net::SocketAddr, HarnessError> {
+        self.worker_mut(index)?.metrics_address().await
+    }
+
     /// Sends `signal` to worker `index` (after SIGKILL, waits until it is gone).
     pub async fn signal_worker(
         &mut self,

@@ -55,6 +55,9 @@ pub enum HarnessError {
     },
     #[error("no worker {0} in this cluster")]
     NoSuchWorker(usize),
+    /// A worker asked to serve metrics did not say where ([`crate::WorkerConfig::metrics`]).
+    #[error("worker {worker}'s metrics address: {reason}")]
+    WorkerMetrics { worker: String, reason: String },
 }
 
 fn log_suffix(log: &str) -> String {

@@ -1,10 +1,14 @@
 //! A `trot worker` process dialling a cluster's coordinator: how to start it
-//! ([`WorkerConfig`]) and the running process ([`WorkerProcess`]). Its log is discarded.
+//! ([`WorkerConfig`]) and the running process ([`WorkerProcess`]). Its log is discarded unless
+//! given a file. Asked to, it serves its metrics on a free loopback port, which it writes to a
+//! listen file ([`WorkerProcess::metrics_address`]).
 
 use crate::process::Process;
 use crate::{HarnessError, Signal};
+use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::process::{ExitStatus, Stdio};
+use std::time::Instant;
 use tokio::process::Command;
 
 /// How to start a worker.
@@ -23,6 +27,8 @@ pub struct WorkerConfig {
     pub env: Vec<(String, String)>,
     /// A file for its stderr (its log); `None`: discarded.
     pub log: Option<PathBuf>,
+    /// Serve its metrics (`--metrics-listen`) on a free loopback port.
+    pub metrics: bool,
 }
 
 impl WorkerConfig {
@@ -34,7 +40,14 @@ impl WorkerConfig {
             prefix: Vec::new(),
             env: Vec::new(),
             log: None,
+            metrics: false,
         }
+    }
+
+    /// Also serve its metrics, on a free loopback port ([`WorkerProcess::metrics_address`]).
+    pub fn metrics(mut self) -> WorkerConfig {
+        self.metrics = true;
+        self
     }
 
     pub fn args<I, S>(mut self, args: I) -> WorkerConfig
@@ -71,6 +84,8 @@ impl WorkerConfig {
 pub struct WorkerProcess {
     name: String,
     process: Process,
+    /// The folder of its metrics listen file, and the file, if it serves metrics.
+    metrics_file: Option<(tempfile::TempDir, PathBuf)>,
 }
 
 impl WorkerProcess {
@@ -88,10 +103,26 @@ impl WorkerProcess {
             }
             None => Command::new(binary),
         };
+        let metrics_file = match config.metrics {
+            true => {
+                let folder = tempfile::tempdir().map_err(HarnessError::TemporaryFolder)?;
+                let file = folder.path().join("metrics-address");
+                Some((folder, file))
+            }
+            false => None,
+        };
         command
             .args(["worker", "--coordinator", url, "--name", &config.name])
             .args(["--slots", &config.slots.to_string()])
             .args(&config.args)
+            .args(metrics_file.iter().flat_map(|(_, file)| {
+                [
+                    "--metrics-listen".as_ref(),
+                    "127.0.0.1:0".as_ref(),
+                    "--metrics-listen-file".as_ref(),
+                    file.as_os_str(),
+                ]
+            }))
             .envs(config.env.iter().map(|(key, value)| (key, value)))
             .stderr(match &config.log {
                 Some(path) => crate::coordinator::log_file(path)?.into(),
@@ -101,7 +132,40 @@ impl WorkerProcess {
         Ok(WorkerProcess {
             name: config.name.clone(),
             process: Process::spawn(&mut command, name.clone(), name)?,
+            metrics_file,
         })
+    }
+
+    /// The address of its metrics port, once it listens there (waited for up to
+    /// [`crate::readiness::READY_TIMEOUT`]); an error if it was not asked to serve metrics
+    /// ([`WorkerConfig::metrics`]) or exits first.
+    pub async fn metrics_address(&mut self) -> Result<SocketAddr, HarnessError> {
+        let refused = |reason: String| HarnessError::WorkerMetrics {
+            worker: self.name.clone(),
+            reason,
+        };
+        let Some((_, file)) = &self.metrics_file else {
+            return Err(refused("it was not asked to serve metrics".into()));
+        };
+        let started = Instant::now();
+        loop {
+            match crate::listen_file::read(file) {
+                Ok(Some(address)) => return Ok(address),
+                Ok(None) => {}
+                Err(error) => return Err(refused(format!("{}: {error}", file.display()))),
+            }
+            if let Ok(Some(status)) = self.process.child_mut().try_wait() {
+                return Err(refused(format!("it exited ({status}) first")));
+            }
+            if started.elapsed() > crate::readiness::READY_TIMEOUT {
+                return Err(refused(format!(
+                    "nothing in {} after {:?}",
+                    file.display(),
+                    crate::readiness::READY_TIMEOUT
+                )));
+            }
+            tokio::time::sleep(std::time::Duration::from_millis(10)).await;
+        }
     }
 
     pub fn name(&self) -> &str {

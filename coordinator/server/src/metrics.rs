@@ -256,12 +256,12 @@ fn encode_snapshot(
             snapshot.workers_fenced,
         ),
         (
-            "worker_slots",
+            "slots_connected",
             "Slots of the connected workers",
             snapshot.slots,
         ),
         (
-            "worker_slots_busy",
+            "slots_busy",
             "Slots of the connected workers not free for a task",
             snapshot.slots_busy,
         ),

@@ -13,8 +13,8 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
         .await
         .with_context(|| format!("listening on {}", args.listen))?;
     let address = listener.local_addr()?;
-    let probe = bind_optional(args.probe_listen.as_deref(), "--probe-listen").await?;
-    let http = bind_optional(args.http_listen.as_deref(), "--http-listen").await?;
+    let probe = super::bind_optional(args.probe_listen.as_deref(), "--probe-listen").await?;
+    let http = super::bind_optional(args.http_listen.as_deref(), "--http-listen").await?;
     let lease_timeout = super::seconds("--lease-timeout", args.lease_timeout, 0.1..=3600.0)?;
     let grace = super::seconds("--grace", args.grace, 0.0..=3600.0)?;
     let tokens = Tokens {
@@ -100,20 +100,6 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
         grace,
     )
     .await
-}
-
-/// A listener on `address`, if one is given (`flag` names it in errors).
-async fn bind_optional(
-    address: Option<&str>,
-    flag: &str,
-) -> anyhow::Result<Option<tokio::net::TcpListener>> {
-    let Some(address) = address else {
-        return Ok(None);
-    };
-    let listener = tokio::net::TcpListener::bind(address)
-        .await
-        .with_context(|| format!("listening on {address} ({flag})"))?;
-    Ok(Some(listener))
 }
 
 /// Refuses to listen on `address` beyond loopback unless the coordinator is `protected` (TLS

@@ -143,3 +143,18 @@ fn read_gait(path: &Path) -> anyhow::Result<Gait> {
     let text = std::fs::read_to_string(path).map_err(|e| refused(&e))?;
     Ok(serde_json::from_str(&text).map_err(|e| refused(&e))?)
 }
+
+/// A listener on `address`, if one is given (`flag` names it in errors).
+pub(crate) async fn bind_optional(
+    address: Option<&str>,
+    flag: &str,
+) -> anyhow::Result<Option<tokio::net::TcpListener>> {
+    let Some(address) = address else {
+        return Ok(None);
+    };
+    let listener =
+        anyhow::Context::with_context(tokio::net::TcpListener::bind(address).await, || {
+            format!("listening on {address} ({flag})")
+        })?;
+    Ok(Some(listener))
+}

@@ -5,12 +5,16 @@
 //! tests only, `TROT_TEST_PERTURB_FINGERPRINT` perturbs it (`trot_worker::fingerprint`).
 
 use crate::cli::WorkerArgs;
+use crate::exit::InvalidInput;
 use crate::logs::say;
+use anyhow::Context;
+use std::sync::Arc;
 use std::time::Duration;
 use trot_proto::limits::MAX_SLOTS;
 use trot_worker::Fingerprint;
 use trot_worker::agent::{self, WorkerConfig};
 use trot_worker::fingerprint::PERTURB_ENV;
+use trot_worker::metrics::WorkerMetrics;
 
 pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
     let slots = args.slots.unwrap_or_else(|| {
@@ -60,6 +64,8 @@ pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
     )
     .map_err(crate::exit::InvalidInput)?;
     let grace = super::seconds("--grace", args.grace, 0.0..=3600.0)?;
+    let metrics = Arc::new(WorkerMetrics::new(slots));
+    let listener = super::bind_optional(args.metrics_listen.as_deref(), "--metrics-listen").await?;
     let config = WorkerConfig {
         coordinator: args.coordinator.coordinator.clone(),
         name,
@@ -70,8 +76,38 @@ pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
         tls: args.coordinator.credentials.tls(),
         episode_timeout,
         grace,
+        metrics: metrics.clone(),
     };
-    Ok(agent::run(config, stop_signal()).await?)
+    let worker = agent::run(config, stop_signal());
+    let Some(listener) = listener else {
+        return Ok(worker.await?);
+    };
+    let address = listener.local_addr()?;
+    if !address.ip().is_loopback() && !args.insecure {
+        return Err(InvalidInput(format!(
+            "refusing to serve metrics on {address}, which is not a loopback address: they are \
+             plain text without a token. Pass --insecure to accept that, on a network you trust"
+        ))
+        .into());
+    }
+    match &args.metrics_listen_file {
+        Some(path) => trot_harness::listen_file::write(path, address)
+            .with_context(|| format!("writing the metrics listen file {}", path.display()))?,
+        None => say(false, &format!("metrics on http://{address}/metrics")),
+    }
+    let app = trot_coordinator::http::metrics::router(metrics);
+    let serving = trot_coordinator::http::serve_http(
+        listener,
+        app,
+        None,
+        std::future::pending(),
+        Duration::ZERO,
+    );
+    // The metrics are served for as long as the worker runs.
+    tokio::select! {
+        stopped = worker => Ok(stopped?),
+        served = serving => Err(anyhow::anyhow!("serving --metrics-listen on {address} ended: {served:?}")),
+    }
 }
 
 /// This build's fingerprint, perturbed if the test-only variable says so.
