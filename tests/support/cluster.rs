@@ -117,6 +117,21 @@ impl Cluster {
             .unwrap_or_else(|e| panic!("starting a worker: {e}"))
     }
 
+    /// The URL of the coordinator's HTTP port (it must have been started with
+    /// `CoordinatorConfig::http`).
+    pub fn http_url(&self) -> String {
+        self.harness
+            .http_url()
+            .expect("a coordinator started with its HTTP port")
+    }
+
+    /// The address of worker `index`'s metrics port (started with `WorkerConfig::metrics`).
+    pub fn worker_metrics_address(&mut self, index: usize) -> std::net::SocketAddr {
+        self.runtime
+            .block_on(self.harness.worker_metrics_address(index))
+            .unwrap_or_else(|e| panic!("{e}"))
+    }
+
     /// The coordinator's data folder.
     pub fn data_folder(&self) -> &Path {
         self.harness.data_folder()
