@@ -244,7 +244,6 @@ impl Coordinator {
     /// What the metrics read at a scrape: the scheduler's load, the store's size on disk (its
     /// file and write-ahead log) and where each unfinished run stands.
     pub fn snapshot(&self) -> Snapshot {
-        let load = self.scheduler.load();
         let store = self._folder.store();
         let mut wal = store.clone().into_os_string();
         wal.push("-wal");
@@ -265,13 +264,7 @@ impl Coordinator {
             })
             .collect();
         Snapshot {
-            tasks_queued: load.tasks_queued,
-            tasks_in_flight: load.tasks_in_flight,
-            workers: load.workers,
-            workers_silent: load.workers_silent,
-            workers_fenced: load.workers_fenced,
-            slots: load.slots,
-            slots_busy: load.slots_busy,
+            load: self.scheduler.load(),
             store_bytes: bytes(&store) + bytes(Path::new(&wal)),
             runs,
         }

@@ -11,6 +11,7 @@
 //! bounded: the only label with open values is `run`, and only unfinished runs carry it, so a
 //! run's series go with the first scrape after it ends.
 
+use crate::scheduler::Load;
 use prometheus_client::collector::Collector;
 use prometheus_client::encoding::{DescriptorEncoder, EncodeMetric};
 use prometheus_client::metrics::MetricType;
@@ -182,13 +183,8 @@ impl AsRef<Registry> for Metrics {
 /// What the coordinator is doing, read at a scrape.
 #[derive(Debug, Default, Clone, PartialEq)]
 pub struct Snapshot {
-    pub tasks_queued: u64,
-    pub tasks_in_flight: u64,
-    pub workers: u64,
-    pub workers_silent: u64,
-    pub workers_fenced: u64,
-    pub slots: u64,
-    pub slots_busy: u64,
+    /// The scheduler's queue, leases and workers.
+    pub load: Load,
     pub store_bytes: u64,
     /// The unfinished runs.
     pub runs: Vec<RunProgress>,
@@ -224,46 +220,55 @@ impl Collector for Scraped {
     }
 }
 
+/// A per-run gauge: its name, help, unit, and its value for a run (None: not shown).
+type PerRun = (
+    &'static str,
+    &'static str,
+    Option<Unit>,
+    fn(&RunProgress) -> Option<f64>,
+);
+
 /// Writes `snapshot` as gauges (names prefixed by the registry).
 fn encode_snapshot(
     snapshot: &Snapshot,
     mut encoder: DescriptorEncoder,
 ) -> Result<(), std::fmt::Error> {
+    let load = &snapshot.load;
     let gauges = [
         (
             "tasks_queued",
             "Tasks waiting for a worker's slot",
-            snapshot.tasks_queued,
+            load.tasks_queued,
         ),
         (
             "tasks_in_flight",
             "Leases held by workers (a verified task has several)",
-            snapshot.tasks_in_flight,
+            load.tasks_in_flight,
         ),
         (
             "workers_connected",
             "Worker sessions connected",
-            snapshot.workers,
+            load.workers,
         ),
         (
             "workers_silent",
             "Connected workers silent past the lease timeout",
-            snapshot.workers_silent,
+            load.workers_silent,
         ),
         (
             "workers_fenced",
             "Connected workers fenced off after disagreeing in a verified run",
-            snapshot.workers_fenced,
+            load.workers_fenced,
         ),
         (
             "slots_connected",
             "Slots of the connected workers",
-            snapshot.slots,
+            load.slots,
         ),
         (
             "slots_busy",
             "Slots of the connected workers not free for a task",
-            snapshot.slots_busy,
+            load.slots_busy,
         ),
         (
             "runs_unfinished",
@@ -283,7 +288,7 @@ fn encode_snapshot(
         MetricType::Gauge,
     )?;
     ConstGauge::new(snapshot.store_bytes as i64).encode(store)?;
-    let per_run: [(&str, &str, Option<Unit>, fn(&RunProgress) -> Option<f64>); 4] = [
+    let per_run: [PerRun; 4] = [
         (
             "run_best_fitness",
             "An unfinished run's best fitness so far (distance walked)",
@@ -350,10 +355,12 @@ mod tests {
         let reading = runs.clone();
         metrics.collect(move || {
             Some(Snapshot {
-                tasks_queued: 7,
+                load: Load {
+                    tasks_queued: 7,
+                    ..Load::default()
+                },
                 store_bytes: 4096,
                 runs: reading.lock().unwrap().clone(),
-                ..Snapshot::default()
             })
         });
         metrics.evaluated(Duration::from_millis(300), Duration::from_millis(2));
