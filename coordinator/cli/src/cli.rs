@@ -650,6 +650,29 @@ pub enum BenchCommand {
     Memory(BenchMemoryArgs),
     /// What the determinism fingerprint costs workers and coordinators at start-up.
     Fingerprint(BenchFingerprintArgs),
+    /// What Prometheus metrics cost: /metrics' scrape time and size with many runs and
+    /// workers, and the round overhead with /metrics scraped and not (and another build's).
+    Metrics(BenchMetricsArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct BenchMetricsArgs {
+    /// Unfinished runs while /metrics is scraped.
+    #[arg(long, default_value_t = 100)]
+    pub runs: usize,
+    /// Workers (of one slot each) connected while /metrics is scraped.
+    #[arg(long, default_value_t = 32)]
+    pub workers: usize,
+    /// Scrapes timed; the figures are their median and slowest.
+    #[arg(long, default_value_t = 50)]
+    pub scrapes: usize,
+    /// Round overhead measurements of each coordinator, interleaved; the figure is their median.
+    #[arg(long, default_value_t = 3)]
+    pub trials: usize,
+    /// Also measure the round overhead of this `trot` binary's coordinator and workers (another
+    /// build, such as one from before the metrics; its /metrics is not read).
+    #[arg(long)]
+    pub binary: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

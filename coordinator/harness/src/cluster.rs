@@ -64,6 +64,12 @@ impl Cluster {
         &self.url
     }
 
+    /// The address of the coordinator's HTTP port, if it serves one
+    /// ([`CoordinatorConfig::http`]).
+    pub fn http_address(&self) -> Option<std::net::SocketAddr> {
+        self.coordinator.http_address()
+    }
+
     /// The URL of the coordinator's HTTP port (metrics, dashboard), if it serves one
     /// ([`CoordinatorConfig::http`]); it changes when the coordinator restarts.
     pub fn http_url(&self) -> Option<String> {

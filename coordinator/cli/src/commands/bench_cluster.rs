@@ -79,14 +79,12 @@ fn full_episode() -> EpisodeArgs {
     }
 }
 
-/// Runs `spec` to the end on `cluster`; returns the final status and the wall time.
-async fn timed_run(
-    cluster: &LocalCluster,
-    spec: &RunSpecArgs,
-) -> anyhow::Result<(proto::Run, f64)> {
+/// Runs `spec` to the end on the coordinator at `url`; returns the final status and the wall
+/// time.
+async fn timed_run(url: &str, spec: &RunSpecArgs) -> anyhow::Result<(proto::Run, f64)> {
     let request = client::create_request(spec)?;
     let started = Instant::now();
-    let coordinator = CoordinatorUrl::local(&cluster.url);
+    let coordinator = CoordinatorUrl::local(url);
     let run = connect(&coordinator)
         .await?
         .create_run(request)
@@ -103,7 +101,7 @@ async fn timed_run(
     Ok((run, started.elapsed().as_secs_f64()))
 }
 
-fn verdict(ok: bool) -> &'static str {
+pub(super) fn verdict(ok: bool) -> &'static str {
     if ok { "meets" } else { "MISSES" }
 }
 
@@ -112,7 +110,7 @@ async fn speedup(args: &BenchClusterArgs, out: &mut String) -> anyhow::Result<()
     let mut runs = Vec::new();
     for workers in [1, 2] {
         let cluster = LocalCluster::start_temporary(workers, 1).await?;
-        runs.push(timed_run(&cluster, &spec).await?);
+        runs.push(timed_run(&cluster.url, &spec).await?);
         cluster.stop().await;
     }
     let ratio = runs[1].1 / runs[0].1;
@@ -156,8 +154,8 @@ async fn verification(args: &BenchClusterArgs, out: &mut String) -> anyhow::Resu
         ..unverified.clone()
     };
     let cluster = LocalCluster::start_temporary(2, 1).await?;
-    let (plain, plain_s) = timed_run(&cluster, &unverified).await?;
-    let (checked, checked_s) = timed_run(&cluster, &verified).await?;
+    let (plain, plain_s) = timed_run(&cluster.url, &unverified).await?;
+    let (checked, checked_s) = timed_run(&cluster.url, &verified).await?;
     cluster.stop().await;
     let ratio = checked_s / plain_s;
     writeln!(
@@ -173,54 +171,29 @@ async fn verification(args: &BenchClusterArgs, out: &mut String) -> anyhow::Resu
     same_results(out, &plain, &checked)
 }
 
+/// The coordinator's cost per round, measured on a cluster of 4 workers x 8 slots.
+pub(super) struct Overhead {
+    pub evaluations: u64,
+    /// Evaluations per second.
+    pub rate: f64,
+    /// A round's wall time minus its slowest episode: median and 90th percentile (seconds).
+    pub median: f64,
+    pub p90: f64,
+}
+
 async fn overhead(out: &mut String) -> anyhow::Result<()> {
-    let tiny = EpisodeArgs {
-        duration: 0.01,
-        settle: 0.0,
-        step_hz: 240.0,
-    };
-    let spec = spec(
-        &RobotArg {
-            robot: trot_worker::bundle::BUILTIN_NAME.into(),
-        },
-        16_000,
-        32,
-        1,
-        tiny,
-    );
     let cluster = LocalCluster::start_temporary(4, 8).await?;
-    // A first run warms the workers (bundle fetch, model build) so the second measures the
-    // coordinator.
-    timed_run(
-        &cluster,
-        &RunSpecArgs {
-            evaluations: 64,
-            ..spec.clone()
-        },
-    )
-    .await?;
-    let (run, wall) = timed_run(&cluster, &spec).await?;
+    let measured = round_overhead(&cluster.url).await;
     cluster.stop().await;
-    let rate = run.evaluations_done as f64 / wall;
-    let mut overheads: Vec<f64> = run
-        .rounds
-        .iter()
-        .skip(1)
-        .filter_map(|r| r.times.map(|t| t.wall - t.slowest_candidate))
-        .collect();
-    overheads.sort_by(f64::total_cmp);
-    let median = overheads
-        .get(overheads.len() / 2)
-        .copied()
-        .unwrap_or(f64::NAN);
-    let p90 = overheads
-        .get(overheads.len() * 9 / 10)
-        .copied()
-        .unwrap_or(f64::NAN);
+    let Overhead {
+        evaluations,
+        rate,
+        median,
+        p90,
+    } = measured?;
     writeln!(
         out,
-        "overhead: {} evaluations of 0.01 s episodes, 32 candidates per round, 4 workers x 8 slots",
-        run.evaluations_done
+        "overhead: {evaluations} evaluations of 0.01 s episodes, 32 candidates per round, 4 workers x 8 slots",
     )?;
     writeln!(
         out,
@@ -238,6 +211,58 @@ async fn overhead(out: &mut String) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The round overhead of the coordinator at `url`, whose workers have 32 slots in all:
+/// 16,000 evaluations of 0.01 s episodes, 32 candidates a round, after a warm-up run.
+pub(super) async fn round_overhead(url: &str) -> anyhow::Result<Overhead> {
+    let tiny = EpisodeArgs {
+        duration: 0.01,
+        settle: 0.0,
+        step_hz: 240.0,
+    };
+    let spec = spec(
+        &RobotArg {
+            robot: trot_worker::bundle::BUILTIN_NAME.into(),
+        },
+        16_000,
+        32,
+        1,
+        tiny,
+    );
+    // A first run warms the workers (bundle fetch, model build) so the second measures the
+    // coordinator.
+    timed_run(
+        url,
+        &RunSpecArgs {
+            evaluations: 64,
+            ..spec.clone()
+        },
+    )
+    .await?;
+    let (run, wall) = timed_run(url, &spec).await?;
+    let rate = run.evaluations_done as f64 / wall;
+    let mut overheads: Vec<f64> = run
+        .rounds
+        .iter()
+        .skip(1)
+        .filter_map(|r| r.times.map(|t| t.wall - t.slowest_candidate))
+        .collect();
+    overheads.sort_by(f64::total_cmp);
+    let median = overheads
+        .get(overheads.len() / 2)
+        .copied()
+        .unwrap_or(f64::NAN);
+    let p90 = overheads
+        .get(overheads.len() * 9 / 10)
+        .copied()
+        .unwrap_or(f64::NAN);
+    Ok(Overhead {
+        evaluations: run.evaluations_done,
+        rate,
+        median,
+        p90,
+    })
+}
+
 async fn learning(args: &BenchClusterArgs, out: &mut String) -> anyhow::Result<()> {
     let cluster = LocalCluster::start_temporary(2, 1).await?;
     writeln!(
@@ -249,7 +274,7 @@ async fn learning(args: &BenchClusterArgs, out: &mut String) -> anyhow::Result<(
         let mut finals = Vec::new();
         for seed in 1..=u64::from(args.seeds) {
             let (run, _) = timed_run(
-                &cluster,
+                &cluster.url,
                 &spec(&args.robot, 1000, candidates, seed, full_episode()),
             )
             .await?;
