@@ -386,3 +386,21 @@ fn the_grafana_dashboard_queries_only_metrics_a_real_scrape_has() {
         "queried but not scraped: {missing:?}; scraped: {names:?}"
     );
 }
+
+#[test]
+fn a_worker_refuses_to_serve_metrics_beyond_loopback_without_insecure() {
+    let cache = temp_dir();
+    let output = trot(&[
+        "worker",
+        "--coordinator",
+        "http://127.0.0.1:9",
+        "--cache",
+        cache.path().to_str().unwrap(),
+        "--metrics-listen",
+        "0.0.0.0:0",
+    ]);
+    support::assert_refused(
+        &output,
+        &["refusing to serve metrics on 0.0.0.0:", "--insecure"],
+    );
+}

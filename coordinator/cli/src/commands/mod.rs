@@ -44,7 +44,9 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Bench(BenchCommand::Faults(args)) => runtime()?.block_on(bench_faults::run(&args)),
         Command::Bench(BenchCommand::Memory(args)) => runtime()?.block_on(bench_memory::run(&args)),
         Command::Bench(BenchCommand::Fingerprint(args)) => bench_fingerprint::run(&args),
-        Command::Bench(BenchCommand::Metrics(args)) => runtime()?.block_on(bench_metrics::run(&args)),
+        Command::Bench(BenchCommand::Metrics(args)) => {
+            runtime()?.block_on(bench_metrics::run(&args))
+        }
         Command::Coordinator(args) => until_stopped(coordinator::run(&args)),
         Command::Worker(args) => until_stopped(worker::run(&args)),
         Command::Up(args) => runtime()?.block_on(up::run(&args)),
