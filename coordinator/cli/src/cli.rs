@@ -273,6 +273,17 @@ pub struct WorkerArgs {
     /// the episodes in progress; those still running then are handed back to the coordinator.
     #[arg(long, default_value_t = 10.0)]
     pub grace: f64,
+    /// Also serve this worker's Prometheus metrics at http://ADDR/metrics (plain text, no
+    /// token); beyond loopback only with --insecure.
+    #[arg(long, value_name = "ADDR")]
+    pub metrics_listen: Option<String>,
+    /// Once listening, write the metrics address bound (IP:PORT) to this file.
+    #[arg(long, value_name = "PATH", requires = "metrics_listen")]
+    pub metrics_listen_file: Option<PathBuf>,
+    /// Serve --metrics-listen on a non-loopback address: anyone who reaches it may read how
+    /// busy this worker is.
+    #[arg(long, requires = "metrics_listen")]
+    pub insecure: bool,
 }
 
 #[derive(Debug, Args)]
@@ -672,6 +683,29 @@ pub enum BenchCommand {
     Memory(BenchMemoryArgs),
     /// What the determinism fingerprint costs workers and coordinators at start-up.
     Fingerprint(BenchFingerprintArgs),
+    /// What Prometheus metrics cost: /metrics' scrape time and size with many runs and
+    /// workers, and the round overhead with /metrics scraped and not (and another build's).
+    Metrics(BenchMetricsArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct BenchMetricsArgs {
+    /// Unfinished runs while /metrics is scraped.
+    #[arg(long, default_value_t = 100)]
+    pub runs: usize,
+    /// Workers (of one slot each) connected while /metrics is scraped.
+    #[arg(long, default_value_t = 32)]
+    pub workers: usize,
+    /// Scrapes timed; the figures are their median and slowest.
+    #[arg(long, default_value_t = 50)]
+    pub scrapes: usize,
+    /// Round overhead measurements of each coordinator, interleaved; the figure is their median.
+    #[arg(long, default_value_t = 3)]
+    pub trials: usize,
+    /// Also measure the round overhead of this `trot` binary's coordinator and workers (another
+    /// build, such as one from before the metrics; its /metrics is not read).
+    #[arg(long)]
+    pub binary: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

@@ -6,6 +6,7 @@ mod bench_cluster;
 mod bench_faults;
 mod bench_fingerprint;
 mod bench_memory;
+mod bench_metrics;
 mod certs;
 mod client;
 mod coordinator;
@@ -44,6 +45,9 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Bench(BenchCommand::Faults(args)) => runtime()?.block_on(bench_faults::run(&args)),
         Command::Bench(BenchCommand::Memory(args)) => runtime()?.block_on(bench_memory::run(&args)),
         Command::Bench(BenchCommand::Fingerprint(args)) => bench_fingerprint::run(&args),
+        Command::Bench(BenchCommand::Metrics(args)) => {
+            runtime()?.block_on(bench_metrics::run(&args))
+        }
         Command::Coordinator(args) => until_stopped(coordinator::run(&args)),
         Command::Worker(args) => until_stopped(worker::run(&args)),
         Command::Up(args) => runtime()?.block_on(up::run(&args)),
@@ -144,4 +148,19 @@ fn read_gait(path: &Path) -> anyhow::Result<Gait> {
     let refused = |e: &dyn std::fmt::Display| InvalidInput(format!("gait {}: {e}", path.display()));
     let text = std::fs::read_to_string(path).map_err(|e| refused(&e))?;
     Ok(serde_json::from_str(&text).map_err(|e| refused(&e))?)
+}
+
+/// A listener on `address`, if one is given (`flag` names it in errors).
+pub(crate) async fn bind_optional(
+    address: Option<&str>,
+    flag: &str,
+) -> anyhow::Result<Option<tokio::net::TcpListener>> {
+    let Some(address) = address else {
+        return Ok(None);
+    };
+    let listener =
+        anyhow::Context::with_context(tokio::net::TcpListener::bind(address).await, || {
+            format!("listening on {address} ({flag})")
+        })?;
+    Ok(Some(listener))
 }
