@@ -9,7 +9,7 @@ use crate::bundles::{Accepted, BundleClaim, BundleStore, Unavailable};
 use crate::capacity::{AtCapacity, Reservation, RunCapacity};
 use crate::climb::{Climber, Mutation};
 use crate::data_folder::{DataFolder, FolderError};
-use crate::metrics::{Metrics, RunProgress, Snapshot};
+use crate::metrics::{Metrics, Reading, RunProgress};
 use crate::run::{RunHandle, Runs, is_finished};
 use crate::runner::{ResumePoint, Runner};
 use crate::scheduler::Scheduler;
@@ -37,7 +37,7 @@ pub struct Coordinator {
     /// are served only by workers that announce it.
     pub fingerprint: Fingerprint,
     /// Its Prometheus metrics, counted by the scheduler and the runners, the rest read from
-    /// here at each scrape ([`Coordinator::snapshot`]).
+    /// here at each scrape ([`Coordinator::metrics_reading`]).
     pub metrics: Arc<Metrics>,
     /// Claimed while the coordinator lives: one coordinator per data folder.
     folder: DataFolder,
@@ -114,7 +114,7 @@ impl Coordinator {
         let coordinator = Arc::new_cyclic(|this: &std::sync::Weak<Coordinator>| {
             let mut metrics = Metrics::new();
             let this = this.clone();
-            metrics.collect(move || this.upgrade().map(|c| c.snapshot()));
+            metrics.collect(move || this.upgrade().map(|c| c.metrics_reading()));
             let metrics = Arc::new(metrics);
             Coordinator {
                 runs: Runs::default(),
@@ -292,8 +292,8 @@ impl Coordinator {
 
     /// What the metrics read at a scrape: the scheduler's load, the store's size on disk (its
     /// file and write-ahead log) and where each unfinished run stands.
-    pub fn snapshot(&self) -> Snapshot {
-        let store = self._folder.store();
+    pub fn metrics_reading(&self) -> Reading {
+        let store = self.folder.store();
         let mut wal = store.clone().into_os_string();
         wal.push("-wal");
         let bytes = |path: &Path| std::fs::metadata(path).map_or(0, |m| m.len());
@@ -312,7 +312,7 @@ impl Coordinator {
                 })
             })
             .collect();
-        Snapshot {
+        Reading {
             load: self.scheduler.load(),
             store_bytes: bytes(&store) + bytes(Path::new(&wal)),
             runs,

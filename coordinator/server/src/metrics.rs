@@ -149,9 +149,9 @@ impl Metrics {
         }
     }
 
-    /// Adds the gauges of the [`Snapshot`] that `read` takes at each scrape (None: nothing
+    /// Adds the gauges of the [`Reading`] that `read` takes at each scrape (None: nothing
     /// to report, the coordinator is gone).
-    pub fn collect(&mut self, read: impl Fn() -> Option<Snapshot> + Send + Sync + 'static) {
+    pub fn collect(&mut self, read: impl Fn() -> Option<Reading> + Send + Sync + 'static) {
         self.registry
             .register_collector(Box::new(Scraped(Box::new(read))));
     }
@@ -182,7 +182,7 @@ impl AsRef<Registry> for Metrics {
 
 /// What the coordinator is doing, read at a scrape.
 #[derive(Debug, Default, Clone, PartialEq)]
-pub struct Snapshot {
+pub struct Reading {
     /// The scheduler's queue, leases and workers.
     pub load: Load,
     pub store_bytes: u64,
@@ -202,8 +202,8 @@ pub struct RunProgress {
     pub rounds_total: u64,
 }
 
-/// The gauges read at a scrape, from a [`Snapshot`] taken then.
-struct Scraped(Box<dyn Fn() -> Option<Snapshot> + Send + Sync>);
+/// The gauges read at a scrape, from a [`Reading`] taken then.
+struct Scraped(Box<dyn Fn() -> Option<Reading> + Send + Sync>);
 
 impl std::fmt::Debug for Scraped {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -214,7 +214,7 @@ impl std::fmt::Debug for Scraped {
 impl Collector for Scraped {
     fn encode(&self, encoder: DescriptorEncoder) -> Result<(), std::fmt::Error> {
         match (self.0)() {
-            Some(snapshot) => encode_snapshot(&snapshot, encoder),
+            Some(reading) => encode_reading(&reading, encoder),
             None => Ok(()),
         }
     }
@@ -228,12 +228,12 @@ type PerRun = (
     fn(&RunProgress) -> Option<f64>,
 );
 
-/// Writes `snapshot` as gauges (names prefixed by the registry).
-fn encode_snapshot(
-    snapshot: &Snapshot,
+/// Writes `reading` as gauges (names prefixed by the registry).
+fn encode_reading(
+    reading: &Reading,
     mut encoder: DescriptorEncoder,
 ) -> Result<(), std::fmt::Error> {
-    let load = &snapshot.load;
+    let load = &reading.load;
     let gauges = [
         (
             "tasks_queued",
@@ -273,7 +273,7 @@ fn encode_snapshot(
         (
             "runs_unfinished",
             "Runs queued or running",
-            snapshot.runs.len() as u64,
+            reading.runs.len() as u64,
         ),
     ];
     for (name, help, value) in gauges {
@@ -287,7 +287,7 @@ fn encode_snapshot(
         Some(&Unit::Bytes),
         MetricType::Gauge,
     )?;
-    ConstGauge::new(snapshot.store_bytes as i64).encode(store)?;
+    ConstGauge::new(reading.store_bytes as i64).encode(store)?;
     let per_run: [PerRun; 4] = [
         (
             "run_best_fitness",
@@ -318,7 +318,7 @@ fn encode_snapshot(
         let help = format!("{help}.");
         let mut family =
             encoder.encode_descriptor(name, &help, unit.as_ref(), MetricType::Gauge)?;
-        for run in &snapshot.runs {
+        for run in &reading.runs {
             if let Some(value) = value(run) {
                 let labels = [("run", run.id.as_str())];
                 ConstGauge::new(value).encode(family.encode_family(&labels)?)?;
@@ -354,7 +354,7 @@ mod tests {
         let mut metrics = Metrics::new();
         let reading = runs.clone();
         metrics.collect(move || {
-            Some(Snapshot {
+            Some(Reading {
                 load: Load {
                     tasks_queued: 7,
                     ..Load::default()
