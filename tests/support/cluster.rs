@@ -117,6 +117,13 @@ impl Cluster {
             .unwrap_or_else(|e| panic!("starting a worker: {e}"))
     }
 
+    /// The URL of the coordinator's HTTP port (started with [`CoordinatorConfig::http`]).
+    pub fn http_url(&self) -> String {
+        self.harness
+            .http_url()
+            .expect("a coordinator started with its HTTP port")
+    }
+
     /// The coordinator's data folder.
     pub fn data_folder(&self) -> &Path {
         self.harness.data_folder()

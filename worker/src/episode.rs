@@ -157,7 +157,7 @@ impl EpisodeSettings {
     }
 
     /// Physics steps in the measured window.
-    pub(crate) fn window_steps(&self) -> u64 {
+    pub fn window_steps(&self) -> u64 {
         Self::steps(self.duration, self.step_hz)
     }
 

@@ -120,6 +120,18 @@ impl BundleStore {
         Ok(accepted)
     }
 
+    /// The robot of a bundle the coordinator holds, built anew from the data folder (blocking):
+    /// for the coordinator's own recordings of a run's gait (the dashboard's replay).
+    pub fn model(&self, hash: &str) -> Result<RobotModel, Unavailable> {
+        self.fetch(hash)?;
+        RobotBundle::load(&self.folder.join(hash))
+            .and_then(|bundle| RobotModel::build(&bundle))
+            .map_err(|source| Unavailable::Damaged {
+                hash: hash.to_string(),
+                source: Box::new(source),
+            })
+    }
+
     fn cached(&self, hash: &str) -> Option<Arc<Accepted>> {
         self.cache.lock().expect("bundle cache").get(hash)
     }

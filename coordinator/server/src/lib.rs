@@ -37,7 +37,9 @@
 //! - [`server`]: [`server::serve`] runs them all, with health and reflection, on a listener
 //!   (and health and the external scaler on a plaintext probe listener, if given) until a
 //!   shutdown signal, so tests start it on port 0.
-//! - [`http`]: the HTTP port (`--http-listen`), behind the client token, plain text or TLS.
+//! - [`http`]: the HTTP port (`--http-listen`), behind the client token, plain text or TLS;
+//!   the live dashboard on it ([`http::dashboard`]: its page, JSON views, event streams and
+//!   the replay of a run's best gait).
 
 pub mod bundles;
 pub mod byte_lru;

@@ -7,7 +7,8 @@
 
 use crate::registry::Registry;
 use std::sync::Arc;
-use tokio::sync::watch;
+use tokio::sync::mpsc::error::TrySendError;
+use tokio::sync::{mpsc, watch};
 use trot_proto::{Run, RunState};
 
 pub struct RunHandle {
@@ -138,6 +139,28 @@ pub fn has_ended(state: RunState) -> bool {
         state,
         RunState::Succeeded | RunState::Failed | RunState::Cancelled
     )
+}
+
+/// A wake-up whenever one of `runs` changes (several changes before it is read make one),
+/// without copying their statuses; closed once every run has ended or the reader has gone.
+pub fn changes(runs: Vec<Arc<RunHandle>>) -> mpsc::Receiver<()> {
+    let (wake, changes) = mpsc::channel(1);
+    for run in runs {
+        let wake = wake.clone();
+        let mut status = run.subscribe();
+        tokio::spawn(async move {
+            while !is_finished(&status.borrow_and_update()) {
+                tokio::select! {
+                    changed = status.changed() => if changed.is_err() { return },
+                    () = wake.closed() => return,
+                }
+                if let Err(TrySendError::Closed(())) = wake.try_send(()) {
+                    return;
+                }
+            }
+        });
+    }
+    changes
 }
 
 /// Every run of this coordinator, by id, listed in creation order.

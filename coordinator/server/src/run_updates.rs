@@ -1,9 +1,49 @@
 //! What a WatchRun stream sends: the run whole at first, then only what changed (its summary
 //! and the rounds committed since the last message), and nothing while nothing changes. So a
 //! watch of a run of R rounds carries each round once, and its bytes grow with R instead of
-//! with R squared as when the whole run was resent every round.
+//! with R squared as when the whole run was resent every round. [`watch`] is that stream, as
+//! gRPC's WatchRun and the dashboard's event stream both send it.
 
+use crate::run::{RunHandle, is_finished};
+use crate::run_history;
+use crate::store::{Store, StoreError};
+use std::sync::Arc;
+use tokio::sync::mpsc;
 use trot_proto::{RoundRecord, Run, RunUpdate};
+
+/// The updates of `run`, from its whole status to its end (or to an error reading its rounds
+/// from the store, the last item), as a channel that closes then; the task sending them ends
+/// when the reader drops the receiver.
+pub fn watch(
+    run: Arc<RunHandle>,
+    store: Arc<Store>,
+) -> mpsc::Receiver<Result<RunUpdate, StoreError>> {
+    let mut status = run.subscribe();
+    let (events, stream) = mpsc::channel(16);
+    tokio::spawn(async move {
+        let mut updates = RunUpdates::default();
+        loop {
+            status.borrow_and_update();
+            let (summary, rounds) = match run_history::since(&run, &store, updates.next_round()) {
+                Ok(read) => read,
+                Err(error) => {
+                    events.send(Err(error)).await.ok();
+                    return;
+                }
+            };
+            let finished = is_finished(&summary);
+            if let Some(update) = updates.update(summary, rounds)
+                && events.send(Ok(update)).await.is_err()
+            {
+                return;
+            }
+            if finished || status.changed().await.is_err() {
+                return;
+            }
+        }
+    });
+    stream
+}
 
 /// What one watcher has been sent so far.
 #[derive(Default)]

@@ -1,7 +1,9 @@
 //! A cluster on this machine for `trot up`, `trot study` without `--coordinator` and
 //! `trot bench cluster`: a coordinator process on a free loopback port and worker processes
 //! dialling it, all of this same binary, started by the cluster harness (trot-harness). The
-//! coordinator's log goes to this process's stderr, as if it ran here.
+//! coordinator's log goes to this process's stderr, as if it ran here. It serves its HTTP port
+//! (the dashboard) on a free loopback port too, without a token like the rest of the local
+//! cluster, so its dashboard is read-only (docs/dashboard.md).
 
 use anyhow::Context;
 use std::path::Path;
@@ -15,6 +17,8 @@ const MAX_RUNS: &str = "1000";
 
 pub struct LocalCluster {
     pub url: String,
+    /// The dashboard's URL.
+    pub dashboard: String,
     cluster: Cluster,
 }
 
@@ -41,6 +45,7 @@ impl LocalCluster {
         }
         Ok(LocalCluster {
             url: cluster.url().to_string(),
+            dashboard: format!("{}/", cluster.http_url().unwrap_or_default()),
             cluster,
         })
     }
@@ -62,5 +67,6 @@ fn coordinator() -> anyhow::Result<CoordinatorConfig> {
     let binary = std::env::current_exe().context("locating the trot binary")?;
     Ok(CoordinatorConfig::new(binary)
         .args(["--lease-timeout", LEASE_TIMEOUT_S, "--max-runs", MAX_RUNS])
-        .log(Log::Inherited))
+        .log(Log::Inherited)
+        .http())
 }

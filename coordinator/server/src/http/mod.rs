@@ -2,9 +2,11 @@
 //! read, on one router. Everything on it asks for the client token as a bearer header when the
 //! coordinator has one, the one rule of the gRPC client service ([`access`]); it is served in
 //! plain text or, with the coordinator's certificate, TLS offering both HTTP/1.1 and HTTP/2
-//! ([`serve_http`]).
+//! ([`serve_http`]). The dashboard's page and assets are the exception: public, so that a
+//! browser can load them and then ask for the token ([`dashboard`]).
 
 pub mod access;
+pub mod dashboard;
 
 use crate::coordinator::Coordinator;
 use axum::Router;
@@ -28,13 +30,17 @@ pub async fn tls_config(
     })
 }
 
-/// Everything the HTTP port serves for `coordinator`, behind the client token.
+/// Everything the HTTP port serves for `coordinator`, behind the client token (but the
+/// dashboard's page and assets).
 pub fn router(coordinator: Arc<Coordinator>, client_token: Option<String>) -> Router {
-    let _ = coordinator;
-    Router::new().layer(axum::middleware::from_fn_with_state(
-        access::Token(client_token.map(Arc::from)),
-        access::require_token,
-    ))
+    let read_only = client_token.is_none();
+    Router::new()
+        .merge(dashboard::api(coordinator, read_only))
+        .layer(axum::middleware::from_fn_with_state(
+            access::Token(client_token.map(Arc::from)),
+            access::require_token,
+        ))
+        .merge(dashboard::pages())
 }
 
 /// Serves `app` on `listener` (TLS if `tls` is given) until `shutdown` resolves, then lets the

@@ -10,14 +10,12 @@ use super::studies;
 use crate::coordinator::Coordinator;
 use crate::fences::Unfence;
 use crate::run::{RunHandle, is_finished};
-use crate::run_updates::RunUpdates;
 use crate::store::StoreError;
-use crate::{listing, run_history, spec};
+use crate::{listing, run_history, run_updates, spec};
 use std::pin::Pin;
 use std::sync::Arc;
-use tokio::sync::mpsc;
-use tokio_stream::Stream;
 use tokio_stream::wrappers::ReceiverStream;
+use tokio_stream::{Stream, StreamExt};
 use tonic::{Request, Response, Status};
 use trot_proto as proto;
 use trot_proto::trot_service_server::TrotService;
@@ -97,33 +95,9 @@ impl TrotService for Clients {
         request: Request<proto::GetRunRequest>,
     ) -> Result<Response<Self::WatchRunStream>, Status> {
         let run = self.run(&request.into_inner().id)?;
-        let mut status = run.subscribe();
-        let store = self.coordinator.store.clone();
-        let (events, stream) = mpsc::channel(16);
-        tokio::spawn(async move {
-            let mut updates = RunUpdates::default();
-            loop {
-                status.borrow_and_update();
-                let (summary, rounds) = match run_history::since(&run, &store, updates.next_round())
-                {
-                    Ok(read) => read,
-                    Err(error) => {
-                        events.send(Err(unreadable(error))).await.ok();
-                        return;
-                    }
-                };
-                let finished = is_finished(&summary);
-                if let Some(update) = updates.update(summary, rounds)
-                    && events.send(Ok(update)).await.is_err()
-                {
-                    return;
-                }
-                if finished || status.changed().await.is_err() {
-                    return;
-                }
-            }
-        });
-        Ok(Response::new(Box::pin(ReceiverStream::new(stream))))
+        let updates = run_updates::watch(run, self.coordinator.store.clone());
+        let stream = ReceiverStream::new(updates).map(|update| update.map_err(unreadable));
+        Ok(Response::new(Box::pin(stream)))
     }
 
     async fn cancel_run(

@@ -7,14 +7,13 @@
 //! when the study ends), so that a study of many runs is not resent after every round of each.
 
 use crate::coordinator::Coordinator;
-use crate::run::{RunHandle, has_ended, is_finished};
+use crate::run::{self, has_ended, is_finished};
 use crate::spec;
 use crate::study::{self, Member, StudyRecord};
 use std::pin::Pin;
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::sync::mpsc;
-use tokio::sync::mpsc::error::TrySendError;
 use tokio::time::Instant;
 use tokio_stream::Stream;
 use tokio_stream::wrappers::ReceiverStream;
@@ -100,7 +99,7 @@ pub fn watch(coordinator: &Arc<Coordinator>, id: &str) -> Result<StudyStream, St
         .iter()
         .filter_map(|member| coordinator.runs.get(&member.run_id))
         .collect();
-    let mut changes = changes_of(runs);
+    let mut changes = run::changes(runs);
     let coordinator = coordinator.clone();
     let (events, stream) = mpsc::channel(16);
     tokio::spawn(async move {
@@ -128,28 +127,6 @@ pub fn watch(coordinator: &Arc<Coordinator>, id: &str) -> Result<StudyStream, St
         }
     });
     Ok(Box::pin(ReceiverStream::new(stream)))
-}
-
-/// A wake-up whenever one of `runs` changes (several changes before it is read make one),
-/// without copying their statuses; closed once every run has ended or the reader has gone.
-fn changes_of(runs: Vec<Arc<RunHandle>>) -> mpsc::Receiver<()> {
-    let (wake, changes) = mpsc::channel(1);
-    for run in runs {
-        let wake = wake.clone();
-        let mut status = run.subscribe();
-        tokio::spawn(async move {
-            while !is_finished(&status.borrow_and_update()) {
-                tokio::select! {
-                    changed = status.changed() => if changed.is_err() { return },
-                    () = wake.closed() => return,
-                }
-                if let Err(TrySendError::Closed(())) = wake.try_send(()) {
-                    return;
-                }
-            }
-        });
-    }
-    changes
 }
 
 pub async fn cancel(coordinator: &Coordinator, id: &str) -> Result<proto::Study, Status> {

@@ -64,10 +64,12 @@ async fn on_a_local_cluster(
     let data = Path::new(RESULTS).join("data");
     let cluster = LocalCluster::start(&data, args.workers.max(1), 1).await?;
     eprintln!(
-        "local cluster: coordinator at {} (store: {}), {} worker processes",
+        "local cluster: coordinator at {} (store: {}), {} worker processes\n\
+         dashboard: {}",
         cluster.url,
         data.join("trot.sqlite").display(),
-        cluster.worker_count()
+        cluster.worker_count(),
+        cluster.dashboard
     );
     let outcome = tokio::select! {
         outcome = async {

@@ -1,0 +1,416 @@
+//! The dashboard for real: a coordinator's HTTP port read over plain HTTP (the page public,
+//! every data endpoint and the cancel POST refused without the client token), and the page in
+//! headless Chromium driven by WebDriver (chromedriver, through fantoccini) while a real run
+//! progresses on a real worker: the run appears, its progress advances without a reload, its
+//! chart has points, its best gait's replay animates, and cancelling it from the page works
+//! with the token; a coordinator with no runs, a failed run and a cancelled one render
+//! sensibly. It saves a screenshot (its path printed) and prints the page's first-contentful
+//! paint, a median of a few loads.
+//!
+//! The browser tests need Debian's `chromium` and `chromium-driver` (deploy/dashboard/ci-setup.sh
+//! installs them): without them they say so and skip, except in CI (`CI` set), where they fail.
+
+use fantoccini::{Client, ClientBuilder, Locator};
+use hyper_util::client::legacy::connect::HttpConnector;
+use serde_json::{Value, json};
+use std::io::{Read, Write};
+use std::net::TcpStream;
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::sync::Mutex;
+mod support;
+use support::{Cluster, PATIENCE, TINY_RUN, coordinator, free_port, temp_dir, wait_for};
+
+/// A run long enough to be watched and cancelled: 200 rounds of two 10 s episodes.
+const LONG_RUN: &str = "--evaluations 400 --candidates 2 --duration 10";
+/// Page loads whose first-contentful paint makes the figure's median.
+const PAINT_LOADS: usize = 5;
+
+/// One browser at a time: two cores serve the browser, the coordinator and its worker.
+static BROWSER: Mutex<()> = Mutex::new(());
+
+#[test]
+fn data_endpoints_and_the_cancel_post_refuse_a_missing_token_while_the_page_is_public() {
+    let secrets = temp_dir();
+    let token_file = secrets.path().join("client");
+    std::fs::write(&token_file, "client-s3cret\n").unwrap();
+    let cluster = Cluster::start_from(
+        coordinator()
+            .http()
+            .args(["--client-token-file", token_file.to_str().unwrap()]),
+        0,
+    );
+    let http = cluster.http_url();
+    for path in ["/", "/dashboard/app.js", "/dashboard/style.css"] {
+        let (status, body) = request(&http, "GET", path, None);
+        assert_eq!(status, 200, "GET {path} without a token: {body}");
+    }
+    assert!(
+        request(&http, "GET", "/", None)
+            .1
+            .contains("<title>trot dashboard</title>")
+    );
+    let data = [
+        ("GET", "/api/session"),
+        ("GET", "/api/overview"),
+        ("GET", "/api/events"),
+        ("GET", "/api/runs/abc"),
+        ("GET", "/api/runs/abc/events"),
+        ("GET", "/api/runs/abc/replay"),
+        ("GET", "/api/studies/abc"),
+        ("GET", "/api/studies/abc/events"),
+        ("POST", "/api/runs/abc/cancel"),
+    ];
+    for (method, path) in data {
+        for token in [None, Some("guess")] {
+            let (status, body) = request(&http, method, path, token);
+            assert_eq!(status, 401, "{method} {path} with {token:?}: {body}");
+        }
+    }
+    let (status, body) = request(&http, "GET", "/api/overview", Some("client-s3cret"));
+    assert_eq!(status, 200, "{body}");
+    let overview: Value = serde_json::from_str(&body).unwrap();
+    assert_eq!(overview["runs"], json!([]), "{overview}");
+    let (status, body) = request(&http, "POST", "/api/runs/abc/cancel", Some("client-s3cret"));
+    assert_eq!(status, 404, "{body}");
+    assert!(body.contains("no run with id 'abc'"), "{body}");
+
+    // Without a client token the data is readable by anyone who reaches the port, and so the
+    // page is read-only: the cancel POST is refused.
+    let open = Cluster::start_from(coordinator().http(), 0);
+    let id = open.create_run(TINY_RUN);
+    let (status, body) = request(
+        &open.http_url(),
+        "POST",
+        &format!("/api/runs/{id}/cancel"),
+        None,
+    );
+    assert_eq!(status, 403, "{body}");
+    assert!(body.contains("read-only"), "{body}");
+    assert_ne!(open.run_status(&id)["state"], "cancelled");
+}
+
+#[test]
+fn a_progressing_run_shows_live_in_the_browser_with_its_chart_and_replay_and_cancels_with_the_token()
+ {
+    let Some(browser) = Browser::start() else {
+        return;
+    };
+    let secrets = temp_dir();
+    let token_file = secrets.path().join("client");
+    std::fs::write(&token_file, "client-s3cret\n").unwrap();
+    let token_path = token_file.to_str().unwrap();
+    let mut cluster = Cluster::start_from(
+        coordinator()
+            .http()
+            .args(["--client-token-file", token_path]),
+        0,
+    );
+    cluster.client_args = vec!["--token-file".into(), token_path.into()];
+    cluster.add_worker_from(&trot_harness::WorkerConfig::new("browser-worker", 2));
+    let page = format!("{}/", cluster.http_url());
+
+    // The page asks for the token once, then shows the (empty) coordinator.
+    browser.goto(&page);
+    browser.wait_for_js(
+        "the token form",
+        "return !document.getElementById('token-form').hidden;",
+    );
+    browser.type_into("#token-input", "client-s3cret");
+    browser.click("#token-submit");
+    browser.wait_for_text("#no-runs", "No runs yet");
+    browser.wait_for_js(
+        "the worker listed",
+        "return document.querySelector('[data-worker=\"browser-worker\"]') !== null;",
+    );
+
+    let id = cluster.create_run(LONG_RUN);
+    // No reload from here on: the marker set on this page would be gone.
+    browser.js("window.trotMarker = 'same page'; return null;");
+    let row = format!("[data-run=\"{id}\"]");
+    let first = browser.wait_for_js(
+        "the run's row with evaluations done",
+        &format!("const r = document.querySelector('{row}'); return r && Number(r.dataset.evaluations) > 0 ? Number(r.dataset.evaluations) : null;"),
+    );
+    let later = browser.wait_for_js(
+        "the run's progress to advance",
+        &format!("const r = document.querySelector('{row}'); return r && Number(r.dataset.evaluations) > {first} ? Number(r.dataset.evaluations) : null;"),
+    );
+    assert!(later.as_f64() > first.as_f64(), "{first} then {later}");
+    assert_eq!(
+        browser.js("return window.trotMarker;"),
+        json!("same page"),
+        "the page was reloaded"
+    );
+
+    // The run's page: its chart gains points as rounds commit, and its best gait moves.
+    browser.click(&format!("{row} a"));
+    let points = browser.wait_for_js(
+        "the chart's points",
+        "const c = document.getElementById('best-chart'); return c && c.querySelectorAll('circle.point').length >= 2 ? c.querySelectorAll('circle.point').length : null;",
+    );
+    browser.wait_for_js(
+        "more points",
+        &format!("return document.querySelectorAll('#best-chart circle.point').length > {points};"),
+    );
+    let frame = browser.wait_for_js(
+        "the replay's first frame",
+        "const f = document.getElementById('replay-frame'); return f && f.dataset.frame !== undefined ? Number(f.dataset.frame) : null;",
+    );
+    browser.wait_for_js(
+        "the replay to move on to another frame",
+        &format!("const f = document.getElementById('replay-frame'); return f && Number(f.dataset.frame) !== {frame};"),
+    );
+    let lines = browser.js("return document.querySelectorAll('#joint-chart polyline').length;");
+    assert!(lines.as_u64() >= Some(2), "joint angle lines: {lines}");
+    let rounds = browser.js("return document.querySelectorAll('#rounds tr[data-round]').length;");
+    assert!(rounds.as_u64() >= Some(2), "rounds table rows: {rounds}");
+    let shot = browser.screenshot("dashboard-run.png");
+    println!("dashboard screenshot: {}", shot.display());
+
+    // The figure: the page's first-contentful paint, loaded afresh (the token stays in the tab).
+    let mut paints: Vec<f64> = (0..PAINT_LOADS)
+        .map(|_| {
+            browser.goto(&page);
+            browser
+                .wait_for_js(
+                    "the first-contentful-paint entry",
+                    "const p = performance.getEntriesByName('first-contentful-paint')[0]; return p ? p.startTime : null;",
+                )
+                .as_f64()
+                .expect("a number of milliseconds")
+        })
+        .collect();
+    paints.sort_by(f64::total_cmp);
+    println!(
+        "dashboard first-contentful-paint (headless Chromium, loopback): median {:.0} ms of {PAINT_LOADS} loads, {:.0}-{:.0} ms (target: under 1000 ms)",
+        paints[PAINT_LOADS / 2],
+        paints[0],
+        paints[PAINT_LOADS - 1]
+    );
+
+    // Cancelled from the page, with the token: the run ends cancelled and shows so.
+    browser.goto(&format!("{page}#/run/{id}"));
+    browser.wait_for_js(
+        "the cancel button",
+        "return document.getElementById('cancel-run') !== null;",
+    );
+    browser.click("#cancel-run");
+    browser.wait_for_text("#run-state", "cancelled");
+    assert_eq!(cluster.run_status(&id)["state"], "cancelled");
+    assert_eq!(
+        browser.js("return document.getElementById('cancel-run');"),
+        Value::Null
+    );
+}
+
+#[test]
+fn an_empty_coordinator_a_failed_run_and_a_cancelled_run_render_sensibly_read_only() {
+    let Some(browser) = Browser::start() else {
+        return;
+    };
+    let mut cluster = Cluster::start_from(coordinator().http(), 0);
+    let page = format!("{}/", cluster.http_url());
+    browser.goto(&page);
+    browser.wait_for_text("#no-runs", "No runs yet");
+    browser.wait_for_text("#view", "No worker is connected");
+
+    // Queued with no worker, read-only without a client token, then cancelled with the CLI.
+    let waiting = cluster.create_run(TINY_RUN);
+    browser.goto(&format!("{page}#/run/{waiting}"));
+    browser.wait_for_text("#run-error", "no worker is connected");
+    browser.wait_for_text("#run-actions", "Read-only");
+    browser.wait_for_text("#no-replay", "no replay yet");
+    let cancelled = cluster.client(&["run", "cancel", &waiting]);
+    assert!(cancelled.status.success(), "{cancelled:?}");
+    browser.wait_for_text("#run-state", "cancelled");
+
+    // Failed: every worker is unable to store the robot.
+    let caches = temp_dir();
+    for _ in 0..3 {
+        cluster.add_worker_unable_to_cache(caches.path());
+    }
+    let failing = cluster.create_run(TINY_RUN);
+    assert_eq!(cluster.wait_for_end(&failing, PATIENCE)["state"], "failed");
+    browser.goto(&format!("{page}#/run/{failing}"));
+    browser.wait_for_text("#run-state", "failed");
+    browser.wait_for_text("#run-error", "failed 3 times on 3 workers");
+    browser.wait_for_text("#rounds", "No round committed yet");
+
+    browser.goto(&page);
+    for (id, state) in [(&waiting, "cancelled"), (&failing, "failed")] {
+        browser.wait_for_js(
+            &format!("run {id} listed as {state}"),
+            &format!("const r = document.querySelector('[data-run=\"{id}\"]'); return r && r.dataset.state === '{state}';"),
+        );
+    }
+    browser.wait_for_text("#view", "failed 3 times");
+}
+
+/// `method path` on the HTTP port at `base` (`http://host:port`), with `token` as a bearer
+/// header if given: the status code and the body. The connection is closed after the answer
+/// (or after the first bytes of an event stream's).
+fn request(base: &str, method: &str, path: &str, token: Option<&str>) -> (u16, String) {
+    let address = base.trim_start_matches("http://");
+    let mut stream = TcpStream::connect(address).expect("the HTTP port");
+    stream.set_read_timeout(Some(PATIENCE)).unwrap();
+    let auth = token.map_or(String::new(), |t| format!("Authorization: Bearer {t}\r\n"));
+    write!(
+        stream,
+        "{method} {path} HTTP/1.1\r\nHost: {address}\r\n{auth}Content-Length: 0\r\nConnection: close\r\n\r\n"
+    )
+    .unwrap();
+    let mut answer = Vec::new();
+    stream.read_to_end(&mut answer).expect("an answer");
+    let answer = String::from_utf8_lossy(&answer).into_owned();
+    let status = answer
+        .split_whitespace()
+        .nth(1)
+        .and_then(|code| code.parse().ok())
+        .unwrap_or_else(|| panic!("no status line in: {answer}"));
+    let body = answer.split_once("\r\n\r\n").map_or("", |(_, body)| body);
+    (status, body.to_string())
+}
+
+/// Headless Chromium under chromedriver, on a free port, through one WebDriver session.
+struct Browser {
+    client: Option<Client>,
+    driver: Child,
+    runtime: tokio::runtime::Runtime,
+    _turn: std::sync::MutexGuard<'static, ()>,
+}
+
+impl Browser {
+    /// The browser, or None (having said why) where chromium or chromedriver is missing,
+    /// which fails the test in CI.
+    fn start() -> Option<Browser> {
+        let missing: Vec<&str> = ["chromium", "chromedriver"]
+            .into_iter()
+            .filter(|tool| {
+                !Command::new(tool)
+                    .arg("--version")
+                    .output()
+                    .is_ok_and(|o| o.status.success())
+            })
+            .collect();
+        if !missing.is_empty() {
+            let why = format!(
+                "needs {} (Debian's chromium and chromium-driver; deploy/dashboard/ci-setup.sh installs them)",
+                missing.join(" and ")
+            );
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "in CI the dashboard test {why}"
+            );
+            eprintln!("skipped: {why}");
+            return None;
+        }
+        let turn = BROWSER.lock().unwrap_or_else(|e| e.into_inner());
+        let port = free_port();
+        let driver = Command::new("chromedriver")
+            .arg(format!("--port={port}"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("starting chromedriver");
+        let runtime = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .expect("a runtime for WebDriver");
+        let mut capabilities = serde_json::Map::new();
+        capabilities.insert(
+            "goog:chromeOptions".into(),
+            json!({"args": ["--headless", "--no-sandbox", "--disable-gpu", "--window-size=1280,1400"]}),
+        );
+        let url = format!("http://127.0.0.1:{port}");
+        let client = wait_for("chromedriver to open a session", PATIENCE, || {
+            runtime
+                .block_on(
+                    ClientBuilder::new(HttpConnector::new())
+                        .capabilities(capabilities.clone())
+                        .connect(&url),
+                )
+                .ok()
+        });
+        Some(Browser {
+            client: Some(client),
+            driver,
+            runtime,
+            _turn: turn,
+        })
+    }
+
+    fn client(&self) -> &Client {
+        self.client.as_ref().expect("an open session")
+    }
+
+    fn goto(&self, url: &str) {
+        self.runtime
+            .block_on(self.client().goto(url))
+            .unwrap_or_else(|e| panic!("opening {url}: {e}"));
+    }
+
+    /// Runs `script` (a function body) in the page and returns what it returned.
+    fn js(&self, script: &str) -> Value {
+        self.runtime
+            .block_on(self.client().execute(script, Vec::new()))
+            .unwrap_or_else(|e| panic!("running {script}: {e}"))
+    }
+
+    /// Runs `script` until it returns neither null nor false; returns that value.
+    fn wait_for_js(&self, what: &str, script: &str) -> Value {
+        wait_for(what, PATIENCE, || {
+            let value = self.js(script);
+            (!value.is_null() && value != Value::Bool(false)).then_some(value)
+        })
+    }
+
+    /// Waits until the element `css` shows `text` (case-insensitively).
+    fn wait_for_text(&self, css: &str, text: &str) {
+        let script = format!(
+            "const e = document.querySelector({}); return e && e.textContent.toLowerCase().includes({});",
+            json!(css),
+            json!(text.to_lowercase())
+        );
+        self.wait_for_js(&format!("'{text}' in {css}"), &script);
+    }
+
+    fn click(&self, css: &str) {
+        self.runtime
+            .block_on(async {
+                let element = self.client().find(Locator::Css(css)).await?;
+                element.click().await
+            })
+            .unwrap_or_else(|e| panic!("clicking {css}: {e}"));
+    }
+
+    fn type_into(&self, css: &str, text: &str) {
+        self.runtime
+            .block_on(async {
+                let element = self.client().find(Locator::Css(css)).await?;
+                element.send_keys(text).await
+            })
+            .unwrap_or_else(|e| panic!("typing into {css}: {e}"));
+    }
+
+    /// Saves a screenshot of the page under the tests' target folder; returns its path.
+    fn screenshot(&self, name: &str) -> PathBuf {
+        let png = self
+            .runtime
+            .block_on(self.client().screenshot())
+            .expect("a screenshot");
+        let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+        std::fs::write(&path, png).expect("writing the screenshot");
+        path
+    }
+}
+
+impl Drop for Browser {
+    fn drop(&mut self) {
+        if let Some(client) = self.client.take() {
+            self.runtime.block_on(client.close()).ok();
+        }
+        self.driver.kill().ok();
+        self.driver.wait().ok();
+    }
+}
