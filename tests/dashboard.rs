@@ -3,8 +3,8 @@
 //! headless Chromium driven by WebDriver (chromedriver, through fantoccini) while a real run
 //! progresses on a real worker: the run appears, its progress advances without a reload, its
 //! chart has points, its best gait's replay animates, and cancelling it from the page works
-//! with the token; a coordinator with no runs, a failed run and a cancelled one render
-//! sensibly. It saves a screenshot (its path printed) and prints the page's first-contentful
+//! with the token; a study's page draws a line per run; a coordinator with no runs, a failed
+//! run and a cancelled one render sensibly. It saves a screenshot (its path printed) and prints the page's first-contentful
 //! paint, a median of a few loads.
 //!
 //! The browser tests need Debian's `chromium` and `chromium-driver` (deploy/dashboard/ci-setup.sh
@@ -19,10 +19,12 @@ use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::sync::Mutex;
 mod support;
-use support::{Cluster, PATIENCE, TINY_RUN, coordinator, free_port, temp_dir, wait_for};
+use support::{Cluster, PATIENCE, TINY_RUN, coordinator, free_port, study_id, temp_dir, wait_for};
 
 /// A run long enough to be watched and cancelled: 200 rounds of two 10 s episodes.
 const LONG_RUN: &str = "--evaluations 400 --candidates 2 --duration 10";
+/// A study of two short runs.
+const SMALL_STUDY: &str = "--evaluations 4 --candidates 1,2 --seeds 1 --duration 1";
 /// Page loads whose first-contentful paint makes the figure's median.
 const PAINT_LOADS: usize = 5;
 
@@ -201,6 +203,18 @@ fn a_progressing_run_shows_live_in_the_browser_with_its_chart_and_replay_and_can
     assert_eq!(
         browser.js("return document.getElementById('cancel-run');"),
         Value::Null
+    );
+
+    // A study: its page lists its runs and draws a best-so-far line for each.
+    let report = temp_dir();
+    let study = cluster.split_study(SMALL_STUDY, &report.path().join("report"));
+    assert!(study.status.success(), "{study:?}");
+    let study = study_id(&study.stderr);
+    browser.goto(&format!("{page}#/study/{study}"));
+    browser.wait_for_text("#study-state", "succeeded");
+    browser.wait_for_js(
+        "a line per run in the study's chart",
+        "return document.querySelectorAll('#study-chart polyline').length === 2 && document.querySelectorAll('#study-runs tr[data-run]').length === 2;",
     );
 }
 

@@ -119,7 +119,9 @@ function table(columns, rows, empty) {
 
 // A line chart of `series` ([{label, color, points: [[x, y]]}]) into the <svg> `node`.
 function lineChart(node, series, xLabel, yLabel, dots) {
-  const width = 640, height = 260, left = 56, right = 12, top = 12, bottom = 36;
+  // As wide as the chart is drawn, so that text keeps its size and the lines fill the card.
+  const width = Math.max(320, Math.round(node.getBoundingClientRect().width) || 640);
+  const height = 260, left = 56, right = 12, top = 12, bottom = 36;
   node.setAttribute("viewBox", `0 0 ${width} ${height}`);
   node.replaceChildren();
   const all = series.flatMap((s) => s.points).filter((p) => isFinite(p[1]));
