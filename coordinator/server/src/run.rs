@@ -4,6 +4,8 @@
 //! An unfinished run's status holds its rounds; once the run has ended they are dropped from
 //! memory ([`RunHandle::end`]) and read from the store when a client asks for them
 //! ([`crate::run_history`]), so that a finished run costs the coordinator its summary only.
+//! [`changes`] wakes one reader when any of several runs changes (a study's watch, the
+//! dashboard's streams).
 
 use crate::registry::Registry;
 use std::sync::Arc;

@@ -351,8 +351,8 @@ async function loadReplay(id, container, joints, signal) {
   const caption = el("p", { class: "muted", id: "replay-frame" });
   const same = trace.fitness === replay.best_fitness;
   container.replaceChildren(canvas, caption, el("p", { class: "muted" },
-    `Recorded by the coordinator: walked ${metres(trace.fitness)}`,
-    same ? " (the run's best, bit for bit)." : ` — the run's best is ${metres(replay.best_fitness)}: this replay differs from the episode scored.`));
+    `Recorded by the coordinator from the best gait of ${metres(replay.best_fitness)}: it walked ${metres(trace.fitness)}`,
+    same ? ", bit for bit as scored." : ", not the distance scored: this replay differs from the scored episode."));
   const legend = document.getElementById("joint-legend");
   legend.replaceChildren(...trace.joints.map((j, i) => el("span", {}, el("i", { style: "background:" + COLORS[i % COLORS.length] }), j)),
     el("span", { class: "muted" }, "solid: measured; dashed: commanded"));
