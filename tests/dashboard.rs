@@ -13,13 +13,16 @@
 use fantoccini::{Client, ClientBuilder, Locator};
 use hyper_util::client::legacy::connect::HttpConnector;
 use serde_json::{Value, json};
-use std::io::{Read, Write};
+use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::sync::Mutex;
 mod support;
-use support::{Cluster, PATIENCE, TINY_RUN, coordinator, free_port, study_id, temp_dir, wait_for};
+use support::{
+    Cluster, PATIENCE, TINY_RUN, coordinator, finish_within, free_port, study_id, temp_dir,
+    wait_for,
+};
 
 /// A run long enough to be watched and cancelled: 200 rounds of two 10 s episodes.
 const LONG_RUN: &str = "--evaluations 400 --candidates 2 --duration 10";
@@ -259,6 +262,66 @@ fn an_empty_coordinator_a_failed_run_and_a_cancelled_run_render_sensibly_read_on
         );
     }
     browser.wait_for_text("#view", "failed 3 times");
+}
+
+#[test]
+fn a_local_cluster_prints_its_dashboard_url_and_serves_the_page_read_only() {
+    let folder = temp_dir();
+    let mut study = Command::new(support::trot_binary())
+        .args([
+            "study",
+            "split",
+            "--evaluations",
+            "4",
+            "--candidates",
+            "1,2",
+        ])
+        .args([
+            "--seeds",
+            "1",
+            "--workers",
+            "1",
+            "--duration",
+            "0.5",
+            "--out",
+            "report",
+        ])
+        .current_dir(folder.path())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Its stderr read line by line on a thread, so that the study never waits on the pipe.
+    let (said, lines) = std::sync::mpsc::channel();
+    let stderr = BufReader::new(study.stderr.take().unwrap());
+    std::thread::spawn(move || {
+        for line in stderr.lines().map_while(Result::ok) {
+            if said.send(line).is_err() {
+                return;
+            }
+        }
+    });
+    let url = wait_for("the study's `dashboard: URL` line", PATIENCE, || {
+        lines
+            .try_recv()
+            .ok()?
+            .strip_prefix("dashboard: ")
+            .map(str::to_string)
+    });
+    assert!(url.starts_with("http://127.0.0.1:"), "{url}");
+    let base = url.trim_end_matches('/');
+    let (status, page) = request(base, "GET", "/", None);
+    assert_eq!(status, 200, "{page}");
+    assert!(page.contains("<title>trot dashboard</title>"), "{page}");
+    let (status, session) = request(base, "GET", "/api/session", None);
+    assert_eq!(
+        (status, session.contains("\"read_only\":true")),
+        (200, true),
+        "{session}"
+    );
+    let ended = finish_within(study, "the study on a local cluster", PATIENCE);
+    let rest: Vec<String> = lines.try_iter().collect();
+    assert!(ended.status.success(), "{}", rest.join("\n"));
 }
 
 /// `method path` on the HTTP port at `base` (`http://host:port`), with `token` as a bearer
