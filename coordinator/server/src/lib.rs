@@ -44,7 +44,9 @@
 //! - [`metrics`]: the Prometheus metrics, counted where things happen (scheduler, runners)
 //!   and read from the coordinator at each scrape; per-run series for unfinished runs only.
 //! - [`http`]: the HTTP port (`--http-listen`), behind the client token, plain text or TLS:
-//!   `/metrics` ([`http::metrics`], also what a worker's `--metrics-listen` serves).
+//!   `/metrics` ([`http::metrics`], also what a worker's `--metrics-listen` serves) and the live
+//!   dashboard ([`http::dashboard`]: its page, JSON views, event streams and the replay of a
+//!   run's best gait).
 
 pub mod bundles;
 pub mod byte_lru;
