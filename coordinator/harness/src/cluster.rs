@@ -64,6 +64,12 @@ impl Cluster {
         &self.url
     }
 
+    /// The address of the coordinator's HTTP port, if it serves one
+    /// ([`CoordinatorConfig::http`]).
+    pub fn http_address(&self) -> Option<std::net::SocketAddr> {
+        self.coordinator.http_address()
+    }
+
     /// The URL of the coordinator's HTTP port (metrics, dashboard), if it serves one
     /// ([`CoordinatorConfig::http`]); it changes when the coordinator restarts.
     pub fn http_url(&self) -> Option<String> {
@@ -113,6 +119,15 @@ impl Cluster {
     /// The workers started so far, also those since killed, in the order they were started.
     pub fn workers(&self) -> &[WorkerProcess] {
         &self.workers
+    }
+
+    /// The address of worker `index`'s metrics port ([`WorkerConfig::metrics`]), once it
+    /// listens.
+    pub async fn worker_metrics_address(
+        &mut self,
+        index: usize,
+    ) -> Result<std::net::SocketAddr, HarnessError> {
+        self.worker_mut(index)?.metrics_address().await
     }
 
     /// Sends `signal` to worker `index` (after SIGKILL, waits until it is gone).

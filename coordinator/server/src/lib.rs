@@ -22,10 +22,14 @@
 //!   bit, counted once enough different workers agree.
 //! - [`fences`]: workers fenced off every task after disagreeing in a verified run, by name
 //!   and fingerprint, until cleared or the coordinator restarts.
-//! - [`store`]: the SQLite file that keeps runs, rounds and evaluations across restarts, and
-//!   its append-only schema migrations.
+//! - [`store`]: the SQLite file that keeps runs, rounds and evaluations across restarts, its
+//!   append-only schema migrations, deletions and copies (online backups).
+//! - [`deletion`]: finished runs and studies deleted from the store and the registry, and the
+//!   bundles no run uses any more removed.
+//! - [`snapshot`]: a copy of the running store for `trot backup`, staged in the data folder.
 //! - [`bundles`]: robot bundles by content hash, for workers to fetch, held in memory up to a
-//!   cap of bytes ([`byte_lru`]) and read back from the data folder past it.
+//!   cap of bytes ([`byte_lru`]) and read back from the data folder past it; those no run uses
+//!   removed.
 //! - [`data_folder`]: the data folder, checked writable and locked: one coordinator each.
 //! - [`capacity`]: the `--max-runs` cap, places reserved atomically by concurrent creates.
 //! - [`demand`]: the work outstanding for workers, as an autoscaler reads it: the candidates
@@ -37,7 +41,12 @@
 //! - [`server`]: [`server::serve`] runs them all, with health and reflection, on a listener
 //!   (and health and the external scaler on a plaintext probe listener, if given) until a
 //!   shutdown signal, so tests start it on port 0.
-//! - [`http`]: the HTTP port (`--http-listen`), behind the client token, plain text or TLS.
+//! - [`metrics`]: the Prometheus metrics, counted where things happen (scheduler, runners)
+//!   and read from the coordinator at each scrape; per-run series for unfinished runs only.
+//! - [`http`]: the HTTP port (`--http-listen`), behind the client token, plain text or TLS:
+//!   `/metrics` ([`http::metrics`], also what a worker's `--metrics-listen` serves) and the live
+//!   dashboard ([`http::dashboard`]: its page, JSON views, event streams and the replay of a
+//!   run's best gait).
 
 pub mod bundles;
 pub mod byte_lru;
@@ -45,10 +54,12 @@ pub mod capacity;
 pub mod climb;
 pub mod coordinator;
 pub mod data_folder;
+pub mod deletion;
 pub mod demand;
 pub mod fences;
 pub mod http;
 pub mod listing;
+pub mod metrics;
 pub mod outcome_check;
 pub mod registry;
 pub mod run;
@@ -58,6 +69,7 @@ pub mod runner;
 pub mod scheduler;
 pub mod server;
 pub mod service;
+pub mod snapshot;
 pub mod spec;
 pub mod store;
 pub mod study;

@@ -4,10 +4,13 @@
 //! An unfinished run's status holds its rounds; once the run has ended they are dropped from
 //! memory ([`RunHandle::end`]) and read from the store when a client asks for them
 //! ([`crate::run_history`]), so that a finished run costs the coordinator its summary only.
+//! [`changes`] wakes one reader when any of several runs changes (a study's watch, the
+//! dashboard's streams).
 
 use crate::registry::Registry;
 use std::sync::Arc;
-use tokio::sync::watch;
+use tokio::sync::mpsc::error::TrySendError;
+use tokio::sync::{mpsc, watch};
 use trot_proto::{Run, RunState};
 
 pub struct RunHandle {
@@ -138,6 +141,28 @@ pub fn has_ended(state: RunState) -> bool {
         state,
         RunState::Succeeded | RunState::Failed | RunState::Cancelled
     )
+}
+
+/// A wake-up whenever one of `runs` changes (several changes before it is read make one),
+/// without copying their statuses; closed once every run has ended or the reader has gone.
+pub fn changes(runs: Vec<Arc<RunHandle>>) -> mpsc::Receiver<()> {
+    let (wake, changes) = mpsc::channel(1);
+    for run in runs {
+        let wake = wake.clone();
+        let mut status = run.subscribe();
+        tokio::spawn(async move {
+            while !is_finished(&status.borrow_and_update()) {
+                tokio::select! {
+                    changed = status.changed() => if changed.is_err() { return },
+                    () = wake.closed() => return,
+                }
+                if let Err(TrySendError::Closed(())) = wake.try_send(()) {
+                    return;
+                }
+            }
+        });
+    }
+    changes
 }
 
 /// Every run of this coordinator, by id, listed in creation order.

@@ -15,6 +15,7 @@
 //! to, so that no coordinator uses it meanwhile and two copies never write it at once; the
 //! folder read from is not claimed (its coordinator holds it). Restoring writes only into a
 //! data folder that has no store yet: it never replaces rounds a coordinator committed there.
+//! A restore also takes a store file alone, as `trot backup` fetches it from a coordinator.
 
 use crate::data_folder::{DataFolder, FolderError, bundles_in, store_in};
 use rusqlite::backup::{Backup, StepResult};
@@ -81,7 +82,9 @@ pub fn back_up(data: &Path, to: &Path) -> Result<Copied, BackupError> {
 }
 
 /// Copies the folder `from` (a copy [`back_up`] made, or any data folder no coordinator runs
-/// on) into the data folder `data`, made if missing; refused if `data` holds a store.
+/// on), or the store file `from` that `trot backup` wrote, into the data folder `data`, made
+/// if missing; refused if `data` holds a store. A store file brings no bundles: those of its
+/// unfinished runs must be in `data`'s bundles folder already for them to resume.
 pub fn restore(from: &Path, data: &Path) -> Result<Copied, BackupError> {
     let target = DataFolder::claim(data)?;
     if target.store().exists() {
@@ -92,7 +95,16 @@ pub fn restore(from: &Path, data: &Path) -> Result<Copied, BackupError> {
     copy(from, &target)
 }
 
+/// Copies `from`, a data folder or a store file alone (as `trot backup` writes it), into `to`.
 fn copy(from: &Path, to: &DataFolder) -> Result<Copied, BackupError> {
+    if from.is_file() {
+        let runs = copy_store(from, &to.store())?;
+        return Ok(Copied {
+            runs,
+            bundles: 0,
+            damaged: Vec::new(),
+        });
+    }
     let store = store_in(from);
     if !store.is_file() {
         return Err(BackupError::NoStore {
@@ -146,9 +158,10 @@ fn copy_bundles(from: &Path, to: &Path) -> Result<(usize, Vec<String>), BackupEr
 const BUSY_PATIENCE: Duration = Duration::from_secs(10);
 const BUSY_PAUSE: Duration = Duration::from_millis(20);
 
-/// Copies the store `from` to `to` with the online backup API, through a checked file beside
-/// `to` renamed into place; returns the copy's count of runs.
-fn copy_store(from: &Path, to: &Path) -> Result<u64, BackupError> {
+/// Copies the store `from` (its coordinator may be running) to `to` with the online backup
+/// API, through a checked file beside `to` renamed into place; returns the copy's count of
+/// runs. `trot backup` sends such a copy ([`crate::snapshot`]).
+pub fn copy_store(from: &Path, to: &Path) -> Result<u64, BackupError> {
     let sqlite = sqlite(from, to);
     let staging = to.with_file_name("trot.sqlite.partial");
     remove_if_present(&staging)?;
@@ -301,10 +314,10 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> BackupError + '_ {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::store::{EvaluationRow, Store};
+    use crate::store::{Store, commit_test_round};
     use std::sync::atomic::{AtomicBool, Ordering};
     use trot_proto::{self as proto, RunState};
-    use trot_worker::{Gait, RobotBundle};
+    use trot_worker::RobotBundle;
 
     const CANDIDATES: u32 = 4;
 
@@ -335,31 +348,7 @@ mod tests {
 
     /// Commits round `round` of run r1, all [`CANDIDATES`] evaluations with it.
     fn commit(store: &Store, round: u32) {
-        let gait = Gait {
-            omega: 1.0,
-            amplitude: vec![0.1],
-            phase: vec![0.2],
-            offset: vec![0.3],
-        };
-        let evaluations: Vec<EvaluationRow> = (0..CANDIDATES)
-            .map(|candidate| EvaluationRow {
-                candidate,
-                gait: gait.clone(),
-                result: Ok(proto::Outcome::default()),
-                worker: "w".into(),
-                confirmed_by: Vec::new(),
-                waited_s: 0.0,
-                attempts: 1,
-            })
-            .collect();
-        let record = proto::RoundRecord {
-            round,
-            times: Some(proto::PhaseTimes::default()),
-            ..Default::default()
-        };
-        store
-            .commit_round("r1", &record, &gait, &evaluations)
-            .unwrap();
+        commit_test_round(store, "r1", round, CANDIDATES);
     }
 
     fn count(connection: &Connection, table: &str) -> u64 {
