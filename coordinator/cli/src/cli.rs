@@ -676,6 +676,9 @@ pub enum BenchCommand {
     /// Parallel speed-up, coordinator overhead, the cost of verification and (optionally)
     /// learning, on a local cluster.
     Cluster(BenchClusterArgs),
+    /// The coordinator alone under load: many simulated worker sessions, each its own
+    /// connection, answering at once; connection time, evaluations/s, CPU, memory, overhead.
+    Coordinator(BenchCoordinatorArgs),
     /// What faults cost on real processes: re-issue after a worker's death or hang, the
     /// coordinator's memory with 100 runs, and its resume after SIGKILL.
     Faults(BenchFaultsArgs),
@@ -706,6 +709,38 @@ pub struct BenchMetricsArgs {
     /// build, such as one from before the metrics; its /metrics is not read).
     #[arg(long)]
     pub binary: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct BenchCoordinatorArgs {
+    /// Worker sessions to simulate, one load (and one coordinator) per count, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "10000")]
+    pub sessions: Vec<u32>,
+    /// Slots each session announces.
+    #[arg(long, default_value_t = 1)]
+    pub slots: u32,
+    /// Candidates per round of each run (the loads' runs; the overhead run has 32).
+    #[arg(long, default_value_t = 1000)]
+    pub candidates: u32,
+    /// Milliseconds each session takes to answer a task.
+    #[arg(long, default_value_t = 0.0)]
+    pub delay_ms: f64,
+    /// Seconds each load is measured for, once every session has work.
+    #[arg(long, default_value_t = 10.0)]
+    pub seconds: f64,
+    /// Skip the round overhead measurement (M = 32 on 32 sessions).
+    #[arg(long)]
+    pub skip_overhead: bool,
+    /// Write each load's figures to this CSV file.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Draw performance-scaling.svg and .png into this folder from the --csv file.
+    #[arg(long, requires = "csv")]
+    pub plot: Option<PathBuf>,
+    /// Load this program's coordinator instead of this binary's: another build, or a wrapper
+    /// script that runs it under a profiler (it is given `coordinator` and its options).
+    #[arg(long)]
+    pub coordinator_binary: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
