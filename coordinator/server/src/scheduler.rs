@@ -1395,7 +1395,7 @@ mod tests {
 
     #[test]
     fn a_silent_worker_that_speaks_again_is_given_queued_work_at_once() {
-        let scheduler = Scheduler::new(Duration::from_millis(10));
+        let scheduler = Scheduler::new(Duration::from_millis(10), Arc::default());
         let (reply, _results) = mpsc::unbounded_channel();
         let (sleepy, mut inbox) = worker(&scheduler, "sleepy", 2);
         scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
@@ -1417,7 +1417,7 @@ mod tests {
 
     #[test]
     fn tasks_go_to_the_workers_that_have_waited_longest_not_the_lowest_numbered() {
-        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, _results) = mpsc::unbounded_channel();
         let mut workers: Vec<(u64, Inbox)> = (0..4)
             .map(|i| worker(&scheduler, &format!("w{i}"), 1))
@@ -1439,7 +1439,7 @@ mod tests {
 
     #[test]
     fn a_round_of_the_largest_allowed_size_is_issued_once_each_and_every_result_arrives() {
-        let scheduler = Scheduler::new(Duration::from_secs(10));
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
         let candidates = crate::spec::MAX_CANDIDATES;
         let mut workers: Vec<(u64, Inbox)> = (0..100)
