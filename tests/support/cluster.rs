@@ -81,11 +81,15 @@ impl Cluster {
     }
 
     /// Starts a worker that cannot store the robots it is sent, so that every task it takes
-    /// fails as its fault: its cache folder (under `caches`), once made, is replaced by a file.
+    /// fails as its fault: its cache folder (under `caches`) is replaced by a file once the
+    /// worker has joined (after it checked the folder at start-up, which a file would fail).
     pub fn add_worker_unable_to_cache(&mut self, caches: &Path) -> usize {
         let cache = caches.join(self.harness.workers().len().to_string());
         let index = self.add_worker_with(&["--cache", cache.to_str().expect("a UTF-8 path")]);
-        wait_until("the worker's cache folder", PATIENCE, || cache.is_dir());
+        let name = worker_name(index);
+        wait_until("the worker to join", PATIENCE, || {
+            self.workers().iter().any(|w| w["name"] == name.as_str())
+        });
         std::fs::remove_dir(&cache).expect("removing the cache folder");
         std::fs::write(&cache, "not a folder").expect("a file in its place");
         index
