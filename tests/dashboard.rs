@@ -96,6 +96,45 @@ fn data_endpoints_and_the_cancel_post_refuse_a_missing_token_while_the_page_is_p
 }
 
 #[test]
+fn the_replay_goes_gzip_compressed_to_a_client_that_accepts_it_and_plain_to_one_that_does_not() {
+    let mut cluster = Cluster::start_from(coordinator().http(), 0);
+    cluster.add_worker();
+    let id = cluster.create_run(TINY_RUN);
+    assert_eq!(cluster.wait_for_end(&id, PATIENCE)["state"], "succeeded");
+    let http = cluster.http_url();
+    let path = format!("/api/runs/{id}/replay");
+    let (status, plain_head, plain) = exchange(&http, "GET", &path, None, "");
+    assert_eq!(status, 200, "{plain_head}");
+    assert!(
+        !plain_head.to_ascii_lowercase().contains("content-encoding"),
+        "{plain_head}"
+    );
+    let replay: Value = serde_json::from_slice(&plain).expect("the replay as JSON");
+    assert_eq!(replay["available"], true, "{replay}");
+    let (status, gzip_head, gzip) =
+        exchange(&http, "GET", &path, None, "Accept-Encoding: gzip\r\n");
+    assert_eq!(status, 200, "{gzip_head}");
+    assert!(
+        gzip_head
+            .to_ascii_lowercase()
+            .contains("content-encoding: gzip"),
+        "{gzip_head}"
+    );
+    eprintln!(
+        "replay of a `{}` run: {} bytes plain, {} gzip",
+        TINY_RUN,
+        plain.len(),
+        gzip.len()
+    );
+    assert!(
+        gzip.len() * 2 < plain.len(),
+        "{} bytes compressed against {} plain",
+        gzip.len(),
+        plain.len()
+    );
+}
+
+#[test]
 fn a_progressing_run_shows_live_in_the_browser_with_its_chart_and_replay_and_cancels_with_the_token()
  {
     let Some(browser) = Browser::start() else {
@@ -328,25 +367,41 @@ fn a_local_cluster_prints_its_dashboard_url_and_serves_the_page_read_only() {
 /// header if given: the status code and the body. The connection is closed after the answer
 /// (or after the first bytes of an event stream's).
 fn request(base: &str, method: &str, path: &str, token: Option<&str>) -> (u16, String) {
+    let (status, _, body) = exchange(base, method, path, token, "");
+    (status, String::from_utf8_lossy(&body).into_owned())
+}
+
+/// As [`request`], with `extra` header lines (each ending in CRLF): the status code, the
+/// header block and the body's bytes as sent.
+fn exchange(
+    base: &str,
+    method: &str,
+    path: &str,
+    token: Option<&str>,
+    extra: &str,
+) -> (u16, String, Vec<u8>) {
     let address = base.trim_start_matches("http://");
     let mut stream = TcpStream::connect(address).expect("the HTTP port");
     stream.set_read_timeout(Some(PATIENCE)).unwrap();
     let auth = token.map_or(String::new(), |t| format!("Authorization: Bearer {t}\r\n"));
     write!(
         stream,
-        "{method} {path} HTTP/1.1\r\nHost: {address}\r\n{auth}Content-Length: 0\r\nConnection: close\r\n\r\n"
+        "{method} {path} HTTP/1.1\r\nHost: {address}\r\n{auth}{extra}Content-Length: 0\r\nConnection: close\r\n\r\n"
     )
     .unwrap();
     let mut answer = Vec::new();
     stream.read_to_end(&mut answer).expect("an answer");
-    let answer = String::from_utf8_lossy(&answer).into_owned();
-    let status = answer
+    let split = answer
+        .windows(4)
+        .position(|w| w == b"\r\n\r\n")
+        .map_or(answer.len(), |at| at + 4);
+    let head = String::from_utf8_lossy(&answer[..split]).into_owned();
+    let status = head
         .split_whitespace()
         .nth(1)
         .and_then(|code| code.parse().ok())
-        .unwrap_or_else(|| panic!("no status line in: {answer}"));
-    let body = answer.split_once("\r\n\r\n").map_or("", |(_, body)| body);
-    (status, body.to_string())
+        .unwrap_or_else(|| panic!("no status line in: {head}"));
+    (status, head, answer[split..].to_vec())
 }
 
 /// Headless Chromium under chromedriver, on a free port, through one WebDriver session.

@@ -33,7 +33,7 @@ pub async fn tls_config(
 }
 
 /// Everything the HTTP port serves for `coordinator`, behind the client token (but the
-/// dashboard's page and assets).
+/// dashboard's page and assets), gzip-compressed for clients that accept it.
 pub fn router(coordinator: Arc<Coordinator>, client_token: Option<String>) -> Router {
     let read_only = client_token.is_none();
     Router::new()
@@ -44,6 +44,7 @@ pub fn router(coordinator: Arc<Coordinator>, client_token: Option<String>) -> Ro
             access::require_token,
         ))
         .merge(dashboard::pages())
+        .layer(tower_http::compression::CompressionLayer::new())
 }
 
 /// Serves `app` on `listener` (TLS if `tls` is given) until `shutdown` resolves, then lets the
