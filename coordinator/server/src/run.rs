@@ -89,6 +89,12 @@ impl RunHandle {
         true
     }
 
+    /// Resolves once the run has ended (at once if it has). Its status sender lives in this
+    /// handle, so the wait cannot lose it.
+    pub async fn ended(&self) {
+        let _ = self.status.subscribe().wait_for(is_finished).await;
+    }
+
     pub fn cancelled(&self) -> watch::Receiver<bool> {
         self.cancel.subscribe()
     }

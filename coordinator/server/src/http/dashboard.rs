@@ -18,7 +18,7 @@ pub mod replay;
 pub mod views;
 
 use crate::coordinator::Coordinator;
-use crate::run::{RunHandle, is_finished};
+use crate::run::RunHandle;
 use crate::run_history;
 use crate::store::StoreError;
 use axum::Router;
@@ -185,8 +185,7 @@ async fn cancel(State(api): State<Api>, Path(id): Path<String>) -> Result<Json<R
     }
     let run = api.run(&id)?;
     if run.cancel() {
-        // The sender lives as long as the handle we hold, so this returns once it has ended.
-        run.subscribe().wait_for(is_finished).await.ok();
+        run.ended().await;
         tracing::info!(run = %run.id, "run cancelled from the dashboard");
     }
     Ok(Json(run.peek(|r| RunView::from(r))))

@@ -11,7 +11,7 @@ use super::{backups, studies};
 use crate::coordinator::Coordinator;
 use crate::deletion::{self, Deleted};
 use crate::fences::Unfence;
-use crate::run::{RunHandle, is_finished};
+use crate::run::RunHandle;
 use crate::store::StoreError;
 use crate::{listing, run_history, run_updates, spec};
 use std::pin::Pin;
@@ -116,11 +116,7 @@ impl TrotService for Clients {
     ) -> Result<Response<proto::Run>, Status> {
         let run = self.run(&request.into_inner().id)?;
         if run.cancel() {
-            let mut status = run.subscribe();
-            status
-                .wait_for(is_finished)
-                .await
-                .map_err(|e| Status::internal(e.to_string()))?;
+            run.ended().await;
         }
         Ok(Response::new(self.whole(&run)?))
     }

@@ -7,7 +7,7 @@
 //! when the study ends), so that a study of many runs is not resent after every round of each.
 
 use crate::coordinator::Coordinator;
-use crate::run::{self, has_ended, is_finished};
+use crate::run::{self, has_ended};
 use crate::spec;
 use crate::study::{self, Member, StudyRecord};
 use std::pin::Pin;
@@ -138,10 +138,7 @@ pub async fn cancel(coordinator: &Coordinator, id: &str) -> Result<proto::Study,
         .filter(|run| run.cancel())
         .collect();
     for run in runs {
-        run.subscribe()
-            .wait_for(is_finished)
-            .await
-            .map_err(|e| Status::internal(e.to_string()))?;
+        run.ended().await;
     }
     Ok(record.status(&coordinator.runs))
 }
