@@ -85,6 +85,16 @@ fn a_coordinator_does_not_listen_beyond_loopback_unless_told() {
         Duration::from_secs(20),
     );
     refused_with(&output, 3, "not a loopback address");
+    // The HTTP port (metrics, dashboard) follows the same rule, the gRPC port on loopback.
+    let output = output_within(
+        std::process::Command::new(trot_binary())
+            .args(["coordinator", "--listen", "127.0.0.1:0"])
+            .args(["--http-listen", "0.0.0.0:0", "--data"])
+            .arg(data.path()),
+        "the coordinator to refuse an HTTP port on 0.0.0.0",
+        Duration::from_secs(20),
+    );
+    refused_with(&output, 3, "refusing to listen on 0.0.0.0:");
 }
 
 #[test]
