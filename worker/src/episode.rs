@@ -233,8 +233,8 @@ pub(crate) fn simulate(
         let time = settings.settle + step as f64 * dt;
         world.step(time)?;
         within_limit(time)?;
-        for (j, motor) in model.motors.iter().enumerate() {
-            let error = wrap_angle(gait.angle(j, t_end) - world.joint_angle(motor)).abs();
+        for (motor, target) in model.motors.iter().zip(&world.targets) {
+            let error = wrap_angle(target - world.joint_angle(motor)).abs();
             squared_error_sum += error * error;
             max_error = max_error.max(error);
         }
@@ -262,6 +262,9 @@ pub(crate) fn simulate(
 pub(crate) struct World<'m> {
     model: &'m RobotModel,
     physics: PhysicsWorld,
+    /// The angle each motor was last commanded, in gait order: what tracking compares with,
+    /// kept so that the gait's `sin` is evaluated once per joint and step.
+    targets: Vec<f64>,
 }
 
 impl<'m> World<'m> {
@@ -279,7 +282,11 @@ impl<'m> World<'m> {
         physics
             .integration_parameters
             .num_internal_stabilization_iterations = 0;
-        World { model, physics }
+        World {
+            model,
+            physics,
+            targets: vec![0.0; model.motors.len()],
+        }
     }
 
     /// Sets every motor to hold the gait's t = 0 angle, at rest.
@@ -292,10 +299,12 @@ impl<'m> World<'m> {
         self.command(|j| (gait.angle(j, t), gait.angular_velocity(j, t)));
     }
 
-    /// Sets motor `j` to the target `(angle, angular velocity)` given by `target(j)`.
+    /// Sets motor `j` to the target `(angle, angular velocity)` given by `target(j)`, and
+    /// records the angle in `targets`.
     fn command(&mut self, target: impl Fn(usize) -> (f64, f64)) {
         for (j, motor) in self.model.motors.iter().enumerate() {
             let (angle, velocity) = target(j);
+            self.targets[j] = angle;
             if let Some(joint) = self.physics.impulse_joints.get_mut(motor.joint, false) {
                 joint.data.set_motor(
                     JointAxis::AngX,
