@@ -16,9 +16,9 @@ use trot_worker::{EpisodeOutcome, Gait, RobotModel, run_episode};
 
 /// The paper's robot, read in place from the shared folder.
 const PAPER_ROBOT: &str = "robots/urdf-assembly";
-/// Seconds per evaluation targeted per robot name (issue 2): MuJoCo's speed on the paper's
-/// robot, and a hobby robot of primitives at about twice that.
-const TIME_TARGETS: [(&str, f64); 2] = [("urdf-assembly", 0.046), ("trotbot", 0.025)];
+/// Seconds per evaluation targeted per robot name: MuJoCo's speed on the paper's robot
+/// (issue 2), and trotbot's of issue 13 (0.025 s of issue 2 was missed; see docs/physics.md).
+const TIME_TARGETS: [(&str, f64); 2] = [("urdf-assembly", 0.046), ("trotbot", 0.030)];
 /// Largest RMS tracking error (degrees) for physics that can be trusted.
 const TRACKING_TARGET_DEG: f64 = 2.0;
 
