@@ -42,7 +42,7 @@ fn spec(evaluations: u64) -> proto::RunSpec {
         robot: "trotbot".into(),
         evaluations,
         candidates: 2,
-        seed: 7,
+        seed: Some(7),
         mutation_scale: 0.1,
         mutation_rule: proto::MutationRule::Paper as i32,
         settings: Some(
@@ -70,6 +70,7 @@ fn create_raw(
         let request = proto::CreateRunRequest {
             spec: Some(spec),
             bundle: Some(bundle),
+            robot: None,
         };
         Ok(client.create_run(request).await?.into_inner().id)
     })

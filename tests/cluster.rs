@@ -250,7 +250,7 @@ fn a_create_request_with_a_broken_bundle_is_refused() {
         robot: "broken".into(),
         evaluations: 4,
         candidates: 2,
-        seed: 1,
+        seed: Some(1),
         mutation_scale: 0.1,
         settings: Some(
             EpisodeSettings {
@@ -289,6 +289,7 @@ fn a_create_request_with_a_broken_bundle_is_refused() {
             let request = CreateRunRequest {
                 spec: Some(spec.clone()),
                 bundle: Some(bundle),
+                robot: None,
             };
             client.create_run(request).await.expect_err("a refusal")
         });

@@ -13,12 +13,9 @@ use trot_proto::worker_service_client::WorkerServiceClient;
 use trot_proto::{self as proto, coordinator_message, worker_message};
 use trot_worker::urdf::MAX_LINKS;
 mod support;
-use support::{Cluster, PATIENCE, assert_invalid_argument, assert_refused, temp_dir, trot};
-
-/// A runtime for one test's own gRPC calls.
-fn runtime() -> tokio::runtime::Runtime {
-    tokio::runtime::Runtime::new().expect("a tokio runtime")
-}
+use support::{
+    Cluster, PATIENCE, assert_invalid_argument, assert_refused, runtime, temp_dir, trot,
+};
 
 async fn channel(url: &str) -> Channel {
     Channel::from_shared(url.to_string())
@@ -127,13 +124,14 @@ fn create_request(bundle: proto::Bundle) -> proto::CreateRunRequest {
             robot: "test".into(),
             evaluations: 2,
             candidates: 2,
-            seed: 1,
+            seed: Some(1),
             mutation_scale: 0.1,
             mutation_rule: proto::MutationRule::Paper as i32,
             settings: Some(trot_worker::EpisodeSettings::default().into()),
             ..Default::default()
         }),
         bundle: Some(bundle),
+        robot: None,
     }
 }
 

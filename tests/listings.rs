@@ -5,24 +5,10 @@
 //! the run from those updates, shows it as `trot run get` does.
 
 use prost::Message;
-use tonic::transport::Channel;
 use trot_proto::limits::{DEFAULT_PAGE_SIZE, MAX_PAGE_SIZE};
-use trot_proto::trot_service_client::TrotServiceClient;
 use trot_proto::{self as proto, RunState};
 mod support;
-use support::{Cluster, PATIENCE, assert_invalid_argument};
-
-/// A runtime for one test's own gRPC calls.
-fn runtime() -> tokio::runtime::Runtime {
-    tokio::runtime::Runtime::new().expect("a tokio runtime")
-}
-
-async fn client(url: &str) -> TrotServiceClient<Channel> {
-    TrotServiceClient::connect(url.to_string())
-        .await
-        .expect("connecting to the coordinator")
-        .max_encoding_message_size(trot_proto::limits::MAX_MESSAGE_BYTES)
-}
+use support::{Cluster, PATIENCE, assert_invalid_argument, grpc_client as client, runtime};
 
 /// A CreateRun request of the built-in robot: `evaluations` candidates in rounds of one, of
 /// 0.5 s episodes.
@@ -34,7 +20,7 @@ fn create_request(evaluations: u64) -> proto::CreateRunRequest {
             robot: "trotbot".into(),
             evaluations,
             candidates: 1,
-            seed: 3,
+            seed: Some(3),
             mutation_scale: 0.1,
             mutation_rule: proto::MutationRule::Paper as i32,
             settings: Some(
@@ -47,6 +33,7 @@ fn create_request(evaluations: u64) -> proto::CreateRunRequest {
             ..Default::default()
         }),
         bundle: Some(proto::Bundle::from(&packed)),
+        robot: None,
     }
 }
 

@@ -153,6 +153,22 @@ pub fn free_port() -> u16 {
     listener.local_addr().expect("its address").port()
 }
 
+/// A runtime for one test's own gRPC calls.
+pub fn runtime() -> tokio::runtime::Runtime {
+    tokio::runtime::Runtime::new().expect("a tokio runtime")
+}
+
+/// A TrotService client of the coordinator at `url` (plaintext, no token), that may send
+/// messages as large as the coordinator takes.
+pub async fn grpc_client(
+    url: &str,
+) -> trot_proto::trot_service_client::TrotServiceClient<tonic::transport::Channel> {
+    trot_proto::trot_service_client::TrotServiceClient::connect(url.to_string())
+        .await
+        .expect("connecting to the coordinator")
+        .max_encoding_message_size(trot_proto::limits::MAX_MESSAGE_BYTES)
+}
+
 /// A temporary folder, removed when dropped.
 pub fn temp_dir() -> tempfile::TempDir {
     tempfile::Builder::new()

@@ -41,12 +41,18 @@ pub struct EpisodeSettings {
     pub step_hz: f64,
 }
 
+/// The paper's protocol: the default measured window (s), settling time (s) and physics rate
+/// (Hz), which the command line's flags and the API's unset fields take.
+pub const DEFAULT_DURATION: f64 = 10.0;
+pub const DEFAULT_SETTLE: f64 = 0.5;
+pub const DEFAULT_STEP_HZ: f64 = 240.0;
+
 impl Default for EpisodeSettings {
     fn default() -> Self {
         EpisodeSettings {
-            duration: 10.0,
-            settle: 0.5,
-            step_hz: 240.0,
+            duration: DEFAULT_DURATION,
+            settle: DEFAULT_SETTLE,
+            step_hz: DEFAULT_STEP_HZ,
         }
     }
 }

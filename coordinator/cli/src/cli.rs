@@ -33,6 +33,10 @@ pub enum Command {
     /// Simulate one gait and draw it: the robot from the side at regular moments (a
     /// filmstrip) and every joint's commanded and measured angle against time.
     Render(RenderArgs),
+    /// Write a gait as servo angles per tick for a microcontroller: a ramp-in from the pose at
+    /// rest, then one period to loop, every angle clamped to the robot's joint limits, in
+    /// degrees and radians with the joint names (docs/export.md).
+    Export(ExportArgs),
     /// Inspect robot bundles.
     #[command(subcommand)]
     Robot(RobotCommand),
@@ -126,10 +130,13 @@ pub const DEFAULT_BUNDLE_CACHE_MIB: usize = trot_coordinator::bundles::DEFAULT_C
 
 /// The default address a coordinator listens on and clients dial.
 pub const DEFAULT_LISTEN: &str = "127.0.0.1:50051";
-/// The default mutation scale. The paper gives none; every result in docs/ was measured at 0.1,
-/// though a sweep (docs/study.md, "The mutation scale") found 0.2-0.8 learn faster at 400
-/// evaluations.
-pub const DEFAULT_MUTATION_SCALE: f64 = 0.1;
+// A run's defaults are the coordinator's (its spec module owns them), so that `trot run
+// create` without a flag and an API client that leaves the field unset get the same run.
+pub use trot_coordinator::spec::{
+    DEFAULT_CANDIDATES, DEFAULT_EVALUATIONS, DEFAULT_MUTATION_RATE, DEFAULT_MUTATION_SCALE,
+    DEFAULT_SEED,
+};
+use trot_worker::episode::{DEFAULT_DURATION, DEFAULT_SETTLE, DEFAULT_STEP_HZ};
 
 #[derive(Debug, Args)]
 pub struct CoordinatorUrl {
@@ -482,13 +489,13 @@ pub struct RunSpecArgs {
     #[command(flatten)]
     pub robot: RobotArg,
     /// Candidate evaluations after the initial gait; a multiple of --candidates.
-    #[arg(long, default_value_t = 400)]
+    #[arg(long, default_value_t = DEFAULT_EVALUATIONS)]
     pub evaluations: u64,
     /// Candidates per round (M), evaluated in parallel.
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, default_value_t = DEFAULT_CANDIDATES)]
     pub candidates: u32,
     /// Seed of every random draw of the run.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = DEFAULT_SEED)]
     pub seed: u64,
     #[command(flatten)]
     pub mutation: MutationArgs,
@@ -518,7 +525,7 @@ pub struct MutationArgs {
     #[arg(long, value_enum, default_value_t = MutationRuleArg::Paper)]
     pub mutation_rule: MutationRuleArg,
     /// Per-parameter mutation probability of the seed code's rule.
-    #[arg(long, default_value_t = 0.9)]
+    #[arg(long, default_value_t = DEFAULT_MUTATION_RATE)]
     pub mutation_rate: f64,
 }
 
@@ -613,6 +620,36 @@ pub struct EvalArgs {
 }
 
 #[derive(Debug, Args)]
+pub struct ExportArgs {
+    #[command(flatten)]
+    pub robot: RobotArg,
+    /// The gait to export, as JSON (as `trot eval --gait` reads it, e.g. a run's best-gait.json).
+    #[arg(long)]
+    pub gait: PathBuf,
+    /// Ticks per second of the table (a servo loop's rate).
+    #[arg(long, default_value_t = 50.0)]
+    pub hz: f64,
+    /// Seconds of ramp-in, from the pose at rest to the gait (0: none).
+    #[arg(long, value_name = "SECONDS", default_value_t = 1.0)]
+    pub ramp_in: f64,
+    #[arg(long, value_enum, default_value_t = ExportFormat::Csv)]
+    pub format: ExportFormat,
+    /// The file to write (default: stdout).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum ExportFormat {
+    /// One row per tick: tick, time_s, section (ramp or loop), each joint's degrees and radians.
+    Csv,
+    /// The table with its rate, sections and joints (limits, rest pose, ticks clamped).
+    Json,
+    /// A C header of arrays (degrees and radians) for an Arduino-style loop.
+    CArray,
+}
+
+#[derive(Debug, Args)]
 pub struct RenderArgs {
     #[command(flatten)]
     pub robot: RobotArg,
@@ -646,13 +683,13 @@ pub struct RobotArg {
 #[derive(Debug, Clone, Copy, Args)]
 pub struct EpisodeArgs {
     /// Length of the measured window (s).
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = DEFAULT_DURATION)]
     pub duration: f64,
     /// Settling time before the window, motors holding the gait's starting pose (s).
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = DEFAULT_SETTLE)]
     pub settle: f64,
     /// Physics steps per simulated second (Hz).
-    #[arg(long, default_value_t = 240.0)]
+    #[arg(long, default_value_t = DEFAULT_STEP_HZ)]
     pub step_hz: f64,
 }
 

@@ -27,9 +27,11 @@ use trot_worker::{BundleError, GaitBounds, PackedBundle, RobotBundle, RobotModel
 /// The default cap of the bundles held in memory (bytes): twice the largest bundle.
 pub const DEFAULT_CACHE_BYTES: usize = 2 * trot_proto::limits::MAX_BUNDLE_BYTES;
 
-/// A bundle the coordinator accepted: its files and the gait bounds its manifest sets.
+/// A bundle the coordinator accepted: its files, its robot's name and the gait bounds its
+/// manifest sets.
 pub struct Accepted {
     pub packed: Arc<PackedBundle>,
+    pub robot: String,
     pub bounds: GaitBounds,
 }
 
@@ -175,10 +177,12 @@ impl BundleStore {
 
     /// Builds the robot unpacked under `hash` and caches the bundle as accepted.
     fn load(&self, hash: &str, packed: PackedBundle) -> Result<Arc<Accepted>, BundleError> {
-        let model = RobotModel::build(&RobotBundle::load(&self.folder.join(hash))?)?;
+        let robot = RobotBundle::load(&self.folder.join(hash))?;
+        let model = RobotModel::build(&robot)?;
         let bytes = packed.size();
         let accepted = Arc::new(Accepted {
             packed: Arc::new(packed),
+            robot: robot.name,
             bounds: model.bounds,
         });
         let evicted =

@@ -21,8 +21,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use tracing::Instrument;
 use trot_proto::{self as proto, RunState};
+use trot_worker::bundle::BUILTIN_NAME;
 use trot_worker::fingerprint::FingerprintError;
-use trot_worker::{BundleError, Fingerprint, PackedBundle};
+use trot_worker::{BundleError, Fingerprint, PackedBundle, RobotBundle};
 
 /// Everything a coordinator holds.
 pub struct Coordinator {
@@ -79,11 +80,28 @@ pub enum Unresumable {
     },
 }
 
-/// A robot bundle sent by a client that the coordinator did not accept.
+/// A robot bundle sent or named by a client that the coordinator did not accept.
 #[derive(Debug, thiserror::Error)]
 pub enum BundleRefused {
-    #[error("bundle: missing (the robot's files)")]
-    Missing,
+    #[error("bundle and robot: both given; give the robot's files or a reference to it, not both")]
+    Both,
+    #[error(
+        "robot: neither builtin nor bundle_hash is set (or leave robot unset for {BUILTIN_NAME})"
+    )]
+    NoReference,
+    #[error("robot.builtin = {0:?}: the built-in robot is {BUILTIN_NAME:?}")]
+    UnknownBuiltin(String),
+    #[error(
+        "robot.bundle_hash: this coordinator holds no bundle with hash {0} (upload it with \
+         UploadBundle, or send its files)"
+    )]
+    NotHeld(String),
+    /// A bundle named by hash that is in the data folder but does not read back.
+    #[error("robot.bundle_hash: {0}")]
+    Damaged(Unavailable),
+    /// An uploaded bundle the store could not record.
+    #[error("the store could not record the uploaded bundle: {0}")]
+    Unrecorded(StoreError),
     /// Its size or paths are wrong (the message names the bundle).
     #[error("{0}")]
     Malformed(BundleError),
@@ -157,13 +175,72 @@ impl Coordinator {
         self.capacity.reserve(&self.runs, more)
     }
 
-    /// Checks, unpacks and loads a robot bundle sent by a client, claimed until the run that
-    /// will name it is recorded.
-    pub async fn accept_bundle(
+    /// The robot of a create, claimed until the run that will name it is recorded: the files
+    /// sent (checked, unpacked and loaded), the bundle a reference names, or, with neither,
+    /// the built-in robot.
+    pub async fn robot_bundle(
         self: &Arc<Self>,
         bundle: Option<proto::Bundle>,
+        robot: Option<proto::RobotRef>,
     ) -> Result<ClaimedBundle, BundleRefused> {
-        let packed = PackedBundle::from(bundle.ok_or(BundleRefused::Missing)?);
+        use proto::robot_ref::Robot;
+        match (bundle, robot.map(|r| r.robot)) {
+            (Some(_), Some(_)) => Err(BundleRefused::Both),
+            (Some(bundle), None) => self.accept_bundle(PackedBundle::from(bundle)).await,
+            (None, Some(None)) => Err(BundleRefused::NoReference),
+            (None, None) => self.accept_builtin(BUILTIN_NAME).await,
+            (None, Some(Some(Robot::Builtin(name)))) => self.accept_builtin(&name).await,
+            (None, Some(Some(Robot::BundleHash(hash)))) => {
+                let claim = self.bundles.claim().await;
+                let accepted = self.fetch_bundle(hash.clone()).await.map_err(|e| match e {
+                    Unavailable::Unknown(hash) => BundleRefused::NotHeld(hash),
+                    other => BundleRefused::Damaged(other),
+                })?;
+                Ok(ClaimedBundle {
+                    hash,
+                    accepted,
+                    _claim: claim,
+                })
+            }
+        }
+    }
+
+    /// Keeps an uploaded bundle (checked as a create's) and records it in the store, so that
+    /// it stays across restarts and deletions; answers its hash, robot and size.
+    pub async fn upload_bundle(
+        self: &Arc<Self>,
+        bundle: proto::Bundle,
+    ) -> Result<proto::UploadBundleResponse, BundleRefused> {
+        let claimed = self.accept_bundle(PackedBundle::from(bundle)).await?;
+        let upload = proto::UploadBundleResponse {
+            hash: claimed.hash.clone(),
+            robot: claimed.accepted.robot.clone(),
+            size: claimed.accepted.packed.size() as u64,
+        };
+        self.store
+            .record_upload(&upload)
+            .map_err(BundleRefused::Unrecorded)?;
+        tracing::info!(bundle = %upload.hash, robot = %upload.robot, "bundle uploaded");
+        Ok(upload)
+    }
+
+    /// The robot compiled in under `name`, packed and accepted as a sent bundle would be.
+    async fn accept_builtin(self: &Arc<Self>, name: &str) -> Result<ClaimedBundle, BundleRefused> {
+        if name != BUILTIN_NAME {
+            return Err(BundleRefused::UnknownBuiltin(name.to_string()));
+        }
+        let packed = RobotBundle::builtin()
+            .and_then(|robot| PackedBundle::pack(&robot))
+            .map_err(BundleRefused::NotARobot)?;
+        self.accept_bundle(packed).await
+    }
+
+    /// Checks, unpacks and loads a robot bundle, claimed until the run that will name it is
+    /// recorded.
+    async fn accept_bundle(
+        self: &Arc<Self>,
+        packed: PackedBundle,
+    ) -> Result<ClaimedBundle, BundleRefused> {
         packed.check(None).map_err(BundleRefused::Malformed)?;
         let claim = self.bundles.claim().await;
         let coordinator = self.clone();
@@ -268,7 +345,7 @@ impl Coordinator {
                 bounds,
                 mutation,
                 scale: spec.mutation_scale,
-                seed: spec.seed,
+                seed: spec.seed(),
             },
             rounds: spec::rounds(&spec),
             fingerprint: self.serving_fingerprint(&spec),

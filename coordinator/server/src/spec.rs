@@ -1,4 +1,10 @@
-//! Run specifications: every field checked before a run is created.
+//! Run specifications: unset fields filled in with their defaults ([`resolve`]), then every
+//! field checked before a run is created ([`check`]).
+//!
+//! The defaults are owned here (and the episode's by [`EpisodeSettings::default`]); the `trot`
+//! command line takes its own from the same constants, so that a client in any language that
+//! leaves a field unset gets what `trot run create` gives without the flag. A run is stored
+//! resolved, so that a restart (or a later trot with other defaults) reads the same spec.
 //!
 //! A refused spec is a [`SpecError`] naming the field and its allowed range (the service
 //! answers it with INVALID_ARGUMENT), and nothing is created. The budget rule: `evaluations`
@@ -22,6 +28,58 @@ use trot_worker::fingerprint::{Fingerprint, MalformedFingerprint};
 pub const MAX_CANDIDATES: u32 = 10_000;
 pub const MAX_EVALUATIONS: u64 = 1_000_000;
 pub const MAX_MUTATION_SCALE: f64 = 10.0;
+
+/// Candidate evaluations of a run that names none.
+pub const DEFAULT_EVALUATIONS: u64 = 400;
+/// Candidates per round of a run that names none.
+pub const DEFAULT_CANDIDATES: u32 = 4;
+/// The seed of a run that names none (RunSpec.seed unset).
+pub const DEFAULT_SEED: u64 = 1;
+/// The default mutation scale. The paper gives none; every result in docs/ was measured at 0.1,
+/// though a sweep (docs/study.md, "The mutation scale") found 0.2-0.8 learn faster at 400
+/// evaluations.
+pub const DEFAULT_MUTATION_SCALE: f64 = 0.1;
+/// The seed code's per-parameter mutation probability, when its rule names none.
+pub const DEFAULT_MUTATION_RATE: f64 = 0.9;
+
+/// `spec` with every unset field (0 or absent: RunSpec's comments in trot.proto) given its
+/// default, but the robot's name, which [`name_robot`] fills in once the robot is known. Set
+/// fields are left as they are, for [`check`] to judge.
+pub fn resolve(mut spec: RunSpec) -> RunSpec {
+    if spec.evaluations == 0 {
+        spec.evaluations = DEFAULT_EVALUATIONS;
+    }
+    if spec.candidates == 0 {
+        spec.candidates = DEFAULT_CANDIDATES;
+    }
+    spec.seed = Some(spec.seed.unwrap_or(DEFAULT_SEED));
+    if spec.mutation_scale == 0.0 {
+        spec.mutation_scale = DEFAULT_MUTATION_SCALE;
+    }
+    match spec.mutation_rule() {
+        MutationRule::Unspecified => spec.set_mutation_rule(MutationRule::Paper),
+        MutationRule::SeedCode if spec.mutation_rate == 0.0 => {
+            spec.mutation_rate = DEFAULT_MUTATION_RATE
+        }
+        MutationRule::Paper | MutationRule::SeedCode => {}
+    }
+    let defaults = trot_proto::EpisodeSettings::from(EpisodeSettings::default());
+    let settings = spec.settings.get_or_insert(defaults);
+    if settings.duration == 0.0 {
+        settings.duration = defaults.duration;
+    }
+    if settings.step_hz == 0.0 {
+        settings.step_hz = defaults.step_hz;
+    }
+    spec
+}
+
+/// Names the run's robot `robot` (its bundle's name) if the spec names none.
+pub fn name_robot(spec: &mut RunSpec, robot: &str) {
+    if spec.robot.is_empty() {
+        spec.robot = robot.to_string();
+    }
+}
 
 /// A spec field outside its allowed range, named with the range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -125,7 +183,7 @@ mod tests {
             robot: "trotbot".into(),
             evaluations: 100,
             candidates: 4,
-            seed: 1,
+            seed: Some(1),
             mutation_scale: 0.1,
             mutation_rule: MutationRule::Paper as i32,
             mutation_rate: 0.0,
@@ -148,6 +206,51 @@ mod tests {
 
     fn refused(spec: RunSpec) -> String {
         check(&spec).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn an_empty_spec_resolves_to_the_command_lines_defaults_and_passes() {
+        let mut resolved = resolve(RunSpec::default());
+        name_robot(&mut resolved, "trotbot");
+        // The good spec is the command line's defaults but for its budget.
+        assert_eq!(resolved, good_but(|s| s.evaluations = 400));
+        assert_eq!(check(&resolved).unwrap(), Mutation::Paper);
+        assert_eq!(resolve(resolved.clone()), resolved, "not idempotent");
+        name_robot(&mut resolved, "other");
+        assert_eq!(resolved.robot, "trotbot", "a named robot was renamed");
+    }
+
+    #[test]
+    fn set_fields_are_kept_and_zero_is_a_seed_and_a_settling_time() {
+        let spec = RunSpec {
+            robot: "mine".into(),
+            evaluations: 8,
+            candidates: 2,
+            seed: Some(0),
+            mutation_rule: MutationRule::SeedCode as i32,
+            settings: Some(EpisodeSettings {
+                duration: 2.0,
+                ..Default::default()
+            }),
+            ..Default::default()
+        };
+        let resolved = resolve(spec);
+        assert_eq!(resolved.robot, "mine");
+        assert_eq!((resolved.evaluations, resolved.candidates), (8, 2));
+        assert_eq!(resolved.seed, Some(0));
+        assert_eq!(resolved.mutation_rate, DEFAULT_MUTATION_RATE);
+        assert_eq!(
+            resolved.settings,
+            Some(EpisodeSettings {
+                duration: 2.0,
+                settle: 0.0,
+                step_hz: 240.0,
+            })
+        );
+        assert_eq!(check(&resolved).unwrap(), Mutation::SeedCode { rate: 0.9 });
+        // A set field out of range is still refused, not replaced.
+        let refused = resolve(good_but(|s| s.mutation_scale = -1.0));
+        assert!(check(&refused).is_err());
     }
 
     #[test]

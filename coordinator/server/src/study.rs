@@ -51,8 +51,6 @@ pub enum StudyError {
     Seeds(u32),
     #[error("first_seed = {0}: first_seed + seeds overflows")]
     SeedOverflow(u64),
-    #[error("base: missing (robot, mutation and episode settings)")]
-    MissingBase,
     /// A configuration whose run spec is refused.
     #[error("configs[{index}] ({label}): {error}")]
     Config {
@@ -64,8 +62,10 @@ pub enum StudyError {
     Duplicate { index: usize, label: String },
 }
 
-/// Checks `spec` field by field and completes it: a configuration's zero evaluations,
-/// candidates or duration mean the base spec's, and each configuration gets its label.
+/// Checks `spec` field by field and completes it: the base spec's unset fields take their
+/// defaults ([`spec::resolve`]; an unset base, every default), a configuration's zero
+/// evaluations, candidates or duration mean the base spec's, and each configuration gets its
+/// label.
 /// Returns the completed spec and the run spec of every (configuration, seed index).
 pub fn plan(mut spec: proto::StudySpec) -> Result<(proto::StudySpec, Vec<RunPlan>), StudyError> {
     if spec.kind() == StudyKind::Unspecified {
@@ -86,7 +86,8 @@ pub fn plan(mut spec: proto::StudySpec) -> Result<(proto::StudySpec, Vec<RunPlan
     if spec.first_seed.checked_add(u64::from(spec.seeds)).is_none() {
         return Err(StudyError::SeedOverflow(spec.first_seed));
     }
-    let base = spec.base.clone().ok_or(StudyError::MissingBase)?;
+    let base = spec::resolve(spec.base.clone().unwrap_or_default());
+    spec.base = Some(base.clone());
     let kind = spec.kind();
     let mut seen = BTreeSet::new();
     let mut plans = Vec::new();
@@ -125,7 +126,7 @@ pub fn plan(mut spec: proto::StudySpec) -> Result<(proto::StudySpec, Vec<RunPlan
         }
         for seed_index in 0..spec.seeds {
             let mut run = run.clone();
-            run.seed = spec.first_seed + u64::from(seed_index);
+            run.seed = Some(spec.first_seed + u64::from(seed_index));
             plans.push(RunPlan {
                 config: i as u32,
                 seed_index,
@@ -260,7 +261,7 @@ mod tests {
         assert_eq!(labels, ["40x1", "20x2", "10x4", "5x8"]);
         assert_eq!(plans.len(), 12);
         for plan in &plans {
-            assert_eq!(plan.spec.seed, 10 + u64::from(plan.seed_index));
+            assert_eq!(plan.spec.seed, Some(10 + u64::from(plan.seed_index)));
             assert_eq!(plan.spec.evaluations, 40);
         }
         assert_eq!(plans[11].spec.candidates, 8);

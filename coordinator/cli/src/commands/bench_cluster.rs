@@ -63,7 +63,7 @@ pub(super) fn spec(
         mutation: MutationArgs {
             mutation_scale: DEFAULT_MUTATION_SCALE,
             mutation_rule: MutationRuleArg::Paper,
-            mutation_rate: 0.9,
+            mutation_rate: crate::cli::DEFAULT_MUTATION_RATE,
         },
         episode,
         verification: VerificationArgs { replicas: 1 },

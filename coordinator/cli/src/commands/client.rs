@@ -41,11 +41,12 @@ pub fn create_request(spec: &RunSpecArgs) -> anyhow::Result<proto::CreateRunRequ
         spec: Some(proto::RunSpec {
             evaluations: spec.evaluations,
             candidates: spec.candidates,
-            seed: spec.seed,
+            seed: Some(spec.seed),
             replicas: spec.verification.replicas,
             ..base
         }),
         bundle: Some(bundle),
+        robot: None,
     })
 }
 

@@ -112,7 +112,7 @@ impl From<&proto::Run> for RunSummaryView {
             spec: SpecView {
                 evaluations: spec.evaluations,
                 candidates: spec.candidates,
-                seed: spec.seed,
+                seed: spec.seed(),
                 mutation_scale: spec.mutation_scale,
                 mutation_rule: spec.mutation_rule().as_str_name(),
                 mutation_rate: spec.mutation_rate,
@@ -181,7 +181,10 @@ pub fn describe(run: &proto::Run) -> Result<String, std::fmt::Error> {
     writeln!(
         out,
         "budget        {} evaluations, {} candidates per round, seed {}, mutation scale {}",
-        spec.evaluations, spec.candidates, spec.seed, spec.mutation_scale
+        spec.evaluations,
+        spec.candidates,
+        spec.seed(),
+        spec.mutation_scale
     )?;
     if spec.replicas > 1 {
         writeln!(

@@ -1,10 +1,12 @@
-//! `trot.v1.TrotService`: create, get, list, watch, cancel and delete runs; list workers and
-//! clear their fences. Its study calls are in [`super::studies`], its Backup in
+//! `trot.v1.TrotService`: create, get, list, watch, cancel and delete runs; upload and list
+//! robot bundles; list workers and clear their fences. Its study calls are in [`super::studies`], its Backup in
 //! [`super::backups`]; deletions are [`crate::deletion`]'s.
 //!
-//! Every request is checked before anything changes: a bad spec or bundle, or a ListRuns page
-//! size or token, is INVALID_ARGUMENT naming the field, an unknown run NOT_FOUND, and so is a
-//! worker name that holds no fence. ListRuns answers a page of summaries ([`crate::listing`]);
+//! A create's unset spec fields take their defaults ([`spec::resolve`]) before anything is
+//! checked. Every request is checked before anything changes: a bad spec or bundle, or a
+//! ListRuns or ListBundles page size or token, is INVALID_ARGUMENT naming the field, an
+//! unknown run NOT_FOUND, and so is a bundle hash the coordinator does not hold and a worker
+//! name that holds no fence. ListRuns answers a page of summaries ([`crate::listing`]);
 //! WatchRun sends the run whole, then only what changed ([`crate::run_updates`]).
 
 use super::{backups, studies};
@@ -64,12 +66,14 @@ impl TrotService for Clients {
         request: Request<proto::CreateRunRequest>,
     ) -> Result<Response<proto::Run>, Status> {
         let request = request.into_inner();
-        let spec = request
-            .spec
-            .ok_or_else(|| Status::invalid_argument("spec: missing"))?;
+        let mut spec = spec::resolve(request.spec.unwrap_or_default());
         let mutation = spec::check(&spec)?;
         let reservation = self.coordinator.reserve(1)?;
-        let bundle = self.coordinator.accept_bundle(request.bundle).await?;
+        let bundle = self
+            .coordinator
+            .robot_bundle(request.bundle, request.robot)
+            .await?;
+        spec::name_robot(&mut spec, &bundle.accepted.robot);
         let run = Coordinator::new_run(spec, &bundle.hash);
         self.coordinator
             .store
@@ -119,6 +123,22 @@ impl TrotService for Clients {
             run.ended().await;
         }
         Ok(Response::new(self.whole(&run)?))
+    }
+
+    async fn upload_bundle(
+        &self,
+        request: Request<proto::Bundle>,
+    ) -> Result<Response<proto::UploadBundleResponse>, Status> {
+        let uploaded = self.coordinator.upload_bundle(request.into_inner()).await?;
+        Ok(Response::new(uploaded))
+    }
+
+    async fn list_bundles(
+        &self,
+        request: Request<proto::ListBundlesRequest>,
+    ) -> Result<Response<proto::ListBundlesResponse>, Status> {
+        let page = listing::bundles_page(&self.coordinator.store, request.get_ref())?;
+        Ok(Response::new(page))
     }
 
     async fn create_study(

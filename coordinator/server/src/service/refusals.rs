@@ -42,10 +42,16 @@ impl From<AtCapacity> for Status {
 impl From<BundleRefused> for Status {
     fn from(error: BundleRefused) -> Status {
         match error {
-            BundleRefused::Interrupted(_) => Status::internal(error.to_string()),
-            BundleRefused::Missing | BundleRefused::Malformed(_) | BundleRefused::NotARobot(_) => {
-                Status::invalid_argument(error.to_string())
+            BundleRefused::Interrupted(_) | BundleRefused::Unrecorded(_) => {
+                Status::internal(error.to_string())
             }
+            BundleRefused::NotHeld(_) => Status::not_found(error.to_string()),
+            BundleRefused::Damaged(_) => Status::data_loss(error.to_string()),
+            BundleRefused::Malformed(_)
+            | BundleRefused::NotARobot(_)
+            | BundleRefused::Both
+            | BundleRefused::UnknownBuiltin(_)
+            | BundleRefused::NoReference => Status::invalid_argument(error.to_string()),
         }
     }
 }
@@ -63,7 +69,10 @@ impl From<UnfenceError> for Status {
 
 impl From<PageError> for Status {
     fn from(error: PageError) -> Status {
-        Status::invalid_argument(error.to_string())
+        match error {
+            PageError::Size(_) | PageError::Token(_) => Status::invalid_argument(error.to_string()),
+            PageError::Store(_) => Status::internal(error.to_string()),
+        }
     }
 }
 
@@ -127,9 +136,19 @@ mod tests {
         let study = Status::from(StudyError::EmptyName);
         assert_eq!(study.code(), Code::InvalidArgument);
         assert_eq!(study.message(), "name: empty");
-        let bundle = Status::from(BundleRefused::Missing);
+        let bundle = Status::from(BundleRefused::Both);
         assert_eq!(bundle.code(), Code::InvalidArgument);
-        assert_eq!(bundle.message(), "bundle: missing (the robot's files)");
+        assert_eq!(
+            bundle.message(),
+            "bundle and robot: both given; give the robot's files or a reference to it, not both"
+        );
+        let unheld = Status::from(BundleRefused::NotHeld("ab12".into()));
+        assert_eq!(unheld.code(), Code::NotFound);
+        assert_eq!(
+            unheld.message(),
+            "robot.bundle_hash: this coordinator holds no bundle with hash ab12 (upload it with \
+             UploadBundle, or send its files)"
+        );
         let unfenced = Status::from(UnfenceError::NotFenced("w".into()));
         assert_eq!(unfenced.code(), Code::NotFound);
         assert_eq!(unfenced.message(), "no fenced worker is named 'w'");

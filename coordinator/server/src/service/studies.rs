@@ -44,10 +44,20 @@ pub async fn create(
     let (spec, plans) = study::plan(spec)?;
     let reservation = coordinator.reserve(plans.len())?;
     let mutation = spec::check(&plans[0].spec)?;
-    let bundle = coordinator.accept_bundle(request.bundle).await?;
+    let bundle = coordinator
+        .robot_bundle(request.bundle, request.robot)
+        .await?;
+    let mut spec = spec;
+    if let Some(base) = spec.base.as_mut() {
+        spec::name_robot(base, &bundle.accepted.robot);
+    }
     let runs: Vec<_> = plans
         .iter()
-        .map(|plan| Coordinator::new_run(plan.spec.clone(), &bundle.hash))
+        .map(|plan| {
+            let mut run = plan.spec.clone();
+            spec::name_robot(&mut run, &bundle.accepted.robot);
+            Coordinator::new_run(run, &bundle.hash)
+        })
         .collect();
     let record = StudyRecord {
         id: uuid::Uuid::new_v4().simple().to_string()[..12].to_string(),

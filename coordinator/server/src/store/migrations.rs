@@ -85,6 +85,14 @@ CREATE TABLE study_runs (
     r#"
 ALTER TABLE evaluations ADD COLUMN confirmed_by TEXT;
 "#,
+    r#"
+CREATE TABLE uploaded_bundles (
+    hash          TEXT PRIMARY KEY,
+    robot         TEXT NOT NULL,
+    size          INTEGER NOT NULL,
+    uploaded_unix REAL NOT NULL
+);
+"#,
 ];
 
 /// Brings the schema of `connection`, the store at `path`, up to the last migration.

@@ -10,6 +10,9 @@
 pub mod backup;
 mod migrations;
 mod removal;
+mod uploads;
+
+pub use uploads::UploadPage;
 
 use crate::study::{Member, StudyRecord};
 use prost::Message;
@@ -85,7 +88,7 @@ fn insert_run(connection: &Connection, run: &proto::Run) -> rusqlite::Result<()>
             run.bundle_hash,
             spec.evaluations as i64,
             spec.candidates,
-            spec.seed as i64,
+            spec.seed() as i64,
             run.total_rounds,
             state_name(run.state()),
             spec.encode_to_vec(),
@@ -480,7 +483,7 @@ mod tests {
                 robot: "trotbot".into(),
                 evaluations: 4,
                 candidates: 2,
-                seed: 3,
+                seed: Some(3),
                 mutation_scale: 0.1,
                 ..Default::default()
             }),

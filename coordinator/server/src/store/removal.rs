@@ -40,21 +40,25 @@ impl Store {
         Ok(())
     }
 
-    /// Whether some stored run or study still names the bundle `hash`.
+    /// Whether some stored run or study still names the bundle `hash`, or it was uploaded
+    /// (an uploaded bundle stays until the coordinator is told otherwise).
     pub fn bundle_in_use(&self, hash: &str) -> Result<bool, StoreError> {
         Ok(self.lock().query_row(
             "SELECT EXISTS (SELECT 1 FROM runs WHERE bundle_hash = ?1)
-                 OR EXISTS (SELECT 1 FROM studies WHERE bundle_hash = ?1)",
+                 OR EXISTS (SELECT 1 FROM studies WHERE bundle_hash = ?1)
+                 OR EXISTS (SELECT 1 FROM uploaded_bundles WHERE hash = ?1)",
             params![hash],
             |r| r.get(0),
         )?)
     }
 
-    /// Every bundle hash a stored run or study names.
+    /// Every bundle hash a stored run or study names, and every uploaded one.
     pub fn bundles_in_use(&self) -> Result<BTreeSet<String>, StoreError> {
         let connection = self.lock();
-        let mut query = connection
-            .prepare("SELECT bundle_hash FROM runs UNION SELECT bundle_hash FROM studies")?;
+        let mut query = connection.prepare(
+            "SELECT bundle_hash FROM runs UNION SELECT bundle_hash FROM studies
+             UNION SELECT hash FROM uploaded_bundles",
+        )?;
         let hashes = query
             .query_map([], |r| r.get(0))?
             .collect::<Result<_, _>>()?;

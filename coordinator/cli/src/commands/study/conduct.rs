@@ -41,6 +41,7 @@ pub async fn conduct(
     let request = proto::CreateStudyRequest {
         spec: Some(spec),
         bundle: Some(bundle),
+        robot: None,
     };
     match &args.coordinator {
         Some(url) => {

@@ -205,7 +205,7 @@ fn run_data(run: &proto::Run, seed_index: u32) -> RunData {
     RunData {
         run_id: run.id.clone(),
         seed_index,
-        seed: run.spec.as_ref().map_or(0, |s| s.seed),
+        seed: run.spec.as_ref().map_or(0, |s| s.seed()),
         state: state_name(run.state()).to_string(),
         final_fitness: run.best_fitness,
         wall_s: times.clone().map(|t| t.wall).sum(),

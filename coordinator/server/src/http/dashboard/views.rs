@@ -52,7 +52,7 @@ impl From<&proto::Run> for RunView {
             round: run.round,
             total_rounds: run.total_rounds,
             candidates: spec.candidates,
-            seed: spec.seed,
+            seed: spec.seed(),
             replicas: spec.replicas,
             duration_s: spec.settings.unwrap_or_default().duration,
             evaluations_done: run.evaluations_done,
