@@ -21,6 +21,8 @@
 //!   validation and random draws.
 //! - [`episode`]: one evaluation: settle, walk the measured window, measure the distance and the
 //!   metrics that say whether to trust it.
+//! - [`playback`]: a gait as servo angles per tick (ramp-in, one period to loop, clamped to
+//!   the joint limits), for `trot export`.
 //! - [`trace`]: one episode recorded for pictures: side views of the robot and every joint's
 //!   angle against time.
 //! - [`fingerprint`]: the build's determinism fingerprint (its identity and the bits of a
@@ -51,6 +53,7 @@ pub mod manifest;
 pub mod metrics;
 pub mod model;
 pub mod pack;
+pub mod playback;
 mod pool;
 mod prepare;
 pub mod trace;

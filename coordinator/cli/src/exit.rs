@@ -14,6 +14,7 @@ use std::process::ExitCode;
 use trot_report::ReportError;
 use trot_worker::agent::AgentError;
 use trot_worker::episode::EpisodeError;
+use trot_worker::playback::PlaybackError;
 use trot_worker::{BundleError, GaitError};
 
 pub const SUCCESS: ExitCode = ExitCode::SUCCESS;
@@ -29,6 +30,7 @@ pub struct InvalidInput(pub String);
 pub fn code_for(error: &anyhow::Error) -> ExitCode {
     let invalid = error.chain().any(|cause| {
         cause.is::<BundleError>()
+            || cause.is::<PlaybackError>()
             || cause.is::<GaitError>()
             || cause.is::<InvalidInput>()
             || matches!(

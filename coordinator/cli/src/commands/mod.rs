@@ -12,6 +12,7 @@ mod certs;
 mod client;
 mod coordinator;
 mod eval;
+mod export;
 mod follow;
 mod health;
 mod local_cluster;
@@ -38,6 +39,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
     match command {
         Command::Eval(args) => eval::run(&args),
         Command::Render(args) => render::run(&args),
+        Command::Export(args) => export::run(&args),
         Command::Robot(RobotCommand::Show { robot, json }) => robot::show(&robot, json),
         Command::Bench(BenchCommand::Sim(args)) => bench::run(&args),
         Command::Bench(BenchCommand::Cluster(args)) => {
