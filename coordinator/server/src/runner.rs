@@ -311,10 +311,10 @@ impl Runner {
             .iter()
             .map(|e| EvaluationRow {
                 candidate: e.candidate,
-                gait: candidates[e.candidate as usize].clone(),
-                result: e.result.clone(),
-                worker: e.worker.clone(),
-                confirmed_by: e.confirmed_by.clone(),
+                gait: &candidates[e.candidate as usize],
+                result: &e.result,
+                worker: &e.worker,
+                confirmed_by: &e.confirmed_by,
                 waited_s: e.waited.as_secs_f64(),
                 attempts: e.attempts,
             })

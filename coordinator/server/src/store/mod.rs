@@ -3,8 +3,10 @@
 //! moment resumes its runs from their last committed round. A round is committed in one
 //! transaction. docs/store.md describes the schema for sqlite3 and pandas users.
 //!
-//! Gaits are stored as JSON (exact: serde_json prints and parses f64 losslessly); specs also as
-//! their protobuf bytes, which is what the coordinator reads back. The schema's versions are
+//! A round's best gait is stored as JSON (exact: serde_json prints and parses f64 losslessly),
+//! each evaluation's gait as its vector of little-endian f64s ([`gait_blob`]: a row per
+//! evaluation is the store's hot path, and nothing in trot reads it back); specs as their
+//! protobuf bytes, which is what the coordinator reads back. The schema's versions are
 //! [`migrations`]; deleting runs and studies is [`removal`], copies are [`backup`].
 
 pub mod backup;
@@ -45,14 +47,14 @@ pub enum StoreError {
     Json(#[from] serde_json::Error),
 }
 
-/// One evaluation as committed with its round.
-pub struct EvaluationRow {
+/// One evaluation as committed with its round, borrowed from the round's results.
+pub struct EvaluationRow<'a> {
     pub candidate: u32,
-    pub gait: Gait,
-    pub result: Result<proto::Outcome, String>,
-    pub worker: String,
+    pub gait: &'a Gait,
+    pub result: &'a Result<proto::Outcome, String>,
+    pub worker: &'a str,
     /// For a verified run: the other workers whose answers agreed with `worker`'s.
-    pub confirmed_by: Vec<String>,
+    pub confirmed_by: &'a [String],
     pub waited_s: f64,
     /// Times the task was issued before this result.
     pub attempts: u32,
@@ -194,7 +196,7 @@ impl Store {
         id: &str,
         record: &proto::RoundRecord,
         best: &Gait,
-        evaluations: &[EvaluationRow],
+        evaluations: &[EvaluationRow<'_>],
     ) -> Result<(), StoreError> {
         let mut connection = self.lock();
         let tx = connection.transaction()?;
@@ -217,20 +219,22 @@ impl Store {
                 t.episodes,
             ],
         )?;
+        let mut insert = tx.prepare_cached(
+            "INSERT INTO evaluations VALUES
+             (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17)",
+        )?;
+        let mut gait = Vec::new();
         for e in evaluations {
-            let (outcome, error) = match &e.result {
+            let (outcome, error) = match e.result {
                 Ok(o) => (Some(o), None),
                 Err(error) => (None, Some(error.as_str())),
             };
-            tx.prepare_cached(
-                "INSERT INTO evaluations VALUES
-                 (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17)",
-            )?
-            .execute(params![
+            gait_blob(e.gait, &mut gait);
+            insert.execute(params![
                 id,
                 record.round,
                 e.candidate,
-                serde_json::to_string(&e.gait)?,
+                gait,
                 outcome.map(|o| o.fitness),
                 error,
                 outcome.map(|o| o.lateral_drift),
@@ -246,6 +250,7 @@ impl Store {
                 (!e.confirmed_by.is_empty()).then(|| e.confirmed_by.join(",")),
             ])?;
         }
+        drop(insert);
         tx.execute(
             "UPDATE runs SET state = ?2 WHERE id = ?1",
             params![id, state_name(RunState::Running)],
@@ -390,6 +395,17 @@ fn read_rounds(
         .collect()
 }
 
+/// An evaluation's gait as stored: `Gait::to_vector`'s order (omega, then every joint's
+/// amplitude, phase, offset), each f64 little-endian, written into `out` (cleared first).
+/// `Gait::from_vector` with the robot's joint count reads it back.
+fn gait_blob(gait: &Gait, out: &mut Vec<u8>) {
+    out.clear();
+    let parts = [&gait.amplitude, &gait.phase, &gait.offset];
+    for x in std::iter::once(&gait.omega).chain(parts.into_iter().flatten()) {
+        out.extend_from_slice(&x.to_le_bytes());
+    }
+}
+
 /// For the store's tests: commits round `round` of run `id`, with `candidates` evaluations of
 /// one gait.
 #[cfg(test)]
@@ -400,13 +416,14 @@ pub(crate) fn commit_test_round(store: &Store, id: &str, round: u32, candidates:
         phase: vec![0.2],
         offset: vec![0.3],
     };
+    let result = Ok(proto::Outcome::default());
     let evaluations: Vec<EvaluationRow> = (0..candidates)
         .map(|candidate| EvaluationRow {
             candidate,
-            gait: gait.clone(),
-            result: Ok(proto::Outcome::default()),
-            worker: "w".into(),
-            confirmed_by: Vec::new(),
+            gait: &gait,
+            result: &result,
+            worker: "w",
+            confirmed_by: &[],
             waited_s: 0.0,
             attempts: 1,
         })
@@ -505,15 +522,17 @@ mod tests {
         {
             let store = Store::open(&path).unwrap();
             store.insert_run(&run).unwrap();
+            let result = Ok(proto::Outcome {
+                fitness: record.best_fitness,
+                ..Default::default()
+            });
+            let confirmed_by = ["v".to_string(), "u".to_string()];
             let row = EvaluationRow {
                 candidate: 0,
-                gait: gait.clone(),
-                result: Ok(proto::Outcome {
-                    fitness: record.best_fitness,
-                    ..Default::default()
-                }),
-                worker: "w".into(),
-                confirmed_by: vec!["v".into(), "u".into()],
+                gait: &gait,
+                result: &result,
+                worker: "w",
+                confirmed_by: &confirmed_by,
                 waited_s: 0.0,
                 attempts: 2,
             };
@@ -524,9 +543,18 @@ mod tests {
         let run = &loaded[0];
         assert_eq!(run.state(), RunState::Running);
         assert_eq!(run.rounds, vec![record]);
-        assert_eq!(run.best_gait, Some(gait.into()));
+        assert_eq!(run.best_gait, Some(gait.clone().into()));
         assert_eq!(run.evaluations_done, 1);
         assert_eq!(run.workers, ["u", "v", "w"]);
+        let blob: Vec<u8> = Connection::open(&path)
+            .unwrap()
+            .query_row("SELECT gait FROM evaluations", [], |r| r.get(0))
+            .unwrap();
+        let vector: Vec<f64> = blob
+            .chunks_exact(8)
+            .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+            .collect();
+        assert_eq!(Gait::from_vector(&vector, 1).unwrap(), gait);
     }
 
     #[test]
