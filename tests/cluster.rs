@@ -181,23 +181,26 @@ fn refusal_of(cluster: &Cluster, hello: trot_proto::Hello) -> tonic::Status {
 #[test]
 fn a_worker_of_another_protocol_version_is_refused_naming_both() {
     let cluster = Cluster::start(0);
-    let status = refusal_of(
-        &cluster,
-        trot_proto::Hello {
-            name: "old".into(),
-            slots: 1,
-            protocol_version: 99,
-            version: "0.0.0".into(),
-            ..Default::default()
-        },
-    );
-    assert_eq!(status.code(), tonic::Code::FailedPrecondition);
-    let message = status.message();
-    let ours = format!("version {}", trot_proto::PROTOCOL_VERSION);
-    assert!(
-        message.contains("version 99") && message.contains(&ours),
-        "{message}"
-    );
+    // The previous version (a worker that sends no Results batches) and a far one.
+    for version in [trot_proto::PROTOCOL_VERSION - 1, 99] {
+        let status = refusal_of(
+            &cluster,
+            trot_proto::Hello {
+                name: "old".into(),
+                slots: 1,
+                protocol_version: version,
+                version: "0.0.0".into(),
+                ..Default::default()
+            },
+        );
+        assert_eq!(status.code(), tonic::Code::FailedPrecondition);
+        let message = status.message();
+        let ours = format!("version {}", trot_proto::PROTOCOL_VERSION);
+        assert!(
+            message.contains(&format!("version {version}")) && message.contains(&ours),
+            "{message}"
+        );
+    }
     assert_eq!(cluster.workers(), Vec::<serde_json::Value>::new());
 }
 

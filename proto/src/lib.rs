@@ -32,5 +32,7 @@ pub const FILE_DESCRIPTOR_SET: &[u8] = tonic::include_file_descriptor_set!("trot
 /// renumbered or retyped, a field's meaning or unit changed, a message or call a peer must now
 /// send or answer. A field or call old peers may ignore needs no bump (docs/cluster.md).
 ///
-/// Version 2: Hello must carry the worker's determinism fingerprint.
-pub const PROTOCOL_VERSION: u32 = 2;
+/// Version 2: Hello must carry the worker's determinism fingerprint. Version 3: a worker may
+/// send `Results` (several results and its free slots in one message), which a version 2
+/// coordinator would ignore.
+pub const PROTOCOL_VERSION: u32 = 3;

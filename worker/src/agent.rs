@@ -2,7 +2,8 @@
 //!
 //! One bidirectional stream per connection: Hello (name, slots, protocol version, the build's
 //! determinism fingerprint), then a work request for every free slot; each task's result frees
-//! its slot and asks for the next, and heartbeats go out in between. Each task is readied off the message loop (`prepare`:
+//! its slot and asks for the next (results finished together go in one `Results` message,
+//! with the slots they free), and heartbeats go out in between. Each task is readied off the message loop (`prepare`:
 //! its robot from the bundle cache, fetched by hash over this connection the first time) and
 //! its episode runs on the simulation threads (`pool`). When the coordinator goes away, or
 //! says Goodbye because it is stopping, the worker reconnects with capped exponential backoff;
@@ -330,11 +331,16 @@ impl Connection {
                     }
                 }
                 Some(result) = results.recv() => {
-                    held.remove(&result.task_id);
-                    send(outbox, worker_message::Kind::Result(result))?;
-                    if hand_back_at.is_none() {
-                        send(outbox, worker_message::Kind::WorkRequest(proto::WorkRequest { slots: 1 }))?;
+                    // Every result already finished goes in one message, with the slots it frees.
+                    let mut batch = vec![result];
+                    while let Ok(result) = results.try_recv() {
+                        batch.push(result);
                     }
+                    for result in &batch {
+                        held.remove(&result.task_id);
+                    }
+                    let slots = if hand_back_at.is_none() { batch.len() as u32 } else { 0 };
+                    send(outbox, worker_message::Kind::Results(proto::Results { results: batch, slots }))?;
                 }
                 _ = heartbeat.tick() => send(outbox, worker_message::Kind::Heartbeat(proto::Heartbeat {}))?,
                 () = stop_requested(&mut stopping), if hand_back_at.is_none() => {

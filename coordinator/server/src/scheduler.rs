@@ -480,52 +480,30 @@ impl Scheduler {
 
     /// The worker has `slots` more free slots.
     pub fn grant(&self, worker: u64, slots: u32) {
-        let mut state = self.lock();
-        if let Some(session) = state.workers.get_mut(&worker) {
-            session.free = (session.free + slots).min(session.slots);
-        }
-        state.reindex(worker);
-        state.dispatch_to(worker);
+        self.lock().grant(worker, slots);
     }
 
     /// A result from `worker`: a fault sends the task to another worker; an answer counts
     /// toward the task's result, which goes to its run once settled. A result for a task the
     /// worker does not hold (or no longer) is ignored.
+    /// A result from `worker`: a fault sends the task to another worker; an answer counts
+    /// toward the task's result, which goes to its run once settled. A result for a task the
+    /// worker does not hold (or no longer) is ignored.
     pub fn complete(&self, worker: u64, result: proto::TaskResult) {
+        self.lock().complete(worker, result);
+    }
+
+    /// Results that finished together and then `slots` more free slots, under one lock: each
+    /// result as [`Scheduler::complete`] takes it (one the worker does not hold is ignored,
+    /// the others count), then [`Scheduler::grant`].
+    pub fn finish(&self, worker: u64, results: Vec<proto::TaskResult>, slots: u32) {
         let mut state = self.lock();
-        let held = state
-            .workers
-            .get(&worker)
-            .filter(|s| s.leases.contains(&result.task_id))
-            .and_then(|_| state.tasks.get(&result.task_id));
-        let Some(held) = held else {
-            state.metrics.rejected_unheld.inc();
-            tracing::warn!(
-                worker,
-                task = result.task_id,
-                "ignored a result for a task this worker does not hold (or already done)"
-            );
-            return;
-        };
-        let answered = matches!(result.result, Some(task_result::Result::Outcome(_)));
-        let result = outcome_check::vetted(result, &held.task);
-        if answered && result.worker_fault {
-            state.metrics.rejected_implausible.inc();
+        for result in results {
+            state.complete(worker, result);
         }
-        if result.worker_fault {
-            let error = match result.result {
-                Some(task_result::Result::Error(error)) => error,
-                _ => "unknown worker failure".into(),
-            };
-            state.fault(worker, result.task_id, error);
-            return;
+        if slots > 0 {
+            state.grant(worker, slots);
         }
-        let answer = match result.result {
-            Some(task_result::Result::Outcome(outcome)) => Ok(outcome),
-            Some(task_result::Result::Error(error)) => Err(error),
-            None => Err("the worker sent an empty result".into()),
-        };
-        state.answer(worker, result.task_id, answer);
     }
 
     /// The worker will not finish `task_ids` (it is stopping): those it holds are queued again,
@@ -726,6 +704,52 @@ fn given_up_message(faults: &[Fault]) -> String {
 }
 
 impl State {
+    /// See [`Scheduler::grant`].
+    fn grant(&mut self, worker: u64, slots: u32) {
+        if let Some(session) = self.workers.get_mut(&worker) {
+            session.free = (session.free + slots).min(session.slots);
+        }
+        self.reindex(worker);
+        self.dispatch_to(worker);
+    }
+
+    /// See [`Scheduler::complete`].
+    fn complete(&mut self, worker: u64, result: proto::TaskResult) {
+        let held = self
+            .workers
+            .get(&worker)
+            .filter(|s| s.leases.contains(&result.task_id))
+            .and_then(|_| self.tasks.get(&result.task_id));
+        let Some(held) = held else {
+            self.metrics.rejected_unheld.inc();
+            tracing::warn!(
+                worker,
+                task = result.task_id,
+                "ignored a result for a task this worker does not hold (or already done)"
+            );
+            return;
+        };
+        let answered = matches!(result.result, Some(task_result::Result::Outcome(_)));
+        let result = outcome_check::vetted(result, &held.task);
+        if answered && result.worker_fault {
+            self.metrics.rejected_implausible.inc();
+        }
+        if result.worker_fault {
+            let error = match result.result {
+                Some(task_result::Result::Error(error)) => error,
+                _ => "unknown worker failure".into(),
+            };
+            self.fault(worker, result.task_id, error);
+            return;
+        }
+        let answer = match result.result {
+            Some(task_result::Result::Outcome(outcome)) => Ok(outcome),
+            Some(task_result::Result::Error(error)) => Err(error),
+            None => Err("the worker sent an empty result".into()),
+        };
+        self.answer(worker, result.task_id, answer);
+    }
+
     fn name_of(&self, worker: u64) -> String {
         self.workers
             .get(&worker)
@@ -1342,6 +1366,36 @@ mod tests {
         scheduler.leave(first);
         scheduler.complete(first, result(issued[0].task_id));
         assert_eq!(metrics.rejected_unheld.get(), 1);
+    }
+
+    #[test]
+    fn a_batch_of_results_counts_each_one_held_ignores_the_rest_and_frees_its_slots() {
+        let metrics = Arc::new(Metrics::new());
+        let scheduler = Scheduler::new(Duration::from_secs(10), metrics.clone());
+        let (reply, mut results) = mpsc::unbounded_channel();
+        let tasks = (0..6).map(|k| task("run", k)).collect();
+        scheduler.submit("run", OWN, 1, tasks, &reply);
+        let (key, mut inbox) = worker(&scheduler, "batcher", 3);
+        let issued = dispatched(&mut inbox);
+        assert_eq!(issued.len(), 3);
+        let unheld = issued.iter().map(|t| t.task_id).max().unwrap() + 1000;
+        let batch = vec![
+            result(issued[0].task_id),
+            result(unheld),
+            result(issued[1].task_id),
+            result(issued[2].task_id),
+        ];
+        scheduler.finish(key, batch, 2);
+        assert_eq!(metrics.rejected_unheld.get(), 1);
+        let mut settled: Vec<u32> = std::iter::from_fn(|| results.try_recv().ok())
+            .map(|e: Evaluated| e.candidate)
+            .collect();
+        settled.sort();
+        let mut expected: Vec<u32> = issued.iter().map(|t| t.candidate).collect();
+        expected.sort();
+        assert_eq!(settled, expected);
+        // The batch freed two slots: two of the queued tasks go out, not the third.
+        assert_eq!(dispatched(&mut inbox).len(), 2);
     }
 
     #[test]

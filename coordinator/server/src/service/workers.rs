@@ -10,6 +10,8 @@
 //! will not finish. A coordinator that is stopping turns new streams away (UNAVAILABLE: the
 //! worker dials again later). FetchBundle serves a bundle from memory or, once it has left
 //! the coordinator's bundle cache, from the data folder; a hash never accepted is NOT_FOUND.
+//! Results come one per message or several in one `Results` with the slots they free, taken
+//! under one lock of the scheduler.
 
 use crate::coordinator::Coordinator;
 use std::pin::Pin;
@@ -103,6 +105,9 @@ impl WorkerService for Workers {
                     }
                     Ok(Some(worker_message::Kind::Result(result))) => {
                         scheduler.complete(key, result)
+                    }
+                    Ok(Some(worker_message::Kind::Results(batch))) => {
+                        scheduler.finish(key, batch.results, batch.slots)
                     }
                     Ok(Some(worker_message::Kind::HandBack(back))) => {
                         scheduler.hand_back(key, &back.task_ids)

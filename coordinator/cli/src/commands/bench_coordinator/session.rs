@@ -1,6 +1,7 @@
 //! One simulated worker session: its own HTTP/2 connection (a tonic channel of its own, never
 //! shared), the worker protocol as `trot worker` speaks it (Hello, Welcome, a work request for
-//! every slot, a result and a work request per task, heartbeats at the interval the coordinator
+//! every slot, the results of tasks answered together in one Results message with the slots
+//! they free, heartbeats at the interval the coordinator
 //! names, each bundle fetched once by hash), but every task answered after a fixed delay with
 //! the outcome [`super::outcome`] derives from it instead of a simulation.
 
@@ -163,8 +164,13 @@ impl Worker {
         let mut heartbeat = tokio::time::interval(period);
         let mut client = WorkerServiceClient::new(channel)
             .max_decoding_message_size(trot_proto::limits::MAX_MESSAGE_BYTES);
+        // Answers due, and those gathered for the next Results message.
+        let (done, mut answers) = mpsc::unbounded_channel();
+        let mut batch = Vec::new();
         loop {
             tokio::select! {
+                // Everything already received is answered before the batch goes out.
+                biased;
                 message = inbox.message() => {
                     let Some(message) = message? else { return Ok(()) };
                     match message.kind {
@@ -176,7 +182,7 @@ impl Worker {
                                 fetch(&mut client, &task.bundle_hash).await?;
                                 marks.bundles.insert(task.bundle_hash.clone());
                             }
-                            self.answer(task, &outbox, tally);
+                            self.answer(task, &done);
                         }
                         Some(coordinator_message::Kind::Goodbye(_)) => return Ok(()),
                         // Cancelled tasks are answered already or soon: their results are
@@ -184,8 +190,20 @@ impl Worker {
                         _ => {}
                     }
                 }
+                Some(result) = answers.recv() => {
+                    batch.push(result);
+                    while let Ok(result) = answers.try_recv() {
+                        batch.push(result);
+                    }
+                }
                 _ = heartbeat.tick() => {
                     send(&outbox, worker_message::Kind::Heartbeat(proto::Heartbeat {}));
+                }
+                () = std::future::ready(()), if !batch.is_empty() => {
+                    let results = std::mem::take(&mut batch);
+                    let slots = results.len() as u32;
+                    tally.answered.fetch_add(u64::from(slots), Ordering::Relaxed);
+                    send(&outbox, worker_message::Kind::Results(proto::Results { results, slots }));
                 }
             }
         }
@@ -230,35 +248,27 @@ impl Worker {
         Ok((channel, outbox, inbox))
     }
 
-    /// Answers `task` after the delay, then asks for the next one, as a worker does.
-    fn answer(
-        &self,
-        task: proto::Task,
-        outbox: &mpsc::UnboundedSender<proto::WorkerMessage>,
-        tally: &Arc<Tally>,
-    ) {
+    /// Answers `task` after the delay, onto `done`: the session sends what is done in one
+    /// Results message, with as many free slots, as a worker does.
+    fn answer(&self, task: proto::Task, done: &mpsc::UnboundedSender<proto::TaskResult>) {
         let received = Instant::now();
-        let reply = move |outbox: &mpsc::UnboundedSender<proto::WorkerMessage>, tally: &Tally| {
+        let reply = move |done: &mpsc::UnboundedSender<proto::TaskResult>| {
+            let outcome = outcome::of(&task, received.elapsed());
             let result = proto::TaskResult {
                 task_id: task.task_id,
-                result: Some(proto::task_result::Result::Outcome(outcome::of(
-                    &task,
-                    received.elapsed(),
-                ))),
+                result: Some(proto::task_result::Result::Outcome(outcome)),
                 worker_fault: false,
             };
-            send(outbox, worker_message::Kind::Result(result));
-            send(outbox, work_request(1));
-            tally.answered.fetch_add(1, Ordering::Relaxed);
+            done.send(result).ok();
         };
         if self.delay.is_zero() {
-            reply(outbox, tally);
+            reply(done);
             return;
         }
-        let (outbox, tally, delay) = (outbox.clone(), tally.clone(), self.delay);
+        let (done, delay) = (done.clone(), self.delay);
         tokio::spawn(async move {
             tokio::time::sleep(delay).await;
-            reply(&outbox, &tally);
+            reply(&done);
         });
     }
 }
