@@ -26,6 +26,10 @@ fn compile(proto: &str) -> Result<protox::Compiler, Box<dyn std::error::Error>> 
     let mut compiler = protox::Compiler::new(["."])?;
     compiler.include_imports(true).include_source_info(true);
     compiler.open_files([Path::new(proto)])?;
-    tonic_prost_build::configure().compile_fds(compiler.file_descriptor_set())?;
+    // prost's codec with small per-stream buffers (src/codec.rs): the coordinator keeps one
+    // stream per worker session.
+    tonic_prost_build::configure()
+        .codec_path("crate::codec::LeanCodec")
+        .compile_fds(compiler.file_descriptor_set())?;
     Ok(compiler)
 }

@@ -60,14 +60,15 @@ use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet, VecDeque};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use tokio::sync::mpsc;
-use tonic::Status;
 use trot_proto::{self as proto, coordinator_message, task_result};
 
 /// Worker faults, on any workers, after which a task is given up.
 pub const MAX_WORKER_FAULTS: usize = 5;
 
-/// What the scheduler sends down a worker's stream.
-pub type Outbox = mpsc::UnboundedSender<Result<proto::CoordinatorMessage, Status>>;
+/// What the scheduler sends down a worker's stream. Boxed: the channel holds its messages in
+/// blocks of 32 slots, and a slot of the unboxed message (about 180 bytes) made each idle
+/// session's block about 5.5 KiB (docs/performance.md, "Coordinator memory").
+pub type Outbox = mpsc::UnboundedSender<Box<proto::CoordinatorMessage>>;
 
 /// One evaluated candidate, as its run receives it.
 #[derive(Debug, Clone)]
@@ -216,7 +217,7 @@ impl Session {
 
     fn send(&self, kind: coordinator_message::Kind) -> bool {
         self.outbox
-            .send(Ok(proto::CoordinatorMessage { kind: Some(kind) }))
+            .send(Box::new(proto::CoordinatorMessage { kind: Some(kind) }))
             .is_ok()
     }
 }
@@ -1125,11 +1126,11 @@ mod tests {
         }
     }
 
-    type Inbox = mpsc::UnboundedReceiver<Result<proto::CoordinatorMessage, Status>>;
+    type Inbox = mpsc::UnboundedReceiver<Box<proto::CoordinatorMessage>>;
 
     fn dispatched(rx: &mut Inbox) -> Vec<proto::Task> {
         let mut tasks = Vec::new();
-        while let Ok(Ok(message)) = rx.try_recv() {
+        while let Ok(message) = rx.try_recv() {
             if let Some(coordinator_message::Kind::Task(task)) = message.kind {
                 tasks.push(task);
             }

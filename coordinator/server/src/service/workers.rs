@@ -84,7 +84,7 @@ impl WorkerService for Workers {
         }
         tracing::info!(worker = %id, slots = hello.slots, %fingerprint, "worker joined");
         outbox
-            .send(Ok(proto::CoordinatorMessage {
+            .send(Box::new(proto::CoordinatorMessage {
                 kind: Some(coordinator_message::Kind::Welcome(proto::Welcome {
                     worker_id: id.clone(),
                     protocol_version: trot_proto::PROTOCOL_VERSION,
@@ -120,9 +120,9 @@ impl WorkerService for Workers {
             tracing::info!(worker = %id, "worker left");
             scheduler.leave(key);
         });
-        Ok(Response::new(Box::pin(UnboundedReceiverStream::new(
-            outgoing,
-        ))))
+        Ok(Response::new(Box::pin(
+            UnboundedReceiverStream::new(outgoing).map(|message| Ok(*message)),
+        )))
     }
 
     async fn fetch_bundle(
