@@ -1,7 +1,8 @@
 //! The `trot` command line, run as real processes: evaluation reproducible across processes,
 //! robots shown, gaits rendered to pictures, bad input refused with exit code 3 and a message
 //! naming what is wrong, `trot run watch` following a run through a restart of its
-//! coordinator, and `trot bench coordinator` loading a real coordinator with simulated sessions.
+//! coordinator, `trot bench coordinator` loading a real coordinator with simulated sessions,
+//! and `trot bench worker` measuring real worker processes of several slot counts.
 
 use serde_json::Value;
 use std::io::{BufRead, BufReader};
@@ -319,4 +320,37 @@ fn bench_coordinator_loads_a_real_coordinator_with_simulated_sessions_and_stores
         &trot(&["bench", "coordinator", "--sessions", "0"]),
         &["--sessions"],
     );
+}
+
+#[test]
+fn bench_worker_measures_a_real_worker_for_each_slot_count() {
+    let output = trot(&[
+        "bench",
+        "worker",
+        "--slots",
+        "1,2",
+        "--evaluations",
+        "8",
+        "--duration",
+        "0.05",
+        "--settle",
+        "0",
+    ]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    for slots in ["1 slot(s): 8 episodes", "2 slot(s): 8 episodes"] {
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with(slots))
+            .unwrap_or_else(|| panic!("no line for {slots}: {stdout}"));
+        for figure in ["episodes/s per busy core", "worker resident", "target <= 50 MB"] {
+            assert!(line.contains(figure), "{line}");
+        }
+    }
+    // A slot count out of range is refused before anything starts.
+    assert_refused(&trot(&["bench", "worker", "--slots", "0"]), &["--slots"]);
 }

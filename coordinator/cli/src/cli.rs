@@ -689,6 +689,24 @@ pub enum BenchCommand {
     /// What Prometheus metrics cost: /metrics' scrape time and size with many runs and
     /// workers, and the round overhead with /metrics scraped and not (and another build's).
     Metrics(BenchMetricsArgs),
+    /// One worker process per slot count: episodes per second, per busy core, and the
+    /// worker's resident memory, against the targets.
+    Worker(BenchWorkerArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct BenchWorkerArgs {
+    // The robot the worker simulates (the paper's: robots/urdf-assembly).
+    #[command(flatten)]
+    pub robot: RobotArg,
+    /// Slot counts to measure, one worker process each, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "1,2,4")]
+    pub slots: Vec<u32>,
+    /// Episodes in each measured run (rounded up to whole rounds of 4 candidates per slot).
+    #[arg(long, default_value_t = 400)]
+    pub evaluations: u64,
+    #[command(flatten)]
+    pub episode: EpisodeArgs,
 }
 
 #[derive(Debug, Args)]

@@ -81,7 +81,7 @@ fn full_episode() -> EpisodeArgs {
 
 /// Runs `spec` to the end on the coordinator at `url`; returns the final status and the wall
 /// time.
-async fn timed_run(url: &str, spec: &RunSpecArgs) -> anyhow::Result<(proto::Run, f64)> {
+pub(super) async fn timed_run(url: &str, spec: &RunSpecArgs) -> anyhow::Result<(proto::Run, f64)> {
     let request = client::create_request(spec)?;
     let started = Instant::now();
     let coordinator = CoordinatorUrl::local(url);

@@ -72,15 +72,7 @@ async fn client_of(cluster: &Cluster) -> anyhow::Result<Client> {
 /// The coordinator's resident and peak memory (KiB).
 pub(super) fn coordinator_memory(cluster: &Cluster) -> anyhow::Result<(u64, u64)> {
     let pid = cluster.coordinator_pid().context("the coordinator's pid")?;
-    let status = std::fs::read_to_string(format!("/proc/{pid}/status"))?;
-    let field = |name: &str| {
-        status
-            .lines()
-            .find_map(|l| l.strip_prefix(name))
-            .and_then(|v| v.split_whitespace().next()?.parse::<u64>().ok())
-            .unwrap_or(0)
-    };
-    Ok((field("VmRSS:"), field("VmHWM:")))
+    super::bench_coordinator::process_stats::memory_kib(pid)
 }
 
 #[derive(Clone, Copy, PartialEq)]

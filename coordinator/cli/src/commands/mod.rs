@@ -8,6 +8,7 @@ mod bench_faults;
 mod bench_fingerprint;
 mod bench_memory;
 mod bench_metrics;
+mod bench_worker;
 mod certs;
 mod client;
 mod coordinator;
@@ -52,6 +53,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Bench(BenchCommand::Metrics(args)) => {
             runtime()?.block_on(bench_metrics::run(&args))
         }
+        Command::Bench(BenchCommand::Worker(args)) => runtime()?.block_on(bench_worker::run(&args)),
         Command::Coordinator(args) => until_stopped(coordinator::run(&args)),
         Command::Worker(args) => until_stopped(worker::run(&args)),
         Command::Up(args) => runtime()?.block_on(up::run(&args)),

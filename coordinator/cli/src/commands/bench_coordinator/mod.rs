@@ -19,7 +19,7 @@
 mod load;
 mod outcome;
 mod overhead;
-mod process_stats;
+pub(super) mod process_stats;
 mod session;
 
 use super::bench_cluster::verdict;

@@ -1,5 +1,5 @@
-//! What the coordinator process costs, read from /proc: its CPU time so far (user and system,
-//! every thread) and, through [`super::super::bench_faults::coordinator_memory`], its memory.
+//! What a process (the coordinator, or a worker for `trot bench worker`) costs, read from
+//! /proc: its CPU time so far (user and system, every thread) and its memory.
 
 use anyhow::Context;
 
@@ -21,6 +21,20 @@ pub fn cpu_seconds(pid: u32) -> anyhow::Result<f64> {
     // utime and stime: fields 14 and 15 of stat(5), 11 and 12 after the name.
     let total = ticks(11)? + ticks(12)?;
     Ok(total as f64 / rustix::param::clock_ticks_per_second() as f64)
+}
+
+/// Process `pid`'s resident memory now (VmRSS) and at its peak (VmHWM), in KiB.
+pub fn memory_kib(pid: u32) -> anyhow::Result<(u64, u64)> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status"))
+        .with_context(|| format!("reading /proc/{pid}/status"))?;
+    let field = |name: &str| {
+        status
+            .lines()
+            .find_map(|l| l.strip_prefix(name))
+            .and_then(|v| v.split_whitespace().next()?.parse::<u64>().ok())
+            .unwrap_or(0)
+    };
+    Ok((field("VmRSS:"), field("VmHWM:")))
 }
 
 #[cfg(test)]
