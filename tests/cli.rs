@@ -347,7 +347,11 @@ fn bench_worker_measures_a_real_worker_for_each_slot_count() {
             .lines()
             .find(|l| l.starts_with(slots))
             .unwrap_or_else(|| panic!("no line for {slots}: {stdout}"));
-        for figure in ["episodes/s per busy core", "worker resident", "target <= 50 MB"] {
+        for figure in [
+            "episodes/s per busy core",
+            "worker resident",
+            "target <= 50 MB",
+        ] {
             assert!(line.contains(figure), "{line}");
         }
     }

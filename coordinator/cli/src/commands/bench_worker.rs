@@ -88,9 +88,7 @@ async fn measure(
     let worker = WorkerConfig::new(format!("bench-{slots}"), slots)
         .args(["--cache".to_string(), cache.display().to_string()]);
     let index = cluster.add_worker(&worker)?;
-    let pid = cluster.workers()[index]
-        .pid()
-        .context("the worker's pid")?;
+    let pid = cluster.workers()[index].pid().context("the worker's pid")?;
     let episode = args.episode;
     let candidates = slots * CANDIDATES_PER_SLOT;
     let warm_up = spec(&args.robot, u64::from(candidates), candidates, 1, episode);
