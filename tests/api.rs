@@ -13,7 +13,7 @@ mod support;
 
 use std::path::PathBuf;
 use std::process::Command;
-use support::{Cluster, PATIENCE, grpc_client as client, repo_root, runtime};
+use support::{Cluster, PATIENCE, Venv, grpc_client as client, repo_root, runtime};
 use tonic::Code;
 use tonic::transport::Channel;
 use trot_proto::trot_service_client::TrotServiceClient;
@@ -172,7 +172,7 @@ fn robots_by_name_and_by_hash_and_an_unknown_hash_is_not_found() {
             .await
             .unwrap()
             .into_inner();
-        assert_eq!(listed.bundles, [uploaded.clone()]);
+        assert_eq!(listed.bundles, std::slice::from_ref(&uploaded));
         assert!(listed.next_page_token.is_empty());
         let bad = client
             .list_bundles(proto::ListBundlesRequest {
@@ -193,34 +193,20 @@ fn robots_by_name_and_by_hash_and_an_unknown_hash_is_not_found() {
     });
 }
 
-/// The venv deploy/python/ci-setup.sh makes, or `None` after saying the test is skipped;
-/// under CI a missing venv fails the test instead.
+/// The venv deploy/python/ci-setup.sh makes, with grpcio and grpcio-tools.
 fn python_venv() -> Option<PathBuf> {
-    let venv = std::env::var_os("TROT_PYTHON_VENV")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            dirs::cache_dir()
-                .expect("a cache folder")
-                .join("trot/python-venv")
-        });
-    let has_grpc = venv.join("bin/python").exists()
-        && Command::new(venv.join("bin/python"))
+    let venv = Venv {
+        variable: "TROT_PYTHON_VENV",
+        folder: "python-venv",
+        setup: "deploy/python/ci-setup.sh",
+        holding: "grpcio",
+    };
+    venv.find(|venv| {
+        Command::new(venv.join("bin/python"))
             .args(["-c", "import grpc, grpc_tools"])
             .status()
-            .is_ok_and(|s| s.success());
-    if has_grpc {
-        return Some(venv);
-    }
-    assert!(
-        std::env::var_os("CI").is_none(),
-        "no grpcio in the venv {}: CI runs deploy/python/ci-setup.sh before the tests",
-        venv.display()
-    );
-    eprintln!(
-        "skipped: no venv with grpcio in {} (run deploy/python/ci-setup.sh)",
-        venv.display()
-    );
-    None
+            .is_ok_and(|s| s.success())
+    })
 }
 
 #[test]

@@ -14,7 +14,7 @@ mod support;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use support::{Cluster, PATIENCE, coordinator, free_port, repo_root, temp_dir, trot};
+use support::{Cluster, PATIENCE, Venv, coordinator, free_port, repo_root, temp_dir, trot};
 use tokio::runtime::Runtime;
 use tonic::Code;
 use tonic::transport::Channel;
@@ -60,27 +60,15 @@ fn scaled_object_file() -> PathBuf {
     manifests().join("autoscaling/scaledobject.yaml")
 }
 
-/// The venv deploy/kubernetes/ci-setup.sh makes (kubernetes-validate, jsonschema, PyYAML), or
-/// `None` after saying the test is skipped. Under CI, which runs the setup first, a missing
-/// venv fails the test instead.
+/// The venv deploy/kubernetes/ci-setup.sh makes (kubernetes-validate, jsonschema, PyYAML).
 fn venv() -> Option<PathBuf> {
-    let venv = std::env::var_os("TROT_KUBERNETES_VENV")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            dirs::cache_dir()
-                .expect("a cache folder")
-                .join("trot/kubernetes-venv")
-        });
-    if venv.join("bin/kubernetes-validate").exists() {
-        return Some(venv);
-    }
-    assert!(
-        std::env::var_os("CI").is_none(),
-        "no kubernetes-validate in {}: CI runs deploy/kubernetes/ci-setup.sh before the tests",
-        venv.display()
-    );
-    eprintln!("skipped: needs kubernetes-validate: run deploy/kubernetes/ci-setup.sh");
-    None
+    let venv = Venv {
+        variable: "TROT_KUBERNETES_VENV",
+        folder: "kubernetes-venv",
+        setup: "deploy/kubernetes/ci-setup.sh",
+        holding: "kubernetes-validate",
+    };
+    venv.find(|venv| venv.join("bin/kubernetes-validate").exists())
 }
 
 fn run(command: &mut Command) -> Output {

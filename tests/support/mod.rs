@@ -11,6 +11,7 @@ mod cluster;
 mod compose;
 mod raw_worker;
 mod slurm;
+mod venv;
 mod wait;
 
 #[allow(unused_imports)] // likewise
@@ -23,6 +24,8 @@ pub use compose::Compose;
 pub use raw_worker::{Answer, RawWorker, plausible_outcome};
 #[allow(unused_imports)]
 pub use slurm::{Ended, JobFolder, requeue, restore_backup, signal_batch_shell, slurm_available};
+#[allow(unused_imports)]
+pub use venv::Venv;
 #[allow(unused_imports)]
 pub use wait::{finish_within, output_within, wait_for, wait_until};
 

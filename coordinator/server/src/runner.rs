@@ -120,17 +120,19 @@ impl Runner {
     }
 
     async fn climb(&self) -> Result<(), Stop> {
-        let start = match &self.resume {
-            Some(resume) => resume.clone(),
+        // A round's wall time starts where the previous round's commit starts, so that the
+        // rounds tile the run's time and each one's overhead includes storing its predecessor.
+        let (start, mut round_started) = match &self.resume {
+            Some(resume) => (resume.clone(), Instant::now()),
             None => self.initial_round().await?,
         };
         let (mut best, mut best_fitness) = (start.best, start.best_fitness);
         for round in start.round + 1..=self.rounds {
-            let round_started = Instant::now();
+            let mutating = Instant::now();
             let candidates: Vec<Gait> = (0..self.spec.candidates)
                 .map(|k| self.climber.candidate(&best, round, k))
                 .collect();
-            let mutation = round_started.elapsed();
+            let mutation = mutating.elapsed();
             let results = self
                 .evaluate(round, candidates.clone())
                 .instrument(tracing::info_span!("round", round))
@@ -161,13 +163,15 @@ impl Runner {
                 round_best,
                 improved: winner.is_some(),
             };
+            let committing = Instant::now();
             self.record(summary, &best, &candidates, &results, timing)?;
+            round_started = committing;
         }
         Ok(())
     }
 
-    /// Round 0: the initial gait, evaluated alone.
-    async fn initial_round(&self) -> Result<ResumePoint, Stop> {
+    /// Round 0: the initial gait, evaluated alone; also when its commit started.
+    async fn initial_round(&self) -> Result<(ResumePoint, Instant), Stop> {
         let started = Instant::now();
         let initial = self.climber.initial();
         let mutation = started.elapsed();
@@ -190,6 +194,7 @@ impl Runner {
             round_best: fitness,
             improved: true,
         };
+        let committing = Instant::now();
         self.record(
             summary,
             &initial,
@@ -197,11 +202,12 @@ impl Runner {
             &results,
             timing,
         )?;
-        Ok(ResumePoint {
+        let start = ResumePoint {
             round: 0,
             best: initial,
             best_fitness: fitness,
-        })
+        };
+        Ok((start, committing))
     }
 
     /// Queues one round's gaits and waits for all their results, in candidate order.

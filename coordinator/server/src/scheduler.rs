@@ -1566,7 +1566,7 @@ mod tests {
         let (_, mut inbox) = worker(&scheduler, "w", 1);
         assert_eq!(dispatched(&mut inbox).len(), 1);
         scheduler.stop();
-        let goodbye = inbox.try_recv().unwrap().unwrap();
+        let goodbye = inbox.try_recv().unwrap();
         assert!(matches!(
             goodbye.kind,
             Some(coordinator_message::Kind::Goodbye(_))
@@ -1660,7 +1660,7 @@ mod tests {
             "disagreed with a and b on candidate 0 of round 0 of run run: final_height = 9.0 \
              where they found 0.5"
         );
-        let skipped = liar_inbox.try_recv().unwrap().unwrap();
+        let skipped = liar_inbox.try_recv().unwrap();
         assert!(matches!(
             skipped.kind,
             Some(coordinator_message::Kind::Cancel(c)) if c.task_ids == [lied[1].task_id]

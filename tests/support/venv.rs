@@ -1,0 +1,50 @@
+//! The Python venvs that the `deploy/*/ci-setup.sh` scripts make for the tests that drive
+//! Python tools (the Kubernetes manifests' validator, the example gRPC client): where each is,
+//! and the one rule for a missing one: skipped with a message on a developer's machine, a
+//! failure under CI, which runs the setup scripts first.
+
+use std::path::{Path, PathBuf};
+
+/// What a test needs from a venv.
+pub struct Venv {
+    /// The variable that names the venv's folder instead of the default.
+    pub variable: &'static str,
+    /// The default folder's name under the user's cache folder (`trot/<folder>`).
+    pub folder: &'static str,
+    /// The script that makes it, for the messages.
+    pub setup: &'static str,
+    /// What the venv must hold, for the messages.
+    pub holding: &'static str,
+}
+
+impl Venv {
+    /// The venv's folder if `ready` says it holds what the test needs, or `None` after saying
+    /// the test is skipped; under CI a missing venv fails the test instead.
+    pub fn find(&self, ready: impl Fn(&Path) -> bool) -> Option<PathBuf> {
+        let venv = std::env::var_os(self.variable)
+            .map(PathBuf::from)
+            .unwrap_or_else(|| {
+                dirs::cache_dir()
+                    .expect("a cache folder")
+                    .join("trot")
+                    .join(self.folder)
+            });
+        if ready(&venv) {
+            return Some(venv);
+        }
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "no {} in the venv {}: CI runs {} before the tests",
+            self.holding,
+            venv.display(),
+            self.setup
+        );
+        eprintln!(
+            "skipped: no venv with {} in {} (run {})",
+            self.holding,
+            venv.display(),
+            self.setup
+        );
+        None
+    }
+}
