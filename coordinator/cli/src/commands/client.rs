@@ -34,17 +34,21 @@ pub async fn connect(coordinator: &CoordinatorUrl) -> anyhow::Result<Client> {
 }
 
 /// The create request for `spec`: the robot is loaded and packed here, so the coordinator
-/// can be on another machine.
+/// can be on another machine. The spec is checked here too: on the wire an unset field and a
+/// zero are one (the coordinator takes both for its default), while a zero typed on the
+/// command line is a value, refused as the coordinator would refuse it.
 pub fn create_request(spec: &RunSpecArgs) -> anyhow::Result<proto::CreateRunRequest> {
     let (base, bundle) = base_spec(&spec.robot, &spec.mutation, &spec.episode, &spec.pin)?;
+    let spec = proto::RunSpec {
+        evaluations: spec.evaluations,
+        candidates: spec.candidates,
+        seed: Some(spec.seed),
+        replicas: spec.verification.replicas,
+        ..base
+    };
+    trot_coordinator::spec::check(&spec).map_err(|e| InvalidInput(e.to_string()))?;
     Ok(proto::CreateRunRequest {
-        spec: Some(proto::RunSpec {
-            evaluations: spec.evaluations,
-            candidates: spec.candidates,
-            seed: Some(spec.seed),
-            replicas: spec.verification.replicas,
-            ..base
-        }),
+        spec: Some(spec),
         bundle: Some(bundle),
         robot: None,
     })
