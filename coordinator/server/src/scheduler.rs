@@ -487,9 +487,6 @@ impl Scheduler {
     /// A result from `worker`: a fault sends the task to another worker; an answer counts
     /// toward the task's result, which goes to its run once settled. A result for a task the
     /// worker does not hold (or no longer) is ignored.
-    /// A result from `worker`: a fault sends the task to another worker; an answer counts
-    /// toward the task's result, which goes to its run once settled. A result for a task the
-    /// worker does not hold (or no longer) is ignored.
     pub fn complete(&self, worker: u64, result: proto::TaskResult) {
         self.lock().complete(worker, result);
     }
