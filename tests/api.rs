@@ -9,11 +9,9 @@
 //! The Python test needs the venv deploy/python/ci-setup.sh makes (CI runs it first); without
 //! it the test says so and skips, except under CI, where it fails.
 
-mod support;
-
+use crate::support::{Cluster, PATIENCE, Venv, grpc_client as client, repo_root, runtime};
 use std::path::PathBuf;
 use std::process::Command;
-use support::{Cluster, PATIENCE, Venv, grpc_client as client, repo_root, runtime};
 use tonic::Code;
 use tonic::transport::Channel;
 use trot_proto::trot_service_client::TrotServiceClient;
@@ -140,10 +138,10 @@ fn robots_by_name_and_by_hash_and_an_unknown_hash_is_not_found() {
         );
         let other = create(c, quick(), None, Robot::Builtin("builtin:spot".into()));
         let other = other.await.unwrap_err();
-        support::assert_invalid_argument(&other, &["builtin:spot", "builtin:trotbot"]);
+        crate::support::assert_invalid_argument(&other, &["builtin:spot", "builtin:trotbot"]);
         let both = create(c, quick(), Some(bundle.clone()), builtin());
         let both = both.await.unwrap_err();
-        support::assert_invalid_argument(&both, &["both"]);
+        crate::support::assert_invalid_argument(&both, &["both"]);
         (uploaded, by_hash, by_name)
     });
     assert_eq!(uploaded.robot, "trotbot");
@@ -181,7 +179,7 @@ fn robots_by_name_and_by_hash_and_an_unknown_hash_is_not_found() {
             })
             .await
             .unwrap_err();
-        support::assert_invalid_argument(&bad, &["page_token"]);
+        crate::support::assert_invalid_argument(&bad, &["page_token"]);
         create(
             &mut client,
             quick(),
@@ -216,7 +214,7 @@ fn the_python_example_client_runs_the_built_in_robot_and_prints_its_best_gait() 
     };
     let cluster = Cluster::start(2);
     let address = cluster.url.trim_start_matches("http://").to_string();
-    let output = support::output_within(
+    let output = crate::support::output_within(
         Command::new(venv.join("bin/python"))
             .arg(repo_root().join("docs/examples/python/walk.py"))
             .args(["--coordinator", &address])

@@ -7,12 +7,11 @@
 //! holds only so many bundles in memory; one that has left it is still served, from its data
 //! folder.
 
+use crate::support::{Cluster, PATIENCE, TINY_RUN, results_of, temp_dir, undisturbed, wait_until};
 use std::process::{Child, Command};
 use std::time::Duration;
 use trot_proto::{self as proto, trot_service_client::TrotServiceClient};
 use trot_worker::{EpisodeSettings, PackedBundle, RobotBundle};
-mod support;
-use support::{Cluster, PATIENCE, TINY_RUN, results_of, temp_dir, undisturbed, wait_until};
 
 const MANIFEST: &str = include_str!("../robots/trotbot/robot.toml");
 const URDF: &str = include_str!("../robots/trotbot/trotbot.urdf");
@@ -176,7 +175,7 @@ fn a_received_manifest_pointing_out_of_its_bundle_is_refused_and_leaves_nothing(
 
 #[test]
 fn the_paper_robot_read_in_place_is_packed_whole_and_its_run_ends() {
-    let Some(robot) = support::paper_robot() else {
+    let Some(robot) = crate::support::paper_robot() else {
         return;
     };
     // Its manifest names a URDF outside its folder (`../../../shared/...`): the CLI packs that
@@ -251,11 +250,11 @@ fn a_link_in_the_worker_cache_is_refused_and_its_target_left_alone() {
 
     let link = elsewhere.path().join("cache-link");
     std::os::unix::fs::symlink(cache.path(), &link).unwrap();
-    let mut worker = Command::new(support::trot_binary());
+    let mut worker = Command::new(crate::support::trot_binary());
     worker.args(["worker", "--coordinator", "http://127.0.0.1:9", "--cache"]);
     worker.arg(&link);
-    let output = support::output_within(&mut worker, "a worker on a linked cache", PATIENCE);
-    support::assert_refused(&output, &["symbolic link", link.to_str().unwrap()]);
+    let output = crate::support::output_within(&mut worker, "a worker on a linked cache", PATIENCE);
+    crate::support::assert_refused(&output, &["symbolic link", link.to_str().unwrap()]);
 }
 
 /// A child process killed when dropped, so that a failing test leaves none behind.
@@ -273,7 +272,7 @@ fn the_default_worker_cache_is_in_the_users_cache_folder_and_private() {
     use std::os::unix::fs::PermissionsExt;
     let home = temp_dir();
     let cluster = Cluster::start(0);
-    let worker = Command::new(support::trot_binary())
+    let worker = Command::new(crate::support::trot_binary())
         .args(["worker", "--coordinator", &cluster.url, "--slots", "1"])
         .env("XDG_CACHE_HOME", home.path())
         .stderr(std::process::Stdio::null())

@@ -4,12 +4,11 @@
 //! coordinator, `trot bench coordinator` loading a real coordinator with simulated sessions,
 //! and `trot bench worker` measuring real worker processes of several slot counts.
 
+use crate::support::{Cluster, assert_refused, json_of, paper_robot, trot};
 use serde_json::Value;
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-mod support;
-use support::{Cluster, assert_refused, json_of, paper_robot, trot};
 
 /// The outcome of `trot eval ... --json`, without the wall time (the one field that varies).
 fn outcome_of(args: &[&str]) -> Value {
@@ -59,8 +58,10 @@ fn a_gait_file_round_trips_through_eval() {
         "--json",
     ]));
     let file: Value = serde_json::from_str(
-        &std::fs::read_to_string(support::repo_root().join("robots/trotbot/example-gait.json"))
-            .unwrap(),
+        &std::fs::read_to_string(
+            crate::support::repo_root().join("robots/trotbot/example-gait.json"),
+        )
+        .unwrap(),
     )
     .unwrap();
     assert_eq!(report["gait"], file);
@@ -109,7 +110,7 @@ fn the_paper_robot_shows_its_meshes() {
 
 #[test]
 fn bad_input_is_refused_with_a_clear_message() {
-    let dir = support::temp_dir();
+    let dir = crate::support::temp_dir();
     let write = |name: &str, text: &str| {
         let path = dir.path().join(name);
         std::fs::write(&path, text).unwrap();
@@ -220,7 +221,7 @@ const FOLLOW_DEADLINE: Duration = Duration::from_secs(300);
 fn run_watch_follows_a_run_through_a_coordinator_restart_to_its_end() {
     let mut cluster = Cluster::start(2);
     let id = cluster.create_run("--evaluations 60 --candidates 2 --duration 10");
-    let mut watch = Command::new(support::trot_binary())
+    let mut watch = Command::new(crate::support::trot_binary())
         .args(["run", "watch", &id, "--coordinator", &cluster.url])
         .env("RUST_LOG", "trot::commands::follow=info")
         .stdout(Stdio::piped())

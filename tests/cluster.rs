@@ -2,11 +2,10 @@
 //! processes dialling it, and the `trot` client commands. A run's result must not depend on
 //! how many workers evaluate it, and a bad request must be refused before anything changes.
 
-use std::time::Duration;
-mod support;
-use support::{
+use crate::support::{
     Cluster, PATIENCE, TINY_RUN, assert_refused, json_of, results_of, temp_dir, trot, wait_until,
 };
+use std::time::Duration;
 
 #[test]
 fn a_finished_run_s_best_gait_re_evaluates_to_exactly_its_fitness() {

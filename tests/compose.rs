@@ -5,13 +5,12 @@
 //! once. Then `docker-compose down` keeps the store's volume, and `up` again resumes a run
 //! left unfinished. Needs Docker and docker-compose (skips without them; CI has them).
 
-use std::process::{Command, Stdio};
-use std::time::Instant;
-mod support;
-use support::{
+use crate::support::{
     Compose, PATIENCE, assert_equal_to_twins, finish_within, json_of, temp_dir, trot_binary,
     undisturbed, wait_for,
 };
+use std::process::{Command, Stdio};
+use std::time::Instant;
 
 const STUDY: &str = "--evaluations 60 --candidates 1,4 --seeds 1 --duration 10";
 /// The study's runs, alone, as `trot run create` takes them.

@@ -10,6 +10,10 @@
 //! The browser tests need Debian's `chromium` and `chromium-driver` (deploy/dashboard/ci-setup.sh
 //! installs them): without them they say so and skip, except in CI (`CI` set), where they fail.
 
+use crate::support::{
+    Cluster, PATIENCE, TINY_RUN, coordinator, finish_within, free_port, study_id, temp_dir,
+    wait_for,
+};
 use fantoccini::{Client, ClientBuilder, Locator};
 use hyper_util::client::legacy::connect::HttpConnector;
 use serde_json::{Value, json};
@@ -18,11 +22,6 @@ use std::net::TcpStream;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::sync::Mutex;
-mod support;
-use support::{
-    Cluster, PATIENCE, TINY_RUN, coordinator, finish_within, free_port, study_id, temp_dir,
-    wait_for,
-};
 
 /// A run long enough to be watched and cancelled: 200 rounds of two 10 s episodes.
 const LONG_RUN: &str = "--evaluations 400 --candidates 2 --duration 10";
@@ -306,7 +305,7 @@ fn an_empty_coordinator_a_failed_run_and_a_cancelled_run_render_sensibly_read_on
 #[test]
 fn a_local_cluster_prints_its_dashboard_url_and_serves_the_page_read_only() {
     let folder = temp_dir();
-    let mut study = Command::new(support::trot_binary())
+    let mut study = Command::new(crate::support::trot_binary())
         .args([
             "study",
             "split",

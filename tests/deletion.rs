@@ -4,13 +4,12 @@
 //! one stays; and `trot backup` copies a running coordinator's store into a file that a
 //! coordinator restored from it serves.
 
-use std::path::Path;
-use std::process::{Command, Output, Stdio};
-mod support;
-use support::{
+use crate::support::{
     Cluster, PATIENCE, TINY_RUN, assert_refused, coordinator, finish_within, json_of, repo_root,
     restore_backup, stored_in, temp_dir, trot_binary, wait_for,
 };
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
 
 /// Asserts that a client command was refused by the coordinator in the state things are in
 /// (FAILED_PRECONDITION: exit code 4), with a message containing every `needle`.

@@ -5,12 +5,10 @@
 //! limits is clamped to them, and said to be; the CSV, the JSON and the C array (compiled by
 //! the system's C compiler when there is one) parse and agree.
 
-mod support;
-
+use crate::support::{assert_refused, temp_dir, trot};
 use std::f64::consts::TAU;
 use std::path::Path;
 use std::process::Output;
-use support::{assert_refused, temp_dir, trot};
 use trot_worker::{Gait, RobotBundle};
 
 /// The built-in robot's driven joints and their URDF limits (rad).

@@ -4,13 +4,12 @@
 //! every case the run ends exactly as an undisturbed one, and the store holds every round and
 //! every evaluation exactly once. Clean stops (SIGTERM, SIGUSR1) are tests/stopping.rs.
 
-use serde_json::Value;
-use std::time::Duration;
-mod support;
-use support::{
+use crate::support::{
     Cluster, PATIENCE, TINY_RUN, counts_of, results_of, undisturbed, wait_for, wait_until,
     worker_name,
 };
+use serde_json::Value;
+use std::time::Duration;
 use trot_harness::Signal;
 
 const SPEC: &str = "--evaluations 120 --candidates 4 --seed 9 --duration 5";
@@ -168,7 +167,7 @@ fn assert_ends_as_undisturbed(
 fn a_task_failing_on_every_worker_fails_its_run_with_their_messages() {
     let mut cluster = Cluster::start(0);
     // Workers that cannot store the robot they are sent.
-    let caches = support::temp_dir();
+    let caches = crate::support::temp_dir();
     for _ in 0..3 {
         cluster.add_worker_unable_to_cache(caches.path());
     }

@@ -6,8 +6,9 @@
 //! `TROT_TEST_PERTURB_FINGERPRINT`: to the coordinator it is foreign, while its episodes are
 //! this build's, so that a pinned run served by it can still be compared with its twin.
 
-mod support;
-use support::{Cluster, PATIENCE, assert_refused, results_of, undisturbed, wait_for, worker_name};
+use crate::support::{
+    Cluster, PATIENCE, assert_refused, results_of, undisturbed, wait_for, worker_name,
+};
 use trot_worker::Fingerprint;
 
 const SPEC: &str = "--evaluations 6 --candidates 2 --seed 3 --duration 0.5";

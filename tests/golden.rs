@@ -14,13 +14,12 @@
 //! - in history.csv, the columns of seconds (mutation_s to slowest_candidate_s) become
 //!   `<time>`; in `run get`'s text, the `last round` line's times do.
 //!
-//! `TROT_BLESS=1 cargo test --release -p trot --test golden` rewrites the golden files from
+//! `TROT_BLESS=1 cargo test --release -p trot --test e2e golden::` rewrites the golden files from
 //! what `trot` prints now, instead of comparing; CI leaves it unset, so that a change of
 //! output fails the test.
 
+use crate::support::{Cluster, PATIENCE, json_of, repo_root, study_id, temp_dir, trot};
 use std::path::{Path, PathBuf};
-mod support;
-use support::{Cluster, PATIENCE, json_of, repo_root, study_id, temp_dir, trot};
 
 /// JSON keys whose values are measured durations or ages.
 const TIMING_KEYS: [&str; 11] = [

@@ -9,12 +9,10 @@
 //! The manifest tests need the venv deploy/kubernetes/ci-setup.sh makes (CI runs it first);
 //! without it they say so and skip, except under CI, where they fail.
 
-mod support;
-
+use crate::support::{Cluster, PATIENCE, Venv, coordinator, free_port, repo_root, temp_dir, trot};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use support::{Cluster, PATIENCE, Venv, coordinator, free_port, repo_root, temp_dir, trot};
 use tokio::runtime::Runtime;
 use tonic::Code;
 use tonic::transport::Channel;

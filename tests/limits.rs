@@ -4,6 +4,9 @@
 //! many links, and an episode that runs past the worker's wall-clock cap. Each is refused with
 //! an error naming the limit, and none changes what the coordinator holds.
 
+use crate::support::{
+    Cluster, PATIENCE, assert_invalid_argument, assert_refused, runtime, temp_dir, trot,
+};
 use std::time::Instant;
 use tokio_stream::StreamExt;
 use tonic::Code;
@@ -12,10 +15,6 @@ use trot_proto::trot_service_client::TrotServiceClient;
 use trot_proto::worker_service_client::WorkerServiceClient;
 use trot_proto::{self as proto, coordinator_message, worker_message};
 use trot_worker::urdf::MAX_LINKS;
-mod support;
-use support::{
-    Cluster, PATIENCE, assert_invalid_argument, assert_refused, runtime, temp_dir, trot,
-};
 
 async fn channel(url: &str) -> Channel {
     Channel::from_shared(url.to_string())
@@ -179,7 +178,7 @@ fn concurrent_creates_against_max_runs_accept_exactly_that_many() {
         accepted, MAX_RUNS,
         "accepted {accepted} of {CREATES} creates"
     );
-    let listed = support::json_of(&cluster.client(&["run", "list", "--json"]));
+    let listed = crate::support::json_of(&cluster.client(&["run", "list", "--json"]));
     assert_eq!(listed.as_array().map(Vec::len), Some(MAX_RUNS), "{listed}");
 }
 

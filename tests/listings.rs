@@ -4,11 +4,10 @@
 //! run whole once, then only what changed, each round once; and `trot run watch`, which builds
 //! the run from those updates, shows it as `trot run get` does.
 
+use crate::support::{Cluster, PATIENCE, assert_invalid_argument, grpc_client as client, runtime};
 use prost::Message;
 use trot_proto::limits::{DEFAULT_PAGE_SIZE, MAX_PAGE_SIZE};
 use trot_proto::{self as proto, RunState};
-mod support;
-use support::{Cluster, PATIENCE, assert_invalid_argument, grpc_client as client, runtime};
 
 /// A CreateRun request of the built-in robot: `evaluations` candidates in rounds of one, of
 /// 0.5 s episodes.
@@ -100,7 +99,7 @@ fn pages_list_every_run_exactly_once_in_creation_order_without_rounds() {
         *first
     );
     // The command line pages through the same listing.
-    let cli = support::json_of(&cluster.client(&["run", "list", "--json"]));
+    let cli = crate::support::json_of(&cluster.client(&["run", "list", "--json"]));
     let cli_ids: Vec<&str> = cli
         .as_array()
         .expect("a list")

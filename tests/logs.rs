@@ -4,9 +4,8 @@
 //! task carry the run, round, candidate and task id inside the worker's span, and the tasks the
 //! coordinator issued are the tasks the worker evaluated.
 
+use crate::support::{Cluster, PATIENCE, TINY_RUN, coordinator, temp_dir};
 use std::collections::BTreeSet;
-mod support;
-use support::{Cluster, PATIENCE, TINY_RUN, coordinator, temp_dir};
 use trot_harness::{Log, WorkerConfig};
 
 const LOG_FILTER: &str = "trot_coordinator=debug,trot_worker=debug";

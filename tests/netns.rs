@@ -8,13 +8,12 @@
 //! at work again by themselves. Needs root and `ip netns` (iproute2): without them it says so
 //! and is skipped.
 
+use crate::support::{
+    Cluster, PATIENCE, coordinator, counts_of, results_of, temp_dir, undisturbed, worker_name,
+};
 use serde_json::Value;
 use std::process::Command;
 use std::time::{Duration, Instant};
-mod support;
-use support::{
-    Cluster, PATIENCE, coordinator, counts_of, results_of, temp_dir, undisturbed, worker_name,
-};
 
 const WORKERS: usize = 3;
 /// 60 rounds of 6 candidates: the cuts happen in the first dozen.

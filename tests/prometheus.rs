@@ -8,11 +8,12 @@
 //! Without curl or prometheus these tests say so and skip, except in CI (`CI` set), where
 //! that is a failure.
 
-mod support;
+use crate::support::{
+    Cluster, PATIENCE, coordinator, repo_root, temp_dir, trot, wait_for, wait_until,
+};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use support::{Cluster, PATIENCE, coordinator, repo_root, temp_dir, trot, wait_for, wait_until};
 use trot_harness::{ClientTls, WorkerConfig};
 
 const TOKEN: &str = "metrics-test-client-token";
@@ -399,7 +400,7 @@ fn a_worker_refuses_to_serve_metrics_beyond_loopback_without_insecure() {
         "--metrics-listen",
         "0.0.0.0:0",
     ]);
-    support::assert_refused(
+    crate::support::assert_refused(
         &output,
         &["refusing to serve metrics on 0.0.0.0:", "--insecure"],
     );

@@ -6,6 +6,7 @@
 //! grpcio-reflection among them) speak only reflection v1alpha: a v1alpha client lists the
 //! services and resolves trot.v1's file by symbol and by name.
 
+use crate::support::Cluster;
 use prost::Message;
 use prost_reflect::prost_types::FileDescriptorProto;
 use prost_reflect::{DescriptorPool, DynamicMessage, MessageDescriptor, Value};
@@ -21,8 +22,6 @@ use tonic_reflection::pb::v1::server_reflection_client::ServerReflectionClient;
 use tonic_reflection::pb::v1::server_reflection_request::MessageRequest;
 use tonic_reflection::pb::v1::server_reflection_response::MessageResponse;
 use tonic_reflection::pb::v1::{ServerReflectionRequest, ServerReflectionResponse};
-mod support;
-use support::Cluster;
 
 #[test]
 fn a_generic_client_reads_a_run_through_reflection() {

@@ -2,11 +2,10 @@
 //! call is refused and changes nothing), no listening beyond loopback without being told
 //! `--insecure`, and a cap on unfinished runs.
 
-use std::time::Duration;
-mod support;
-use support::{
+use crate::support::{
     Cluster, PATIENCE, TINY_RUN, coordinator, json_of, output_within, temp_dir, trot, trot_binary,
 };
+use std::time::Duration;
 use trot_harness::ClientTls;
 
 fn refused_with(output: &std::process::Output, code: i32, needle: &str) {

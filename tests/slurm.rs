@@ -9,15 +9,14 @@
 //! Slurm (CI has it). Without Slurm too: `trot store` copies a running coordinator's folder and
 //! refuses what it cannot copy.
 
-use std::path::Path;
-use std::time::Instant;
-use tempfile::TempDir;
-mod support;
-use support::{
+use crate::support::{
     Cluster, Ended, JobFolder, PATIENCE, assert_equal_to_twins, assert_refused, coordinator,
     json_of, requeue, restore_backup, signal_batch_shell, slurm_available, temp_dir, trot,
     undisturbed, wait_for,
 };
+use std::path::Path;
+use std::time::Instant;
+use tempfile::TempDir;
 
 /// A study of two runs, short enough for the tests (the brief's budget).
 const STUDY: &str = "split --evaluations 24 --candidates 1,4 --seeds 1 --duration 10";

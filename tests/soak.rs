@@ -4,13 +4,12 @@
 //! the coordinator itself is killed and restarted once. Then everything is let finish. Every run
 //! must succeed with the history and best gait of an undisturbed run of its spec, and the store
 //! must hold each of its rounds and evaluations exactly once: nothing lost, nothing twice. It
-//! prints the faults it injected (`cargo test --release --test soak -- --nocapture`).
+//! prints the faults it injected (`cargo test --release -p trot --test e2e soak:: -- --nocapture`).
 
+use crate::support::{Cluster, PATIENCE, counts_of, results_of, undisturbed};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
-mod support;
-use support::{Cluster, PATIENCE, counts_of, results_of, undisturbed};
 use trot_harness::Signal;
 
 /// The schedule: a new run at each of the first eight steps, one fault (or none) per step, the

@@ -6,13 +6,12 @@
 //! worker keeps sending heartbeats while it fetches a robot and builds its model (the paper's
 //! robot with a body mesh that takes seconds to build), so it keeps its leases meanwhile.
 
-use std::path::{Path, PathBuf};
-use std::time::Duration;
-mod support;
-use support::{
+use crate::support::{
     Cluster, PATIENCE, counts_of, paper_robot, repo_root, results_of, temp_dir, undisturbed,
     wait_for, worker_name,
 };
+use std::path::{Path, PathBuf};
+use std::time::Duration;
 use trot_harness::Signal;
 
 /// Short episodes on two busy workers.

@@ -6,11 +6,10 @@
 //! Permissions do not bind root, so when the tests run as root the refused coordinator runs
 //! as the unprivileged user `nobody` through `setpriv` (util-linux).
 
+use crate::support::{Cluster, output_within, trot_binary};
 use std::os::unix::fs::PermissionsExt;
 use std::path::Path;
 use std::process::{Command, Output};
-mod support;
-use support::{Cluster, output_within, trot_binary};
 
 /// How long a coordinator may take to refuse its data folder (one that takes longer serves).
 const REFUSAL: std::time::Duration = std::time::Duration::from_secs(20);
@@ -81,7 +80,7 @@ fn a_data_folder_or_store_it_cannot_write_is_refused_and_left_intact() {
     assert_eq!(std::fs::read(&store).unwrap(), before, "the store changed");
     chmod(&data, 0o755);
     cluster.restart_coordinator();
-    let run = support::json_of(&cluster.client(&["run", "get", &id, "--json"]));
+    let run = crate::support::json_of(&cluster.client(&["run", "get", &id, "--json"]));
     assert_eq!(run["state"], "running", "{run}");
 }
 
@@ -92,6 +91,6 @@ fn a_data_folder_in_use_by_another_coordinator_is_refused() {
     let output = coordinator_on(Command::new(trot_binary()), cluster.data_folder());
     assert_refused(&output, "another coordinator is using the data folder");
     // The first one is unharmed.
-    let run = support::json_of(&cluster.client(&["run", "get", &id, "--json"]));
+    let run = crate::support::json_of(&cluster.client(&["run", "get", &id, "--json"]));
     assert_eq!(run["id"], id.as_str());
 }

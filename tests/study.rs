@@ -6,14 +6,13 @@
 //! refused with nothing created or overwritten. Budgets are tiny: the report's contents are
 //! checked in the report module's own tests.
 
-use std::path::Path;
-use std::process::{Command, Stdio};
-use std::time::Duration;
-mod support;
-use support::{
+use crate::support::{
     Cluster, PATIENCE, assert_refused, finish_within, json_of, results_of, study_id, temp_dir,
     trot_binary, undisturbed, wait_for,
 };
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::Duration;
 
 /// How long a study may take to show in `trot study list` or to say it waits.
 const PROMPTLY: Duration = Duration::from_secs(20);

@@ -4,10 +4,9 @@
 //! longer than the drain's grace) and the hardening options are there. Without
 //! systemd-analyze only the keys are checked (CI has it).
 
+use crate::support::{repo_root, temp_dir, trot, trot_binary};
 use std::collections::HashMap;
 use std::process::Command;
-mod support;
-use support::{repo_root, temp_dir, trot, trot_binary};
 
 const UNITS: [&str; 2] = ["trot-coordinator.service", "trot-worker@.service"];
 const HARDENING: [&str; 6] = [

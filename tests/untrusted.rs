@@ -4,11 +4,10 @@
 //! range). Each is the lowest-numbered worker, the one dispatch prefers, and each run must
 //! still end exactly as its twin on a cluster of healthy workers.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
-mod support;
-use support::{
+use crate::support::{
     Answer, Cluster, PATIENCE, RawWorker, plausible_outcome, results_of, undisturbed, wait_until,
 };
+use std::sync::atomic::{AtomicUsize, Ordering};
 use trot_proto::{self as proto, task_result};
 
 const SPEC: &str = "--evaluations 20 --candidates 2 --seed 5 --duration 1";

@@ -6,8 +6,7 @@
 //! `trot workers`) until an operator clears it or the coordinator restarts, and a verified run
 //! waits, saying why, while fewer than two workers can answer it.
 
-mod support;
-use support::{
+use crate::support::{
     Cluster, PATIENCE, RawWorker, assert_refused, counts_of, plausible_outcome, results_of,
     undisturbed, wait_for, wait_until,
 };

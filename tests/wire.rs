@@ -2,10 +2,9 @@
 //! the coordinator's message limit, sent as raw gRPC frames to a real coordinator. Each is
 //! refused with a status that says what is wrong, and nothing is created.
 
+use crate::support::Cluster;
 use tonic::codec::{Codec, DecodeBuf, Decoder, EncodeBuf, Encoder};
 use tonic::{Request, Status};
-mod support;
-use support::Cluster;
 
 /// Sends raw bytes and receives raw bytes: a codec that lets a test put anything on the wire.
 #[derive(Clone, Default)]

@@ -5,8 +5,6 @@
 //! cargo builds the very `trot` binary under test, in the tests' profile, and says where it
 //! is (`CARGO_BIN_EXE_trot`).
 
-#![allow(dead_code)] // each test file uses its own subset
-
 mod cluster;
 mod compose;
 mod raw_worker;
@@ -14,19 +12,13 @@ mod slurm;
 mod venv;
 mod wait;
 
-#[allow(unused_imports)] // likewise
 pub use cluster::{
     Cluster, assert_equal_to_twins, coordinator, counts_of, stored_in, undisturbed, worker_name,
 };
-#[allow(unused_imports)]
 pub use compose::Compose;
-#[allow(unused_imports)]
 pub use raw_worker::{Answer, RawWorker, plausible_outcome};
-#[allow(unused_imports)]
 pub use slurm::{Ended, JobFolder, requeue, restore_backup, signal_batch_shell, slurm_available};
-#[allow(unused_imports)]
 pub use venv::Venv;
-#[allow(unused_imports)]
 pub use wait::{finish_within, output_within, wait_for, wait_until};
 
 use std::path::{Path, PathBuf};

@@ -7,7 +7,16 @@
 //! initial gait fails, the run fails with the worker's message. Each round is committed to
 //! the store before it shows in the status; a resumed run starts after its last committed
 //! round, and since candidates depend only on the seed, the round, the index and the best
-//! gait, it ends exactly as an uninterrupted run would. A verified run (`replicas` > 1) gets
+//! gait, it ends exactly as an uninterrupted run would.
+//!
+//! A round is committed while the next one is out with the workers: the next round's
+//! candidates depend only on the selection, so they are issued first, and the commit (on a
+//! blocking thread, so the network is not held up) overlaps their evaluation instead of
+//! adding to every round's time (issue 13; docs/performance.md). Rounds are still committed
+//! in order, each before the next one's results are collected, and a run ends (cancelled,
+//! failed or done) only after its last selected round is committed, so nothing it finished is
+//! lost; a crash while a round is in flight loses at most that round, which a resume
+//! re-evaluates to the same bits. A verified run (`replicas` > 1) gets
 //! one result per candidate all the same: the scheduler settles each once enough workers
 //! agree, and the round's record names them all.
 
@@ -20,6 +29,7 @@ use std::collections::BTreeSet;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use tokio::sync::mpsc;
+use tokio::time::MissedTickBehavior;
 use tracing::Instrument;
 use trot_proto::{self as proto, RunState};
 use trot_worker::Gait;
@@ -76,6 +86,11 @@ enum Failure {
     InitialGait(String),
     #[error("the store could not commit round {round}: {error}")]
     Commit { round: u32, error: StoreError },
+    #[error("the commit of round {round} stopped: {error}")]
+    CommitStopped {
+        round: u32,
+        error: tokio::task::JoinError,
+    },
 }
 
 impl From<Failure> for Stop {
@@ -95,11 +110,34 @@ struct RoundSummary {
     improved: bool,
 }
 
-/// When a round started and what its mutation and selection took.
+/// What a round took in all (`wall`), and its mutation and selection.
 struct Timing {
-    started: Instant,
+    wall: Duration,
     mutation: Duration,
     selection: Duration,
+}
+
+/// A selected round waiting to be committed, with everything its record needs.
+struct Selected {
+    summary: RoundSummary,
+    best: Gait,
+    candidates: Vec<Gait>,
+    results: Vec<Evaluated>,
+    timing: Timing,
+}
+
+/// A round's tasks out with the workers: their results arrive on `results`.
+struct Issued {
+    round: u32,
+    count: usize,
+    results: mpsc::UnboundedReceiver<Evaluated>,
+}
+
+/// What a commit needs besides its round: shared with the blocking thread it runs on.
+struct Recorder {
+    run: Arc<RunHandle>,
+    store: Arc<Store>,
+    metrics: Arc<Metrics>,
 }
 
 impl Runner {
@@ -119,25 +157,40 @@ impl Runner {
         self.metrics.run_ended(state);
     }
 
+    /// The rounds after the start, each issued before its predecessor is committed; the last
+    /// selected round is committed whatever ends the climb.
     async fn climb(&self) -> Result<(), Stop> {
-        // A round's wall time starts where the previous round's commit starts, so that the
-        // rounds tile the run's time and each one's overhead includes storing its predecessor.
-        let (start, mut round_started) = match &self.resume {
-            Some(resume) => (resume.clone(), Instant::now()),
-            None => self.initial_round().await?,
+        let (start, mut pending) = match &self.resume {
+            Some(resume) => (resume.clone(), None),
+            None => {
+                let initial = self.initial_round().await?;
+                let start = ResumePoint {
+                    round: 0,
+                    best: initial.best.clone(),
+                    best_fitness: initial.summary.best_fitness,
+                };
+                (start, Some(initial))
+            }
         };
         let (mut best, mut best_fitness) = (start.best, start.best_fitness);
+        // A round's wall time starts where its predecessor's selection ended, so that the
+        // rounds tile the run's time; its predecessor's commit overlaps it.
+        let mut round_started = Instant::now();
         for round in start.round + 1..=self.rounds {
             let mutating = Instant::now();
             let candidates: Vec<Gait> = (0..self.spec.candidates)
                 .map(|k| self.climber.candidate(&best, round, k))
                 .collect();
             let mutation = mutating.elapsed();
+            let issued = self.issue(round, candidates.clone());
+            if let Some(previous) = pending.take() {
+                self.commit(previous).await?;
+            }
             let results = self
-                .evaluate(round, candidates.clone())
+                .collect(issued)
                 .instrument(tracing::info_span!("round", round))
                 .await?;
-            let started = Instant::now();
+            let selecting = Instant::now();
             let fitness: Vec<Option<f64>> = results
                 .iter()
                 .map(|e| e.result.as_ref().ok().map(|o| o.fitness))
@@ -152,67 +205,67 @@ impl Runner {
                 best = candidates[k].clone();
                 best_fitness = fitness[k].expect("a valid winner");
             }
+            let selected = Instant::now();
             let timing = Timing {
-                started: round_started,
+                wall: selected - round_started,
                 mutation,
-                selection: started.elapsed(),
+                selection: selected - selecting,
             };
-            let summary = RoundSummary {
-                round,
-                best_fitness,
-                round_best,
-                improved: winner.is_some(),
-            };
-            let committing = Instant::now();
-            self.record(summary, &best, &candidates, &results, timing)?;
-            round_started = committing;
+            round_started = selected;
+            pending = Some(Selected {
+                summary: RoundSummary {
+                    round,
+                    best_fitness,
+                    round_best,
+                    improved: winner.is_some(),
+                },
+                best: best.clone(),
+                candidates,
+                results,
+                timing,
+            });
         }
-        Ok(())
+        match pending {
+            Some(last) => self.commit(last).await,
+            None => Ok(()),
+        }
     }
 
-    /// Round 0: the initial gait, evaluated alone; also when its commit started.
-    async fn initial_round(&self) -> Result<(ResumePoint, Instant), Stop> {
+    /// Round 0: the initial gait, evaluated alone.
+    async fn initial_round(&self) -> Result<Selected, Stop> {
         let started = Instant::now();
         let initial = self.climber.initial();
         let mutation = started.elapsed();
+        let issued = self.issue(0, vec![initial.clone()]);
         let results = self
-            .evaluate(0, vec![initial.clone()])
+            .collect(issued)
             .instrument(tracing::info_span!("round", round = 0))
             .await?;
-        let timing = Timing {
-            started,
-            mutation,
-            selection: Duration::ZERO,
-        };
         let fitness = match &results[0].result {
             Ok(outcome) => outcome.fitness,
             Err(error) => return Err(Failure::InitialGait(error.clone()).into()),
         };
-        let summary = RoundSummary {
-            round: 0,
-            best_fitness: fitness,
-            round_best: fitness,
-            improved: true,
-        };
-        let committing = Instant::now();
-        self.record(
-            summary,
-            &initial,
-            std::slice::from_ref(&initial),
-            &results,
-            timing,
-        )?;
-        let start = ResumePoint {
-            round: 0,
-            best: initial,
-            best_fitness: fitness,
-        };
-        Ok((start, committing))
+        Ok(Selected {
+            summary: RoundSummary {
+                round: 0,
+                best_fitness: fitness,
+                round_best: fitness,
+                improved: true,
+            },
+            best: initial.clone(),
+            candidates: vec![initial],
+            results,
+            timing: Timing {
+                wall: started.elapsed(),
+                mutation,
+                selection: Duration::ZERO,
+            },
+        })
     }
 
-    /// Queues one round's gaits and waits for all their results, in candidate order.
-    async fn evaluate(&self, round: u32, gaits: Vec<Gait>) -> Result<Vec<Evaluated>, Stop> {
-        let (reply, mut results) = mpsc::unbounded_channel();
+    /// Queues one round's gaits as tasks.
+    fn issue(&self, round: u32, gaits: Vec<Gait>) -> Issued {
+        let (reply, results) = mpsc::unbounded_channel();
         let tasks = gaits
             .into_iter()
             .enumerate()
@@ -234,7 +287,24 @@ impl Runner {
             tasks,
             &reply,
         );
+        Issued {
+            round,
+            count,
+            results,
+        }
+    }
+
+    /// Waits for all of a round's results, in candidate order.
+    async fn collect(&self, issued: Issued) -> Result<Vec<Evaluated>, Stop> {
+        let Issued {
+            round,
+            count,
+            mut results,
+        } = issued;
         let mut cancelled = self.run.cancelled();
+        let mut idle_check =
+            tokio::time::interval_at(tokio::time::Instant::now() + IDLE_CHECK, IDLE_CHECK);
+        idle_check.set_missed_tick_behavior(MissedTickBehavior::Delay);
         let mut done: Vec<Option<Evaluated>> = vec![None; count];
         let mut remaining = count;
         while remaining > 0 {
@@ -247,7 +317,7 @@ impl Runner {
                     }
                 }
                 _ = cancelled.wait_for(|c| *c) => return Err(Stop::Cancelled),
-                _ = tokio::time::sleep(IDLE_CHECK) => {
+                _ = idle_check.tick() => {
                     let unserved = self.scheduler.unserved(&self.run.id);
                     self.run.set_waiting(unserved.map(|u| u.to_string()));
                 }
@@ -269,15 +339,31 @@ impl Runner {
         Ok(done)
     }
 
-    /// Commits a finished round to the store, then shows it in the run's status.
-    fn record(
-        &self,
-        summary: RoundSummary,
-        best: &Gait,
-        candidates: &[Gait],
-        results: &[Evaluated],
-        timing: Timing,
-    ) -> Result<(), Failure> {
+    /// Commits a selected round on a blocking thread, so that the network is not held up.
+    async fn commit(&self, selected: Selected) -> Result<(), Stop> {
+        let recorder = Recorder {
+            run: self.run.clone(),
+            store: self.store.clone(),
+            metrics: self.metrics.clone(),
+        };
+        let round = selected.summary.round;
+        tokio::task::spawn_blocking(move || recorder.record(selected))
+            .await
+            .map_err(|error| Failure::CommitStopped { round, error })?
+            .map_err(Stop::from)
+    }
+}
+
+impl Recorder {
+    /// Commits a selected round to the store, then shows it in the run's status.
+    fn record(&self, selected: Selected) -> Result<(), Failure> {
+        let Selected {
+            summary,
+            best,
+            candidates,
+            results,
+            timing,
+        } = selected;
         let RoundSummary {
             round,
             best_fitness,
@@ -302,7 +388,7 @@ impl Runner {
             evaluation: evaluation.as_secs_f64(),
             selection: timing.selection.as_secs_f64(),
             waiting: waiting.as_secs_f64(),
-            wall: timing.started.elapsed().as_secs_f64(),
+            wall: timing.wall.as_secs_f64(),
             slowest_candidate,
             episodes: episode_times.sum(),
         };
@@ -327,17 +413,17 @@ impl Runner {
             .collect();
         let committing = Instant::now();
         self.store
-            .commit_round(&self.run.id, &record, best, &rows)
+            .commit_round(&self.run.id, &record, &best, &rows)
             .map_err(|error| Failure::Commit { round, error })?;
-        self.count(committing.elapsed(), results);
+        self.count(committing.elapsed(), &results);
         self.run.update(|r| {
             r.round = round;
             r.evaluations_done += results.len() as u64;
             r.best_fitness = best_fitness;
-            r.best_gait = Some(best.clone().into());
+            r.best_gait = Some(best.into());
             r.rounds.push(record);
             let mut workers: BTreeSet<String> = r.workers.drain(..).collect();
-            for e in results {
+            for e in &results {
                 workers.insert(e.worker.clone());
                 workers.extend(e.confirmed_by.iter().cloned());
             }

@@ -1,0 +1,47 @@
+//! trot's end-to-end tests: real `trot` processes (coordinators, workers, client commands) on
+//! loopback, and the real services the deploy recipes name. One test binary, so that the
+//! shared support code is compiled and the binary linked once (each file its own binary took
+//! most of CI's test build); run one file's tests with a filter, for example
+//! `cargo test --release -p trot --test e2e cluster::`.
+//!
+//! Layout, one module per concern:
+//! - [`support`]: the `trot` binary under test, clusters of it, raw protocol clients, bounded
+//!   waits, the Python venvs and the services (Slurm, Compose) tests drive;
+//! - runs and the cluster: [`cluster`], [`study`], [`fingerprint`], [`verified`],
+//!   [`untrusted`], [`bundles`], [`export`];
+//! - faults and stops: [`faults`], [`stopping`], [`netns`], [`soak`], [`store`], [`deletion`];
+//! - the API's edges: [`api`], [`reflection`], [`limits`], [`listings`], [`wire`],
+//!   [`security`], [`cli`], [`golden`];
+//! - operations: [`logs`], [`prometheus`], [`dashboard`];
+//! - deploy recipes: [`compose`], [`kubernetes`], [`slurm`], [`systemd`].
+
+mod support;
+
+mod api;
+mod bundles;
+mod cli;
+mod cluster;
+mod compose;
+mod dashboard;
+mod deletion;
+mod export;
+mod faults;
+mod fingerprint;
+mod golden;
+mod kubernetes;
+mod limits;
+mod listings;
+mod logs;
+mod netns;
+mod prometheus;
+mod reflection;
+mod security;
+mod slurm;
+mod soak;
+mod stopping;
+mod store;
+mod study;
+mod systemd;
+mod untrusted;
+mod verified;
+mod wire;
