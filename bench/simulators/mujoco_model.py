@@ -52,11 +52,11 @@ def spec(robot, step_hz, stiffness):
     model.worldbody.add_geom(
         type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 1], contype=0, conaffinity=1
     )
-    for name in robot.joints:
+    for name in robot.joint_names:
         actuator = model.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
-        actuator.set_to_position(kp=stiffness, kv=robot.damping)
+        actuator.set_to_position(kp=stiffness, kv=robot.motor.damping)
         actuator.forcelimited = True
-        actuator.forcerange = [-robot.max_force, robot.max_force]
+        actuator.forcerange = [-robot.motor.max_force, robot.motor.max_force]
     return model
 
 
@@ -67,7 +67,7 @@ def main():
     parser.add_argument("--stiffness", type=float, default=300.0, help="actuator gain (N m/rad)")
     parser.add_argument("--out", required=True, help="where to write the MJCF")
     args = parser.parse_args()
-    model = spec(Robot(args.robot), args.step_hz, args.stiffness)
+    model = spec(Robot.load(args.robot), args.step_hz, args.stiffness)
     model.compile()
     with open(args.out, "w") as f:
         f.write(model.to_xml())

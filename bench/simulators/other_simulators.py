@@ -16,72 +16,9 @@ import statistics
 
 import numpy as np
 
-from protocol import PAPER_ROBOT, Robot, episode
+from trot_evaluator.pybullet import PyBullet
 
-
-class PyBullet:
-    """The paper's simulator: position motors capped at the manifest's force (the paper's 100)."""
-
-    name = "pybullet"
-
-    def __init__(self, robot, step_hz):
-        import pybullet as p
-
-        self.p = p
-        self.client = p.connect(p.DIRECT)
-        p.setGravity(0, 0, -9.81, physicsClientId=self.client)
-        p.setTimeStep(1.0 / step_hz, physicsClientId=self.client)
-        import pybullet_data
-
-        p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=self.client)
-        p.loadURDF("plane.urdf", physicsClientId=self.client)
-        self.orientation = p.getQuaternionFromEuler(robot.rpy)
-        self.body = p.loadURDF(
-            robot.urdf,
-            [0, 0, robot.height],
-            self.orientation,
-            physicsClientId=self.client,
-        )
-        names = {
-            p.getJointInfo(self.body, i, physicsClientId=self.client)[1].decode(): i
-            for i in range(p.getNumJoints(self.body, physicsClientId=self.client))
-        }
-        self.joints = [names[n] for n in robot.joints]
-        self.forces = [robot.max_force] * len(self.joints)
-        self.height = robot.height
-
-    def reset(self, pose):
-        p = self.p
-        p.resetBasePositionAndOrientation(
-            self.body, [0, 0, self.height], self.orientation, physicsClientId=self.client
-        )
-        p.resetBaseVelocity(self.body, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
-        for joint, angle in zip(self.joints, pose):
-            p.resetJointState(self.body, joint, angle, 0.0, physicsClientId=self.client)
-
-    def drive(self, target, velocity):
-        self.p.setJointMotorControlArray(
-            self.body,
-            self.joints,
-            self.p.POSITION_CONTROL,
-            targetPositions=list(target),
-            targetVelocities=list(velocity),
-            forces=self.forces,
-            physicsClientId=self.client,
-        )
-
-    def step(self):
-        self.p.stepSimulation(physicsClientId=self.client)
-
-    def joint_angles(self):
-        states = self.p.getJointStates(self.body, self.joints, physicsClientId=self.client)
-        return np.array([s[0] for s in states])
-
-    def base(self):
-        return np.array(self.p.getBasePositionAndOrientation(self.body, physicsClientId=self.client)[0])
-
-    def diverged(self):
-        return not np.all(np.isfinite(self.base()))
+from protocol import PAPER_ROBOT, Robot, episode, sample
 
 
 class MuJoCo:
@@ -103,11 +40,11 @@ class MuJoCo:
         base = spec.worldbody.first_body()
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
-        self.qpos = [self.model.joint(n).qposadr[0] for n in robot.joints]
-        roll, pitch, yaw = robot.rpy
+        self.qpos = [self.model.joint(n).qposadr[0] for n in robot.joint_names]
+        roll, pitch, yaw = robot.spawn.rpy
         quat = np.zeros(4)
         mujoco.mju_euler2Quat(quat, [roll, pitch, yaw], "XYZ")
-        self.spawn = np.concatenate([[0, 0, robot.height], quat])
+        self.spawn = np.concatenate([[0, 0, robot.spawn.height], quat])
         self.base_id = self.model.body(base.name).id
 
     def reset(self, pose):
@@ -123,15 +60,18 @@ class MuJoCo:
     def step(self):
         self.mj.mj_step(self.model, self.data)
 
-    def diverged(self):
-        # MuJoCo resets a diverged state and counts a warning rather than failing.
-        return self.data.warning[self.mj.mjtWarning.mjWARN_BADQACC].number > 0
-
     def joint_angles(self):
         return self.data.qpos[self.qpos]
 
     def base(self):
+        # MuJoCo resets a diverged state and counts a warning rather than failing: NaN then.
+        if self.data.warning[self.mj.mjtWarning.mjWARN_BADQACC].number > 0:
+            return np.full(3, np.nan)
         return self.data.xipos[self.base_id].copy()
+
+    def base_orientation(self):
+        w, x, y, z = self.data.xquat[self.base_id]
+        return x, y, z, w
 
 
 def simulator(name, robot, step_hz, mujoco_stiffness):
@@ -146,7 +86,7 @@ def simulator(name, robot, step_hz, mujoco_stiffness):
 def measure(sim, robot, evaluations, seed, settle, duration, step_hz):
     """`evaluations` seeded gaits on `sim`: a row of medians (see HEADER)."""
     runs = [
-        episode(sim, robot, robot.sample(seed + i), settle, duration, step_hz)
+        episode(sim, robot, sample(robot, seed + i), settle, duration, step_hz)
         for i in range(evaluations)
     ]
     walls = [r[0] for r in runs]
@@ -193,7 +133,7 @@ def main():
     add_protocol_arguments(parser)
     parser.add_argument("--simulators", default="pybullet,mujoco")
     args = parser.parse_args()
-    robot = Robot(args.robot)
+    robot = Robot.load(args.robot)
     print(
         f"{args.evaluations} seeded random gaits, {args.duration} s window, {args.settle} s settle, "
         f"{args.step_hz} Hz, one thread"

@@ -73,7 +73,7 @@ def main():
     parser.add_argument("--simulators", default="mujoco,pybullet", help="besides trot")
     parser.add_argument("--trot", default=default_trot(), help="the trot binary")
     args = parser.parse_args()
-    robot = Robot(args.robot)
+    robot = Robot.load(args.robot)
     names = [n for n in args.simulators.split(",") if n]
     sims = {name: simulator(name, robot, args.step_hz, args.mujoco_stiffness) for name in names}
     cpu = {name: [] for name in ["trot", *names]}
