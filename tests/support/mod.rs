@@ -10,6 +10,7 @@
 mod cluster;
 mod compose;
 mod raw_worker;
+mod sdk_worker;
 mod slurm;
 mod venv;
 mod wait;
@@ -22,6 +23,10 @@ pub use cluster::{
 pub use compose::Compose;
 #[allow(unused_imports)]
 pub use raw_worker::{Answer, RawWorker, plausible_outcome};
+#[allow(unused_imports)]
+pub use sdk_worker::{
+    PYBULLET_EVALUATOR, SdkFleet, SdkWorker, TOY_EVALUATOR, sdk_fingerprint, sdk_venv, wait_for_worker,
+};
 #[allow(unused_imports)]
 pub use slurm::{Ended, JobFolder, requeue, restore_backup, signal_batch_shell, slurm_available};
 #[allow(unused_imports)]

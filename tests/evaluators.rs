@@ -1,0 +1,169 @@
+//! Evaluators written in Python with the SDK (worker/python, docs/evaluators.md), as real
+//! `trot-evaluator` processes beside a real coordinator: a pure-Python evaluate function
+//! completes a run pinned to its fingerprint, and the run's best fitness is what the function
+//! computes; an exception in it is the candidate's error; SIGTERM hands the tasks held back
+//! and another worker finishes the run; a worker reconnects after the coordinator restarts; a
+//! bundle is fetched once and then read from the cache, by a later process too; and the
+//! PyBullet evaluator runs small runs of trotbot and of the paper's robot.
+//!
+//! They need the venv deploy/python/ci-setup.sh makes (the SDK and PyBullet); without it each
+//! test says so and skips, except under CI, where it fails. The paper's robot needs
+//! ../shared beside the repository (skipped without it).
+
+mod support;
+
+use support::{
+    Cluster, PATIENCE, PYBULLET_EVALUATOR, SdkFleet, TOY_EVALUATOR, sdk_fingerprint, sdk_venv,
+    wait_for_worker, wait_until,
+};
+use std::time::Duration;
+use trot_harness::Signal;
+
+/// A small run: the initial gait and two rounds of two candidates, 1 s episodes.
+const SMALL_RUN: &str = "--evaluations 4 --candidates 2 --duration 1";
+
+/// The toy evaluator's fitness of a gait as `trot run get --json` prints it: the sum of its
+/// amplitudes, in order, plus a hundredth of its omega (tests/python/toy_evaluator.py).
+fn toy_fitness(gait: &serde_json::Value) -> f64 {
+    let amplitudes = gait["amplitude"].as_array().expect("amplitudes");
+    let sum = amplitudes.iter().fold(0.0, |sum, a| sum + a.as_f64().unwrap());
+    sum + gait["omega"].as_f64().unwrap() * 0.01
+}
+
+/// Creates a run of `spec` pinned to the workers of `fingerprint`; returns its id.
+fn pinned_run(cluster: &Cluster, spec: &str, fingerprint: &str) -> String {
+    cluster.create_run(&format!("{spec} --worker-fingerprint {fingerprint}"))
+}
+
+#[test]
+fn an_sdk_worker_completes_a_run_whose_best_fitness_is_the_python_function_s() {
+    let Some(venv) = sdk_venv() else { return };
+    let cluster = Cluster::start(0);
+    let fleet = SdkFleet::new(venv.clone(), &cluster.url);
+    let worker = fleet.start("toy", TOY_EVALUATOR, &["--slots", "2"], &[]);
+    let listed = wait_for_worker(&cluster, &worker.name);
+    let fingerprint = sdk_fingerprint(&venv, TOY_EVALUATOR);
+    assert_eq!(listed["fingerprint"], fingerprint.as_str(), "{listed}");
+    assert_eq!(listed["slots"], 2, "{listed}");
+    let id = pinned_run(&cluster, SMALL_RUN, &fingerprint);
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(run["state"], "succeeded", "{run}");
+    let best = run["best_fitness"].as_f64().expect("a best fitness");
+    assert_eq!(best, toy_fitness(&run["best_gait"]), "{run}");
+    for round in run["rounds"].as_array().unwrap() {
+        assert!(round["best_fitness"].as_f64().unwrap() <= best, "{round}");
+    }
+    assert_eq!(cluster.stored_by(&id, &worker.name), 5, "every evaluation is the SDK worker's");
+}
+
+#[test]
+fn an_exception_in_evaluate_is_the_candidate_s_error_not_the_worker_s() {
+    let Some(venv) = sdk_venv() else { return };
+    let cluster = Cluster::start(0);
+    let fleet = SdkFleet::new(venv.clone(), &cluster.url);
+    // Every omega is below 11 (the bounds end at 10): the initial gait raises, failing the run.
+    let env = [("TROT_TOY_FAIL_OMEGA_BELOW", "11")];
+    let worker = fleet.start("raising", TOY_EVALUATOR, &[], &env);
+    wait_for_worker(&cluster, &worker.name);
+    let id = pinned_run(&cluster, SMALL_RUN, &sdk_fingerprint(&venv, TOY_EVALUATOR));
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(run["state"], "failed", "{run}");
+    let error = run["error"].as_str().unwrap();
+    assert!(error.contains("evaluate raised ValueError: omega"), "{error}");
+    assert_eq!(cluster.reissued(&id), 0, "the task was issued again: {run}");
+    assert!(worker.log_text().contains("Traceback"), "{}", worker.log_text());
+}
+
+#[test]
+fn sigterm_hands_the_tasks_back_and_another_sdk_worker_finishes_the_run() {
+    let Some(venv) = sdk_venv() else { return };
+    let cluster = Cluster::start(0);
+    let fleet = SdkFleet::new(venv.clone(), &cluster.url);
+    // Each evaluation takes 30 s: the worker is stopped with its task in progress.
+    let slow = [("TROT_TOY_SECONDS", "30")];
+    let mut stopped = fleet.start("stopped", TOY_EVALUATOR, &["--grace", "0"], &slow);
+    wait_for_worker(&cluster, &stopped.name);
+    let id = pinned_run(&cluster, SMALL_RUN, &sdk_fingerprint(&venv, TOY_EVALUATOR));
+    wait_until("the worker to hold a task", PATIENCE, || {
+        let workers = cluster.workers();
+        workers.iter().any(|w| w["name"] == stopped.name.as_str() && w["busy"] == 1)
+    });
+    stopped.signal(Signal::Term);
+    let status = stopped.exit_within(Duration::from_secs(20));
+    assert!(status.success(), "{status}: {}", stopped.log_text());
+    assert!(
+        stopped.log_text().contains("handing back 1 unfinished tasks"),
+        "{}",
+        stopped.log_text()
+    );
+    let finisher = fleet.start("finisher", TOY_EVALUATOR, &[], &[]);
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(run["state"], "succeeded", "{run}");
+    assert_eq!(cluster.stored_by(&id, &finisher.name), 5, "{run}");
+    assert_eq!(cluster.reissued(&id), 0, "a task handed back counts no attempt");
+}
+
+#[test]
+fn an_sdk_worker_reconnects_after_the_coordinator_restarts() {
+    let Some(venv) = sdk_venv() else { return };
+    let mut cluster = Cluster::start(0);
+    let fleet = SdkFleet::new(venv.clone(), &cluster.url);
+    let worker = fleet.start("reconnecting", TOY_EVALUATOR, &[], &[]);
+    wait_for_worker(&cluster, &worker.name);
+    cluster.restart_coordinator();
+    wait_for_worker(&cluster, &worker.name);
+    let id = pinned_run(&cluster, SMALL_RUN, &sdk_fingerprint(&venv, TOY_EVALUATOR));
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(run["state"], "succeeded", "{run}");
+    assert_eq!(cluster.stored_by(&id, &worker.name), 5, "{run}");
+    assert!(worker.log_text().contains("retrying in"), "{}", worker.log_text());
+}
+
+#[test]
+fn a_bundle_is_fetched_once_and_read_from_the_cache_afterwards() {
+    let Some(venv) = sdk_venv() else { return };
+    let cluster = Cluster::start(0);
+    let fleet = SdkFleet::new(venv.clone(), &cluster.url);
+    let fingerprint = sdk_fingerprint(&venv, TOY_EVALUATOR);
+    let mut first = fleet.start("first", TOY_EVALUATOR, &["--slots", "2"], &[]);
+    wait_for_worker(&cluster, &first.name);
+    let id = pinned_run(&cluster, SMALL_RUN, &fingerprint);
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(run["state"], "succeeded", "{run}");
+    let hash = run["bundle_hash"].as_str().unwrap().to_string();
+    let fetched = format!("fetched bundle {hash}");
+    assert_eq!(first.log_text().matches(&fetched).count(), 1, "{}", first.log_text());
+    assert!(fleet.cache().join(&hash).join("robot.toml").is_file());
+    first.signal(Signal::Term);
+    first.exit_within(Duration::from_secs(20));
+    // A new process finds the bundle on disk and fetches nothing.
+    let second = fleet.start("second", TOY_EVALUATOR, &[], &[]);
+    wait_for_worker(&cluster, &second.name);
+    let again = pinned_run(&cluster, SMALL_RUN, &fingerprint);
+    let run = cluster.wait_for_end(&again, PATIENCE);
+    assert_eq!(run["state"], "succeeded", "{run}");
+    let log = second.log_text();
+    assert!(log.contains(&format!("bundle {hash} found in the cache")), "{log}");
+    assert!(!log.contains("fetched bundle"), "{log}");
+}
+
+#[test]
+fn a_pybullet_worker_evaluates_small_runs_of_trotbot_and_of_the_paper_s_robot() {
+    let Some(venv) = sdk_venv() else { return };
+    let cluster = Cluster::start(0);
+    let fleet = SdkFleet::new(venv.clone(), &cluster.url);
+    let args = ["--slots", "2", "--processes"];
+    let worker = fleet.start("pybullet", PYBULLET_EVALUATOR, &args, &[]);
+    let listed = wait_for_worker(&cluster, &worker.name);
+    let fingerprint = sdk_fingerprint(&venv, PYBULLET_EVALUATOR);
+    assert_eq!(listed["fingerprint"], fingerprint.as_str(), "{listed}");
+    let mut robots = vec!["builtin:trotbot"];
+    robots.extend(support::paper_robot());
+    for robot in robots {
+        let id = pinned_run(&cluster, &format!("{SMALL_RUN} --robot {robot}"), &fingerprint);
+        let run = cluster.wait_for_end(&id, PATIENCE);
+        assert_eq!(run["state"], "succeeded", "{robot}: {run}");
+        assert!(run["best_fitness"].as_f64().unwrap().is_finite(), "{run}");
+        assert_eq!(cluster.stored_by(&id, &worker.name), 5, "{robot}: {run}");
+    }
+}
