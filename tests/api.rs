@@ -195,13 +195,7 @@ fn robots_by_name_and_by_hash_and_an_unknown_hash_is_not_found() {
 
 /// The venv deploy/python/ci-setup.sh makes, with grpcio and grpcio-tools.
 fn python_venv() -> Option<PathBuf> {
-    let venv = Venv {
-        variable: "TROT_PYTHON_VENV",
-        folder: "python-venv",
-        setup: "deploy/python/ci-setup.sh",
-        holding: "grpcio",
-    };
-    venv.find(|venv| {
+    Venv::python("grpcio").find(|venv| {
         Command::new(venv.join("bin/python"))
             .args(["-c", "import grpc, grpc_tools"])
             .status()

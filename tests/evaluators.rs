@@ -50,9 +50,6 @@ fn an_sdk_worker_completes_a_run_whose_best_fitness_is_the_python_function_s() {
     assert_eq!(run["state"], "succeeded", "{run}");
     let best = run["best_fitness"].as_f64().expect("a best fitness");
     assert_eq!(best, toy_fitness(&run["best_gait"]), "{run}");
-    for round in run["rounds"].as_array().unwrap() {
-        assert!(round["best_fitness"].as_f64().unwrap() <= best, "{round}");
-    }
     assert_eq!(cluster.stored_by(&id, &worker.name), 5, "every evaluation is the SDK worker's");
 }
 

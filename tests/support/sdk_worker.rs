@@ -17,13 +17,7 @@ pub const PYBULLET_EVALUATOR: &str = "trot_evaluator.pybullet:evaluate";
 /// The venv with the SDK and PyBullet installed, or `None` after saying the test is skipped
 /// (under CI a missing venv fails the test instead).
 pub fn sdk_venv() -> Option<PathBuf> {
-    let venv = Venv {
-        variable: "TROT_PYTHON_VENV",
-        folder: "python-venv",
-        setup: "deploy/python/ci-setup.sh",
-        holding: "trot-evaluator and pybullet",
-    };
-    venv.find(|venv| {
+    Venv::python("trot-evaluator and pybullet").find(|venv| {
         venv.join("bin/trot-evaluator").exists()
             && Command::new(venv.join("bin/python"))
                 .args(["-c", "import trot_evaluator.pybullet"])

@@ -1,5 +1,6 @@
 //! The Python venvs that the `deploy/*/ci-setup.sh` scripts make for the tests that drive
-//! Python tools (the Kubernetes manifests' validator, the example gRPC client): where each is,
+//! Python tools (the Kubernetes manifests' validator, the example gRPC client, the evaluator
+//! SDK's workers): where each is,
 //! and the one rule for a missing one: skipped with a message on a developer's machine, a
 //! failure under CI, which runs the setup scripts first.
 
@@ -18,6 +19,17 @@ pub struct Venv {
 }
 
 impl Venv {
+    /// The venv deploy/python/ci-setup.sh makes (grpcio, the evaluator SDK, PyBullet), for a
+    /// test that needs `holding` from it.
+    pub fn python(holding: &'static str) -> Venv {
+        Venv {
+            variable: "TROT_PYTHON_VENV",
+            folder: "python-venv",
+            setup: "deploy/python/ci-setup.sh",
+            holding,
+        }
+    }
+
     /// The venv's folder if `ready` says it holds what the test needs, or `None` after saying
     /// the test is skipped; under CI a missing venv fails the test instead.
     pub fn find(&self, ready: impl Fn(&Path) -> bool) -> Option<PathBuf> {

@@ -11,6 +11,7 @@ returned no usable Outcome; otherwise its outcome.
 import logging
 import multiprocessing
 import queue
+import signal
 import threading
 import time
 import traceback
@@ -32,7 +33,9 @@ def guarded(evaluate, robot, gait, settings):
 
 
 def _serve_evaluations(evaluate, connection):
-    """An evaluator process's loop: (robot, gait, settings) in, guarded's answer out."""
+    """An evaluator process's loop: (robot, gait, settings) in, guarded's answer out. Ctrl-C
+    in a terminal reaches the whole process group: the worker, not this process, handles it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     logging.basicConfig(level=logging.INFO, format="trot-evaluator: %(message)s")
     while True:
         try:
@@ -47,6 +50,7 @@ class EvaluatorProcess:
 
     def __init__(self, evaluate):
         self._evaluate = evaluate
+        self._stopped = False
         self._start()
 
     def _start(self):
@@ -66,10 +70,12 @@ class EvaluatorProcess:
         except (EOFError, OSError):
             self._process.join(1)
             code = self._process.exitcode
-            self._start()
+            if not self._stopped:
+                self._start()
             return "crash", f"the evaluator process died (exit code {code})"
 
     def stop(self):
+        self._stopped = True
         self._process.kill()
         self._process.join(1)
 
