@@ -1,8 +1,7 @@
 //! The Python venvs that the `deploy/*/ci-setup.sh` scripts make for the tests that drive
 //! Python tools (the Kubernetes manifests' validator, the example gRPC client, the evaluator
-//! SDK's workers): where each is,
-//! and the one rule for a missing one: skipped with a message on a developer's machine, a
-//! failure under CI, which runs the setup scripts first.
+//! SDK's workers): where each is, and the one rule for a missing one: skipped with a message
+//! on a developer's machine, a failure under CI, which runs the setup scripts first.
 
 use std::path::{Path, PathBuf};
 
