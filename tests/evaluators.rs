@@ -4,7 +4,8 @@
 //! computes; an exception in it is the candidate's error; SIGTERM hands the tasks held back
 //! and another worker finishes the run; a worker reconnects after the coordinator restarts; a
 //! bundle is fetched once and then read from the cache, by a later process too; and the
-//! PyBullet evaluator runs small runs of trotbot and of the paper's robot.
+//! PyBullet evaluator runs small runs of trotbot and of the paper's robot; the worker token is
+//! presented, and a wrong one ends the worker with exit code 4.
 //!
 //! They need the venv deploy/python/ci-setup.sh makes (the SDK and PyBullet); without it each
 //! test says so and skips, except under CI, where it fails. The paper's robot needs
@@ -12,11 +13,11 @@
 
 mod support;
 
+use std::time::Duration;
 use support::{
     Cluster, PATIENCE, PYBULLET_EVALUATOR, SdkFleet, TOY_EVALUATOR, sdk_fingerprint, sdk_venv,
     wait_for_worker, wait_until,
 };
-use std::time::Duration;
 use trot_harness::Signal;
 
 /// A small run: the initial gait and two rounds of two candidates, 1 s episodes.
@@ -26,7 +27,9 @@ const SMALL_RUN: &str = "--evaluations 4 --candidates 2 --duration 1";
 /// amplitudes, in order, plus a hundredth of its omega (tests/python/toy_evaluator.py).
 fn toy_fitness(gait: &serde_json::Value) -> f64 {
     let amplitudes = gait["amplitude"].as_array().expect("amplitudes");
-    let sum = amplitudes.iter().fold(0.0, |sum, a| sum + a.as_f64().unwrap());
+    let sum = amplitudes
+        .iter()
+        .fold(0.0, |sum, a| sum + a.as_f64().unwrap());
     sum + gait["omega"].as_f64().unwrap() * 0.01
 }
 
@@ -50,7 +53,11 @@ fn an_sdk_worker_completes_a_run_whose_best_fitness_is_the_python_function_s() {
     assert_eq!(run["state"], "succeeded", "{run}");
     let best = run["best_fitness"].as_f64().expect("a best fitness");
     assert_eq!(best, toy_fitness(&run["best_gait"]), "{run}");
-    assert_eq!(cluster.stored_by(&id, &worker.name), 5, "every evaluation is the SDK worker's");
+    assert_eq!(
+        cluster.stored_by(&id, &worker.name),
+        5,
+        "every evaluation is the SDK worker's"
+    );
 }
 
 #[test]
@@ -66,9 +73,16 @@ fn an_exception_in_evaluate_is_the_candidate_s_error_not_the_worker_s() {
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(run["state"], "failed", "{run}");
     let error = run["error"].as_str().unwrap();
-    assert!(error.contains("evaluate raised ValueError: omega"), "{error}");
+    assert!(
+        error.contains("evaluate raised ValueError: omega"),
+        "{error}"
+    );
     assert_eq!(cluster.reissued(&id), 0, "the task was issued again: {run}");
-    assert!(worker.log_text().contains("Traceback"), "{}", worker.log_text());
+    assert!(
+        worker.log_text().contains("Traceback"),
+        "{}",
+        worker.log_text()
+    );
 }
 
 #[test]
@@ -83,13 +97,17 @@ fn sigterm_hands_the_tasks_back_and_another_sdk_worker_finishes_the_run() {
     let id = pinned_run(&cluster, SMALL_RUN, &sdk_fingerprint(&venv, TOY_EVALUATOR));
     wait_until("the worker to hold a task", PATIENCE, || {
         let workers = cluster.workers();
-        workers.iter().any(|w| w["name"] == stopped.name.as_str() && w["busy"] == 1)
+        workers
+            .iter()
+            .any(|w| w["name"] == stopped.name.as_str() && w["busy"] == 1)
     });
     stopped.signal(Signal::Term);
     let status = stopped.exit_within(Duration::from_secs(20));
     assert!(status.success(), "{status}: {}", stopped.log_text());
     assert!(
-        stopped.log_text().contains("handing back 1 unfinished tasks"),
+        stopped
+            .log_text()
+            .contains("handing back 1 unfinished tasks"),
         "{}",
         stopped.log_text()
     );
@@ -97,7 +115,11 @@ fn sigterm_hands_the_tasks_back_and_another_sdk_worker_finishes_the_run() {
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(run["state"], "succeeded", "{run}");
     assert_eq!(cluster.stored_by(&id, &finisher.name), 5, "{run}");
-    assert_eq!(cluster.reissued(&id), 0, "a task handed back counts no attempt");
+    assert_eq!(
+        cluster.reissued(&id),
+        0,
+        "a task handed back counts no attempt"
+    );
 }
 
 #[test]
@@ -113,7 +135,11 @@ fn an_sdk_worker_reconnects_after_the_coordinator_restarts() {
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(run["state"], "succeeded", "{run}");
     assert_eq!(cluster.stored_by(&id, &worker.name), 5, "{run}");
-    assert!(worker.log_text().contains("retrying in"), "{}", worker.log_text());
+    assert!(
+        worker.log_text().contains("retrying in"),
+        "{}",
+        worker.log_text()
+    );
 }
 
 #[test]
@@ -129,7 +155,12 @@ fn a_bundle_is_fetched_once_and_read_from_the_cache_afterwards() {
     assert_eq!(run["state"], "succeeded", "{run}");
     let hash = run["bundle_hash"].as_str().unwrap().to_string();
     let fetched = format!("fetched bundle {hash}");
-    assert_eq!(first.log_text().matches(&fetched).count(), 1, "{}", first.log_text());
+    assert_eq!(
+        first.log_text().matches(&fetched).count(),
+        1,
+        "{}",
+        first.log_text()
+    );
     assert!(fleet.cache().join(&hash).join("robot.toml").is_file());
     first.signal(Signal::Term);
     first.exit_within(Duration::from_secs(20));
@@ -140,7 +171,10 @@ fn a_bundle_is_fetched_once_and_read_from_the_cache_afterwards() {
     let run = cluster.wait_for_end(&again, PATIENCE);
     assert_eq!(run["state"], "succeeded", "{run}");
     let log = second.log_text();
-    assert!(log.contains(&format!("bundle {hash} found in the cache")), "{log}");
+    assert!(
+        log.contains(&format!("bundle {hash} found in the cache")),
+        "{log}"
+    );
     assert!(!log.contains("fetched bundle"), "{log}");
 }
 
@@ -157,10 +191,48 @@ fn a_pybullet_worker_evaluates_small_runs_of_trotbot_and_of_the_paper_s_robot() 
     let mut robots = vec!["builtin:trotbot"];
     robots.extend(support::paper_robot());
     for robot in robots {
-        let id = pinned_run(&cluster, &format!("{SMALL_RUN} --robot {robot}"), &fingerprint);
+        let id = pinned_run(
+            &cluster,
+            &format!("{SMALL_RUN} --robot {robot}"),
+            &fingerprint,
+        );
         let run = cluster.wait_for_end(&id, PATIENCE);
         assert_eq!(run["state"], "succeeded", "{robot}: {run}");
         assert!(run["best_fitness"].as_f64().unwrap().is_finite(), "{run}");
         assert_eq!(cluster.stored_by(&id, &worker.name), 5, "{robot}: {run}");
     }
+}
+
+#[test]
+fn an_sdk_worker_presents_its_token_and_a_wrong_one_is_refused_with_exit_code_4() {
+    let Some(venv) = sdk_venv() else { return };
+    let tokens = support::temp_dir();
+    let (right, wrong) = (tokens.path().join("right"), tokens.path().join("wrong"));
+    std::fs::write(&right, "the-worker-token\n").unwrap();
+    std::fs::write(&wrong, "another-token\n").unwrap();
+    let cluster = Cluster::start_with(0, &["--worker-token-file", right.to_str().unwrap()]);
+    let fleet = SdkFleet::new(venv.clone(), &cluster.url);
+    let mut refused = fleet.start(
+        "refused",
+        TOY_EVALUATOR,
+        &["--token-file", wrong.to_str().unwrap()],
+        &[],
+    );
+    let status = refused.exit_within(PATIENCE);
+    assert_eq!(status.code(), Some(4), "{}", refused.log_text());
+    assert!(
+        refused.log_text().contains("wrong bearer token"),
+        "{}",
+        refused.log_text()
+    );
+    let worker = fleet.start(
+        "admitted",
+        TOY_EVALUATOR,
+        &["--token-file", right.to_str().unwrap()],
+        &[],
+    );
+    wait_for_worker(&cluster, &worker.name);
+    let id = pinned_run(&cluster, SMALL_RUN, &sdk_fingerprint(&venv, TOY_EVALUATOR));
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(run["state"], "succeeded", "{run}");
 }

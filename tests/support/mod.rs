@@ -25,7 +25,8 @@ pub use compose::Compose;
 pub use raw_worker::{Answer, RawWorker, plausible_outcome};
 #[allow(unused_imports)]
 pub use sdk_worker::{
-    PYBULLET_EVALUATOR, SdkFleet, SdkWorker, TOY_EVALUATOR, sdk_fingerprint, sdk_venv, wait_for_worker,
+    PYBULLET_EVALUATOR, SdkFleet, SdkWorker, TOY_EVALUATOR, sdk_fingerprint, sdk_venv,
+    wait_for_worker,
 };
 #[allow(unused_imports)]
 pub use slurm::{Ended, JobFolder, requeue, restore_backup, signal_batch_shell, slurm_available};

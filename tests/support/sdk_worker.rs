@@ -127,7 +127,9 @@ impl SdkWorker {
     /// Waits for it to exit; fails the test, showing its log, if it runs past `limit`.
     pub fn exit_within(&mut self, limit: Duration) -> ExitStatus {
         let what = format!("{} to exit (its log: {})", self.name, self.log.display());
-        wait_for(&what, limit, || self.child.try_wait().expect("waiting for it"))
+        wait_for(&what, limit, || {
+            self.child.try_wait().expect("waiting for it")
+        })
     }
 }
 

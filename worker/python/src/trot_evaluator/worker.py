@@ -99,14 +99,14 @@ def _serve_until_stopped(coordinator, credentials, me, pool, grace, stopping):
         session = Session(coordinator, credentials, me, pool, grace)
         try:
             ended = session.run(stopping)
+            why = "the coordinator closed the stream"
         except Lost as lost:
-            log.warning("%s; retrying in %.1f s", lost, retry)
-        else:
-            if ended == "stopped":
-                return
-            log.warning("the coordinator closed the stream; reconnecting")
+            ended, why = "lost", str(lost)
+        if ended == "stopped":
+            return
         if session.welcomed:
             retry = FIRST_RETRY
+        log.warning("%s; retrying in %.1f s", why, retry)
         stopping.wait(retry)
         retry = min(retry * 2, LAST_RETRY)
 
