@@ -45,7 +45,9 @@ pub fn sdk_fingerprint(venv: &Path, evaluator: &str) -> String {
         "{}",
         String::from_utf8_lossy(&output.stderr)
     );
-    String::from_utf8(output.stdout).unwrap().trim().to_string()
+    // The last line: importing PyBullet prints its build time first.
+    let stdout = String::from_utf8(output.stdout).unwrap();
+    stdout.lines().last().unwrap_or_default().trim().to_string()
 }
 
 /// Where a test's SDK workers run from: the venv, the coordinator they dial, and a temporary
