@@ -67,14 +67,31 @@ def parser():
     )
     p.add_argument("function", help="the evaluate function, as MODULE:FUNCTION")
     p.add_argument("--coordinator", default="http://127.0.0.1:50051", help="the coordinator's URL")
-    p.add_argument("--slots", type=int, default=1, help=f"candidates evaluated at once (1..{MAX_SLOTS})")
-    p.add_argument("--processes", action="store_true", help="an evaluator process per slot (for evaluators that hold the GIL)")
+    p.add_argument(
+        "--slots", type=int, default=1, help=f"candidates evaluated at once (1..{MAX_SLOTS})"
+    )
+    p.add_argument(
+        "--processes",
+        action="store_true",
+        help="an evaluator process per slot (for evaluators that hold the GIL)",
+    )
     p.add_argument("--name", help="the name shown in `trot workers` (default: host name and pid)")
-    p.add_argument("--identity", help="who the evaluator is, hashed into its fingerprint (default: the function's `identity` attribute, or its module and name)")
+    p.add_argument(
+        "--identity",
+        help="who the evaluator is, hashed into its fingerprint (default: the function's "
+        "`identity` attribute, or its module and name)",
+    )
     p.add_argument("--cache", help="the bundle cache folder (default: ~/.cache/trot-evaluator)")
-    p.add_argument("--grace", type=float, default=10.0, help="seconds to finish the tasks held once told to stop")
+    p.add_argument(
+        "--grace",
+        type=float,
+        default=10.0,
+        help="seconds to finish the tasks held once told to stop",
+    )
     p.add_argument("--token-file", help=f"file holding the worker token (default: ${TOKEN_ENV})")
-    p.add_argument("--tls-ca", help="for https://: the CA certificate (PEM) to verify the coordinator with")
+    p.add_argument(
+        "--tls-ca", help="for https://: the CA certificate (PEM) to verify the coordinator with"
+    )
     p.add_argument("--tls-cert", help="a client certificate (PEM) to present")
     p.add_argument("--tls-key", help="the private key (PEM) of --tls-cert")
     return p
@@ -82,7 +99,7 @@ def parser():
 
 def main(argv=None):
     args = parser().parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format=f"trot-evaluator: %(message)s", stream=sys.stderr)
+    logging.basicConfig(level=logging.INFO, format="trot-evaluator: %(message)s", stream=sys.stderr)
     sys.path.insert(0, os.getcwd())
     try:
         if (args.tls_cert is None) != (args.tls_key is None):

@@ -55,21 +55,29 @@ class PyBullet:
         self.forces = [j.motor.max_force for j in robot.joints]
         self.height = robot.spawn.height
         for link in self.links:
-            bullet.changeDynamics(self.body, link, lateralFriction=robot.friction, physicsClientId=client)
+            bullet.changeDynamics(
+                self.body, link, lateralFriction=robot.friction, physicsClientId=client
+            )
         bullet.changeDynamics(ground, -1, lateralFriction=robot.friction, physicsClientId=client)
 
     def reset(self, pose):
         c = self.client
-        bullet.resetBasePositionAndOrientation(self.body, [0, 0, 0], self.orientation, physicsClientId=c)
+        bullet.resetBasePositionAndOrientation(
+            self.body, [0, 0, 0], self.orientation, physicsClientId=c
+        )
         bullet.resetBaseVelocity(self.body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
         for joint, angle in zip(self.joints, pose):
             bullet.resetJointState(self.body, joint, angle, 0.0, physicsClientId=c)
         height = self.height
         if height is None:
             bullet.performCollisionDetection(physicsClientId=c)
-            lowest = min(bullet.getAABB(self.body, link, physicsClientId=c)[0][2] for link in self.links)
+            lowest = min(
+                bullet.getAABB(self.body, link, physicsClientId=c)[0][2] for link in self.links
+            )
             height = DROP_CLEARANCE - lowest
-        bullet.resetBasePositionAndOrientation(self.body, [0, 0, height], self.orientation, physicsClientId=c)
+        bullet.resetBasePositionAndOrientation(
+            self.body, [0, 0, height], self.orientation, physicsClientId=c
+        )
 
     def drive(self, targets, velocities):
         bullet.setJointMotorControlArray(

@@ -127,7 +127,9 @@ class Session:
             threading.Thread(
                 target=self._beat, args=(interval, ended), name="trot-heartbeat", daemon=True
             ).start()
-            self._outbox.send(wire.message(work_request=wire.pb.WorkRequest(slots=self._identity.slots)))
+            self._outbox.send(
+                wire.message(work_request=wire.pb.WorkRequest(slots=self._identity.slots))
+            )
             return self._serve(stopping)
         finally:
             ended.set()
@@ -185,7 +187,11 @@ class Session:
             if stopping.is_set() and hand_back_at is None:
                 with self._lock:
                     self._outbox.stop_asking()
-                    log.info("stopping: finishing the %d tasks held within %s s", len(self._held), self._grace)
+                    log.info(
+                        "stopping: finishing the %d tasks held within %s s",
+                        len(self._held),
+                        self._grace,
+                    )
                 hand_back_at = time.monotonic() + self._grace
             if hand_back_at is not None:
                 with self._lock:

@@ -83,7 +83,11 @@ def serve(
     restore = _on_stop_signals(stopping)
     log.info(
         "evaluator '%s' (%s) with %d slots, fingerprint %s, dialling %s",
-        me.name, identity, slots, me.fingerprint, coordinator,
+        me.name,
+        identity,
+        slots,
+        me.fingerprint,
+        coordinator,
     )
     pool = SlotPool(slots, evaluate, BundleCache(cache or default_cache()), processes)
     try:
