@@ -99,6 +99,8 @@ class Session:
     def finished(self, result):
         """A task's result: sent if the task is still held (not handed back, same connection)."""
         with self._lock:
+            # A cancellation that came after the task started is forgotten with it.
+            self._cancelled.discard(result.task_id)
             if result.task_id not in self._held:
                 return
             self._held.discard(result.task_id)
