@@ -38,6 +38,15 @@ fn pinned_run(cluster: &Cluster, spec: &str, fingerprint: &str) -> String {
     cluster.create_run(&format!("{spec} --worker-fingerprint {fingerprint}"))
 }
 
+/// Runs `spec` pinned to the workers of `fingerprint` to its end, asserts that it succeeded,
+/// and returns its id and final status.
+fn succeeded_run(cluster: &Cluster, spec: &str, fingerprint: &str) -> (String, serde_json::Value) {
+    let id = pinned_run(cluster, spec, fingerprint);
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(run["state"], "succeeded", "{spec}: {run}");
+    (id, run)
+}
+
 #[test]
 fn an_sdk_worker_completes_a_run_whose_best_fitness_is_the_python_function_s() {
     let Some(venv) = sdk_venv() else { return };
@@ -48,9 +57,7 @@ fn an_sdk_worker_completes_a_run_whose_best_fitness_is_the_python_function_s() {
     let fingerprint = sdk_fingerprint(&venv, TOY_EVALUATOR);
     assert_eq!(listed["fingerprint"], fingerprint.as_str(), "{listed}");
     assert_eq!(listed["slots"], 2, "{listed}");
-    let id = pinned_run(&cluster, SMALL_RUN, &fingerprint);
-    let run = cluster.wait_for_end(&id, PATIENCE);
-    assert_eq!(run["state"], "succeeded", "{run}");
+    let (id, run) = succeeded_run(&cluster, SMALL_RUN, &fingerprint);
     let best = run["best_fitness"].as_f64().expect("a best fitness");
     assert_eq!(best, toy_fitness(&run["best_gait"]), "{run}");
     assert_eq!(
@@ -78,11 +85,7 @@ fn an_exception_in_evaluate_is_the_candidate_s_error_not_the_worker_s() {
         "{error}"
     );
     assert_eq!(cluster.reissued(&id), 0, "the task was issued again: {run}");
-    assert!(
-        worker.log_text().contains("Traceback"),
-        "{}",
-        worker.log_text()
-    );
+    worker.assert_logged("Traceback");
 }
 
 #[test]
@@ -104,13 +107,7 @@ fn sigterm_hands_the_tasks_back_and_another_sdk_worker_finishes_the_run() {
     stopped.signal(Signal::Term);
     let status = stopped.exit_within(Duration::from_secs(20));
     assert!(status.success(), "{status}: {}", stopped.log_text());
-    assert!(
-        stopped
-            .log_text()
-            .contains("handing back 1 unfinished tasks"),
-        "{}",
-        stopped.log_text()
-    );
+    stopped.assert_logged("handing back 1 unfinished tasks");
     let finisher = fleet.start("finisher", TOY_EVALUATOR, &[], &[]);
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(run["state"], "succeeded", "{run}");
@@ -131,15 +128,9 @@ fn an_sdk_worker_reconnects_after_the_coordinator_restarts() {
     wait_for_worker(&cluster, &worker.name);
     cluster.restart_coordinator();
     wait_for_worker(&cluster, &worker.name);
-    let id = pinned_run(&cluster, SMALL_RUN, &sdk_fingerprint(&venv, TOY_EVALUATOR));
-    let run = cluster.wait_for_end(&id, PATIENCE);
-    assert_eq!(run["state"], "succeeded", "{run}");
+    let (id, run) = succeeded_run(&cluster, SMALL_RUN, &sdk_fingerprint(&venv, TOY_EVALUATOR));
     assert_eq!(cluster.stored_by(&id, &worker.name), 5, "{run}");
-    assert!(
-        worker.log_text().contains("retrying in"),
-        "{}",
-        worker.log_text()
-    );
+    worker.assert_logged("retrying in");
 }
 
 #[test]
@@ -150,9 +141,7 @@ fn a_bundle_is_fetched_once_and_read_from_the_cache_afterwards() {
     let fingerprint = sdk_fingerprint(&venv, TOY_EVALUATOR);
     let mut first = fleet.start("first", TOY_EVALUATOR, &["--slots", "2"], &[]);
     wait_for_worker(&cluster, &first.name);
-    let id = pinned_run(&cluster, SMALL_RUN, &fingerprint);
-    let run = cluster.wait_for_end(&id, PATIENCE);
-    assert_eq!(run["state"], "succeeded", "{run}");
+    let (_, run) = succeeded_run(&cluster, SMALL_RUN, &fingerprint);
     let hash = run["bundle_hash"].as_str().unwrap().to_string();
     let fetched = format!("fetched bundle {hash}");
     assert_eq!(
@@ -167,14 +156,9 @@ fn a_bundle_is_fetched_once_and_read_from_the_cache_afterwards() {
     // A new process finds the bundle on disk and fetches nothing.
     let second = fleet.start("second", TOY_EVALUATOR, &[], &[]);
     wait_for_worker(&cluster, &second.name);
-    let again = pinned_run(&cluster, SMALL_RUN, &fingerprint);
-    let run = cluster.wait_for_end(&again, PATIENCE);
-    assert_eq!(run["state"], "succeeded", "{run}");
+    succeeded_run(&cluster, SMALL_RUN, &fingerprint);
+    second.assert_logged(&format!("bundle {hash} found in the cache"));
     let log = second.log_text();
-    assert!(
-        log.contains(&format!("bundle {hash} found in the cache")),
-        "{log}"
-    );
     assert!(!log.contains("fetched bundle"), "{log}");
 }
 
@@ -191,13 +175,8 @@ fn a_pybullet_worker_evaluates_small_runs_of_trotbot_and_of_the_paper_s_robot() 
     let mut robots = vec!["builtin:trotbot"];
     robots.extend(support::paper_robot());
     for robot in robots {
-        let id = pinned_run(
-            &cluster,
-            &format!("{SMALL_RUN} --robot {robot}"),
-            &fingerprint,
-        );
-        let run = cluster.wait_for_end(&id, PATIENCE);
-        assert_eq!(run["state"], "succeeded", "{robot}: {run}");
+        let spec = format!("{SMALL_RUN} --robot {robot}");
+        let (id, run) = succeeded_run(&cluster, &spec, &fingerprint);
         assert!(run["best_fitness"].as_f64().unwrap().is_finite(), "{run}");
         assert_eq!(cluster.stored_by(&id, &worker.name), 5, "{robot}: {run}");
     }
@@ -220,11 +199,7 @@ fn an_sdk_worker_presents_its_token_and_a_wrong_one_is_refused_with_exit_code_4(
     );
     let status = refused.exit_within(PATIENCE);
     assert_eq!(status.code(), Some(4), "{}", refused.log_text());
-    assert!(
-        refused.log_text().contains("wrong bearer token"),
-        "{}",
-        refused.log_text()
-    );
+    refused.assert_logged("wrong bearer token");
     let worker = fleet.start(
         "admitted",
         TOY_EVALUATOR,
@@ -232,7 +207,5 @@ fn an_sdk_worker_presents_its_token_and_a_wrong_one_is_refused_with_exit_code_4(
         &[],
     );
     wait_for_worker(&cluster, &worker.name);
-    let id = pinned_run(&cluster, SMALL_RUN, &sdk_fingerprint(&venv, TOY_EVALUATOR));
-    let run = cluster.wait_for_end(&id, PATIENCE);
-    assert_eq!(run["state"], "succeeded", "{run}");
+    succeeded_run(&cluster, SMALL_RUN, &sdk_fingerprint(&venv, TOY_EVALUATOR));
 }

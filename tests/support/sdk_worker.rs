@@ -120,6 +120,16 @@ impl SdkWorker {
         std::fs::read_to_string(&self.log).unwrap_or_default()
     }
 
+    /// Asserts that its log holds `needle`, showing the log if not.
+    pub fn assert_logged(&self, needle: &str) {
+        let log = self.log_text();
+        assert!(
+            log.contains(needle),
+            "no '{needle}' in the log of {}: {log}",
+            self.name
+        );
+    }
+
     pub fn signal(&self, signal: Signal) {
         signal
             .send(self.child.id())
