@@ -5,7 +5,8 @@
 //! and another worker finishes the run; a worker reconnects after the coordinator restarts; a
 //! bundle is fetched once and then read from the cache, by a later process too; and the
 //! PyBullet evaluator runs small runs of trotbot and of the paper's robot; the worker token is
-//! presented, and a wrong one ends the worker with exit code 4.
+//! presented, and a wrong one ends the worker with exit code 4; and the SDK speaks this build's
+//! protocol version.
 //!
 //! They need the venv deploy/python/ci-setup.sh makes (the SDK and PyBullet); without it each
 //! test says so and skips, except under CI, where it fails. The paper's robot needs
@@ -208,4 +209,23 @@ fn an_sdk_worker_presents_its_token_and_a_wrong_one_is_refused_with_exit_code_4(
     );
     wait_for_worker(&cluster, &worker.name);
     succeeded_run(&cluster, SMALL_RUN, &sdk_fingerprint(&venv, TOY_EVALUATOR));
+}
+
+#[test]
+fn the_sdk_speaks_the_protocol_version_of_this_build() {
+    let Some(venv) = sdk_venv() else { return };
+    let output = std::process::Command::new(venv.join("bin/python"))
+        .args([
+            "-c",
+            "from trot_evaluator.wire import PROTOCOL_VERSION; print(PROTOCOL_VERSION)",
+        ])
+        .output()
+        .expect("running the venv's python");
+    let version = String::from_utf8_lossy(&output.stdout);
+    assert_eq!(
+        version.trim(),
+        trot_proto::PROTOCOL_VERSION.to_string(),
+        "worker/python/src/trot_evaluator/wire.py's PROTOCOL_VERSION is not trot_proto's: \
+         update it with the SDK's side of the protocol change"
+    );
 }
