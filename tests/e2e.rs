@@ -8,7 +8,7 @@
 //! - [`support`]: the `trot` binary under test, clusters of it, raw protocol clients, bounded
 //!   waits, the Python venvs and the services (Slurm, Compose) tests drive;
 //! - runs and the cluster: [`cluster`], [`study`], [`fingerprint`], [`verified`],
-//!   [`untrusted`], [`bundles`], [`export`];
+//!   [`untrusted`], [`bundles`], [`export`], [`evaluators`] (the Python SDK's workers);
 //! - faults and stops: [`faults`], [`stopping`], [`netns`], [`soak`], [`store`], [`deletion`];
 //! - the API's edges: [`api`], [`reflection`], [`limits`], [`listings`], [`wire`],
 //!   [`security`], [`cli`], [`golden`];
@@ -24,6 +24,7 @@ mod cluster;
 mod compose;
 mod dashboard;
 mod deletion;
+mod evaluators;
 mod export;
 mod faults;
 mod fingerprint;

@@ -1,0 +1,230 @@
+//! Evaluators written in Python with the SDK (worker/python, docs/evaluators.md), as real
+//! `trot-evaluator` processes beside a real coordinator: a pure-Python evaluate function
+//! completes a run pinned to its fingerprint, and the run's best fitness is what the function
+//! computes; an exception in it is the candidate's error; SIGTERM hands the tasks held back
+//! and another worker finishes the run; a worker reconnects after the coordinator restarts; a
+//! bundle is fetched once and then read from the cache, by a later process too; and the
+//! PyBullet evaluator runs small runs of trotbot and of the paper's robot; the worker token is
+//! presented, and a wrong one ends the worker with exit code 4; and the SDK speaks this build's
+//! protocol version.
+//!
+//! They need the venv deploy/python/ci-setup.sh makes (the SDK and PyBullet); without it each
+//! test says so and skips, except under CI, where it fails. The paper's robot needs
+//! ../shared beside the repository (skipped without it).
+
+
+use std::time::Duration;
+use crate::support::{
+    Cluster, PATIENCE, PYBULLET_EVALUATOR, SdkFleet, TOY_EVALUATOR, sdk_fingerprint, sdk_venv,
+    wait_for_worker, wait_until,
+};
+use trot_harness::Signal;
+
+/// A small run: the initial gait and two rounds of two candidates, 1 s episodes.
+const SMALL_RUN: &str = "--evaluations 4 --candidates 2 --duration 1";
+
+/// The toy evaluator's fitness of a gait as `trot run get --json` prints it: the sum of its
+/// amplitudes, in order, plus a hundredth of its omega (tests/python/toy_evaluator.py).
+fn toy_fitness(gait: &serde_json::Value) -> f64 {
+    let amplitudes = gait["amplitude"].as_array().expect("amplitudes");
+    let sum = amplitudes
+        .iter()
+        .fold(0.0, |sum, a| sum + a.as_f64().unwrap());
+    sum + gait["omega"].as_f64().unwrap() * 0.01
+}
+
+/// Creates a run of `spec` pinned to the workers of `fingerprint`; returns its id.
+fn pinned_run(cluster: &Cluster, spec: &str, fingerprint: &str) -> String {
+    cluster.create_run(&format!("{spec} --worker-fingerprint {fingerprint}"))
+}
+
+/// Runs `spec` pinned to the workers of `fingerprint` to its end, asserts that it succeeded,
+/// and returns its id and final status.
+fn succeeded_run(cluster: &Cluster, spec: &str, fingerprint: &str) -> (String, serde_json::Value) {
+    let id = pinned_run(cluster, spec, fingerprint);
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(run["state"], "succeeded", "{spec}: {run}");
+    (id, run)
+}
+
+#[test]
+fn an_sdk_worker_completes_a_run_whose_best_fitness_is_the_python_function_s() {
+    let Some(venv) = sdk_venv() else { return };
+    let cluster = Cluster::start(0);
+    let fleet = SdkFleet::new(venv.clone(), &cluster.url);
+    let worker = fleet.start("toy", TOY_EVALUATOR, &["--slots", "2"], &[]);
+    let listed = wait_for_worker(&cluster, &worker.name);
+    let fingerprint = sdk_fingerprint(&venv, TOY_EVALUATOR);
+    assert_eq!(listed["fingerprint"], fingerprint.as_str(), "{listed}");
+    assert_eq!(listed["slots"], 2, "{listed}");
+    let (id, run) = succeeded_run(&cluster, SMALL_RUN, &fingerprint);
+    let best = run["best_fitness"].as_f64().expect("a best fitness");
+    assert_eq!(best, toy_fitness(&run["best_gait"]), "{run}");
+    assert_eq!(
+        cluster.stored_by(&id, &worker.name),
+        5,
+        "every evaluation is the SDK worker's"
+    );
+}
+
+#[test]
+fn an_exception_in_evaluate_is_the_candidate_s_error_not_the_worker_s() {
+    let Some(venv) = sdk_venv() else { return };
+    let cluster = Cluster::start(0);
+    let fleet = SdkFleet::new(venv.clone(), &cluster.url);
+    // Every omega is below 11 (the bounds end at 10): the initial gait raises, failing the run.
+    let env = [("TROT_TOY_FAIL_OMEGA_BELOW", "11")];
+    let worker = fleet.start("raising", TOY_EVALUATOR, &[], &env);
+    wait_for_worker(&cluster, &worker.name);
+    let id = pinned_run(&cluster, SMALL_RUN, &sdk_fingerprint(&venv, TOY_EVALUATOR));
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(run["state"], "failed", "{run}");
+    let error = run["error"].as_str().unwrap();
+    assert!(
+        error.contains("evaluate raised ValueError: omega"),
+        "{error}"
+    );
+    assert_eq!(cluster.reissued(&id), 0, "the task was issued again: {run}");
+    worker.assert_logged("Traceback");
+}
+
+#[test]
+fn sigterm_hands_the_tasks_back_and_another_sdk_worker_finishes_the_run() {
+    let Some(venv) = sdk_venv() else { return };
+    let cluster = Cluster::start(0);
+    let fleet = SdkFleet::new(venv.clone(), &cluster.url);
+    // Each evaluation takes 30 s: the worker is stopped with its task in progress.
+    let slow = [("TROT_TOY_SECONDS", "30")];
+    let mut stopped = fleet.start("stopped", TOY_EVALUATOR, &["--grace", "0"], &slow);
+    wait_for_worker(&cluster, &stopped.name);
+    let id = pinned_run(&cluster, SMALL_RUN, &sdk_fingerprint(&venv, TOY_EVALUATOR));
+    wait_until("the worker to hold a task", PATIENCE, || {
+        let workers = cluster.workers();
+        workers
+            .iter()
+            .any(|w| w["name"] == stopped.name.as_str() && w["busy"] == 1)
+    });
+    stopped.signal(Signal::Term);
+    let status = stopped.exit_within(Duration::from_secs(20));
+    assert!(status.success(), "{status}: {}", stopped.log_text());
+    stopped.assert_logged("handing back 1 unfinished tasks");
+    let finisher = fleet.start("finisher", TOY_EVALUATOR, &[], &[]);
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(run["state"], "succeeded", "{run}");
+    assert_eq!(cluster.stored_by(&id, &finisher.name), 5, "{run}");
+    assert_eq!(
+        cluster.reissued(&id),
+        0,
+        "a task handed back counts no attempt"
+    );
+}
+
+#[test]
+fn an_sdk_worker_reconnects_after_the_coordinator_restarts() {
+    let Some(venv) = sdk_venv() else { return };
+    let mut cluster = Cluster::start(0);
+    let fleet = SdkFleet::new(venv.clone(), &cluster.url);
+    let worker = fleet.start("reconnecting", TOY_EVALUATOR, &[], &[]);
+    wait_for_worker(&cluster, &worker.name);
+    cluster.restart_coordinator();
+    wait_for_worker(&cluster, &worker.name);
+    let (id, run) = succeeded_run(&cluster, SMALL_RUN, &sdk_fingerprint(&venv, TOY_EVALUATOR));
+    assert_eq!(cluster.stored_by(&id, &worker.name), 5, "{run}");
+    worker.assert_logged("retrying in");
+}
+
+#[test]
+fn a_bundle_is_fetched_once_and_read_from_the_cache_afterwards() {
+    let Some(venv) = sdk_venv() else { return };
+    let cluster = Cluster::start(0);
+    let fleet = SdkFleet::new(venv.clone(), &cluster.url);
+    let fingerprint = sdk_fingerprint(&venv, TOY_EVALUATOR);
+    let mut first = fleet.start("first", TOY_EVALUATOR, &["--slots", "2"], &[]);
+    wait_for_worker(&cluster, &first.name);
+    let (_, run) = succeeded_run(&cluster, SMALL_RUN, &fingerprint);
+    let hash = run["bundle_hash"].as_str().unwrap().to_string();
+    let fetched = format!("fetched bundle {hash}");
+    assert_eq!(
+        first.log_text().matches(&fetched).count(),
+        1,
+        "{}",
+        first.log_text()
+    );
+    assert!(fleet.cache().join(&hash).join("robot.toml").is_file());
+    first.signal(Signal::Term);
+    first.exit_within(Duration::from_secs(20));
+    // A new process finds the bundle on disk and fetches nothing.
+    let second = fleet.start("second", TOY_EVALUATOR, &[], &[]);
+    wait_for_worker(&cluster, &second.name);
+    succeeded_run(&cluster, SMALL_RUN, &fingerprint);
+    second.assert_logged(&format!("bundle {hash} found in the cache"));
+    let log = second.log_text();
+    assert!(!log.contains("fetched bundle"), "{log}");
+}
+
+#[test]
+fn a_pybullet_worker_evaluates_small_runs_of_trotbot_and_of_the_paper_s_robot() {
+    let Some(venv) = sdk_venv() else { return };
+    let cluster = Cluster::start(0);
+    let fleet = SdkFleet::new(venv.clone(), &cluster.url);
+    let args = ["--slots", "2", "--processes"];
+    let worker = fleet.start("pybullet", PYBULLET_EVALUATOR, &args, &[]);
+    let listed = wait_for_worker(&cluster, &worker.name);
+    let fingerprint = sdk_fingerprint(&venv, PYBULLET_EVALUATOR);
+    assert_eq!(listed["fingerprint"], fingerprint.as_str(), "{listed}");
+    let mut robots = vec!["builtin:trotbot"];
+    robots.extend(crate::support::paper_robot());
+    for robot in robots {
+        let spec = format!("{SMALL_RUN} --robot {robot}");
+        let (id, run) = succeeded_run(&cluster, &spec, &fingerprint);
+        assert!(run["best_fitness"].as_f64().unwrap().is_finite(), "{run}");
+        assert_eq!(cluster.stored_by(&id, &worker.name), 5, "{robot}: {run}");
+    }
+}
+
+#[test]
+fn an_sdk_worker_presents_its_token_and_a_wrong_one_is_refused_with_exit_code_4() {
+    let Some(venv) = sdk_venv() else { return };
+    let tokens = crate::support::temp_dir();
+    let (right, wrong) = (tokens.path().join("right"), tokens.path().join("wrong"));
+    std::fs::write(&right, "the-worker-token\n").unwrap();
+    std::fs::write(&wrong, "another-token\n").unwrap();
+    let cluster = Cluster::start_with(0, &["--worker-token-file", right.to_str().unwrap()]);
+    let fleet = SdkFleet::new(venv.clone(), &cluster.url);
+    let mut refused = fleet.start(
+        "refused",
+        TOY_EVALUATOR,
+        &["--token-file", wrong.to_str().unwrap()],
+        &[],
+    );
+    let status = refused.exit_within(PATIENCE);
+    assert_eq!(status.code(), Some(4), "{}", refused.log_text());
+    refused.assert_logged("wrong bearer token");
+    let worker = fleet.start(
+        "admitted",
+        TOY_EVALUATOR,
+        &["--token-file", right.to_str().unwrap()],
+        &[],
+    );
+    wait_for_worker(&cluster, &worker.name);
+    succeeded_run(&cluster, SMALL_RUN, &sdk_fingerprint(&venv, TOY_EVALUATOR));
+}
+
+#[test]
+fn the_sdk_speaks_the_protocol_version_of_this_build() {
+    let Some(venv) = sdk_venv() else { return };
+    let output = std::process::Command::new(venv.join("bin/python"))
+        .args([
+            "-c",
+            "from trot_evaluator.wire import PROTOCOL_VERSION; print(PROTOCOL_VERSION)",
+        ])
+        .output()
+        .expect("running the venv's python");
+    let version = String::from_utf8_lossy(&output.stdout);
+    assert_eq!(
+        version.trim(),
+        trot_proto::PROTOCOL_VERSION.to_string(),
+        "worker/python/src/trot_evaluator/wire.py's PROTOCOL_VERSION is not trot_proto's: \
+         update it with the SDK's side of the protocol change"
+    );
+}
