@@ -22,6 +22,7 @@ use std::net::TcpStream;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::sync::Mutex;
+use std::time::Instant;
 
 /// A run long enough to be watched and cancelled: 200 rounds of two 10 s episodes.
 const LONG_RUN: &str = "--evaluations 400 --candidates 2 --duration 10";
@@ -506,13 +507,21 @@ impl Browser {
         self.wait_for_js(&format!("'{text}' in {css}"), &script);
     }
 
+    /// Clicks the element `css` finds. A live page re-renders its rows as rounds commit, so
+    /// an element found just before a re-render is stale: it is found again, within PATIENCE.
     fn click(&self, css: &str) {
-        self.runtime
-            .block_on(async {
+        let deadline = Instant::now() + PATIENCE;
+        loop {
+            let clicked = self.runtime.block_on(async {
                 let element = self.client().find(Locator::Css(css)).await?;
                 element.click().await
-            })
-            .unwrap_or_else(|e| panic!("clicking {css}: {e}"));
+            });
+            match clicked {
+                Ok(()) => return,
+                Err(e) if e.is_stale_element_reference() && Instant::now() < deadline => {}
+                Err(e) => panic!("clicking {css}: {e}"),
+            }
+        }
     }
 
     fn type_into(&self, css: &str, text: &str) {

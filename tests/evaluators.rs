@@ -12,12 +12,11 @@
 //! test says so and skips, except under CI, where it fails. The paper's robot needs
 //! ../shared beside the repository (skipped without it).
 
-
-use std::time::Duration;
 use crate::support::{
     Cluster, PATIENCE, PYBULLET_EVALUATOR, SdkFleet, TOY_EVALUATOR, sdk_fingerprint, sdk_venv,
     wait_for_worker, wait_until,
 };
+use std::time::Duration;
 use trot_harness::Signal;
 
 /// A small run: the initial gait and two rounds of two candidates, 1 s episodes.

@@ -347,7 +347,9 @@ impl Runner {
             metrics: self.metrics.clone(),
         };
         let round = selected.summary.round;
-        tokio::task::spawn_blocking(move || recorder.record(selected))
+        // The run's span goes along, so that the commit's log lines name the run.
+        let span = tracing::Span::current();
+        tokio::task::spawn_blocking(move || span.in_scope(|| recorder.record(selected)))
             .await
             .map_err(|error| Failure::CommitStopped { round, error })?
             .map_err(Stop::from)

@@ -10,6 +10,7 @@
 //! [`migrations`]; deleting runs and studies is [`removal`], copies are [`backup`].
 
 pub mod backup;
+mod checkpointer;
 mod migrations;
 mod removal;
 mod uploads;
@@ -17,6 +18,7 @@ mod uploads;
 pub use uploads::UploadPage;
 
 use crate::study::{Member, StudyRecord};
+use checkpointer::Checkpointer;
 use prost::Message;
 use rusqlite::{Connection, OptionalExtension, params};
 use std::collections::BTreeSet;
@@ -48,6 +50,8 @@ pub enum StoreError {
     /// A gait that does not convert to or from its stored JSON.
     #[error(transparent)]
     Json(#[from] serde_json::Error),
+    #[error("starting the store's checkpoint thread: {0}")]
+    Thread(std::io::Error),
 }
 
 /// One evaluation as committed with its round, borrowed from the round's results.
@@ -65,6 +69,8 @@ pub struct EvaluationRow<'a> {
 
 pub struct Store {
     connection: Mutex<Connection>,
+    /// Folds the write-ahead log into the file, off the commit path; held for its drop.
+    _checkpointer: Checkpointer,
 }
 
 fn state_name(state: RunState) -> &'static str {
@@ -112,8 +118,11 @@ impl Store {
         connection.pragma_update(None, "synchronous", "NORMAL")?;
         connection.pragma_update(None, "foreign_keys", "ON")?;
         migrations::migrate(&connection, path)?;
+        connection.pragma_update(None, "wal_autocheckpoint", checkpointer::BACKSTOP_PAGES)?;
+        let checkpointer = Checkpointer::start(path, checkpointer::INTERVAL)?;
         Ok(Store {
             connection: Mutex::new(connection),
+            _checkpointer: checkpointer,
         })
     }
 
