@@ -181,7 +181,7 @@ fn refusal_of(cluster: &Cluster, hello: trot_proto::Hello) -> tonic::Status {
 #[test]
 fn a_worker_of_another_protocol_version_is_refused_naming_both() {
     let cluster = Cluster::start(0);
-    // The previous version (a worker that sends no Results batches) and a far one.
+    // The previous version (a worker that offers no capabilities) and a far one.
     for version in [trot_proto::PROTOCOL_VERSION - 1, 99] {
         let status = refusal_of(
             &cluster,
@@ -216,6 +216,7 @@ fn a_worker_without_a_well_formed_fingerprint_is_refused_naming_the_field() {
                 protocol_version: trot_proto::PROTOCOL_VERSION,
                 version: "0.1.0".into(),
                 fingerprint: fingerprint.into(),
+                capabilities: vec![trot_proto::capabilities::RAPIER.into()],
             },
         );
         assert_eq!(status.code(), tonic::Code::InvalidArgument);
@@ -226,6 +227,36 @@ fn a_worker_without_a_well_formed_fingerprint_is_refused_naming_the_field() {
             )),
             "{message}"
         );
+    }
+    assert_eq!(cluster.workers(), Vec::<serde_json::Value>::new());
+}
+
+#[test]
+fn a_worker_offering_no_capability_or_a_malformed_one_is_refused_naming_it() {
+    let cluster = Cluster::start(0);
+    let fingerprint = trot_worker::Fingerprint::of_this_build().unwrap();
+    let cases: [(&[&str], &str); 3] = [
+        (&[], "hello.capabilities: none given"),
+        (
+            &["simulator=rapier", "simulator pybullet"],
+            "hello.capabilities: \"simulator pybullet\" is not a capability: one is key=value",
+        ),
+        (&["Simulator=rapier"], "\"Simulator=rapier\" is not a capability"),
+    ];
+    for (capabilities, needle) in cases {
+        let status = refusal_of(
+            &cluster,
+            trot_proto::Hello {
+                name: "odd".into(),
+                slots: 1,
+                protocol_version: trot_proto::PROTOCOL_VERSION,
+                version: "0.1.0".into(),
+                fingerprint: fingerprint.to_string(),
+                capabilities: capabilities.iter().map(|c| c.to_string()).collect(),
+            },
+        );
+        assert_eq!(status.code(), tonic::Code::InvalidArgument, "{status:?}");
+        assert!(status.message().contains(needle), "{}", status.message());
     }
     assert_eq!(cluster.workers(), Vec::<serde_json::Value>::new());
 }

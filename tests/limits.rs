@@ -86,6 +86,7 @@ fn a_hello_with_more_slots_than_the_cap_is_refused_naming_the_field_and_range() 
         fingerprint: trot_worker::Fingerprint::of_this_build()
             .unwrap()
             .to_string(),
+        capabilities: trot_proto::capabilities::Capabilities::rapier().to_vec(),
     };
     let range = format!("1..={max}");
     runtime().block_on(async {

@@ -5,6 +5,8 @@
 //! A worker's stream must say Hello within [`HELLO_TIMEOUT`] and announce at most
 //! [`MAX_SLOTS`] slots, which `trot worker --slots` checks too. ListRuns answers pages of
 //! [`DEFAULT_PAGE_SIZE`] runs unless asked for another size, of at most [`MAX_PAGE_SIZE`].
+//! A Hello offers, and a run requires, at most [`MAX_CAPABILITIES`] capabilities of at most
+//! [`MAX_CAPABILITY_BYTES`] each ([`crate::capabilities`]).
 
 use std::time::Duration;
 
@@ -31,3 +33,11 @@ pub const DEFAULT_PAGE_SIZE: u32 = 100;
 /// Most runs in one ListRuns page (a larger `page_size` is refused): a page of summaries stays
 /// far below [`MAX_MESSAGE_BYTES`] and costs the coordinator a bounded amount of work.
 pub const MAX_PAGE_SIZE: u32 = 1000;
+
+/// Most capabilities a worker may offer in its Hello, and most requirements a run may state
+/// (RunSpec.requires): far more than a simulator, a robot and a few options need, few enough
+/// that matching a run to a worker stays a handful of comparisons.
+pub const MAX_CAPABILITIES: usize = 32;
+
+/// Longest capability or requirement, `key=value`, in bytes.
+pub const MAX_CAPABILITY_BYTES: usize = 128;

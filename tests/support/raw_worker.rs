@@ -1,7 +1,8 @@
 //! A worker that is not trot's: a raw client of the worker protocol (Hello, work requests,
 //! heartbeats, results) that answers each task as the test says. It stands for a broken or
-//! lying peer, which trot's own worker will not be, and speaks the real protocol to a real
-//! coordinator process.
+//! lying peer, which trot's own worker will not be, or for an evaluator of another kind (it
+//! may offer other capabilities than `simulator=rapier`, e.g. `simulator=pybullet`), and
+//! speaks the real protocol to a real coordinator process.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -40,12 +41,18 @@ pub struct RawWorker {
 }
 
 impl RawWorker {
-    /// Joins the coordinator at `url` as `name` (no token) and answers every task it is given
-    /// with `answer`, asking for the next after each.
+    /// Joins the coordinator at `url` as `name` (no token), offering `simulator=rapier`, and
+    /// answers every task it is given with `answer`, asking for the next after each.
     pub fn start(url: &str, name: &str, answer: Answer) -> RawWorker {
+        RawWorker::offering(url, name, &[trot_proto::capabilities::RAPIER], answer)
+    }
+
+    /// As [`RawWorker::start`], offering `capabilities` instead.
+    pub fn offering(url: &str, name: &str, capabilities: &[&str], answer: Answer) -> RawWorker {
         let answered = Arc::new(AtomicUsize::new(0));
         let (stop, stopped) = oneshot::channel();
         let (url, name, count) = (url.to_string(), name.to_string(), answered.clone());
+        let capabilities: Vec<String> = capabilities.iter().map(|c| c.to_string()).collect();
         std::thread::spawn(move || {
             let runtime = tokio::runtime::Builder::new_current_thread()
                 .enable_all()
@@ -54,7 +61,7 @@ impl RawWorker {
             runtime.block_on(async {
                 tokio::select! {
                     _ = stopped => {}
-                    ended = serve(&url, &name, answer, &count) => {
+                    ended = serve(&url, &name, capabilities, answer, &count) => {
                         if let Err(status) = ended {
                             eprintln!("raw worker {name}: {status}");
                         }
@@ -79,6 +86,7 @@ impl RawWorker {
 async fn serve(
     url: &str,
     name: &str,
+    capabilities: Vec<String>,
     answer: Answer,
     answered: &AtomicUsize,
 ) -> Result<(), tonic::Status> {
@@ -100,6 +108,7 @@ async fn serve(
         fingerprint: trot_worker::Fingerprint::of_this_build()
             .expect("this build's fingerprint")
             .to_string(),
+        capabilities,
     }))?;
     let mut inbox = client
         .attach(UnboundedReceiverStream::new(outgoing))

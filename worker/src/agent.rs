@@ -1,7 +1,7 @@
 //! The worker's session with the coordinator: dial, take candidates, send distances back.
 //!
 //! One bidirectional stream per connection: Hello (name, slots, protocol version, the build's
-//! determinism fingerprint), then a work request for every free slot; each task's result frees
+//! determinism fingerprint, and its one capability, `simulator=rapier`), then a work request for every free slot; each task's result frees
 //! its slot and asks for the next (results finished together go in one `Results` message,
 //! with the slots they free), and heartbeats go out in between. Each task is readied off the message loop (`prepare`:
 //! its robot from the bundle cache, fetched by hash over this connection the first time) and
@@ -249,6 +249,7 @@ async fn connect(config: &WorkerConfig) -> Result<Connection, SessionError> {
         protocol_version: trot_proto::PROTOCOL_VERSION,
         version: env!("CARGO_PKG_VERSION").into(),
         fingerprint: config.fingerprint.to_string(),
+        capabilities: trot_proto::capabilities::Capabilities::rapier().to_vec(),
     });
     send(&outbox, hello)?;
     let mut inbox = client

@@ -460,7 +460,7 @@ pub struct StudyArgs {
     #[command(flatten)]
     pub verification: VerificationArgs,
     #[command(flatten)]
-    pub pin: WorkerPinArg,
+    pub serving: ServingArgs,
 }
 
 /// Verified evaluation, for fleets that are not trusted.
@@ -504,16 +504,23 @@ pub struct RunSpecArgs {
     #[command(flatten)]
     pub verification: VerificationArgs,
     #[command(flatten)]
-    pub pin: WorkerPinArg,
+    pub serving: ServingArgs,
 }
 
-/// Which build's workers serve a run (docs/reliability.md, determinism).
+/// Which workers serve a run: what they must offer and of which build (docs/cluster.md,
+/// "Capabilities"; docs/reliability.md, determinism).
 #[derive(Debug, Clone, Default, Args)]
-pub struct WorkerPinArg {
+pub struct ServingArgs {
     /// Let only workers of this determinism fingerprint, as `trot workers` shows it, serve the
-    /// run(s): a fleet of another build than the coordinator's (default: the coordinator's own).
+    /// run(s): a fleet of another build than the coordinator's (default: the coordinator's own
+    /// for a run requiring simulator=rapier, any build for others).
     #[arg(long, value_name = "FINGERPRINT")]
     pub worker_fingerprint: Option<String>,
+    /// A capability the workers must offer, e.g. simulator=pybullet or robot=physical:NAME
+    /// (repeat for several; default: simulator=rapier). A run that does not require
+    /// simulator=rapier is outside the bit-identical contract.
+    #[arg(long = "requires", value_name = "KEY=VALUE")]
+    pub requires: Vec<String>,
 }
 
 #[derive(Debug, Clone, Copy, Args)]

@@ -1,6 +1,6 @@
 //! The coordinator: everything it holds (runs, studies, the scheduler, bundles, the store, its
-//! build's determinism fingerprint, computed when it opens, which its runs require of their
-//! workers unless pinned to another) and its lifecycle on a data folder: open it, restore its
+//! build's determinism fingerprint, computed when it opens, which its runs inside the
+//! bit-identical contract require of their workers unless pinned to another) and its lifecycle on a data folder: open it, restore its
 //! runs and resume the unfinished ones, start new ones, and refuse what it cannot take (more
 //! runs than `--max-runs`, reserved atomically by [`crate::capacity`]; a bad bundle) with a
 //! domain error that the services answer as a gRPC status.
@@ -17,6 +17,7 @@ use crate::snapshot::{self, Snapshot, SnapshotError};
 use crate::spec::{self, SpecError};
 use crate::store::{Store, StoreError};
 use crate::study::Studies;
+use crate::worker_kinds::Needs;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use tracing::Instrument;
@@ -34,8 +35,9 @@ pub struct Coordinator {
     pub store: Arc<Store>,
     /// Most runs that may be unfinished at once (`--max-runs`), reserved atomically.
     pub capacity: RunCapacity,
-    /// This build's determinism fingerprint, computed at start-up: runs not pinned to another
-    /// are served only by workers that announce it.
+    /// This build's determinism fingerprint, computed at start-up: runs inside the
+    /// bit-identical contract not pinned to another are served only by workers that announce
+    /// it.
     pub fingerprint: Fingerprint,
     /// Its Prometheus metrics, counted by the scheduler and the runners, the rest read from
     /// here at each scrape ([`Coordinator::metrics_reading`]).
@@ -304,6 +306,7 @@ impl Coordinator {
         RunHandle::new(proto::Run {
             id: uuid::Uuid::new_v4().simple().to_string()[..12].to_string(),
             total_rounds: spec::rounds(&spec),
+            bit_identical: spec::bit_identical(&spec),
             spec: Some(spec),
             bundle_hash: bundle_hash.to_string(),
             state: RunState::Queued as i32,
@@ -348,7 +351,7 @@ impl Coordinator {
                 seed: spec.seed(),
             },
             rounds: spec::rounds(&spec),
-            fingerprint: self.serving_fingerprint(&spec),
+            needs: self.needs(&spec),
             spec,
             bundle_hash: status.bundle_hash,
             resume,
@@ -358,12 +361,19 @@ impl Coordinator {
         tokio::spawn(runner.drive().instrument(span));
     }
 
-    /// The fingerprint of the workers that may serve a run of `spec`: its pin, or else this
-    /// coordinator's own.
-    fn serving_fingerprint(&self, spec: &proto::RunSpec) -> String {
-        match spec.worker_fingerprint.as_str() {
-            "" => self.fingerprint.to_string(),
-            pinned => pinned.to_string(),
+    /// What a run of `spec` needs of its workers: every capability it requires, and the
+    /// fingerprint of its pin, or else, for a run inside the bit-identical contract, this
+    /// coordinator's own (a run outside it is served by workers of any build).
+    fn needs(&self, spec: &proto::RunSpec) -> Needs {
+        let requires = spec::requirements(spec);
+        let fingerprint = match spec.worker_fingerprint.as_str() {
+            "" if requires.bit_identical() => Some(self.fingerprint.to_string()),
+            "" => None,
+            pinned => Some(pinned.to_string()),
+        };
+        Needs {
+            requires,
+            fingerprint,
         }
     }
 
@@ -402,8 +412,13 @@ impl Coordinator {
     }
 
     /// Lists a stored run and, if it is unfinished, resumes it; a run that cannot resume fails
-    /// with the reason as its error, and the others go on.
-    fn restore(&self, run: proto::Run) {
+    /// with the reason as its error, and the others go on. A spec stored before runs stated
+    /// their requirements reads as requiring the default, as every run then did.
+    fn restore(&self, mut run: proto::Run) {
+        if let Some(spec) = run.spec.as_mut() {
+            spec.requires = spec::requirements(spec).to_vec();
+            run.bit_identical = spec::bit_identical(spec);
+        }
         let handle = RunHandle::new(run.clone());
         self.runs.insert(&handle.id, handle.clone());
         if is_finished(&run) {

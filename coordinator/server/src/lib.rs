@@ -14,8 +14,10 @@
 //! - [`runner`]: drives one run through its rounds, a state machine from queued to done.
 //! - [`registry`]: runs and studies by id, in creation order, whole or a page at a time.
 //! - [`scheduler`]: the one queue all runs share, served fairly; worker sessions, their free
-//!   slots and the tasks leased to them; each run served only by workers of its determinism
-//!   fingerprint.
+//!   slots and the tasks leased to them; each run served only by workers of the kind it needs.
+//! - [`worker_kinds`]: workers' kinds (determinism fingerprint and capabilities) and what a
+//!   run needs of them: the one place where workers are matched to runs, and the index of ready
+//!   workers by kind.
 //! - [`outcome_check`]: every outcome a worker reports checked before it counts (finite, no
 //!   farther than the top speed allows, the episode's step count).
 //! - [`verification`]: verified runs (`replicas` > 1): a candidate's answers compared bit for
@@ -74,3 +76,4 @@ pub mod spec;
 pub mod store;
 pub mod study;
 pub mod verification;
+pub mod worker_kinds;

@@ -118,6 +118,7 @@ pub fn summary(run: &Run) -> Run {
         waiting_for_workers,
         error,
         waiting_reason,
+        bit_identical,
     } = run;
     Run {
         id: id.clone(),
@@ -134,6 +135,7 @@ pub fn summary(run: &Run) -> Run {
         waiting_for_workers: *waiting_for_workers,
         error: error.clone(),
         waiting_reason: waiting_reason.clone(),
+        bit_identical: *bit_identical,
     }
 }
 

@@ -16,6 +16,7 @@ use crate::metrics::Metrics;
 use crate::run::RunHandle;
 use crate::scheduler::{Evaluated, Scheduler};
 use crate::store::{EvaluationRow, Store, StoreError};
+use crate::worker_kinds::Needs;
 use std::collections::BTreeSet;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -37,9 +38,8 @@ pub struct Runner {
     pub climber: Climber,
     pub spec: proto::RunSpec,
     pub bundle_hash: String,
-    /// The determinism fingerprint of the workers that may evaluate its candidates: its pin,
-    /// or the coordinator's own.
-    pub fingerprint: String,
+    /// What the workers that may evaluate its candidates must offer, and their fingerprint.
+    pub needs: Needs,
     pub rounds: u32,
     /// Where a resumed run stands; None for a new run.
     pub resume: Option<ResumePoint>,
@@ -229,7 +229,7 @@ impl Runner {
         let count = tasks.len();
         self.scheduler.submit(
             &self.run.id,
-            &self.fingerprint,
+            &self.needs,
             self.spec.replicas,
             tasks,
             &reply,

@@ -5,11 +5,16 @@
 //! waiting), so a run of single candidates is never starved by one of eight. Slots are
 //! granted by the workers' own work requests.
 //!
-//! Each run is served by one build: its tasks go only to workers whose determinism
-//! fingerprint (`trot_worker::fingerprint`) is the run's ([`Session::serves`], the one place
-//! where workers are matched to runs), so that the first worker to answer cannot choose a
-//! run's bits. A worker of another fingerprint keeps its session but takes no task of the run.
-//! A run whose queued tasks no connected worker may take says why ([`Unserved`]).
+//! Each run's tasks go only to workers of a kind that serves it ([`crate::worker_kinds`],
+//! the one place where workers are matched to runs): workers that offer every capability the
+//! run requires (`simulator=rapier` unless it says otherwise) and, for a run inside the
+//! bit-identical contract (one that requires `simulator=rapier`), whose determinism
+//! fingerprint (`trot_worker::fingerprint`) is the run's, so that the first worker to answer
+//! cannot choose a run's bits. A run that requires another simulator or a physical robot is
+//! outside that contract: its workers' fingerprint is not pinned (unless the run names one). A
+//! worker of another kind keeps its session but takes no task of the run. A run whose queued
+//! tasks no connected worker may take says why ([`Unserved`]): none offers what it requires
+//! (and what they do offer), none has its fingerprint, and so on.
 //!
 //! A task handed out is leased to its worker. The lease ends with a result, with the loss of
 //! the worker's stream, or when the worker has been silent (no heartbeat, no message) for the
@@ -40,8 +45,11 @@
 //! coordinator's bottleneck): a message from a speaking worker only moves it in the order of
 //! workers by when they were last heard (lease expiry looks at the front of that order); a
 //! work request offers the queue to that worker alone; new or re-queued tasks are offered to
-//! the ready workers of their fingerprint (available, with a free slot) longest waiting first,
-//! so that a fleet shares the work rather than the lowest-numbered workers taking it all; each
+//! the ready workers (available, with a free slot) of the kinds that serve their runs, each
+//! kind's longest waiting first, so that a fleet shares the work rather than the
+//! lowest-numbered workers taking it all (ready workers are indexed by kind, and a fleet has
+//! few kinds, one per build and evaluator, and many workers: a dispatch visits the kinds that
+//! serve the queued runs and their ready workers, never every worker); each
 //! session knows the tasks it holds and each run its outstanding tasks, so that a worker's loss
 //! and a run's cancellation touch those alone. Only rare events still look further: a fence
 //! (every task's ballot), a worker's fault (whether another could take the task) and a run
@@ -56,10 +64,12 @@ use crate::fences::{Cleared, FenceKey, Fences, Unfence, UnfenceError};
 use crate::metrics::Metrics;
 use crate::outcome_check;
 use crate::verification::{self, Answer, Ballot, Tally, Verdict, Vote};
+use crate::worker_kinds::{Kind, Kinds, Needs};
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet, VecDeque};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use tokio::sync::mpsc;
+use trot_proto::capabilities::{Capabilities, RAPIER};
 use trot_proto::{self as proto, coordinator_message, task_result};
 
 /// Worker faults, on any workers, after which a task is given up.
@@ -98,8 +108,8 @@ struct Lease {
 /// A task from submission to its result.
 struct Outstanding {
     task: proto::Task,
-    /// The fingerprint of the workers that may evaluate it: its run's.
-    fingerprint: String,
+    /// What its run needs of the workers that may evaluate it (shared by the run's tasks).
+    needs: Arc<Needs>,
     reply: mpsc::UnboundedSender<Evaluated>,
     queued: Instant,
     attempts: u32,
@@ -141,7 +151,7 @@ impl Outstanding {
     fn has_untried_worker(&self, workers: &BTreeMap<u64, Session>) -> bool {
         workers.iter().any(|(key, s)| {
             s.available()
-                && s.serves(&self.fingerprint)
+                && s.serves(&self.needs)
                 && !self.faulted_on(*key)
                 && !self.ballot.answered_by(&s.fence)
         })
@@ -151,7 +161,7 @@ impl Outstanding {
     /// it, and it has not failed it, or no other can take it.
     fn may_go_to(&self, key: u64, workers: &BTreeMap<u64, Session>) -> bool {
         workers.get(&key).is_some_and(|session| {
-            session.serves(&self.fingerprint)
+            session.serves(&self.needs)
                 && self.may_answer(key, session, workers)
                 && (!self.faulted_on(key) || !self.has_untried_worker(workers))
         })
@@ -179,8 +189,9 @@ struct Session {
     id: String,
     name: String,
     version: String,
-    /// The determinism fingerprint from its Hello.
-    fingerprint: String,
+    /// Its determinism fingerprint and capabilities, from its Hello (shared by its kind's
+    /// sessions).
+    kind: Arc<Kind>,
     /// The worker's identity for fences and for verification.
     fence: FenceKey,
     /// Fenced off: given no work until the fence is cleared (mirrors `State::fences`).
@@ -193,7 +204,7 @@ struct Session {
     silent: bool,
     /// The tasks it holds a lease on.
     leases: HashSet<u64>,
-    /// Its place in its fingerprint's ready queue, while it is ready.
+    /// Its place in its kind's ready queue, while it is ready.
     ready_at: Option<u64>,
     outbox: Outbox,
 }
@@ -209,10 +220,9 @@ impl Session {
         self.free > 0 && self.available()
     }
 
-    /// Whether this worker may evaluate the tasks of a run whose fingerprint is
-    /// `fingerprint`: only a worker of that very build may.
-    fn serves(&self, fingerprint: &str) -> bool {
-        self.fingerprint == fingerprint
+    /// Whether this worker may evaluate the tasks of a run that needs `needs`.
+    fn serves(&self, needs: &Needs) -> bool {
+        self.kind.serves(needs)
     }
 
     fn send(&self, kind: coordinator_message::Kind) -> bool {
@@ -228,9 +238,18 @@ impl Session {
 pub enum Unserved {
     #[error("no worker is connected")]
     NoWorker,
+    /// No speaking worker offers every capability the run requires.
+    #[error("no connected worker offers {lacking}; connected workers offer: {offered}")]
+    NoCapability {
+        /// The requirements no worker offers (or, if each is offered by some, all of them
+        /// "together").
+        lacking: String,
+        /// Each set of capabilities the speaking workers offer, with how many offer it.
+        offered: String,
+    },
     #[error(
         "no connected worker has the run's fingerprint {fingerprint}: {others} of other builds \
-         are connected (`trot workers` shows their fingerprints)"
+         that offer what it requires are connected (`trot workers` shows their fingerprints)"
     )]
     NoMatch { fingerprint: String, others: usize },
     #[error(
@@ -285,10 +304,11 @@ struct State {
     /// Runs with queued tasks, in serving order.
     turns: VecDeque<String>,
     workers: BTreeMap<u64, Session>,
-    /// Per fingerprint, the workers that may be given a task now ([`Session::ready`]), by when
-    /// they became ready (a place in line, to worker key), longest waiting first: dispatch
-    /// visits these, never every worker, and spreads tasks over the fleet.
-    ready: HashMap<String, BTreeMap<u64, u64>>,
+    /// The connected workers' kinds, each with its workers that may be given a task now
+    /// ([`Session::ready`]) longest waiting first: dispatch visits the kinds that serve the
+    /// queued runs and their ready workers, never every worker, and spreads tasks over the
+    /// fleet.
+    kinds: Kinds,
     /// The next place in a ready queue.
     next_ready: u64,
     /// The speaking workers by when they were last heard, longest silent first: lease expiry
@@ -345,18 +365,19 @@ impl Scheduler {
     }
 
     /// Queues `tasks` (their ids are assigned here) for `run`, to be evaluated only by workers
-    /// whose fingerprint is `fingerprint`, each answered alike by `replicas` different workers
+    /// of a kind that serves `needs`, each answered alike by `replicas` different workers
     /// (0 or 1: by one); results arrive on `reply`.
     pub fn submit(
         &self,
         run: &str,
-        fingerprint: &str,
+        needs: &Needs,
         replicas: u32,
         tasks: Vec<proto::Task>,
         reply: &mpsc::UnboundedSender<Evaluated>,
     ) {
         let mut state = self.lock();
         let now = Instant::now();
+        let needs = Arc::new(needs.clone());
         for mut task in tasks {
             state.next_task = state.next_task.wrapping_add(1);
             let id = state.next_task;
@@ -370,7 +391,7 @@ impl Scheduler {
                 id,
                 Outstanding {
                     task,
-                    fingerprint: fingerprint.to_string(),
+                    needs: needs.clone(),
                     reply: reply.clone(),
                     queued: now,
                     attempts: 0,
@@ -412,13 +433,14 @@ impl Scheduler {
         }
     }
 
-    /// Registers a worker's session, of the build whose fingerprint is `fingerprint`; returns
-    /// its key and id. A worker whose name and fingerprint are fenced is fenced from the start.
+    /// Registers a worker's session, of `kind` (its build's fingerprint and its capabilities);
+    /// returns its key and id. A worker whose name and fingerprint are fenced is fenced from the
+    /// start.
     pub fn join(
         &self,
         name: &str,
         version: &str,
-        fingerprint: &str,
+        kind: Kind,
         slots: u32,
         outbox: Outbox,
     ) -> (u64, String) {
@@ -426,19 +448,20 @@ impl Scheduler {
         state.next_worker += 1;
         let key = state.next_worker;
         let id = format!("w{key}-{name}");
-        let fence = FenceKey::of(name, fingerprint);
+        let fence = FenceKey::of(name, &kind.fingerprint);
         let fenced = state.fences.reason(&fence).is_some();
         let now = Instant::now();
         if fenced {
             tracing::warn!(worker = %id, "a fenced worker joined: it is given no work");
         }
+        let kind = state.kinds.enter(kind);
         state.workers.insert(
             key,
             Session {
                 id: id.clone(),
                 name: name.to_string(),
                 version: version.to_string(),
-                fingerprint: fingerprint.to_string(),
+                kind,
                 fence,
                 fenced,
                 slots,
@@ -526,7 +549,7 @@ impl Scheduler {
     pub fn stop(&self) {
         let mut state = self.lock();
         state.stopping = true;
-        state.ready.clear();
+        state.kinds.clear();
         state.heard.clear();
         let workers = std::mem::take(&mut state.workers);
         for (key, session) in workers {
@@ -546,11 +569,10 @@ impl Scheduler {
         let Some(session) = state.workers.remove(&worker) else {
             return;
         };
-        if let (Some(ready), Some(at)) =
-            (state.ready.get_mut(&session.fingerprint), session.ready_at)
-        {
-            ready.remove(&at);
+        if let Some(at) = session.ready_at {
+            state.kinds.step_out(&session.kind, at);
         }
+        state.kinds.leave(&session.kind);
         state.heard.remove(&(session.last_seen, worker));
         state.release_leases(worker, &session.leases);
         state.dispatch();
@@ -586,8 +608,9 @@ impl Scheduler {
 
     /// Why `run` has tasks waiting that no connected worker may take, or None if some queued
     /// task of it may go to one (or none is queued): no worker is connected (or only silent
-    /// ones), none is of the run's fingerprint, those that are are fenced, or they have
-    /// already answered or hold the tasks (a verified run wanting more different workers).
+    /// ones), none offers every capability the run requires, none of those is of the run's
+    /// fingerprint, those that are are fenced, or they have already answered or hold the tasks
+    /// (a verified run wanting more different workers).
     pub fn unserved(&self, run: &str) -> Option<Unserved> {
         let state = self.lock();
         let queued: Vec<&Outstanding> = state
@@ -607,18 +630,30 @@ impl Scheduler {
             return None;
         }
         let speaking: Vec<&Session> = state.workers.values().filter(|s| !s.silent).collect();
-        let serving: Vec<&Session> = speaking
+        let needs = &first.needs;
+        let capable: Vec<&Session> = speaking
             .iter()
             .copied()
-            .filter(|s| s.serves(&first.fingerprint))
+            .filter(|s| s.kind.capabilities.includes(&needs.requires))
+            .collect();
+        let serving: Vec<&Session> = capable
+            .iter()
+            .copied()
+            .filter(|s| s.serves(needs))
             .collect();
         let fenced = serving.iter().filter(|s| s.fenced).count();
         Some(if speaking.is_empty() {
             Unserved::NoWorker
+        } else if capable.is_empty() {
+            let offered: Vec<&Capabilities> = speaking.iter().map(|s| &s.kind.capabilities).collect();
+            Unserved::NoCapability {
+                lacking: lacking(&needs.requires, &offered),
+                offered: offers(&offered),
+            }
         } else if serving.is_empty() {
             Unserved::NoMatch {
-                fingerprint: first.fingerprint.clone(),
-                others: speaking.len(),
+                fingerprint: needs.fingerprint.clone().unwrap_or_default(),
+                others: capable.len(),
             }
         } else if fenced == serving.len() {
             Unserved::Fenced { fenced }
@@ -665,7 +700,8 @@ impl Scheduler {
         }
     }
 
-    /// The connected workers, each marked if its fingerprint is not `own` (the coordinator's).
+    /// The connected workers, each marked if it offers `simulator=rapier` but its fingerprint
+    /// is not `own` (the coordinator's).
     pub fn workers(&self, own: &str) -> Vec<proto::WorkerInfo> {
         let state = self.lock();
         state
@@ -680,13 +716,43 @@ impl Scheduler {
                 evaluations: s.evaluations,
                 last_heard_s: s.last_seen.elapsed().as_secs_f64(),
                 silent: s.silent,
-                fingerprint: s.fingerprint.clone(),
-                fingerprint_mismatch: !s.serves(own),
+                fingerprint: s.kind.fingerprint.clone(),
+                fingerprint_mismatch: s.kind.capabilities.contains(RAPIER)
+                    && s.kind.fingerprint != own,
                 fenced: s.fenced,
                 fence_reason: state.fences.reason(&s.fence).unwrap_or_default().into(),
+                capabilities: s.kind.capabilities.to_vec(),
             })
             .collect()
     }
+}
+
+/// What no connected worker offers of `requires`, the sets `offered` being what they do: the
+/// requirements none offers, or, if each is offered by some, all of them together.
+fn lacking(requires: &Capabilities, offered: &[&Capabilities]) -> String {
+    let nowhere: Vec<&str> = requires
+        .iter()
+        .filter(|r| !offered.iter().any(|o| o.contains(r)))
+        .collect();
+    if nowhere.is_empty() {
+        format!("{requires} together")
+    } else {
+        nowhere.join(", ")
+    }
+}
+
+/// Each set of capabilities in `offered`, with how many offer it: "simulator=rapier (2);
+/// simulator=pybullet, gpu=none (1)".
+fn offers(offered: &[&Capabilities]) -> String {
+    let mut counts: BTreeMap<&Capabilities, usize> = BTreeMap::new();
+    for set in offered {
+        *counts.entry(set).or_default() += 1;
+    }
+    let listed: Vec<String> = counts
+        .iter()
+        .map(|(set, count)| format!("{set} ({count})"))
+        .collect();
+    listed.join("; ")
 }
 
 /// Why a task was given up: how often it failed, on how many workers, and what each said.
@@ -952,7 +1018,7 @@ impl State {
         Some(task)
     }
 
-    /// Puts worker `key` at the end of its fingerprint's ready queue, or takes it out, as
+    /// Puts worker `key` at the end of its kind's ready queue, or takes it out, as
     /// [`Session::ready`] says: call it after any change to its free slots, silence or fence.
     /// A worker still ready keeps its place.
     fn reindex(&mut self, key: u64) {
@@ -964,16 +1030,11 @@ impl State {
                 let at = self.next_ready;
                 self.next_ready += 1;
                 session.ready_at = Some(at);
-                self.ready
-                    .entry(session.fingerprint.clone())
-                    .or_default()
-                    .insert(at, key);
+                self.kinds.line_up(&session.kind, at, key);
             }
             (false, Some(at)) => {
                 session.ready_at = None;
-                if let Some(ready) = self.ready.get_mut(&session.fingerprint) {
-                    ready.remove(&at);
-                }
+                self.kinds.step_out(&session.kind, at);
             }
             _ => {}
         }
@@ -1010,31 +1071,29 @@ impl State {
         }
     }
 
-    /// Hands queued tasks to the ready workers of their runs' fingerprints, longest waiting
-    /// first, until no queued task of a fingerprint is left or every ready worker of it has
-    /// been offered the queue. Only ready workers are visited ([`State::ready`]), each once.
+    /// Hands queued tasks to the ready workers of the kinds that serve the queued runs, kind
+    /// by kind and each kind's longest waiting first, until no queued task a kind serves is
+    /// left or every ready worker of it has been offered the queue. Only the serving kinds'
+    /// ready workers are visited ([`State::kinds`]), each once.
     fn dispatch(&mut self) {
         if self.stopping {
             return;
         }
-        let fingerprints: BTreeSet<String> = self
+        let needs: HashSet<Arc<Needs>> = self
             .turns
             .iter()
-            .filter_map(|run| self.queued_fingerprint(run).cloned())
+            .filter_map(|run| self.queued_needs(run).cloned())
             .collect();
-        for fingerprint in fingerprints {
+        let needs: Vec<Arc<Needs>> = needs.into_iter().collect();
+        for kind in self.kinds.serving(&needs) {
             let mut from = 0;
-            while let Some((&at, &key)) = self
-                .ready
-                .get(&fingerprint)
-                .and_then(|ready| ready.range(from..).next())
-            {
+            while let Some((at, key)) = self.kinds.next_ready(&kind, from) {
                 from = at + 1;
                 self.dispatch_to(key);
                 if !self
                     .turns
                     .iter()
-                    .any(|run| self.queued_fingerprint(run) == Some(&fingerprint))
+                    .any(|run| self.queued_needs(run).is_some_and(|n| kind.serves(n)))
                 {
                     break;
                 }
@@ -1042,10 +1101,10 @@ impl State {
         }
     }
 
-    /// The fingerprint of `run`'s queued tasks, if it has some queued.
-    fn queued_fingerprint(&self, run: &str) -> Option<&String> {
+    /// What `run`'s queued tasks need of their workers, if it has some queued.
+    fn queued_needs(&self, run: &str) -> Option<&Arc<Needs>> {
         let id = self.queues.get(run)?.front()?;
-        self.tasks.get(id).map(|t| &t.fingerprint)
+        self.tasks.get(id).map(|t| &t.needs)
     }
 
     /// Hands queued tasks to worker `key` while it is ready and a queued task may go to it. A
@@ -1167,10 +1226,41 @@ mod tests {
     }
 
     fn worker_of(scheduler: &Scheduler, name: &str, fingerprint: &str, slots: u32) -> (u64, Inbox) {
+        offering(scheduler, name, fingerprint, &[RAPIER], slots)
+    }
+
+    /// A worker of `fingerprint` that offers `capabilities`, with all its slots free.
+    fn offering(
+        scheduler: &Scheduler,
+        name: &str,
+        fingerprint: &str,
+        capabilities: &[&str],
+        slots: u32,
+    ) -> (u64, Inbox) {
         let (outbox, inbox) = mpsc::unbounded_channel();
-        let (key, _) = scheduler.join(name, "test", fingerprint, slots, outbox);
+        let kind = Kind {
+            fingerprint: fingerprint.into(),
+            capabilities: Capabilities::from_iter(capabilities.iter().copied()),
+        };
+        let (key, _) = scheduler.join(name, "test", kind, slots, outbox);
         scheduler.grant(key, slots);
         (key, inbox)
+    }
+
+    /// What a run inside the bit-identical contract needs: rapier workers of `fingerprint`.
+    fn inside(fingerprint: &str) -> Needs {
+        Needs {
+            requires: Capabilities::rapier(),
+            fingerprint: Some(fingerprint.into()),
+        }
+    }
+
+    /// What a run outside the contract needs: workers offering `requires`, of any build.
+    fn outside(requires: &[&str]) -> Needs {
+        Needs {
+            requires: Capabilities::from_iter(requires.iter().copied()),
+            fingerprint: None,
+        }
     }
 
     fn result(id: u64) -> proto::TaskResult {
@@ -1196,7 +1286,7 @@ mod tests {
         let mut workers: Vec<(u64, Inbox)> = (0..3)
             .map(|i| worker(&scheduler, &format!("w{i}"), 1))
             .collect();
-        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
+        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0)], &reply);
         for (attempt, (key, inbox)) in workers.iter_mut().enumerate() {
             let issued = dispatched(inbox);
             assert_eq!(issued.len(), 1, "attempt {attempt}");
@@ -1218,7 +1308,7 @@ mod tests {
         let (reply, mut results) = mpsc::unbounded_channel();
         let (broken, mut broken_inbox) = worker(&scheduler, "broken", 1);
         let (healthy, mut healthy_inbox) = worker(&scheduler, "healthy", 1);
-        scheduler.submit("run", OWN, 1, vec![task("run", 0), task("run", 1)], &reply);
+        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0), task("run", 1)], &reply);
         let first = dispatched(&mut broken_inbox);
         let second = dispatched(&mut healthy_inbox);
         scheduler.complete(broken, fault(first[0].task_id));
@@ -1240,7 +1330,7 @@ mod tests {
         let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
         let (_idle, _idle_inbox) = worker(&scheduler, "never-free", 0);
-        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
+        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0)], &reply);
         for attempt in 0..MAX_WORKER_FAULTS {
             // A new session each time (a worker that reconnects), so never every worker failed.
             assert!(results.try_recv().is_err(), "given up after {attempt}");
@@ -1265,7 +1355,7 @@ mod tests {
         let (reply, mut results) = mpsc::unbounded_channel();
         let (liar, mut liar_inbox) = worker(&scheduler, "liar", 1);
         let (honest, mut honest_inbox) = worker(&scheduler, "honest", 1);
-        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
+        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0)], &reply);
         let issued = dispatched(&mut liar_inbox);
         let lie = proto::Outcome {
             fitness: f64::INFINITY,
@@ -1296,12 +1386,12 @@ mod tests {
         let (reply, _results) = mpsc::unbounded_channel();
         scheduler.submit(
             "big",
-            OWN,
+            &inside(OWN),
             1,
             (0..8).map(|k| task("big", k)).collect(),
             &reply,
         );
-        scheduler.submit("small", OWN, 1, vec![task("small", 0)], &reply);
+        scheduler.submit("small", &inside(OWN), 1, vec![task("small", 0)], &reply);
         let (_, mut inbox) = worker(&scheduler, "w", 4);
         let runs: Vec<String> = dispatched(&mut inbox)
             .into_iter()
@@ -1314,7 +1404,7 @@ mod tests {
     fn a_lost_worker_s_tasks_are_issued_again_and_stray_results_ignored() {
         let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
-        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
+        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0)], &reply);
         let (first, mut first_inbox) = worker(&scheduler, "first", 1);
         let issued = dispatched(&mut first_inbox);
         assert_eq!(issued.len(), 1);
@@ -1341,7 +1431,7 @@ mod tests {
         let metrics = Arc::new(Metrics::new());
         let scheduler = Scheduler::new(Duration::from_millis(10), metrics.clone());
         let (reply, _results) = mpsc::unbounded_channel();
-        scheduler.submit("run", OWN, 1, vec![task("run", 0), task("run", 1)], &reply);
+        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0), task("run", 1)], &reply);
         let (first, mut first_inbox) = worker(&scheduler, "first", 2);
         let issued = dispatched(&mut first_inbox);
         assert_eq!(metrics.tasks_reissued.get(), 0);
@@ -1372,7 +1462,7 @@ mod tests {
         let scheduler = Scheduler::new(Duration::from_secs(10), metrics.clone());
         let (reply, mut results) = mpsc::unbounded_channel();
         let tasks = (0..6).map(|k| task("run", k)).collect();
-        scheduler.submit("run", OWN, 1, tasks, &reply);
+        scheduler.submit("run", &inside(OWN), 1, tasks, &reply);
         let (key, mut inbox) = worker(&scheduler, "batcher", 3);
         let issued = dispatched(&mut inbox);
         assert_eq!(issued.len(), 3);
@@ -1402,7 +1492,7 @@ mod tests {
         let (reply, _results) = mpsc::unbounded_channel();
         scheduler.submit(
             "run",
-            OWN,
+            &inside(OWN),
             1,
             (0..5).map(|k| task("run", k)).collect(),
             &reply,
@@ -1429,7 +1519,7 @@ mod tests {
     fn a_silent_worker_s_late_result_counts_once_if_first() {
         let scheduler = Scheduler::new(Duration::from_millis(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
-        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
+        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0)], &reply);
         let (sleepy, mut sleepy_inbox) = worker(&scheduler, "sleepy", 1);
         let issued = dispatched(&mut sleepy_inbox);
         std::thread::sleep(Duration::from_millis(20));
@@ -1450,11 +1540,11 @@ mod tests {
         let scheduler = Scheduler::new(Duration::from_millis(10), Arc::default());
         let (reply, _results) = mpsc::unbounded_channel();
         let (sleepy, mut inbox) = worker(&scheduler, "sleepy", 2);
-        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
+        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0)], &reply);
         let first = dispatched(&mut inbox);
         std::thread::sleep(Duration::from_millis(20));
         scheduler.expire_silent();
-        scheduler.submit("run", OWN, 1, vec![task("run", 1)], &reply);
+        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 1)], &reply);
         assert!(
             dispatched(&mut inbox).is_empty(),
             "a silent worker got work"
@@ -1475,13 +1565,13 @@ mod tests {
             .map(|i| worker(&scheduler, &format!("w{i}"), 1))
             .collect();
         // w0 and w1 take a task each, answer and ask again: now w2 and w3 have waited longest.
-        scheduler.submit("run", OWN, 1, vec![task("run", 0), task("run", 1)], &reply);
+        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0), task("run", 1)], &reply);
         for (key, inbox) in workers.iter_mut().take(2) {
             let issued = dispatched(inbox);
             scheduler.complete(*key, result(issued[0].task_id));
             scheduler.grant(*key, 1);
         }
-        scheduler.submit("run", OWN, 1, vec![task("run", 2), task("run", 3)], &reply);
+        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 2), task("run", 3)], &reply);
         let counts: Vec<usize> = workers
             .iter_mut()
             .map(|(_, inbox)| dispatched(inbox).len())
@@ -1499,7 +1589,7 @@ mod tests {
             .collect();
         scheduler.submit(
             "big",
-            OWN,
+            &inside(OWN),
             1,
             (0..candidates).map(|k| task("big", k)).collect(),
             &reply,
@@ -1533,7 +1623,7 @@ mod tests {
     fn a_handed_back_task_is_issued_again_without_counting_an_attempt() {
         let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
-        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
+        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0)], &reply);
         let (leaving, mut leaving_inbox) = worker(&scheduler, "leaving", 1);
         let issued = dispatched(&mut leaving_inbox);
         let (staying, mut staying_inbox) = worker(&scheduler, "staying", 1);
@@ -1551,7 +1641,7 @@ mod tests {
             ("staying", 1, false)
         );
         // Handing back frees no slot: the leaving worker is given nothing more.
-        scheduler.submit("run", OWN, 1, vec![task("run", 1)], &reply);
+        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 1)], &reply);
         assert!(dispatched(&mut leaving_inbox).is_empty());
     }
 
@@ -1559,7 +1649,7 @@ mod tests {
     fn a_stopping_scheduler_says_goodbye_closes_streams_and_issues_nothing_more() {
         let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
-        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
+        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0)], &reply);
         let (_, mut inbox) = worker(&scheduler, "w", 1);
         assert_eq!(dispatched(&mut inbox).len(), 1);
         scheduler.stop();
@@ -1574,7 +1664,7 @@ mod tests {
         ));
         assert!(scheduler.workers(OWN).is_empty());
         let (_, mut late_inbox) = worker(&scheduler, "late", 1);
-        scheduler.submit("run", OWN, 1, vec![task("run", 1)], &reply);
+        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 1)], &reply);
         assert!(dispatched(&mut late_inbox).is_empty());
         assert!(results.try_recv().is_err());
     }
@@ -1605,7 +1695,7 @@ mod tests {
         let (reply, mut results) = mpsc::unbounded_channel();
         let (a, mut a_inbox) = worker(&scheduler, "a", 2);
         let (b, mut b_inbox) = worker(&scheduler, "b", 2);
-        scheduler.submit("run", OWN, 2, vec![task("run", 0)], &reply);
+        scheduler.submit("run", &inside(OWN), 2, vec![task("run", 0)], &reply);
         let (to_a, to_b) = (dispatched(&mut a_inbox), dispatched(&mut b_inbox));
         assert_eq!((to_a.len(), to_b.len()), (1, 1), "not once to each worker");
         assert_eq!(to_a[0].task_id, to_b[0].task_id);
@@ -1631,8 +1721,8 @@ mod tests {
         let (reply, mut results) = mpsc::unbounded_channel();
         let (liar, mut liar_inbox) = worker(&scheduler, "liar", 2);
         let (a, mut a_inbox) = worker(&scheduler, "a", 1);
-        scheduler.submit("run", OWN, 2, vec![task("run", 0)], &reply);
-        scheduler.submit("run", OWN, 2, vec![task("run", 1)], &reply);
+        scheduler.submit("run", &inside(OWN), 2, vec![task("run", 0)], &reply);
+        scheduler.submit("run", &inside(OWN), 2, vec![task("run", 1)], &reply);
         let (lied, first) = (dispatched(&mut liar_inbox), dispatched(&mut a_inbox));
         assert_eq!((lied.len(), first.len()), (2, 1));
         assert_eq!(lied[0].task_id, first[0].task_id);
@@ -1663,7 +1753,7 @@ mod tests {
             Some(coordinator_message::Kind::Cancel(c)) if c.task_ids == [lied[1].task_id]
         ));
         answer(&scheduler, liar, &lied[1], 9.0); // withdrawn: ignored
-        scheduler.submit("other", OWN, 1, vec![task("other", 0)], &reply);
+        scheduler.submit("other", &inside(OWN), 1, vec![task("other", 0)], &reply);
         let mut evaluated = Vec::new();
         for _ in 0..4 {
             scheduler.grant(liar, 2);
@@ -1703,7 +1793,7 @@ mod tests {
             .map(|w| (w.fingerprint.as_str(), w.fenced))
             .collect();
         assert_eq!(fenced, [(OWN, true), ("other-build", false)]);
-        scheduler.submit("third", OWN, 3, vec![task("third", 0)], &reply);
+        scheduler.submit("third", &inside(OWN), 3, vec![task("third", 0)], &reply);
         assert!(dispatched(&mut again_inbox).is_empty());
         assert_eq!(
             scheduler.unserved("third"),
@@ -1728,7 +1818,7 @@ mod tests {
         let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
         let (only, mut inbox) = worker(&scheduler, "only", 2);
-        scheduler.submit("run", OWN, 2, vec![task("run", 0)], &reply);
+        scheduler.submit("run", &inside(OWN), 2, vec![task("run", 0)], &reply);
         let issued = dispatched(&mut inbox);
         assert_eq!(issued.len(), 1, "given twice to one worker");
         answer(&scheduler, only, &issued[0], 0.5);
@@ -1753,7 +1843,7 @@ mod tests {
         let (reply, mut results) = mpsc::unbounded_channel();
         let (liar, mut liar_inbox) = worker(&scheduler, "liar", 1);
         let (a, mut a_inbox) = worker(&scheduler, "a", 1);
-        scheduler.submit("run", OWN, 2, vec![task("run", 0)], &reply);
+        scheduler.submit("run", &inside(OWN), 2, vec![task("run", 0)], &reply);
         answer(&scheduler, liar, &dispatched(&mut liar_inbox)[0], 9.0);
         answer(&scheduler, a, &dispatched(&mut a_inbox)[0], 0.5);
         let (b, mut b_inbox) = worker(&scheduler, "b", 1);
@@ -1762,7 +1852,7 @@ mod tests {
         scheduler.leave(a);
         scheduler.leave(b);
         let (_foreign, _) = worker_of(&scheduler, "foreign", "other-build", 1);
-        scheduler.submit("plain", OWN, 1, vec![task("plain", 0)], &reply);
+        scheduler.submit("plain", &inside(OWN), 1, vec![task("plain", 0)], &reply);
         assert_eq!(
             scheduler.unserved("plain").unwrap().to_string(),
             "every connected worker of the run's fingerprint is fenced (1; `trot workers \
@@ -1774,15 +1864,15 @@ mod tests {
     fn a_worker_of_another_fingerprint_takes_no_task_and_the_run_says_why() {
         let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
         let (reply, mut results) = mpsc::unbounded_channel();
-        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
+        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0)], &reply);
         assert_eq!(scheduler.unserved("run"), Some(Unserved::NoWorker));
         let (_, mut foreign_inbox) = worker_of(&scheduler, "foreign", "other-build", 2);
         assert!(dispatched(&mut foreign_inbox).is_empty());
         let unserved = scheduler.unserved("run").unwrap();
         assert_eq!(
             unserved.to_string(),
-            "no connected worker has the run's fingerprint own-build: 1 of other builds are \
-             connected (`trot workers` shows their fingerprints)"
+            "no connected worker has the run's fingerprint own-build: 1 of other builds that \
+             offer what it requires are connected (`trot workers` shows their fingerprints)"
         );
         let listed = scheduler.workers(OWN);
         assert_eq!(
@@ -1809,14 +1899,14 @@ mod tests {
         let (_, mut foreign_inbox) = worker_of(&scheduler, "foreign", "other-build", 4);
         scheduler.submit(
             "pinned",
-            "other-build",
+            &inside("other-build"),
             1,
             (0..2).map(|k| task("pinned", k)).collect(),
             &reply,
         );
         scheduler.submit(
             "plain",
-            OWN,
+            &inside(OWN),
             1,
             (0..2).map(|k| task("plain", k)).collect(),
             &reply,
@@ -1834,7 +1924,7 @@ mod tests {
         let (reply, mut results) = mpsc::unbounded_channel();
         let (_, _foreign_inbox) = worker_of(&scheduler, "foreign", "other-build", 1);
         let (own, mut own_inbox) = worker(&scheduler, "own", 1);
-        scheduler.submit("run", OWN, 1, vec![task("run", 0)], &reply);
+        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0)], &reply);
         let issued = dispatched(&mut own_inbox);
         scheduler.complete(own, fault(issued[0].task_id));
         let evaluated = results.try_recv().unwrap();
@@ -1842,5 +1932,81 @@ mod tests {
             evaluated.given_up,
             "waiting for a worker that may never take it"
         );
+    }
+
+    #[test]
+    fn a_mixed_fleet_keeps_each_run_on_its_own_kind() {
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
+        let (reply, _results) = mpsc::unbounded_channel();
+        let (_, mut rapier_a) = worker(&scheduler, "rapier-a", 4);
+        let (_, mut rapier_b) = worker(&scheduler, "rapier-b", 4);
+        let (_, mut pybullet) = offering(&scheduler, "pybullet", "py-build", &["simulator=pybullet"], 4);
+        let (_, mut rig) = offering(
+            &scheduler,
+            "rig",
+            "rig-build",
+            &["robot=physical:rig", "simulator=none"],
+            4,
+        );
+        let tasks = |run: &str, n: u32| (0..n).map(|k| task(run, k)).collect::<Vec<_>>();
+        scheduler.submit("sim", &inside(OWN), 1, tasks("sim", 6), &reply);
+        let bullet = outside(&["simulator=pybullet"]);
+        scheduler.submit("bullet", &bullet, 1, tasks("bullet", 3), &reply);
+        scheduler.submit("real", &outside(&["robot=physical:rig"]), 1, tasks("real", 2), &reply);
+        let runs = |inbox: &mut Inbox| -> BTreeSet<String> {
+            dispatched(inbox).into_iter().map(|t| t.run_id).collect()
+        };
+        let sim: Vec<BTreeSet<String>> = vec![runs(&mut rapier_a), runs(&mut rapier_b)];
+        assert_eq!(sim, [BTreeSet::from(["sim".to_string()]); 2], "not spread over both");
+        assert_eq!(runs(&mut pybullet), BTreeSet::from(["bullet".to_string()]));
+        assert_eq!(runs(&mut rig), BTreeSet::from(["real".to_string()]));
+        let listed = scheduler.workers(OWN);
+        let offered: Vec<(&str, &[String], bool)> = listed
+            .iter()
+            .map(|w| (w.name.as_str(), w.capabilities.as_slice(), w.fingerprint_mismatch))
+            .collect();
+        assert_eq!(
+            offered[2..],
+            [
+                ("pybullet", &["simulator=pybullet".to_string()][..], false),
+                (
+                    "rig",
+                    &["robot=physical:rig".to_string(), "simulator=none".to_string()][..],
+                    false
+                )
+            ]
+        );
+        assert_eq!(offered[0].1, [RAPIER]);
+    }
+
+    #[test]
+    fn a_run_needing_what_no_worker_offers_waits_saying_so_and_starts_when_one_joins() {
+        let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
+        let (reply, mut results) = mpsc::unbounded_channel();
+        let (_, mut rapier_a) = worker(&scheduler, "rapier-a", 1);
+        let (_, _rapier_b) = worker(&scheduler, "rapier-b", 1);
+        let bullet = outside(&["simulator=pybullet"]);
+        scheduler.submit("bullet", &bullet, 1, vec![task("bullet", 0)], &reply);
+        assert!(dispatched(&mut rapier_a).is_empty());
+        assert_eq!(
+            scheduler.unserved("bullet").unwrap().to_string(),
+            "no connected worker offers simulator=pybullet; connected workers offer: \
+             simulator=rapier (2)"
+        );
+        // Each requirement offered, but by different workers: none serves the run.
+        let (_, _gpu) = offering(&scheduler, "gpu", "g", &["gpu=cuda"], 1);
+        let both = outside(&["gpu=cuda", "simulator=pybullet"]);
+        scheduler.submit("both", &both, 1, vec![task("both", 0)], &reply);
+        let (key, mut inbox) = offering(&scheduler, "pybullet", "py-build", &["simulator=pybullet"], 1);
+        assert_eq!(
+            scheduler.unserved("both").unwrap().to_string(),
+            "no connected worker offers gpu=cuda, simulator=pybullet together; connected workers \
+             offer: gpu=cuda (1); simulator=pybullet (1); simulator=rapier (2)"
+        );
+        assert_eq!(scheduler.unserved("bullet"), None);
+        let issued = dispatched(&mut inbox);
+        assert_eq!(issued[0].run_id, "bullet");
+        scheduler.complete(key, result(issued[0].task_id));
+        assert_eq!(results.try_recv().unwrap().worker, "pybullet");
     }
 }

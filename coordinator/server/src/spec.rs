@@ -14,9 +14,16 @@
 //! unverified runs and at most [`MAX_REPLICAS`]. A `worker_fingerprint` pin, when given, must
 //! be a fingerprint as workers announce it (it is not checked against the workers connected: a
 //! run may wait for its fleet).
+//!
+//! What a run requires of its workers (`requires`, capabilities as workers offer them:
+//! `trot_proto::capabilities`) defaults to [`DEFAULT_REQUIRES`], trot's own worker; a run that
+//! requires it is inside the bit-identical contract ([`bit_identical`]), any other is not. A
+//! spec stored before runs stated requirements reads as requiring the default
+//! ([`requirements`]), which is what every run then was.
 
 use crate::climb::Mutation;
 use crate::verification::MAX_REPLICAS;
+use trot_proto::capabilities::{Capabilities, CapabilityError, RAPIER};
 use trot_proto::{MutationRule, RunSpec};
 use trot_worker::EpisodeSettings;
 use trot_worker::episode::OutOfRange;
@@ -41,6 +48,8 @@ pub const DEFAULT_SEED: u64 = 1;
 pub const DEFAULT_MUTATION_SCALE: f64 = 0.1;
 /// The seed code's per-parameter mutation probability, when its rule names none.
 pub const DEFAULT_MUTATION_RATE: f64 = 0.9;
+/// What a run that states no requirements requires of its workers: trot's own simulator.
+pub const DEFAULT_REQUIRES: &str = RAPIER;
 
 /// `spec` with every unset field (0 or absent: RunSpec's comments in trot.proto) given its
 /// default, but the robot's name, which [`name_robot`] fills in once the robot is known. Set
@@ -71,7 +80,26 @@ pub fn resolve(mut spec: RunSpec) -> RunSpec {
     if settings.step_hz == 0.0 {
         settings.step_hz = defaults.step_hz;
     }
+    if spec.requires.is_empty() {
+        spec.requires = vec![DEFAULT_REQUIRES.to_string()];
+    }
     spec
+}
+
+/// What a run of `spec` (checked) requires of its workers: its `requires`, or, if empty (a
+/// spec stored before runs stated requirements, or not yet resolved), [`DEFAULT_REQUIRES`].
+pub fn requirements(spec: &RunSpec) -> Capabilities {
+    match spec.requires.as_slice() {
+        [] => Capabilities::from_iter([DEFAULT_REQUIRES]),
+        given => Capabilities::from_iter(given.iter().cloned()),
+    }
+}
+
+/// Whether a run of `spec` is inside the bit-identical contract: it requires
+/// `simulator=rapier` (its workers are then of one build). Runs requiring another simulator or
+/// a physical robot are not.
+pub fn bit_identical(spec: &RunSpec) -> bool {
+    requirements(spec).bit_identical()
 }
 
 /// Names the run's robot `robot` (its bundle's name) if the spec names none.
@@ -117,6 +145,8 @@ pub enum SpecError {
     Replicas(u32),
     #[error("worker_fingerprint: {0} (or empty, for the coordinator's own)")]
     WorkerFingerprint(MalformedFingerprint),
+    #[error("requires: {0}")]
+    Requires(CapabilityError),
 }
 
 /// Checks `spec` and returns the mutation it asks for.
@@ -165,6 +195,7 @@ pub fn check(spec: &RunSpec) -> Result<Mutation, SpecError> {
     if !spec.worker_fingerprint.is_empty() {
         Fingerprint::parse(&spec.worker_fingerprint).map_err(SpecError::WorkerFingerprint)?;
     }
+    Capabilities::parse(&spec.requires).map_err(SpecError::Requires)?;
     Ok(mutation)
 }
 
@@ -194,6 +225,7 @@ mod tests {
             }),
             replicas: 0,
             worker_fingerprint: String::new(),
+            requires: vec![RAPIER.into()],
         }
     }
 
@@ -280,6 +312,20 @@ mod tests {
     }
 
     #[test]
+    fn a_run_requires_rapier_unless_it_says_otherwise_and_only_then_is_bit_identical() {
+        assert!(bit_identical(&good()));
+        let unstated = good_but(|s| s.requires.clear());
+        assert_eq!(requirements(&unstated), Capabilities::rapier());
+        assert!(bit_identical(&unstated), "an older stored spec");
+        let bullet = resolve(good_but(|s| s.requires = vec!["simulator=pybullet".into()]));
+        assert_eq!(bullet.requires, ["simulator=pybullet"], "replaced by the default");
+        assert_eq!(check(&bullet).unwrap(), Mutation::Paper);
+        assert!(!bit_identical(&bullet));
+        let robot = good_but(|s| s.requires = vec!["robot=physical:rig-1".into()]);
+        assert!(!bit_identical(&robot));
+    }
+
+    #[test]
     fn refusals_read_word_for_word_as_clients_see_them() {
         let cases = [
             (
@@ -314,6 +360,12 @@ mod tests {
                 good_but(|s| s.replicas = 4),
                 "replicas = 4: must be in 0..=3 (0 or 1: each candidate evaluated once; 2 or \
                  more: by that many workers that must agree)",
+            ),
+            (
+                good_but(|s| s.requires = vec![RAPIER.into(), "simulator pybullet".into()]),
+                "requires: \"simulator pybullet\" is not a capability: one is key=value, a key \
+                 of lowercase letters, digits, '_', '-' or '.' that starts with a letter and a \
+                 value of printable ASCII without spaces or '=' (e.g. simulator=rapier)",
             ),
             (
                 good_but(|s| s.worker_fingerprint = "ABC".into()),

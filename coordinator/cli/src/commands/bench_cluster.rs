@@ -16,7 +16,7 @@ use super::client::{self, connect};
 use super::local_cluster::LocalCluster;
 use crate::cli::{
     BenchClusterArgs, CoordinatorUrl, DEFAULT_MUTATION_SCALE, EpisodeArgs, MutationArgs,
-    MutationRuleArg, RobotArg, RunSpecArgs, VerificationArgs, WorkerPinArg,
+    MutationRuleArg, RobotArg, RunSpecArgs, VerificationArgs, ServingArgs,
 };
 use std::fmt::Write;
 use std::time::Instant;
@@ -67,7 +67,7 @@ pub(super) fn spec(
         },
         episode,
         verification: VerificationArgs { replicas: 1 },
-        pin: WorkerPinArg::default(),
+        serving: ServingArgs::default(),
     }
 }
 

@@ -1,7 +1,7 @@
 //! What client commands share: dialling the coordinator, packing the robot into a request.
 
 use crate::cli::{
-    CoordinatorUrl, EpisodeArgs, MutationArgs, MutationRuleArg, RobotArg, RunSpecArgs, WorkerPinArg,
+    CoordinatorUrl, EpisodeArgs, MutationArgs, MutationRuleArg, RobotArg, RunSpecArgs, ServingArgs,
 };
 use crate::exit::InvalidInput;
 use tonic::service::interceptor::InterceptedService;
@@ -38,7 +38,7 @@ pub async fn connect(coordinator: &CoordinatorUrl) -> anyhow::Result<Client> {
 /// zero are one (the coordinator takes both for its default), while a zero typed on the
 /// command line is a value, refused as the coordinator would refuse it.
 pub fn create_request(spec: &RunSpecArgs) -> anyhow::Result<proto::CreateRunRequest> {
-    let (base, bundle) = base_spec(&spec.robot, &spec.mutation, &spec.episode, &spec.pin)?;
+    let (base, bundle) = base_spec(&spec.robot, &spec.mutation, &spec.episode, &spec.serving)?;
     let spec = proto::RunSpec {
         evaluations: spec.evaluations,
         candidates: spec.candidates,
@@ -55,12 +55,12 @@ pub fn create_request(spec: &RunSpecArgs) -> anyhow::Result<proto::CreateRunRequ
 }
 
 /// The robot loaded and packed, and a spec with its name, the mutation, the episode settings
-/// and the workers' pin (the budget and seed left at zero).
+/// and what its workers must offer and be (the budget and seed left at zero).
 pub fn base_spec(
     robot: &RobotArg,
     mutation: &MutationArgs,
     episode: &EpisodeArgs,
-    pin: &WorkerPinArg,
+    serving: &ServingArgs,
 ) -> anyhow::Result<(proto::RunSpec, proto::Bundle)> {
     let bundle = RobotBundle::load(&robot.robot)?;
     let packed = PackedBundle::pack(&bundle)?;
@@ -74,7 +74,8 @@ pub fn base_spec(
         mutation_rule: mutation_rule as i32,
         mutation_rate: mutation.mutation_rate,
         settings: Some(episode.settings().into()),
-        worker_fingerprint: pin.worker_fingerprint.clone().unwrap_or_default(),
+        worker_fingerprint: serving.worker_fingerprint.clone().unwrap_or_default(),
+        requires: serving.requires.clone(),
         ..Default::default()
     };
     Ok((spec, (&packed).into()))

@@ -45,6 +45,9 @@ pub struct RunSummaryView {
     waiting_for_workers: bool,
     /// Why it waits ("" unless waiting_for_workers).
     waiting_reason: String,
+    /// Inside the bit-identical contract (it requires simulator=rapier): the same spec, robot
+    /// and seed give the same run, bit for bit.
+    bit_identical: bool,
     error: String,
 }
 
@@ -60,8 +63,11 @@ struct SpecView {
     settings: SettingsView,
     /// Workers that must agree on each candidate: 1 for an unverified run (the wire's 0 too).
     replicas: u32,
-    /// The fingerprint of the workers that may serve it; "" for the coordinator's own.
+    /// The fingerprint of the workers that may serve it; "" for the coordinator's own (or, for
+    /// a run outside the bit-identical contract, any).
     worker_fingerprint: String,
+    /// What its workers must offer.
+    requires: Vec<String>,
 }
 
 #[derive(Debug, Serialize)]
@@ -123,6 +129,7 @@ impl From<&proto::Run> for RunSummaryView {
                 },
                 replicas: spec.replicas.max(1),
                 worker_fingerprint: spec.worker_fingerprint.clone(),
+                requires: spec.requires.clone(),
             },
             round: run.round,
             total_rounds: run.total_rounds,
@@ -132,6 +139,7 @@ impl From<&proto::Run> for RunSummaryView {
             workers: run.workers.clone(),
             waiting_for_workers: run.waiting_for_workers,
             waiting_reason: run.waiting_reason.clone(),
+            bit_identical: run.bit_identical,
             error: run.error.clone(),
         }
     }
@@ -193,6 +201,16 @@ pub fn describe(run: &proto::Run) -> Result<String, std::fmt::Error> {
             spec.replicas
         )?;
     }
+    writeln!(
+        out,
+        "requires      {}{}",
+        spec.requires.join(", "),
+        if run.bit_identical {
+            ""
+        } else {
+            " (outside the bit-identical contract: its fitness need not repeat bit for bit)"
+        }
+    )?;
     if !spec.worker_fingerprint.is_empty() {
         writeln!(
             out,

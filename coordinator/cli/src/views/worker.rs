@@ -1,6 +1,6 @@
 //! The workers connected to a coordinator, as `trot workers` prints them (`--json` or a
-//! table, fenced workers marked with the reason), and the fences `trot workers unfence`
-//! cleared.
+//! table with what each offers, fenced workers marked with the reason), and the fences `trot
+//! workers unfence` cleared.
 
 use serde::Serialize;
 use std::fmt::Write;
@@ -20,8 +20,11 @@ pub struct WorkerView {
     /// Why it is fenced (empty if it is not).
     fence_reason: String,
     fingerprint: String,
-    /// Of another build than the coordinator's: it serves only runs pinned to its fingerprint.
+    /// A rapier worker of another build than the coordinator's: it serves only runs pinned to
+    /// its fingerprint.
     fingerprint_mismatch: bool,
+    /// What it offers (`simulator=rapier`, ...).
+    capabilities: Vec<String>,
 }
 
 impl From<&proto::WorkerInfo> for WorkerView {
@@ -39,20 +42,26 @@ impl From<&proto::WorkerInfo> for WorkerView {
             fence_reason: worker.fence_reason.clone(),
             fingerprint: worker.fingerprint.clone(),
             fingerprint_mismatch: worker.fingerprint_mismatch,
+            capabilities: worker.capabilities.clone(),
         }
     }
 }
 
-/// Workers as a table: one line each; a worker of another build than the coordinator's has
-/// its fingerprint marked.
+/// Workers as a table: one line each, ending with what it offers; a rapier worker of another
+/// build than the coordinator's has its fingerprint marked.
 pub fn table(workers: &[proto::WorkerInfo]) -> Result<String, std::fmt::Error> {
     let mut out = String::from(
-        "id                   name                 slots busy evaluations  fingerprint        last heard\n",
+        "id                   name                 slots busy evaluations  fingerprint        last heard  capabilities\n",
     );
     for w in workers {
+        let heard = format!(
+            "{:.1} s ago{}",
+            w.last_heard_s,
+            if w.silent { " (silent)" } else { "" }
+        );
         writeln!(
             out,
-            "{:<20} {:<20} {:>5} {:>4} {:>11}  {:<16} {} {:.1} s ago{}",
+            "{:<20} {:<20} {:>5} {:>4} {:>11}  {:<16} {} {:<11} {}",
             w.id,
             w.name,
             w.slots,
@@ -60,8 +69,8 @@ pub fn table(workers: &[proto::WorkerInfo]) -> Result<String, std::fmt::Error> {
             w.evaluations,
             w.fingerprint,
             if w.fingerprint_mismatch { '*' } else { ' ' },
-            w.last_heard_s,
-            if w.silent { " (silent)" } else { "" }
+            heard,
+            w.capabilities.join(", ")
         )?;
         if w.fenced {
             writeln!(out, "{:<20} fenced: {}", "", w.fence_reason)?;

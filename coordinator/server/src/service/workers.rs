@@ -2,10 +2,11 @@
 //!
 //! The first message on a stream must be Hello, within [`HELLO_TIMEOUT`] (else
 //! DEADLINE_EXCEEDED); a worker of another protocol version is refused (FAILED_PRECONDITION,
-//! naming both versions), one announcing slots outside `1..=MAX_SLOTS` or a malformed
-//! determinism fingerprint INVALID_ARGUMENT, and neither registers anything. A well-formed
-//! fingerprint other than the coordinator's is accepted: the scheduler gives that worker only
-//! the runs pinned to it. After Welcome, the session lives until the stream ends, and
+//! naming both versions), one announcing slots outside `1..=MAX_SLOTS`, a malformed
+//! determinism fingerprint, or no capabilities or a malformed one (`trot_proto::capabilities`)
+//! INVALID_ARGUMENT naming it, and neither registers anything. A well-formed fingerprint other
+//! than the coordinator's is accepted: the scheduler gives that worker only the runs its kind
+//! serves (a rapier worker of another build: the runs pinned to its fingerprint). After Welcome, the session lives until the stream ends, and
 //! then its leased tasks are issued again. A stopping worker's HandBack re-queues the tasks it
 //! will not finish. A coordinator that is stopping turns new streams away (UNAVAILABLE: the
 //! worker dials again later). FetchBundle serves a bundle from memory or, once it has left
@@ -20,6 +21,8 @@ use tokio::sync::mpsc;
 use tokio_stream::wrappers::UnboundedReceiverStream;
 use tokio_stream::{Stream, StreamExt};
 use tonic::{Request, Response, Status, Streaming};
+use crate::worker_kinds::Kind;
+use trot_proto::capabilities::{Capabilities, RAPIER};
 use trot_proto::limits::{HELLO_TIMEOUT, MAX_SLOTS};
 use trot_proto::worker_service_server::WorkerService;
 use trot_proto::{self as proto, coordinator_message, worker_message};
@@ -71,20 +74,27 @@ impl WorkerService for Workers {
         }
         let fingerprint = Fingerprint::parse(&hello.fingerprint)
             .map_err(|e| Status::invalid_argument(format!("hello.fingerprint: {e}")))?;
+        let capabilities = Capabilities::parse(&hello.capabilities)
+            .map_err(|e| Status::invalid_argument(format!("hello.capabilities: {e}")))?;
+        if capabilities.is_empty() {
+            return Err(Status::invalid_argument(format!(
+                "hello.capabilities: none given: a worker offers at least one, as trot's own \
+                 offers {RAPIER}"
+            )));
+        }
+        let kind = Kind {
+            fingerprint: fingerprint.to_string(),
+            capabilities,
+        };
         let (outbox, outgoing) = mpsc::unbounded_channel();
         let scheduler = self.coordinator.scheduler.clone();
-        let (key, id) = scheduler.join(
-            &hello.name,
-            &hello.version,
-            fingerprint.as_str(),
-            hello.slots,
-            outbox.clone(),
-        );
+        let offered = kind.capabilities.to_string();
+        let (key, id) = scheduler.join(&hello.name, &hello.version, kind, hello.slots, outbox.clone());
         if scheduler.is_stopping() {
             scheduler.leave(key);
             return Err(Status::unavailable("the coordinator is stopping"));
         }
-        tracing::info!(worker = %id, slots = hello.slots, %fingerprint, "worker joined");
+        tracing::info!(worker = %id, slots = hello.slots, %fingerprint, %offered, "worker joined");
         outbox
             .send(Box::new(proto::CoordinatorMessage {
                 kind: Some(coordinator_message::Kind::Welcome(proto::Welcome {

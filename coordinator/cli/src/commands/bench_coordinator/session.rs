@@ -239,6 +239,7 @@ impl Worker {
                 protocol_version: trot_proto::PROTOCOL_VERSION,
                 version: env!("CARGO_PKG_VERSION").into(),
                 fingerprint: self.fingerprint.clone(),
+                capabilities: trot_proto::capabilities::Capabilities::rapier().to_vec(),
             }),
         );
         let inbox = WorkerServiceClient::new(channel.clone())

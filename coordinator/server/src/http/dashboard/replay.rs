@@ -11,9 +11,9 @@
 //! [`SAMPLES_PER_SECOND`].
 //!
 //! Only runs the coordinator's own simulator evaluates are replayed ([`Evaluator`]): a run
-//! pinned to workers of another build may be evaluated by another simulator (or a physical
-//! robot), and a replay by this one would show a walk that was not the one scored, so it
-//! shows "no replay" with the reason instead.
+//! that requires another simulator or a physical robot, or one pinned to workers of another
+//! build, is evaluated otherwise, and a replay by this one would show a walk that was not the
+//! one scored, so it shows "no replay" with the reason instead.
 
 use crate::bundles::Unavailable;
 use crate::coordinator::Coordinator;
@@ -42,10 +42,15 @@ pub enum Evaluator {
     ThisBuild,
     /// Workers of another determinism fingerprint (the run's pin).
     OtherBuild(String),
+    /// Workers of another simulator or a physical robot: what the run requires.
+    OtherSimulator(String),
 }
 
 impl Evaluator {
     pub fn of(spec: &proto::RunSpec, own: &str) -> Evaluator {
+        if !crate::spec::bit_identical(spec) {
+            return Evaluator::OtherSimulator(crate::spec::requirements(spec).to_string());
+        }
         match spec.worker_fingerprint.as_str() {
             "" => Evaluator::ThisBuild,
             pinned if pinned == own => Evaluator::ThisBuild,
@@ -125,14 +130,21 @@ impl Replays {
                 trace: None,
             }))
         };
-        if let Evaluator::OtherBuild(fingerprint) =
-            Evaluator::of(&spec, coordinator.fingerprint.as_str())
-        {
-            return Ok(unavailable(format!(
-                "no replay: this run is evaluated by workers of build {fingerprint}, not this \
-                 coordinator's ({}), whose simulator may differ",
-                coordinator.fingerprint
-            )));
+        match Evaluator::of(&spec, coordinator.fingerprint.as_str()) {
+            Evaluator::ThisBuild => {}
+            Evaluator::OtherBuild(fingerprint) => {
+                return Ok(unavailable(format!(
+                    "no replay: this run is evaluated by workers of build {fingerprint}, not \
+                     this coordinator's ({}), whose simulator may differ",
+                    coordinator.fingerprint
+                )));
+            }
+            Evaluator::OtherSimulator(requires) => {
+                return Ok(unavailable(format!(
+                    "no replay: this run is evaluated by workers offering {requires}, not by \
+                     this coordinator's simulator (rapier)"
+                )));
+            }
         }
         let Some(gait) = run
             .best_gait
@@ -230,6 +242,14 @@ mod tests {
         assert_eq!(
             Evaluator::of(&spec("bb"), "aa"),
             Evaluator::OtherBuild("bb".into())
+        );
+        let bullet = proto::RunSpec {
+            requires: vec!["simulator=pybullet".into()],
+            ..Default::default()
+        };
+        assert_eq!(
+            Evaluator::of(&bullet, "aa"),
+            Evaluator::OtherSimulator("simulator=pybullet".into())
         );
     }
 

@@ -200,6 +200,8 @@ pub struct WorkerView {
     pub fence_reason: String,
     pub fingerprint: String,
     pub fingerprint_mismatch: bool,
+    /// What it offers (`simulator=rapier`, ...).
+    pub capabilities: Vec<String>,
 }
 
 impl From<&proto::WorkerInfo> for WorkerView {
@@ -216,6 +218,7 @@ impl From<&proto::WorkerInfo> for WorkerView {
             fence_reason: w.fence_reason.clone(),
             fingerprint: w.fingerprint.clone(),
             fingerprint_mismatch: w.fingerprint_mismatch,
+            capabilities: w.capabilities.clone(),
         }
     }
 }

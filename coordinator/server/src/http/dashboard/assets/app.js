@@ -218,6 +218,7 @@ function workersTable(workers) {
     { title: "evaluations", num: true, cell: (w) => w.evaluations },
     { title: "last heard", num: true, cell: (w) => w.last_heard_s.toFixed(1) + " s ago" },
     { title: "version", cell: (w) => w.version },
+    { title: "offers", cell: (w) => w.capabilities.join(", ") },
     { title: "fence", cell: (w) => (w.fenced ? el("span", { class: "error" }, w.fence_reason) : "") },
   ], workers.map((w) => ({ item: w, attrs: { "data-worker": w.name, "data-silent": w.silent, "data-fenced": w.fenced } })),
   "No worker is connected: start one with `trot worker --coordinator URL`.");
