@@ -7,8 +7,8 @@
 
 mod support;
 use support::{
-    Cluster, PATIENCE, RawWorker, TINY_RUN, assert_refused, json_of, plausible_outcome,
-    wait_for, wait_until,
+    Cluster, PATIENCE, RawWorker, TINY_RUN, assert_refused, json_of, plausible_outcome, wait_for,
+    wait_until,
 };
 use trot_proto::{self as proto, task_result};
 
@@ -33,10 +33,17 @@ fn stand_in_answer(task: &proto::Task) -> proto::TaskResult {
 /// Two rapier workers and the stand-in, all connected.
 fn mixed_cluster() -> (Cluster, RawWorker) {
     let cluster = Cluster::start(2);
-    let stand_in = RawWorker::offering(&cluster.url, STAND_IN, &[PYBULLET], Box::new(stand_in_answer));
-    wait_until("two rapier workers and the stand-in to join", PATIENCE, || {
-        cluster.workers().len() == 3
-    });
+    let stand_in = RawWorker::offering(
+        &cluster.url,
+        STAND_IN,
+        &[PYBULLET],
+        Box::new(stand_in_answer),
+    );
+    wait_until(
+        "two rapier workers and the stand-in to join",
+        PATIENCE,
+        || cluster.workers().len() == 3,
+    );
     (cluster, stand_in)
 }
 
@@ -48,11 +55,19 @@ fn a_mixed_cluster_keeps_each_run_on_its_own_kind() {
         .as_array()
         .unwrap()
         .iter()
-        .map(|w| (w["name"].as_str().unwrap().to_string(), w["capabilities"].clone()))
+        .map(|w| {
+            (
+                w["name"].as_str().unwrap().to_string(),
+                w["capabilities"].clone(),
+            )
+        })
         .collect();
     assert!(
         offered.contains(&(STAND_IN.into(), serde_json::json!([PYBULLET])))
-            && offered.contains(&("test-worker-0".into(), serde_json::json!(["simulator=rapier"]))),
+            && offered.contains(&(
+                "test-worker-0".into(),
+                serde_json::json!(["simulator=rapier"])
+            )),
         "{listed}"
     );
 
@@ -61,19 +76,31 @@ fn a_mixed_cluster_keeps_each_run_on_its_own_kind() {
     let pybullet = cluster.create_run(&format!("{spec} --requires {PYBULLET}"));
     let rapier = cluster.wait_for_end(&rapier, PATIENCE);
     let pybullet = cluster.wait_for_end(&pybullet, PATIENCE);
-    assert_eq!((&rapier["state"], &pybullet["state"]), (&"succeeded".into(), &"succeeded".into()));
+    assert_eq!(
+        (&rapier["state"], &pybullet["state"]),
+        (&"succeeded".into(), &"succeeded".into())
+    );
 
     let workers = |run: &serde_json::Value| -> Vec<String> {
         let names = run["workers"].as_array().unwrap();
-        names.iter().map(|n| n.as_str().unwrap().to_string()).collect()
+        names
+            .iter()
+            .map(|n| n.as_str().unwrap().to_string())
+            .collect()
     };
     assert!(
-        workers(&rapier).iter().all(|w| w.starts_with("test-worker-")),
+        workers(&rapier)
+            .iter()
+            .all(|w| w.starts_with("test-worker-")),
         "a rapier run went to {:?}",
         workers(&rapier)
     );
     assert_eq!(workers(&pybullet), [STAND_IN]);
-    assert_eq!(stand_in.answered(), 9, "the stand-in answered other runs' tasks");
+    assert_eq!(
+        stand_in.answered(),
+        9,
+        "the stand-in answered other runs' tasks"
+    );
     assert_eq!(
         (&rapier["spec"]["requires"], &rapier["bit_identical"]),
         (&serde_json::json!(["simulator=rapier"]), &true.into())
@@ -84,7 +111,10 @@ fn a_mixed_cluster_keeps_each_run_on_its_own_kind() {
     );
     // The stand-in's fitness is its gait's omega / 100: the run's best is one it computed.
     let best = pybullet["best_fitness"].as_f64().unwrap();
-    assert_eq!(best, pybullet["best_gait"]["omega"].as_f64().unwrap() / 100.0);
+    assert_eq!(
+        best,
+        pybullet["best_gait"]["omega"].as_f64().unwrap() / 100.0
+    );
     let text = cluster.client(&["run", "get", pybullet["id"].as_str().unwrap()]);
     let text = String::from_utf8(text.stdout).unwrap();
     assert!(
@@ -109,7 +139,11 @@ fn a_run_requiring_what_no_connected_worker_offers_waits_saying_why() {
     );
     let status = cluster.run_status(&id);
     assert_eq!(
-        (&status["round"], &status["evaluations_done"], &status["workers"]),
+        (
+            &status["round"],
+            &status["evaluations_done"],
+            &status["workers"]
+        ),
         (&0.into(), &0.into(), &serde_json::json!([])),
         "a worker of another kind took its tasks: {status}"
     );
@@ -119,6 +153,9 @@ fn a_run_requiring_what_no_connected_worker_offers_waits_saying_why() {
 fn a_malformed_requirement_is_refused_naming_it_before_anything_is_created() {
     let cluster = Cluster::start(0);
     let output = cluster.try_create_run(&format!("{TINY_RUN} --requires Simulator=pybullet"));
-    assert_refused(&output, &["requires: \"Simulator=pybullet\" is not a capability"]);
+    assert_refused(
+        &output,
+        &["requires: \"Simulator=pybullet\" is not a capability"],
+    );
     cluster.assert_no_runs();
 }

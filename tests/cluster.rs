@@ -241,7 +241,10 @@ fn a_worker_offering_no_capability_or_a_malformed_one_is_refused_naming_it() {
             &["simulator=rapier", "simulator pybullet"],
             "hello.capabilities: \"simulator pybullet\" is not a capability: one is key=value",
         ),
-        (&["Simulator=rapier"], "\"Simulator=rapier\" is not a capability"),
+        (
+            &["Simulator=rapier"],
+            "\"Simulator=rapier\" is not a capability",
+        ),
     ];
     for (capabilities, needle) in cases {
         let status = refusal_of(

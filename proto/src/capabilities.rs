@@ -114,8 +114,7 @@ fn check(text: &str) -> Result<String, CapabilityError> {
         && key
             .chars()
             .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || "_-.".contains(c));
-    let value_ok =
-        !value.is_empty() && value.chars().all(|c| c.is_ascii_graphic() && c != '=');
+    let value_ok = !value.is_empty() && value.chars().all(|c| c.is_ascii_graphic() && c != '=');
     if key_ok && value_ok {
         Ok(text.to_string())
     } else {
@@ -152,7 +151,17 @@ mod tests {
 
     #[test]
     fn a_malformed_capability_is_refused_by_name() {
-        for bad in ["simulator", "=rapier", "simulator=", "Simulator=rapier", "sim ulator=x", "a=b c", "a=b=c", "1a=b", "a=é"] {
+        for bad in [
+            "simulator",
+            "=rapier",
+            "simulator=",
+            "Simulator=rapier",
+            "sim ulator=x",
+            "a=b c",
+            "a=b=c",
+            "1a=b",
+            "a=é",
+        ] {
             assert_eq!(
                 Capabilities::parse(&[RAPIER, bad]),
                 Err(CapabilityError::Malformed(bad.into())),
@@ -160,7 +169,10 @@ mod tests {
             );
         }
         let message = Capabilities::parse(&["simulator"]).unwrap_err().to_string();
-        assert!(message.starts_with("\"simulator\" is not a capability: one is key=value"), "{message}");
+        assert!(
+            message.starts_with("\"simulator\" is not a capability: one is key=value"),
+            "{message}"
+        );
     }
 
     #[test]
@@ -174,7 +186,10 @@ mod tests {
             Err(CapabilityError::TooMany(MAX_CAPABILITIES + 1))
         );
         assert_eq!(
-            Capabilities::parse(&many[..MAX_CAPABILITIES]).unwrap().iter().count(),
+            Capabilities::parse(&many[..MAX_CAPABILITIES])
+                .unwrap()
+                .iter()
+                .count(),
             MAX_CAPABILITIES
         );
     }

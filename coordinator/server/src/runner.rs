@@ -227,13 +227,8 @@ impl Runner {
             })
             .collect::<Vec<_>>();
         let count = tasks.len();
-        self.scheduler.submit(
-            &self.run.id,
-            &self.needs,
-            self.spec.replicas,
-            tasks,
-            &reply,
-        );
+        self.scheduler
+            .submit(&self.run.id, &self.needs, self.spec.replicas, tasks, &reply);
         let mut cancelled = self.run.cancelled();
         let mut done: Vec<Option<Evaluated>> = vec![None; count];
         let mut remaining = count;

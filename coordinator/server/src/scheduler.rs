@@ -645,7 +645,8 @@ impl Scheduler {
         Some(if speaking.is_empty() {
             Unserved::NoWorker
         } else if capable.is_empty() {
-            let offered: Vec<&Capabilities> = speaking.iter().map(|s| &s.kind.capabilities).collect();
+            let offered: Vec<&Capabilities> =
+                speaking.iter().map(|s| &s.kind.capabilities).collect();
             Unserved::NoCapability {
                 lacking: lacking(&needs.requires, &offered),
                 offered: offers(&offered),
@@ -746,7 +747,7 @@ fn lacking(requires: &Capabilities, offered: &[&Capabilities]) -> String {
 fn offers(offered: &[&Capabilities]) -> String {
     let mut counts: BTreeMap<&Capabilities, usize> = BTreeMap::new();
     for set in offered {
-        *counts.entry(set).or_default() += 1;
+        *counts.entry(*set).or_default() += 1;
     }
     let listed: Vec<String> = counts
         .iter()
@@ -1308,7 +1309,13 @@ mod tests {
         let (reply, mut results) = mpsc::unbounded_channel();
         let (broken, mut broken_inbox) = worker(&scheduler, "broken", 1);
         let (healthy, mut healthy_inbox) = worker(&scheduler, "healthy", 1);
-        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0), task("run", 1)], &reply);
+        scheduler.submit(
+            "run",
+            &inside(OWN),
+            1,
+            vec![task("run", 0), task("run", 1)],
+            &reply,
+        );
         let first = dispatched(&mut broken_inbox);
         let second = dispatched(&mut healthy_inbox);
         scheduler.complete(broken, fault(first[0].task_id));
@@ -1431,7 +1438,13 @@ mod tests {
         let metrics = Arc::new(Metrics::new());
         let scheduler = Scheduler::new(Duration::from_millis(10), metrics.clone());
         let (reply, _results) = mpsc::unbounded_channel();
-        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0), task("run", 1)], &reply);
+        scheduler.submit(
+            "run",
+            &inside(OWN),
+            1,
+            vec![task("run", 0), task("run", 1)],
+            &reply,
+        );
         let (first, mut first_inbox) = worker(&scheduler, "first", 2);
         let issued = dispatched(&mut first_inbox);
         assert_eq!(metrics.tasks_reissued.get(), 0);
@@ -1565,13 +1578,25 @@ mod tests {
             .map(|i| worker(&scheduler, &format!("w{i}"), 1))
             .collect();
         // w0 and w1 take a task each, answer and ask again: now w2 and w3 have waited longest.
-        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0), task("run", 1)], &reply);
+        scheduler.submit(
+            "run",
+            &inside(OWN),
+            1,
+            vec![task("run", 0), task("run", 1)],
+            &reply,
+        );
         for (key, inbox) in workers.iter_mut().take(2) {
             let issued = dispatched(inbox);
             scheduler.complete(*key, result(issued[0].task_id));
             scheduler.grant(*key, 1);
         }
-        scheduler.submit("run", &inside(OWN), 1, vec![task("run", 2), task("run", 3)], &reply);
+        scheduler.submit(
+            "run",
+            &inside(OWN),
+            1,
+            vec![task("run", 2), task("run", 3)],
+            &reply,
+        );
         let counts: Vec<usize> = workers
             .iter_mut()
             .map(|(_, inbox)| dispatched(inbox).len())
@@ -1940,7 +1965,13 @@ mod tests {
         let (reply, _results) = mpsc::unbounded_channel();
         let (_, mut rapier_a) = worker(&scheduler, "rapier-a", 4);
         let (_, mut rapier_b) = worker(&scheduler, "rapier-b", 4);
-        let (_, mut pybullet) = offering(&scheduler, "pybullet", "py-build", &["simulator=pybullet"], 4);
+        let (_, mut pybullet) = offering(
+            &scheduler,
+            "pybullet",
+            "py-build",
+            &["simulator=pybullet"],
+            4,
+        );
         let (_, mut rig) = offering(
             &scheduler,
             "rig",
@@ -1952,18 +1983,31 @@ mod tests {
         scheduler.submit("sim", &inside(OWN), 1, tasks("sim", 6), &reply);
         let bullet = outside(&["simulator=pybullet"]);
         scheduler.submit("bullet", &bullet, 1, tasks("bullet", 3), &reply);
-        scheduler.submit("real", &outside(&["robot=physical:rig"]), 1, tasks("real", 2), &reply);
+        scheduler.submit(
+            "real",
+            &outside(&["robot=physical:rig"]),
+            1,
+            tasks("real", 2),
+            &reply,
+        );
         let runs = |inbox: &mut Inbox| -> BTreeSet<String> {
             dispatched(inbox).into_iter().map(|t| t.run_id).collect()
         };
-        let sim: Vec<BTreeSet<String>> = vec![runs(&mut rapier_a), runs(&mut rapier_b)];
-        assert_eq!(sim, [BTreeSet::from(["sim".to_string()]); 2], "not spread over both");
-        assert_eq!(runs(&mut pybullet), BTreeSet::from(["bullet".to_string()]));
-        assert_eq!(runs(&mut rig), BTreeSet::from(["real".to_string()]));
+        let only = |run: &str| BTreeSet::from([run.to_string()]);
+        assert_eq!(runs(&mut rapier_a), only("sim"));
+        assert_eq!(runs(&mut rapier_b), only("sim"), "not spread over both");
+        assert_eq!(runs(&mut pybullet), only("bullet"));
+        assert_eq!(runs(&mut rig), only("real"));
         let listed = scheduler.workers(OWN);
         let offered: Vec<(&str, &[String], bool)> = listed
             .iter()
-            .map(|w| (w.name.as_str(), w.capabilities.as_slice(), w.fingerprint_mismatch))
+            .map(|w| {
+                (
+                    w.name.as_str(),
+                    w.capabilities.as_slice(),
+                    w.fingerprint_mismatch,
+                )
+            })
             .collect();
         assert_eq!(
             offered[2..],
@@ -1971,7 +2015,10 @@ mod tests {
                 ("pybullet", &["simulator=pybullet".to_string()][..], false),
                 (
                     "rig",
-                    &["robot=physical:rig".to_string(), "simulator=none".to_string()][..],
+                    &[
+                        "robot=physical:rig".to_string(),
+                        "simulator=none".to_string()
+                    ][..],
                     false
                 )
             ]
@@ -1997,7 +2044,13 @@ mod tests {
         let (_, _gpu) = offering(&scheduler, "gpu", "g", &["gpu=cuda"], 1);
         let both = outside(&["gpu=cuda", "simulator=pybullet"]);
         scheduler.submit("both", &both, 1, vec![task("both", 0)], &reply);
-        let (key, mut inbox) = offering(&scheduler, "pybullet", "py-build", &["simulator=pybullet"], 1);
+        let (key, mut inbox) = offering(
+            &scheduler,
+            "pybullet",
+            "py-build",
+            &["simulator=pybullet"],
+            1,
+        );
         assert_eq!(
             scheduler.unserved("both").unwrap().to_string(),
             "no connected worker offers gpu=cuda, simulator=pybullet together; connected workers \

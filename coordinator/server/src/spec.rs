@@ -318,7 +318,11 @@ mod tests {
         assert_eq!(requirements(&unstated), Capabilities::rapier());
         assert!(bit_identical(&unstated), "an older stored spec");
         let bullet = resolve(good_but(|s| s.requires = vec!["simulator=pybullet".into()]));
-        assert_eq!(bullet.requires, ["simulator=pybullet"], "replaced by the default");
+        assert_eq!(
+            bullet.requires,
+            ["simulator=pybullet"],
+            "replaced by the default"
+        );
         assert_eq!(check(&bullet).unwrap(), Mutation::Paper);
         assert!(!bit_identical(&bullet));
         let robot = good_but(|s| s.requires = vec!["robot=physical:rig-1".into()]);

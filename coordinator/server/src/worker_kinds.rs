@@ -96,7 +96,11 @@ impl Kinds {
     /// The first ready worker of `kind` in line at `from` or later: its place and key.
     pub fn next_ready(&self, kind: &Kind, from: u64) -> Option<(u64, u64)> {
         let fleet = self.fleets.get(kind)?;
-        fleet.ready.range(from..).next().map(|(&at, &key)| (at, key))
+        fleet
+            .ready
+            .range(from..)
+            .next()
+            .map(|(&at, &key)| (at, key))
     }
 
     /// The kinds that serve some of `needs`, in order.

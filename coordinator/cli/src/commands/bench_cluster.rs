@@ -16,7 +16,7 @@ use super::client::{self, connect};
 use super::local_cluster::LocalCluster;
 use crate::cli::{
     BenchClusterArgs, CoordinatorUrl, DEFAULT_MUTATION_SCALE, EpisodeArgs, MutationArgs,
-    MutationRuleArg, RobotArg, RunSpecArgs, VerificationArgs, ServingArgs,
+    MutationRuleArg, RobotArg, RunSpecArgs, ServingArgs, VerificationArgs,
 };
 use std::fmt::Write;
 use std::time::Instant;

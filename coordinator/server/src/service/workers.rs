@@ -15,13 +15,13 @@
 //! under one lock of the scheduler.
 
 use crate::coordinator::Coordinator;
+use crate::worker_kinds::Kind;
 use std::pin::Pin;
 use std::sync::Arc;
 use tokio::sync::mpsc;
 use tokio_stream::wrappers::UnboundedReceiverStream;
 use tokio_stream::{Stream, StreamExt};
 use tonic::{Request, Response, Status, Streaming};
-use crate::worker_kinds::Kind;
 use trot_proto::capabilities::{Capabilities, RAPIER};
 use trot_proto::limits::{HELLO_TIMEOUT, MAX_SLOTS};
 use trot_proto::worker_service_server::WorkerService;
@@ -89,7 +89,13 @@ impl WorkerService for Workers {
         let (outbox, outgoing) = mpsc::unbounded_channel();
         let scheduler = self.coordinator.scheduler.clone();
         let offered = kind.capabilities.to_string();
-        let (key, id) = scheduler.join(&hello.name, &hello.version, kind, hello.slots, outbox.clone());
+        let (key, id) = scheduler.join(
+            &hello.name,
+            &hello.version,
+            kind,
+            hello.slots,
+            outbox.clone(),
+        );
         if scheduler.is_stopping() {
             scheduler.leave(key);
             return Err(Status::unavailable("the coordinator is stopping"));
