@@ -1239,13 +1239,17 @@ mod tests {
         slots: u32,
     ) -> (u64, Inbox) {
         let (outbox, inbox) = mpsc::unbounded_channel();
-        let kind = Kind {
-            fingerprint: fingerprint.into(),
-            capabilities: Capabilities::from_iter(capabilities.iter().copied()),
-        };
+        let kind = kind_of(fingerprint, capabilities);
         let (key, _) = scheduler.join(name, "test", kind, slots, outbox);
         scheduler.grant(key, slots);
         (key, inbox)
+    }
+
+    fn kind_of(fingerprint: &str, capabilities: &[&str]) -> Kind {
+        Kind {
+            fingerprint: fingerprint.into(),
+            capabilities: Capabilities::from_iter(capabilities.iter().copied()),
+        }
     }
 
     /// What a run inside the bit-identical contract needs: rapier workers of `fingerprint`.
@@ -1512,7 +1516,7 @@ mod tests {
         );
         let (_, _inbox) = worker(&scheduler, "w", 3);
         let (outbox, _idle) = mpsc::unbounded_channel();
-        scheduler.join("idle", "test", OWN, 4, outbox);
+        scheduler.join("idle", "test", kind_of(OWN, &[RAPIER]), 4, outbox);
         let load = scheduler.load();
         assert_eq!(
             load,
