@@ -140,7 +140,7 @@ mod tests {
     }
 
     #[test]
-    fn a_kind_serves_a_demand_it_offers_everything_of_and_whose_fingerprint_it_has() {
+    fn a_kind_serves_needs_whose_every_requirement_it_offers_and_whose_fingerprint_it_has() {
         let rapier = kind("aa", &["simulator=rapier"]);
         let pybullet = kind("bb", &["simulator=pybullet", "gpu=none"]);
         let inside = needs(&["simulator=rapier"], Some("aa"));
