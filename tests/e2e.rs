@@ -8,7 +8,8 @@
 //! - [`support`]: the `trot` binary under test, clusters of it, raw protocol clients, bounded
 //!   waits, the Python venvs and the services (Slurm, Compose) tests drive;
 //! - runs and the cluster: [`cluster`], [`study`], [`fingerprint`], [`verified`],
-//!   [`untrusted`], [`bundles`], [`export`], [`evaluators`] (the Python SDK's workers);
+//!   [`untrusted`], [`bundles`], [`capabilities`], [`export`], [`evaluators`] (the Python
+//!   SDK's workers);
 //! - faults and stops: [`faults`], [`stopping`], [`netns`], [`soak`], [`store`], [`deletion`];
 //! - the API's edges: [`api`], [`reflection`], [`limits`], [`listings`], [`wire`],
 //!   [`security`], [`cli`], [`golden`];
@@ -19,6 +20,7 @@ mod support;
 
 mod api;
 mod bundles;
+mod capabilities;
 mod cli;
 mod cluster;
 mod compose;

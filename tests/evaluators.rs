@@ -1,6 +1,6 @@
 //! Evaluators written in Python with the SDK (worker/python, docs/evaluators.md), as real
 //! `trot-evaluator` processes beside a real coordinator: a pure-Python evaluate function
-//! completes a run pinned to its fingerprint, and the run's best fitness is what the function
+//! completes a run that requires what it offers, and the run's best fitness is what the function
 //! computes; an exception in it is the candidate's error; SIGTERM hands the tasks held back
 //! and another worker finishes the run; a worker reconnects after the coordinator restarts; a
 //! bundle is fetched once and then read from the cache, by a later process too; and the
@@ -32,17 +32,27 @@ fn toy_fitness(gait: &serde_json::Value) -> f64 {
     sum + gait["omega"].as_f64().unwrap() * 0.01
 }
 
-/// Creates a run of `spec` pinned to the workers of `fingerprint`; returns its id.
-fn pinned_run(cluster: &Cluster, spec: &str, fingerprint: &str) -> String {
-    cluster.create_run(&format!("{spec} --worker-fingerprint {fingerprint}"))
+/// What `evaluator` offers (its `capabilities` attribute), which a run for it requires.
+fn capability_of(evaluator: &str) -> &'static str {
+    match evaluator {
+        TOY_EVALUATOR => "simulator=toy",
+        PYBULLET_EVALUATOR => "simulator=pybullet",
+        other => panic!("no capability known for {other}"),
+    }
 }
 
-/// Runs `spec` pinned to the workers of `fingerprint` to its end, asserts that it succeeded,
-/// and returns its id and final status.
-fn succeeded_run(cluster: &Cluster, spec: &str, fingerprint: &str) -> (String, serde_json::Value) {
-    let id = pinned_run(cluster, spec, fingerprint);
+/// Creates a run of `spec` requiring what `evaluator` offers; returns its id.
+fn run_on(cluster: &Cluster, spec: &str, evaluator: &str) -> String {
+    cluster.create_run(&format!("{spec} --requires {}", capability_of(evaluator)))
+}
+
+/// Runs `spec` on `evaluator`'s workers to its end, asserts that it succeeded outside the
+/// bit-identical contract, and returns its id and final status.
+fn succeeded_run(cluster: &Cluster, spec: &str, evaluator: &str) -> (String, serde_json::Value) {
+    let id = run_on(cluster, spec, evaluator);
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(run["state"], "succeeded", "{spec}: {run}");
+    assert_eq!(run["bit_identical"], false, "{spec}: {run}");
     (id, run)
 }
 
@@ -56,7 +66,7 @@ fn an_sdk_worker_completes_a_run_whose_best_fitness_is_the_python_function_s() {
     let fingerprint = sdk_fingerprint(&venv, TOY_EVALUATOR);
     assert_eq!(listed["fingerprint"], fingerprint.as_str(), "{listed}");
     assert_eq!(listed["slots"], 2, "{listed}");
-    let (id, run) = succeeded_run(&cluster, SMALL_RUN, &fingerprint);
+    let (id, run) = succeeded_run(&cluster, SMALL_RUN, TOY_EVALUATOR);
     let best = run["best_fitness"].as_f64().expect("a best fitness");
     assert_eq!(best, toy_fitness(&run["best_gait"]), "{run}");
     assert_eq!(
@@ -75,7 +85,7 @@ fn an_exception_in_evaluate_is_the_candidate_s_error_not_the_worker_s() {
     let env = [("TROT_TOY_FAIL_OMEGA_BELOW", "11")];
     let worker = fleet.start("raising", TOY_EVALUATOR, &[], &env);
     wait_for_worker(&cluster, &worker.name);
-    let id = pinned_run(&cluster, SMALL_RUN, &sdk_fingerprint(&venv, TOY_EVALUATOR));
+    let id = run_on(&cluster, SMALL_RUN, TOY_EVALUATOR);
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(run["state"], "failed", "{run}");
     let error = run["error"].as_str().unwrap();
@@ -96,7 +106,7 @@ fn sigterm_hands_the_tasks_back_and_another_sdk_worker_finishes_the_run() {
     let slow = [("TROT_TOY_SECONDS", "30")];
     let mut stopped = fleet.start("stopped", TOY_EVALUATOR, &["--grace", "0"], &slow);
     wait_for_worker(&cluster, &stopped.name);
-    let id = pinned_run(&cluster, SMALL_RUN, &sdk_fingerprint(&venv, TOY_EVALUATOR));
+    let id = run_on(&cluster, SMALL_RUN, TOY_EVALUATOR);
     wait_until("the worker to hold a task", PATIENCE, || {
         let workers = cluster.workers();
         workers
@@ -127,7 +137,7 @@ fn an_sdk_worker_reconnects_after_the_coordinator_restarts() {
     wait_for_worker(&cluster, &worker.name);
     cluster.restart_coordinator();
     wait_for_worker(&cluster, &worker.name);
-    let (id, run) = succeeded_run(&cluster, SMALL_RUN, &sdk_fingerprint(&venv, TOY_EVALUATOR));
+    let (id, run) = succeeded_run(&cluster, SMALL_RUN, TOY_EVALUATOR);
     assert_eq!(cluster.stored_by(&id, &worker.name), 5, "{run}");
     worker.assert_logged("retrying in");
 }
@@ -140,7 +150,7 @@ fn a_bundle_is_fetched_once_and_read_from_the_cache_afterwards() {
     let fingerprint = sdk_fingerprint(&venv, TOY_EVALUATOR);
     let mut first = fleet.start("first", TOY_EVALUATOR, &["--slots", "2"], &[]);
     wait_for_worker(&cluster, &first.name);
-    let (_, run) = succeeded_run(&cluster, SMALL_RUN, &fingerprint);
+    let (_, run) = succeeded_run(&cluster, SMALL_RUN, TOY_EVALUATOR);
     let hash = run["bundle_hash"].as_str().unwrap().to_string();
     let fetched = format!("fetched bundle {hash}");
     assert_eq!(
@@ -155,7 +165,7 @@ fn a_bundle_is_fetched_once_and_read_from_the_cache_afterwards() {
     // A new process finds the bundle on disk and fetches nothing.
     let second = fleet.start("second", TOY_EVALUATOR, &[], &[]);
     wait_for_worker(&cluster, &second.name);
-    succeeded_run(&cluster, SMALL_RUN, &fingerprint);
+    succeeded_run(&cluster, SMALL_RUN, TOY_EVALUATOR);
     second.assert_logged(&format!("bundle {hash} found in the cache"));
     let log = second.log_text();
     assert!(!log.contains("fetched bundle"), "{log}");
@@ -175,7 +185,7 @@ fn a_pybullet_worker_evaluates_small_runs_of_trotbot_and_of_the_paper_s_robot() 
     robots.extend(crate::support::paper_robot());
     for robot in robots {
         let spec = format!("{SMALL_RUN} --robot {robot}");
-        let (id, run) = succeeded_run(&cluster, &spec, &fingerprint);
+        let (id, run) = succeeded_run(&cluster, &spec, PYBULLET_EVALUATOR);
         assert!(run["best_fitness"].as_f64().unwrap().is_finite(), "{run}");
         assert_eq!(cluster.stored_by(&id, &worker.name), 5, "{robot}: {run}");
     }
@@ -206,7 +216,7 @@ fn an_sdk_worker_presents_its_token_and_a_wrong_one_is_refused_with_exit_code_4(
         &[],
     );
     wait_for_worker(&cluster, &worker.name);
-    succeeded_run(&cluster, SMALL_RUN, &sdk_fingerprint(&venv, TOY_EVALUATOR));
+    succeeded_run(&cluster, SMALL_RUN, TOY_EVALUATOR);
 }
 
 #[test]

@@ -31,4 +31,5 @@ def evaluate(robot, gait, settings):
     return Outcome(fitness=toy_fitness(gait), final_height=0.2)
 
 
+evaluate.capabilities = ["simulator=toy"]
 evaluate.identity = "tests/python/toy_evaluator.py 1"

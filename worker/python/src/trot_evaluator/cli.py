@@ -81,6 +81,13 @@ def parser():
         help="who the evaluator is, hashed into its fingerprint (default: the function's "
         "`identity` attribute, or its module and name)",
     )
+    p.add_argument(
+        "--capability",
+        action="append",
+        metavar="KEY=VALUE",
+        help="what the evaluator evaluates with, which runs require (repeatable; default: the "
+        "function's `capabilities` attribute, or simulator=python)",
+    )
     p.add_argument("--cache", help="the bundle cache folder (default: ~/.cache/trot-evaluator)")
     p.add_argument(
         "--grace",
@@ -110,6 +117,7 @@ def main(argv=None):
             slots=args.slots,
             name=args.name,
             identity=args.identity,
+            capabilities=args.capability,
             processes=args.processes,
             cache=args.cache,
             token=read_token(args.token_file),

@@ -121,6 +121,7 @@ def evaluate(robot, gait, settings):
     return run_episode(simulator(robot, settings.step_hz), gait, settings, robot.spawn.forward)
 
 
+evaluate.capabilities = ["simulator=pybullet"]
 evaluate.identity = (
     f"trot_evaluator.pybullet {version('trot-evaluator')} pybullet {version('pybullet')}"
 )

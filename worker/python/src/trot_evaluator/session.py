@@ -59,6 +59,8 @@ class Identity:
     slots: int
     version: str
     fingerprint: str
+    # What it evaluates with, as `key=value` strings (runs state what they require).
+    capabilities: list
 
 
 def _lost_or_refused(error):
@@ -148,6 +150,7 @@ class Session:
             protocol_version=wire.PROTOCOL_VERSION,
             version=i.version,
             fingerprint=i.fingerprint,
+            capabilities=i.capabilities,
         )
         self._outbox.send(wire.message(hello=hello))
         responses = self._stub.Attach(iter(self._outbox), metadata=self._credentials.metadata())

@@ -11,7 +11,7 @@ from .episode import Gait, Outcome, Settings
 
 # The worker protocol's version (trot_proto::PROTOCOL_VERSION): the coordinator refuses a Hello
 # of another. Version 3 has the batched Results message.
-PROTOCOL_VERSION = 3
+PROTOCOL_VERSION = 4
 
 __all__ = ["PROTOCOL_VERSION", "pb", "rpc"]
 

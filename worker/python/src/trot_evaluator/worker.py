@@ -36,6 +36,16 @@ def default_cache():
     return os.path.join(base, "trot-evaluator")
 
 
+# What an evaluator that declares nothing offers: runs must require it to reach it.
+DEFAULT_CAPABILITIES = ("simulator=python",)
+
+
+def capabilities_of(evaluate):
+    """The capabilities an evaluate function declares (its `capabilities` attribute, a list of
+    `key=value` strings), or DEFAULT_CAPABILITIES."""
+    return list(getattr(evaluate, "capabilities", None) or DEFAULT_CAPABILITIES)
+
+
 def identity_of(evaluate):
     """The identity an evaluate function declares (its `identity` attribute), or its module
     and name."""
@@ -50,6 +60,7 @@ def serve(
     slots=1,
     name=None,
     identity=None,
+    capabilities=None,
     processes=False,
     cache=None,
     token=None,
@@ -64,7 +75,9 @@ def serve(
 
     slots: candidates evaluated at once (threads, or with `processes` an evaluator process
     each). identity: who the evaluator is, which its fingerprint is derived from (default:
-    evaluate's `identity` attribute, or its module and name). cache: the bundle cache folder.
+    evaluate's `identity` attribute, or its module and name). capabilities: what it evaluates
+    with, `key=value` strings that runs require (`--requires`; default: evaluate's
+    `capabilities` attribute, or simulator=python). cache: the bundle cache folder.
     token, tls_*: as `trot worker`'s. grace: seconds a stopping worker may finish its tasks
     before handing them back."""
     if not 1 <= slots <= MAX_SLOTS:
@@ -77,16 +90,18 @@ def serve(
         slots=slots,
         version=f"trot-evaluator {version('trot-evaluator')}: {identity}",
         fingerprint=fingerprint(identity),
+        capabilities=list(capabilities or capabilities_of(evaluate)),
     )
     credentials = Credentials(token, tls_ca, tls_cert, tls_key)
     stopping = stop or threading.Event()
     restore = _on_stop_signals(stopping)
     log.info(
-        "evaluator '%s' (%s) with %d slots, fingerprint %s, dialling %s",
+        "evaluator '%s' (%s) with %d slots, fingerprint %s, offering %s, dialling %s",
         me.name,
         identity,
         slots,
         me.fingerprint,
+        " ".join(me.capabilities),
         coordinator,
     )
     pool = SlotPool(slots, evaluate, BundleCache(cache or default_cache()), processes)
