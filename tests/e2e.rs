@@ -7,8 +7,8 @@
 //! Layout, one module per concern:
 //! - [`support`]: the `trot` binary under test, clusters of it, raw protocol clients, bounded
 //!   waits, the Python venvs and the services (Slurm, Compose) tests drive;
-//! - runs and the cluster: [`cluster`], [`study`], [`fingerprint`], [`verified`],
-//!   [`untrusted`], [`bundles`], [`export`];
+//! - runs and the cluster: [`cluster`], [`study`], [`strategies`], [`fingerprint`],
+//!   [`verified`], [`untrusted`], [`bundles`], [`export`];
 //! - faults and stops: [`faults`], [`stopping`], [`netns`], [`soak`], [`store`], [`deletion`];
 //! - the API's edges: [`api`], [`reflection`], [`limits`], [`listings`], [`wire`],
 //!   [`security`], [`cli`], [`golden`];
@@ -40,6 +40,7 @@ mod slurm;
 mod soak;
 mod stopping;
 mod store;
+mod strategies;
 mod study;
 mod systemd;
 mod untrusted;

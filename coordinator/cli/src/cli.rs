@@ -456,11 +456,36 @@ pub struct StudyArgs {
     #[command(flatten)]
     pub mutation: MutationArgs,
     #[command(flatten)]
+    pub strategy: StrategyArgs,
+    #[command(flatten)]
     pub episode: EpisodeArgs,
     #[command(flatten)]
     pub verification: VerificationArgs,
     #[command(flatten)]
     pub pin: WorkerPinArg,
+}
+
+/// How a run searches (docs/cluster.md, "Strategies").
+#[derive(Debug, Clone, Copy, Default, Args)]
+pub struct StrategyArgs {
+    /// The search strategy: the paper's greedy hill-climber; adaptive mutation (a
+    /// (1+lambda)-ES whose scale follows the one-fifth success rule, starting at
+    /// --mutation-scale); or the hill-climber restarted from a fresh random gait after
+    /// --restart-after rounds without improvement, keeping the best ever.
+    #[arg(long, value_enum, default_value_t = StrategyArg::HillClimber)]
+    pub strategy: StrategyArg,
+    /// With --strategy restarts: rounds in a row without improvement before a restart
+    /// [default: 10].
+    #[arg(long, value_name = "R")]
+    pub restart_after: Option<u32>,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, clap::ValueEnum)]
+pub enum StrategyArg {
+    #[default]
+    HillClimber,
+    Adaptive,
+    Restarts,
 }
 
 /// Verified evaluation, for fleets that are not trusted.

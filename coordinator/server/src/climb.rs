@@ -7,6 +7,13 @@
 //! candidates depend on nothing but the seed, the round, the index and the best gait, never
 //! on which worker evaluates what or when.
 //!
+//! Stream spaces: the low 32 bits of a stream split in two. Below [`STRATEGY_STREAMS`]
+//! (2^31) they are a candidate's index, which never reaches it (a round has at most
+//! [`crate::spec::MAX_CANDIDATES`]); from it up they are a strategy's own draws: a restart in
+//! round `r` draws its fresh gait from stream `(r << 32) | 2^31` ([`Climber::fresh`]). So no
+//! strategy's draw can take a candidate's numbers. Strategies that move the scale draw their
+//! candidates through [`Climber::candidate_at`], from the same candidate streams.
+//!
 //! Mutation rules (see the proto's `MutationRule`):
 //! - paper (default): every parameter `x` moves by `U(-scale*|x|, +scale*|x|)`;
 //! - seed code: each parameter moves with probability `rate`: amplitudes and offsets by
@@ -44,21 +51,51 @@ enum Kind {
     Offset,
 }
 
+/// The first of the low-32-bit stream numbers that belong to strategies, not candidates.
+pub const STRATEGY_STREAMS: u32 = 1 << 31;
+
+const _: () = assert!(
+    crate::spec::MAX_CANDIDATES <= STRATEGY_STREAMS,
+    "candidate streams would reach the strategies' stream space"
+);
+
+/// The stream of candidate `candidate` of round `round`.
+pub fn candidate_stream(round: u32, candidate: u32) -> u64 {
+    (u64::from(round) << 32) | u64::from(candidate)
+}
+
+/// The stream a restart in round `round` draws its fresh gait from.
+pub fn restart_stream(round: u32) -> u64 {
+    (u64::from(round) << 32) | u64::from(STRATEGY_STREAMS)
+}
+
 impl Climber {
-    fn rng(&self, round: u32, candidate: u32) -> ChaCha8Rng {
+    fn rng(&self, stream: u64) -> ChaCha8Rng {
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
-        rng.set_stream((u64::from(round) << 32) | u64::from(candidate));
+        rng.set_stream(stream);
         rng
     }
 
     /// `P_best ~ U(P_min, P_max)`.
     pub fn initial(&self) -> Gait {
-        self.bounds.sample(&mut self.rng(0, 0))
+        self.bounds.sample(&mut self.rng(candidate_stream(0, 0)))
     }
 
-    /// Candidate `candidate` (from 0) of round `round` (from 1), around `best`.
+    /// A fresh gait drawn uniformly from the bounds for a restart in round `round`, from the
+    /// strategies' stream space.
+    pub fn fresh(&self, round: u32) -> Gait {
+        self.bounds.sample(&mut self.rng(restart_stream(round)))
+    }
+
+    /// Candidate `candidate` (from 0) of round `round` (from 1), around `best`, at the run's
+    /// mutation scale.
     pub fn candidate(&self, best: &Gait, round: u32, candidate: u32) -> Gait {
-        let mut rng = self.rng(round, candidate);
+        self.candidate_at(self.scale, best, round, candidate)
+    }
+
+    /// Candidate `candidate` of round `round` around `best`, at mutation scale `scale`.
+    pub fn candidate_at(&self, scale: f64, best: &Gait, round: u32, candidate: u32) -> Gait {
+        let mut rng = self.rng(candidate_stream(round, candidate));
         let joints = self.bounds.joints.len();
         let mut vector = best.to_vector();
         for (i, x) in vector.iter_mut().enumerate() {
@@ -67,11 +104,11 @@ impl Climber {
             let unit: f64 = rng.random_range(-1.0..=1.0);
             let chance: f64 = rng.random();
             let step = match self.mutation {
-                Mutation::Paper => self.scale * x.abs() * unit,
+                Mutation::Paper => scale * x.abs() * unit,
                 Mutation::SeedCode { rate } if chance < rate => match kind {
-                    Kind::Phase => self.scale * PI * unit,
-                    Kind::Omega => self.scale * (hi - lo) * unit,
-                    Kind::Amplitude | Kind::Offset => self.scale * x.abs() * unit,
+                    Kind::Phase => scale * PI * unit,
+                    Kind::Omega => scale * (hi - lo) * unit,
+                    Kind::Amplitude | Kind::Offset => scale * x.abs() * unit,
                 },
                 Mutation::SeedCode { .. } => 0.0,
             };
@@ -293,6 +330,32 @@ mod tests {
             );
         }
         assert_ne!(best.offset[0], start.offset[0], "the offsets did move");
+    }
+
+    #[test]
+    fn restart_streams_never_collide_with_candidate_streams() {
+        let rounds = [0, 1, 2, 1000, u32::MAX - 1, u32::MAX];
+        let candidates = [0, 1, crate::spec::MAX_CANDIDATES - 1, STRATEGY_STREAMS - 1];
+        for r in rounds {
+            for k in candidates {
+                for other in rounds {
+                    assert_ne!(
+                        candidate_stream(r, k),
+                        restart_stream(other),
+                        "{r} {k} {other}"
+                    );
+                }
+            }
+            assert_eq!(
+                restart_stream(r) >> 32,
+                u64::from(r),
+                "one restart stream per round"
+            );
+        }
+        let c = climber(Mutation::Paper);
+        assert_ne!(c.fresh(1), c.candidate(&c.initial(), 1, 0));
+        assert_ne!(c.fresh(1), c.fresh(2));
+        c.bounds.check(&c.fresh(7)).unwrap();
     }
 
     #[test]

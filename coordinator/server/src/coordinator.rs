@@ -7,14 +7,14 @@
 
 use crate::bundles::{Accepted, BundleClaim, BundleStore, Unavailable};
 use crate::capacity::{AtCapacity, Reservation, RunCapacity};
-use crate::climb::{Climber, Mutation};
+use crate::climb::Climber;
 use crate::data_folder::{DataFolder, FolderError};
 use crate::metrics::{Metrics, Reading, RunProgress};
 use crate::run::{RunHandle, Runs, is_finished};
 use crate::runner::{ResumePoint, Runner};
 use crate::scheduler::Scheduler;
 use crate::snapshot::{self, Snapshot, SnapshotError};
-use crate::spec::{self, SpecError};
+use crate::spec::{self, Search, SpecError};
 use crate::store::{Store, StoreError};
 use crate::study::Studies;
 use std::path::{Path, PathBuf};
@@ -319,22 +319,23 @@ impl Coordinator {
         reservation: Reservation<'_>,
         runs: Vec<Arc<RunHandle>>,
         accepted: &Accepted,
-        mutation: Mutation,
+        search: Search,
     ) {
         reservation.admit(&self.runs, &runs);
         for run in runs {
-            self.start(run, accepted.bounds.clone(), mutation);
+            self.start(run, accepted.bounds.clone(), search);
         }
     }
 
     /// Starts driving a new or resumed run.
-    fn start(&self, run: Arc<RunHandle>, bounds: trot_worker::GaitBounds, mutation: Mutation) {
+    fn start(&self, run: Arc<RunHandle>, bounds: trot_worker::GaitBounds, search: Search) {
         let status = run.status();
         let spec = status.spec.clone().unwrap_or_default();
         let resume = status.rounds.last().map(|last| ResumePoint {
             round: last.round,
             best: status.best_gait.clone().unwrap_or_default().into(),
             best_fitness: last.best_fitness,
+            strategy_state: last.strategy_state.clone(),
         });
         let runner = Runner {
             run,
@@ -343,10 +344,11 @@ impl Coordinator {
             metrics: self.metrics.clone(),
             climber: Climber {
                 bounds,
-                mutation,
+                mutation: search.mutation,
                 scale: spec.mutation_scale,
                 seed: spec.seed(),
             },
+            strategy: search.strategy,
             rounds: spec::rounds(&spec),
             fingerprint: self.serving_fingerprint(&spec),
             spec,
@@ -410,9 +412,9 @@ impl Coordinator {
             return;
         }
         match self.resumable(&run) {
-            Ok((accepted, mutation)) => {
+            Ok((accepted, search)) => {
                 tracing::info!(run = %run.id, round = run.round, "resuming");
-                self.start(handle, accepted.bounds.clone(), mutation);
+                self.start(handle, accepted.bounds.clone(), search);
             }
             Err(why) => {
                 tracing::error!(run = %run.id, "cannot resume: {why}");
@@ -428,10 +430,10 @@ impl Coordinator {
         }
     }
 
-    /// What a stored unfinished run needs to resume: its bundle, reopened, and its mutation.
-    fn resumable(&self, run: &proto::Run) -> Result<(Arc<Accepted>, Mutation), Unresumable> {
+    /// What a stored unfinished run needs to resume: its bundle, reopened, and its search.
+    fn resumable(&self, run: &proto::Run) -> Result<(Arc<Accepted>, Search), Unresumable> {
         let spec = run.spec.clone().unwrap_or_default();
-        let mutation = spec::check(&spec).map_err(Unresumable::Spec)?;
+        let search = spec::check(&spec).map_err(Unresumable::Spec)?;
         let accepted =
             self.bundles
                 .reopen(&run.bundle_hash)
@@ -439,6 +441,6 @@ impl Coordinator {
                     hash: run.bundle_hash.clone(),
                     source: Box::new(source),
                 })?;
-        Ok((accepted, mutation))
+        Ok((accepted, search))
     }
 }

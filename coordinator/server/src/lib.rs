@@ -4,6 +4,8 @@
 //! Layout:
 //! - [`climb`]: the hill-climber of the paper (Algorithm 1): candidate k of round r drawn from
 //!   its own RNG stream, the paper's mutation rule and the seed code's, greedy selection.
+//! - [`strategy`]: how a round's fitness becomes the next round's candidates: the paper's
+//!   hill-climber, adaptive mutation (one-fifth rule), restarts; their state stored per round.
 //! - [`spec`]: run specifications, checked field by field before anything is created.
 //! - [`run`]: a run's status (state, rounds, best gait, phase times) and its watchers; a
 //!   finished run keeps its summary only.
@@ -72,5 +74,6 @@ pub mod service;
 pub mod snapshot;
 pub mod spec;
 pub mod store;
+pub mod strategy;
 pub mod study;
 pub mod verification;

@@ -16,7 +16,10 @@
 //! in order, each before the next one's results are collected, and a run ends (cancelled,
 //! failed or done) only after its last selected round is committed, so nothing it finished is
 //! lost; a crash while a round is in flight loses at most that round, which a resume
-//! re-evaluates to the same bits. A verified run (`replicas` > 1) gets
+//! re-evaluates to the same bits. How a round's candidates follow from the last round's
+//! fitness is the run's [`Strategy`]: asked for the candidates, told their fitness, its state
+//! committed with each round and read back on resuming. The run's best gait ever is kept
+//! here, whatever the strategy climbs from. A verified run (`replicas` > 1) gets
 //! one result per candidate all the same: the scheduler settles each once enough workers
 //! agree, and the round's record names them all.
 
@@ -25,6 +28,7 @@ use crate::metrics::Metrics;
 use crate::run::RunHandle;
 use crate::scheduler::{Evaluated, Scheduler};
 use crate::store::{EvaluationRow, Store, StoreError};
+use crate::strategy::{self, Choice, Parent, StateError, Strategy};
 use std::collections::BTreeSet;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -45,6 +49,8 @@ pub struct Runner {
     /// Counts its committed rounds and evaluations, and its end.
     pub metrics: Arc<Metrics>,
     pub climber: Climber,
+    /// The strategy the spec names.
+    pub strategy: Choice,
     pub spec: proto::RunSpec,
     pub bundle_hash: String,
     /// The determinism fingerprint of the workers that may evaluate its candidates: its pin,
@@ -55,13 +61,15 @@ pub struct Runner {
     pub resume: Option<ResumePoint>,
 }
 
-/// Where a run stands after a committed round: the round and the best gait after it. A
-/// resumed run goes on from its last one, a new run from its initial round.
+/// Where a run stands after a committed round: the round, the best gait after it and the
+/// strategy's state. A resumed run goes on from its last one, a new run from its initial
+/// round.
 #[derive(Clone)]
 pub struct ResumePoint {
     pub round: u32,
     pub best: Gait,
     pub best_fitness: f64,
+    pub strategy_state: Option<proto::StrategyState>,
 }
 
 /// Why a run stops before its last round.
@@ -86,6 +94,8 @@ enum Failure {
     InitialGait(String),
     #[error("the store could not commit round {round}: {error}")]
     Commit { round: u32, error: StoreError },
+    #[error("round {round}'s strategy state cannot be resumed from: {error}")]
+    StrategyState { round: u32, error: StateError },
     #[error("the commit of round {round} stopped: {error}")]
     CommitStopped {
         round: u32,
@@ -124,6 +134,8 @@ struct Selected {
     candidates: Vec<Gait>,
     results: Vec<Evaluated>,
     timing: Timing,
+    /// The strategy's state after the round.
+    strategy_state: Option<proto::StrategyState>,
 }
 
 /// A round's tasks out with the workers: their results arrive on `results`.
@@ -168,19 +180,22 @@ impl Runner {
                     round: 0,
                     best: initial.best.clone(),
                     best_fitness: initial.summary.best_fitness,
+                    strategy_state: None,
                 };
                 (start, Some(initial))
             }
         };
+        let mut strategy = self.strategy_at(&start)?;
+        if let Some(initial) = &mut pending {
+            initial.strategy_state = strategy.state();
+        }
         let (mut best, mut best_fitness) = (start.best, start.best_fitness);
         // A round's wall time starts where its predecessor's selection ended, so that the
         // rounds tile the run's time; its predecessor's commit overlaps it.
         let mut round_started = Instant::now();
         for round in start.round + 1..=self.rounds {
             let mutating = Instant::now();
-            let candidates: Vec<Gait> = (0..self.spec.candidates)
-                .map(|k| self.climber.candidate(&best, round, k))
-                .collect();
+            let candidates = strategy.ask(round, self.spec.candidates);
             let mutation = mutating.elapsed();
             let issued = self.issue(round, candidates.clone());
             if let Some(previous) = pending.take() {
@@ -205,6 +220,7 @@ impl Runner {
                 best = candidates[k].clone();
                 best_fitness = fitness[k].expect("a valid winner");
             }
+            strategy.tell(&candidates, &fitness);
             let selected = Instant::now();
             let timing = Timing {
                 wall: selected - round_started,
@@ -223,12 +239,28 @@ impl Runner {
                 candidates,
                 results,
                 timing,
+                strategy_state: strategy.state(),
             });
         }
         match pending {
             Some(last) => self.commit(last).await,
             None => Ok(()),
         }
+    }
+
+    /// The run's strategy, its climb at `start`'s best gait and in `start`'s state.
+    fn strategy_at(&self, start: &ResumePoint) -> Result<Box<dyn Strategy>, Failure> {
+        let parent = Parent {
+            gait: start.best.clone(),
+            fitness: start.best_fitness,
+        };
+        let state = start.strategy_state.as_ref();
+        strategy::build(self.strategy, self.climber.clone(), parent, state).map_err(|error| {
+            Failure::StrategyState {
+                round: start.round,
+                error,
+            }
+        })
     }
 
     /// Round 0: the initial gait, evaluated alone.
@@ -260,6 +292,7 @@ impl Runner {
                 mutation,
                 selection: Duration::ZERO,
             },
+            strategy_state: None,
         })
     }
 
@@ -363,6 +396,7 @@ impl Recorder {
             candidates,
             results,
             timing,
+            strategy_state,
         } = selected;
         let RoundSummary {
             round,
@@ -398,6 +432,7 @@ impl Recorder {
             round_best,
             improved,
             times: Some(times),
+            strategy_state,
         };
         let rows: Vec<EvaluationRow> = results
             .iter()

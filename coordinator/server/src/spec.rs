@@ -13,11 +13,15 @@
 //! silent rounding). `replicas` (verified evaluation, [`crate::verification`]) is 0 or 1 for
 //! unverified runs and at most [`MAX_REPLICAS`]. A `worker_fingerprint` pin, when given, must
 //! be a fingerprint as workers announce it (it is not checked against the workers connected: a
-//! run may wait for its fleet).
+//! run may wait for its fleet). The `strategy` ([`crate::strategy`]) must be one this
+//! coordinator knows; `restart_after` is for the restarts strategy alone, in
+//! 1..=[`MAX_RESTART_AFTER`].
 
 use crate::climb::Mutation;
+use crate::strategy::Choice;
+use crate::strategy::restarts::DEFAULT_RESTART_AFTER;
 use crate::verification::MAX_REPLICAS;
-use trot_proto::{MutationRule, RunSpec};
+use trot_proto::{MutationRule, RunSpec, Strategy};
 use trot_worker::EpisodeSettings;
 use trot_worker::episode::OutOfRange;
 use trot_worker::fingerprint::{Fingerprint, MalformedFingerprint};
@@ -41,6 +45,15 @@ pub const DEFAULT_SEED: u64 = 1;
 pub const DEFAULT_MUTATION_SCALE: f64 = 0.1;
 /// The seed code's per-parameter mutation probability, when its rule names none.
 pub const DEFAULT_MUTATION_RATE: f64 = 0.9;
+/// Most flat rounds before a restart: as many as a run may have.
+pub const MAX_RESTART_AFTER: u32 = MAX_EVALUATIONS as u32;
+
+/// What a checked spec asks of the search: its mutation rule and its strategy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Search {
+    pub mutation: Mutation,
+    pub strategy: Choice,
+}
 
 /// `spec` with every unset field (0 or absent: RunSpec's comments in trot.proto) given its
 /// default, but the robot's name, which [`name_robot`] fills in once the robot is known. Set
@@ -62,6 +75,13 @@ pub fn resolve(mut spec: RunSpec) -> RunSpec {
             spec.mutation_rate = DEFAULT_MUTATION_RATE
         }
         MutationRule::Paper | MutationRule::SeedCode => {}
+    }
+    match Strategy::try_from(spec.strategy) {
+        Ok(Strategy::Unspecified) => spec.set_strategy(Strategy::HillClimber),
+        Ok(Strategy::Restarts) if spec.restart_after == 0 => {
+            spec.restart_after = DEFAULT_RESTART_AFTER
+        }
+        _ => {}
     }
     let defaults = trot_proto::EpisodeSettings::from(EpisodeSettings::default());
     let settings = spec.settings.get_or_insert(defaults);
@@ -117,10 +137,22 @@ pub enum SpecError {
     Replicas(u32),
     #[error("worker_fingerprint: {0} (or empty, for the coordinator's own)")]
     WorkerFingerprint(MalformedFingerprint),
+    #[error(
+        "strategy = {0}: not a strategy this coordinator knows (STRATEGY_HILL_CLIMBER = 1, \
+         STRATEGY_ADAPTIVE = 2, STRATEGY_RESTARTS = 3)"
+    )]
+    UnknownStrategy(i32),
+    #[error(
+        "restart_after = {0}: the restarts strategy needs 1..={MAX_RESTART_AFTER} rounds \
+         without improvement before a restart"
+    )]
+    RestartAfter(u32),
+    #[error("restart_after = {after}: only the restarts strategy takes it, not {strategy}")]
+    RestartAfterUnused { after: u32, strategy: &'static str },
 }
 
-/// Checks `spec` and returns the mutation it asks for.
-pub fn check(spec: &RunSpec) -> Result<Mutation, SpecError> {
+/// Checks `spec` and returns the mutation and the strategy it asks for.
+pub fn check(spec: &RunSpec) -> Result<Search, SpecError> {
     if !(1..=MAX_CANDIDATES).contains(&spec.candidates) {
         return Err(SpecError::Candidates(spec.candidates));
     }
@@ -165,7 +197,32 @@ pub fn check(spec: &RunSpec) -> Result<Mutation, SpecError> {
     if !spec.worker_fingerprint.is_empty() {
         Fingerprint::parse(&spec.worker_fingerprint).map_err(SpecError::WorkerFingerprint)?;
     }
-    Ok(mutation)
+    Ok(Search {
+        mutation,
+        strategy: strategy(spec)?,
+    })
+}
+
+/// The strategy `spec` names, with its parameters.
+fn strategy(spec: &RunSpec) -> Result<Choice, SpecError> {
+    let after = spec.restart_after;
+    let strategy =
+        Strategy::try_from(spec.strategy).map_err(|_| SpecError::UnknownStrategy(spec.strategy))?;
+    let choice = match strategy {
+        Strategy::Unspecified | Strategy::HillClimber => Choice::HillClimber,
+        Strategy::Adaptive => Choice::Adaptive,
+        Strategy::Restarts if (1..=MAX_RESTART_AFTER).contains(&after) => {
+            return Ok(Choice::Restarts { after });
+        }
+        Strategy::Restarts => return Err(SpecError::RestartAfter(after)),
+    };
+    if after != 0 {
+        return Err(SpecError::RestartAfterUnused {
+            after,
+            strategy: strategy.as_str_name(),
+        });
+    }
+    Ok(choice)
 }
 
 /// Rounds after the initial gait.
@@ -194,6 +251,8 @@ mod tests {
             }),
             replicas: 0,
             worker_fingerprint: String::new(),
+            strategy: Strategy::HillClimber as i32,
+            restart_after: 0,
         }
     }
 
@@ -214,7 +273,7 @@ mod tests {
         name_robot(&mut resolved, "trotbot");
         // The good spec is the command line's defaults but for its budget.
         assert_eq!(resolved, good_but(|s| s.evaluations = 400));
-        assert_eq!(check(&resolved).unwrap(), Mutation::Paper);
+        assert_eq!(check(&resolved).unwrap().mutation, Mutation::Paper);
         assert_eq!(resolve(resolved.clone()), resolved, "not idempotent");
         name_robot(&mut resolved, "other");
         assert_eq!(resolved.robot, "trotbot", "a named robot was renamed");
@@ -247,7 +306,10 @@ mod tests {
                 step_hz: 240.0,
             })
         );
-        assert_eq!(check(&resolved).unwrap(), Mutation::SeedCode { rate: 0.9 });
+        assert_eq!(
+            check(&resolved).unwrap().mutation,
+            Mutation::SeedCode { rate: 0.9 }
+        );
         // A set field out of range is still refused, not replaced.
         let refused = resolve(good_but(|s| s.mutation_scale = -1.0));
         assert!(check(&refused).is_err());
@@ -259,7 +321,7 @@ mod tests {
             s.candidates = 10_000;
             s.evaluations = 20_000;
         });
-        assert_eq!(check(&at_cap).unwrap(), Mutation::Paper);
+        assert_eq!(check(&at_cap).unwrap().mutation, Mutation::Paper);
         assert_eq!(rounds(&at_cap), 2);
         let over = good_but(|s| {
             s.candidates = 10_001;
@@ -270,13 +332,13 @@ mod tests {
 
     #[test]
     fn a_good_spec_passes_and_counts_its_rounds() {
-        assert_eq!(check(&good()).unwrap(), Mutation::Paper);
+        assert_eq!(check(&good()).unwrap().mutation, Mutation::Paper);
         assert_eq!(rounds(&good()), 25);
         for replicas in 0..=MAX_REPLICAS {
             assert!(check(&good_but(|s| s.replicas = replicas)).is_ok());
         }
         let pinned = good_but(|s| s.worker_fingerprint = "0123456789abcdef".into());
-        assert_eq!(check(&pinned).unwrap(), Mutation::Paper);
+        assert_eq!(check(&pinned).unwrap().mutation, Mutation::Paper);
     }
 
     #[test]
@@ -320,6 +382,54 @@ mod tests {
                 "worker_fingerprint: \"ABC\" is not a fingerprint: one is 16 lowercase \
                  hexadecimal digits, as `trot workers` shows them (or empty, for the \
                  coordinator's own)",
+            ),
+        ];
+        for (spec, message) in cases {
+            assert_eq!(refused(spec), message);
+        }
+    }
+
+    #[test]
+    fn strategies_resolve_to_their_defaults_and_check_their_parameters() {
+        let resolved = resolve(RunSpec::default());
+        assert_eq!(resolved.strategy(), Strategy::HillClimber);
+        assert_eq!(check(&resolved).unwrap().strategy, Choice::HillClimber);
+        let restarts = resolve(good_but(|s| s.set_strategy(Strategy::Restarts)));
+        assert_eq!(restarts.restart_after, DEFAULT_RESTART_AFTER);
+        assert_eq!(resolve(restarts.clone()), restarts, "not idempotent");
+        assert_eq!(
+            check(&restarts).unwrap().strategy,
+            Choice::Restarts {
+                after: DEFAULT_RESTART_AFTER
+            }
+        );
+        let adaptive = resolve(good_but(|s| s.set_strategy(Strategy::Adaptive)));
+        assert_eq!(check(&adaptive).unwrap().strategy, Choice::Adaptive);
+        let cases = [
+            (
+                good_but(|s| s.strategy = 9),
+                "strategy = 9: not a strategy this coordinator knows (STRATEGY_HILL_CLIMBER = 1, \
+                 STRATEGY_ADAPTIVE = 2, STRATEGY_RESTARTS = 3)",
+            ),
+            (
+                good_but(|s| s.set_strategy(Strategy::Restarts)),
+                "restart_after = 0: the restarts strategy needs 1..=1000000 rounds without \
+                 improvement before a restart",
+            ),
+            (
+                good_but(|s| {
+                    s.set_strategy(Strategy::Restarts);
+                    s.restart_after = 1_000_001;
+                }),
+                "restart_after = 1000001: the restarts strategy needs 1..=1000000 rounds \
+                 without improvement before a restart",
+            ),
+            (
+                good_but(|s| {
+                    s.set_strategy(Strategy::Adaptive);
+                    s.restart_after = 5;
+                }),
+                "restart_after = 5: only the restarts strategy takes it, not STRATEGY_ADAPTIVE",
             ),
         ];
         for (spec, message) in cases {

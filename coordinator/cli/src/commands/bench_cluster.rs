@@ -16,7 +16,7 @@ use super::client::{self, connect};
 use super::local_cluster::LocalCluster;
 use crate::cli::{
     BenchClusterArgs, CoordinatorUrl, DEFAULT_MUTATION_SCALE, EpisodeArgs, MutationArgs,
-    MutationRuleArg, RobotArg, RunSpecArgs, VerificationArgs, WorkerPinArg,
+    MutationRuleArg, RobotArg, RunSpecArgs, StrategyArgs, VerificationArgs, WorkerPinArg,
 };
 use std::fmt::Write;
 use std::time::Instant;
@@ -65,6 +65,7 @@ pub(super) fn spec(
             mutation_rule: MutationRuleArg::Paper,
             mutation_rate: crate::cli::DEFAULT_MUTATION_RATE,
         },
+        strategy: StrategyArgs::default(),
         episode,
         verification: VerificationArgs { replicas: 1 },
         pin: WorkerPinArg::default(),

@@ -1,11 +1,13 @@
 //! What client commands share: dialling the coordinator, packing the robot into a request.
 
 use crate::cli::{
-    CoordinatorUrl, EpisodeArgs, MutationArgs, MutationRuleArg, RobotArg, RunSpecArgs, WorkerPinArg,
+    CoordinatorUrl, EpisodeArgs, MutationArgs, MutationRuleArg, RobotArg, RunSpecArgs, StrategyArg,
+    StrategyArgs, WorkerPinArg,
 };
 use crate::exit::InvalidInput;
 use tonic::service::interceptor::InterceptedService;
 use tonic::transport::Channel;
+use trot_coordinator::strategy::restarts::DEFAULT_RESTART_AFTER;
 use trot_proto::auth::{CLIENT_TOKEN_ENV, PresentToken, read_token};
 use trot_proto::dial::{DialError, dial};
 use trot_proto::limits::MAX_MESSAGE_BYTES;
@@ -44,7 +46,7 @@ pub fn create_request(spec: &RunSpecArgs) -> anyhow::Result<proto::CreateRunRequ
         candidates: spec.candidates,
         seed: Some(spec.seed),
         replicas: spec.verification.replicas,
-        ..base
+        ..strategy_spec(&spec.strategy, base)
     };
     trot_coordinator::spec::check(&spec).map_err(|e| InvalidInput(e.to_string()))?;
     Ok(proto::CreateRunRequest {
@@ -52,6 +54,21 @@ pub fn create_request(spec: &RunSpecArgs) -> anyhow::Result<proto::CreateRunRequ
         bundle: Some(bundle),
         robot: None,
     })
+}
+
+/// `base` with the strategy `args` name; `--restart-after` defaults for the restarts
+/// strategy only, so that one given with another strategy is refused by the check.
+fn strategy_spec(args: &StrategyArgs, base: proto::RunSpec) -> proto::RunSpec {
+    let (strategy, default_after) = match args.strategy {
+        StrategyArg::HillClimber => (proto::Strategy::HillClimber, 0),
+        StrategyArg::Adaptive => (proto::Strategy::Adaptive, 0),
+        StrategyArg::Restarts => (proto::Strategy::Restarts, DEFAULT_RESTART_AFTER),
+    };
+    proto::RunSpec {
+        strategy: strategy as i32,
+        restart_after: args.restart_after.unwrap_or(default_after),
+        ..base
+    }
 }
 
 /// The robot loaded and packed, and a spec with its name, the mutation, the episode settings

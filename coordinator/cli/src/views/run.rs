@@ -1,6 +1,10 @@
 //! A run as `trot run create/get --json` and run.json show it (whole), as `trot run list
 //! --json` lists it (its summary: the coordinator lists runs without their rounds), as `trot
 //! run get` and `trot run list` print it, and its round history as history.csv.
+//!
+//! A run of a strategy other than the paper's hill-climber shows it in its spec (`strategy`,
+//! and `restart_after` for restarts) and each round's strategy state (`strategy_state`); a
+//! hill-climber run shows neither, so its output is what it was before strategies existed.
 
 use serde::Serialize;
 use std::fmt::Write;
@@ -62,6 +66,13 @@ struct SpecView {
     replicas: u32,
     /// The fingerprint of the workers that may serve it; "" for the coordinator's own.
     worker_fingerprint: String,
+    /// The strategy's name in the wire protocol (`STRATEGY_ADAPTIVE`, ...); absent for the
+    /// hill-climber.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    strategy: Option<&'static str>,
+    /// Flat rounds before a restart; absent but for the restarts strategy.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    restart_after: Option<u32>,
 }
 
 #[derive(Debug, Serialize)]
@@ -78,6 +89,40 @@ struct RoundView {
     round_best: f64,
     improved: bool,
     times: TimesView,
+    /// The strategy's state after the round, as the wire has it; absent for the hill-climber.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    strategy_state: Option<StrategyStateView>,
+}
+
+/// A round's strategy state.
+#[derive(Debug, Serialize)]
+#[serde(rename_all = "snake_case")]
+enum StrategyStateView {
+    Adaptive {
+        scale: f64,
+    },
+    Restarts {
+        current: Gait,
+        /// None while no candidate of the current climb has a fitness.
+        current_fitness: Option<f64>,
+        flat_rounds: u32,
+        restarts: u32,
+    },
+}
+
+impl StrategyStateView {
+    fn of(state: &proto::StrategyState) -> Option<StrategyStateView> {
+        use proto::strategy_state::State;
+        Some(match state.state.as_ref()? {
+            State::Adaptive(a) => StrategyStateView::Adaptive { scale: a.scale },
+            State::Restarts(r) => StrategyStateView::Restarts {
+                current: r.current.clone().unwrap_or_default().into(),
+                current_fitness: r.current_fitness.is_finite().then_some(r.current_fitness),
+                flat_rounds: r.flat_rounds,
+                restarts: r.restarts,
+            },
+        })
+    }
 }
 
 /// What a round took, in seconds.
@@ -123,6 +168,9 @@ impl From<&proto::Run> for RunSummaryView {
                 },
                 replicas: spec.replicas.max(1),
                 worker_fingerprint: spec.worker_fingerprint.clone(),
+                strategy: strategy_name(&spec),
+                restart_after: (spec.strategy() == proto::Strategy::Restarts)
+                    .then_some(spec.restart_after),
             },
             round: run.round,
             total_rounds: run.total_rounds,
@@ -153,7 +201,20 @@ impl From<&proto::RoundRecord> for RoundView {
                 wall: t.wall,
                 slowest_candidate: t.slowest_candidate,
             },
+            strategy_state: round
+                .strategy_state
+                .as_ref()
+                .and_then(StrategyStateView::of),
         }
+    }
+}
+
+/// The wire's name of the strategy `spec` names, but for the hill-climber (the default).
+fn strategy_name(spec: &proto::RunSpec) -> Option<&'static str> {
+    match proto::Strategy::try_from(spec.strategy) {
+        Ok(proto::Strategy::Unspecified | proto::Strategy::HillClimber) => None,
+        Ok(other) => Some(other.as_str_name()),
+        Err(_) => Some("unknown"),
     }
 }
 
@@ -186,6 +247,9 @@ pub fn describe(run: &proto::Run) -> Result<String, std::fmt::Error> {
         spec.seed(),
         spec.mutation_scale
     )?;
+    if let Some(strategy) = strategy_name(&spec) {
+        writeln!(out, "strategy      {strategy}")?;
+    }
     if spec.replicas > 1 {
         writeln!(
             out,
@@ -309,6 +373,7 @@ mod tests {
                 round_best: 2.5e20,
                 improved: true,
                 times: None,
+                strategy_state: None,
             }],
             ..Default::default()
         };

@@ -67,7 +67,7 @@ impl TrotService for Clients {
     ) -> Result<Response<proto::Run>, Status> {
         let request = request.into_inner();
         let mut spec = spec::resolve(request.spec.unwrap_or_default());
-        let mutation = spec::check(&spec)?;
+        let search = spec::check(&spec)?;
         let reservation = self.coordinator.reserve(1)?;
         let bundle = self
             .coordinator
@@ -80,7 +80,7 @@ impl TrotService for Clients {
             .insert_run(&run.status())
             .map_err(|e| Status::internal(format!("the store could not record the run: {e}")))?;
         self.coordinator
-            .launch(reservation, vec![run.clone()], &bundle.accepted, mutation);
+            .launch(reservation, vec![run.clone()], &bundle.accepted, search);
         let id = &run.id;
         tracing::info!(run = %id, "run created");
         Ok(Response::new(run.status()))

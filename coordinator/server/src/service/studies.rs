@@ -43,7 +43,7 @@ pub async fn create(
         .ok_or_else(|| Status::invalid_argument("spec: missing"))?;
     let (spec, plans) = study::plan(spec)?;
     let reservation = coordinator.reserve(plans.len())?;
-    let mutation = spec::check(&plans[0].spec)?;
+    let search = spec::check(&plans[0].spec)?;
     let bundle = coordinator
         .robot_bundle(request.bundle, request.robot)
         .await?;
@@ -80,7 +80,7 @@ pub async fn create(
         .map_err(|e| Status::internal(format!("the store could not record the study: {e}")))?;
     let record = Arc::new(record);
     coordinator.studies.insert(&record.id, record.clone());
-    coordinator.launch(reservation, runs, &bundle.accepted, mutation);
+    coordinator.launch(reservation, runs, &bundle.accepted, search);
     tracing::info!(study = %record.id, runs = record.runs.len(), "study created");
     Ok(record.status(&coordinator.runs))
 }

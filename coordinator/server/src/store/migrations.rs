@@ -93,6 +93,9 @@ CREATE TABLE uploaded_bundles (
     uploaded_unix REAL NOT NULL
 );
 "#,
+    r#"
+ALTER TABLE rounds ADD COLUMN strategy_state BLOB;
+"#,
 ];
 
 /// Brings the schema of `connection`, the store at `path`, up to the last migration.
@@ -126,6 +129,8 @@ mod tests {
         "65183d3c97c6027204e6772becd6ba6e757e56d4a4cf1841f4fa900a780584b4",
         "a8c38c8791d7da5954bc7aa7a8503480363081ba2c9a323661d6b4d5ad632d63",
         "00a6f5d4bcadb2897120fdd71009bbbe7cc787392ed6ca6e271950dd4abf5eb2",
+        "55ee99a26699328ec6f539d3bbd6fc1a791b0e83de8c2ff58b83399c52064da6",
+        "a508698131eb16d27fc5fdf64bb721a20382ad6da7ec471fee48d4871920013a",
     ];
 
     #[test]

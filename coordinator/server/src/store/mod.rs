@@ -6,7 +6,8 @@
 //! A round's best gait is stored as JSON (exact: serde_json prints and parses f64 losslessly),
 //! each evaluation's gait as its vector of little-endian f64s ([`gait_blob`]: a row per
 //! evaluation is the store's hot path, and nothing in trot reads it back); specs as their
-//! protobuf bytes, which is what the coordinator reads back. The schema's versions are
+//! protobuf bytes, which is what the coordinator reads back, and so is a round's strategy
+//! state (NULL for the hill-climber, which has none). The schema's versions are
 //! [`migrations`]; deleting runs and studies is [`removal`], copies are [`backup`].
 
 pub mod backup;
@@ -205,7 +206,8 @@ impl Store {
         let tx = connection.transaction()?;
         let t = record.times.unwrap_or_default();
         tx.execute(
-            "INSERT INTO rounds VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)",
+            "INSERT INTO rounds VALUES
+             (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)",
             params![
                 id,
                 record.round,
@@ -220,6 +222,7 @@ impl Store {
                 t.wall,
                 t.slowest_candidate,
                 t.episodes,
+                record.strategy_state.as_ref().map(Message::encode_to_vec),
             ],
         )?;
         let mut insert = tx.prepare_cached(
@@ -360,7 +363,8 @@ fn rounds_query(connection: &Connection) -> rusqlite::Result<rusqlite::CachedSta
 
 /// The columns of `rounds` that [`read_rounds`] reads, in its order.
 const ROUND_COLUMNS: &str = "round, best_fitness, round_best, improved, best_gait, mutation_s, \
-    evaluation_s, selection_s, waiting_s, wall_s, slowest_candidate_s, episodes_s";
+    evaluation_s, selection_s, waiting_s, wall_s, slowest_candidate_s, episodes_s, \
+    strategy_state";
 
 /// The rounds (each with the best gait after it) that `query` selects for run `id`, given
 /// `from` as its second parameter if it takes one.
@@ -385,16 +389,24 @@ fn read_rounds(
             round_best: r.get::<_, Option<f64>>(2)?.unwrap_or(f64::NEG_INFINITY),
             improved: r.get(3)?,
             times: Some(times),
+            strategy_state: None,
         };
-        Ok((record, r.get::<_, String>(4)?))
+        let state: Option<Vec<u8>> = r.get(12)?;
+        Ok((record, r.get::<_, String>(4)?, state))
     };
-    let rows: rusqlite::Result<Vec<(proto::RoundRecord, String)>> = match from {
+    type Row = (proto::RoundRecord, String, Option<Vec<u8>>);
+    let rows: rusqlite::Result<Vec<Row>> = match from {
         Some(from) => query.query_map(params![id, from], read)?.collect(),
         None => query.query_map([id], read)?.collect(),
     };
     rows?
         .into_iter()
-        .map(|(record, gait)| Ok((record, serde_json::from_str(&gait)?)))
+        .map(|(mut record, gait, state)| {
+            record.strategy_state = state
+                .map(|bytes| proto::StrategyState::decode(bytes.as_slice()))
+                .transpose()?;
+            Ok((record, serde_json::from_str(&gait)?))
+        })
         .collect()
 }
 
@@ -521,6 +533,7 @@ mod tests {
             round_best: 0.123_456_789_012_345_67,
             improved: true,
             times: Some(proto::PhaseTimes::default()),
+            strategy_state: None,
         };
         {
             let store = Store::open(&path).unwrap();
@@ -561,6 +574,44 @@ mod tests {
     }
 
     #[test]
+    fn a_round_s_strategy_state_reloads_exactly() {
+        let (_dir, path) = scratch();
+        let store = Store::open(&path).unwrap();
+        let run = proto::Run {
+            id: "r".into(),
+            spec: Some(proto::RunSpec::default()),
+            state: RunState::Queued as i32,
+            ..Default::default()
+        };
+        store.insert_run(&run).unwrap();
+        let gait = Gait {
+            omega: 1.0 / 3.0,
+            amplitude: vec![0.1 + 0.2],
+            phase: vec![0.2],
+            offset: vec![-1e-300],
+        };
+        let state = proto::StrategyState {
+            state: Some(proto::strategy_state::State::Restarts(
+                proto::RestartsState {
+                    current: Some(gait.clone().into()),
+                    current_fitness: f64::NEG_INFINITY,
+                    flat_rounds: 3,
+                    restarts: 2,
+                },
+            )),
+        };
+        let record = proto::RoundRecord {
+            round: 0,
+            times: Some(proto::PhaseTimes::default()),
+            strategy_state: Some(state),
+            ..Default::default()
+        };
+        store.commit_round("r", &record, &gait, &[]).unwrap();
+        assert_eq!(store.load_rounds("r", 0).unwrap(), [record.clone()]);
+        assert_eq!(store.load_runs().unwrap()[0].rounds, [record]);
+    }
+
+    #[test]
     fn a_finished_run_loads_without_its_rounds_which_load_on_demand() {
         let (_dir, path) = scratch();
         let store = Store::open(&path).unwrap();
@@ -585,6 +636,7 @@ mod tests {
                 round_best: f64::from(round) / 10.0,
                 improved: true,
                 times: Some(proto::PhaseTimes::default()),
+                strategy_state: None,
             })
             .collect();
         for record in &records {

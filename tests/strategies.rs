@@ -1,0 +1,63 @@
+//! Strategies end to end, with real processes: an adaptive run and a restarts run whose
+//! coordinator is killed (SIGKILL) mid-run and started again on the same data folder end bit
+//! for bit as their uninterrupted twins: the same best gait, the same fitness every round, and
+//! the same strategy state every round (the adaptive scale, the restarts' current climb), read
+//! back from the store on resuming (docs/cluster.md, "Strategies").
+
+use crate::support::{Cluster, PATIENCE, assert_equal_to_twins, undisturbed, wait_until};
+use serde_json::Value;
+
+const ADAPTIVE: &str = "--evaluations 80 --candidates 4 --seed 9 --duration 2 --strategy adaptive";
+const RESTARTS: &str =
+    "--evaluations 80 --candidates 4 --seed 9 --duration 2 --strategy restarts --restart-after 2";
+
+/// Every round's strategy state, as `trot run get --json` shows it.
+fn states(run: &Value) -> Vec<Value> {
+    run["rounds"]
+        .as_array()
+        .expect("rounds")
+        .iter()
+        .map(|round| round["strategy_state"].clone())
+        .collect()
+}
+
+#[test]
+fn adaptive_and_restarts_runs_killed_mid_run_end_as_their_uninterrupted_twins() {
+    let twins = undisturbed(&[ADAPTIVE, RESTARTS]);
+    let total = twins[0]["total_rounds"].as_u64().unwrap();
+    // The twins did what their strategies say: the scale moved, the climb restarted.
+    let scales: Vec<f64> = states(&twins[0])
+        .iter()
+        .map(|s| s["adaptive"]["scale"].as_f64().expect("an adaptive state"))
+        .collect();
+    assert_eq!(scales[0], 0.1, "the scale starts at --mutation-scale");
+    assert!(scales.iter().any(|s| *s != 0.1), "the scale never moved: {scales:?}");
+    let last = states(&twins[1]).pop().unwrap();
+    assert!(
+        last["restarts"]["restarts"].as_u64().expect("a restarts state") > 0,
+        "the restarts run never restarted: {last}"
+    );
+    assert_eq!(twins[1]["spec"]["strategy"], "STRATEGY_RESTARTS");
+    assert_eq!(twins[1]["spec"]["restart_after"], 2);
+
+    let mut cluster = Cluster::start(2);
+    let ids = [cluster.create_run(ADAPTIVE), cluster.create_run(RESTARTS)];
+    wait_until("both runs to reach round 3", PATIENCE, || {
+        ids.iter()
+            .all(|id| cluster.run_status(id)["round"].as_u64().unwrap() >= 3)
+    });
+    cluster.restart_coordinator();
+    for id in &ids {
+        let reloaded = cluster.run_status(id);
+        assert_eq!(reloaded["state"], "running", "did not resume: {reloaded}");
+        assert!(reloaded["round"].as_u64().unwrap() < total, "{reloaded}");
+    }
+    let runs: Vec<Value> = ids
+        .iter()
+        .map(|id| cluster.wait_for_end(id, PATIENCE))
+        .collect();
+    assert_equal_to_twins(&runs, &twins, cluster.data_folder());
+    for (run, twin) in runs.iter().zip(&twins) {
+        assert_eq!(states(run), states(twin), "strategy states of {}", run["id"]);
+    }
+}
