@@ -8,8 +8,9 @@ use crate::support::{Cluster, PATIENCE, assert_equal_to_twins, undisturbed, wait
 use serde_json::Value;
 
 const ADAPTIVE: &str = "--evaluations 80 --candidates 4 --seed 9 --duration 2 --strategy adaptive";
+/// Two candidates a round and a restart after one flat round, so that the climb restarts.
 const RESTARTS: &str =
-    "--evaluations 80 --candidates 4 --seed 9 --duration 2 --strategy restarts --restart-after 2";
+    "--evaluations 80 --candidates 2 --seed 9 --duration 2 --strategy restarts --restart-after 1";
 
 /// Every round's strategy state, as `trot run get --json` shows it.
 fn states(run: &Value) -> Vec<Value> {
@@ -24,21 +25,26 @@ fn states(run: &Value) -> Vec<Value> {
 #[test]
 fn adaptive_and_restarts_runs_killed_mid_run_end_as_their_uninterrupted_twins() {
     let twins = undisturbed(&[ADAPTIVE, RESTARTS]);
-    let total = twins[0]["total_rounds"].as_u64().unwrap();
     // The twins did what their strategies say: the scale moved, the climb restarted.
     let scales: Vec<f64> = states(&twins[0])
         .iter()
         .map(|s| s["adaptive"]["scale"].as_f64().expect("an adaptive state"))
         .collect();
     assert_eq!(scales[0], 0.1, "the scale starts at --mutation-scale");
-    assert!(scales.iter().any(|s| *s != 0.1), "the scale never moved: {scales:?}");
+    assert!(
+        scales.iter().any(|s| *s != 0.1),
+        "the scale never moved: {scales:?}"
+    );
     let last = states(&twins[1]).pop().unwrap();
     assert!(
-        last["restarts"]["restarts"].as_u64().expect("a restarts state") > 0,
+        last["restarts"]["restarts"]
+            .as_u64()
+            .expect("a restarts state")
+            > 0,
         "the restarts run never restarted: {last}"
     );
     assert_eq!(twins[1]["spec"]["strategy"], "STRATEGY_RESTARTS");
-    assert_eq!(twins[1]["spec"]["restart_after"], 2);
+    assert_eq!(twins[1]["spec"]["restart_after"], 1);
 
     let mut cluster = Cluster::start(2);
     let ids = [cluster.create_run(ADAPTIVE), cluster.create_run(RESTARTS)];
@@ -47,7 +53,8 @@ fn adaptive_and_restarts_runs_killed_mid_run_end_as_their_uninterrupted_twins() 
             .all(|id| cluster.run_status(id)["round"].as_u64().unwrap() >= 3)
     });
     cluster.restart_coordinator();
-    for id in &ids {
+    for (id, twin) in ids.iter().zip(&twins) {
+        let total = twin["total_rounds"].as_u64().unwrap();
         let reloaded = cluster.run_status(id);
         assert_eq!(reloaded["state"], "running", "did not resume: {reloaded}");
         assert!(reloaded["round"].as_u64().unwrap() < total, "{reloaded}");
@@ -58,6 +65,11 @@ fn adaptive_and_restarts_runs_killed_mid_run_end_as_their_uninterrupted_twins() 
         .collect();
     assert_equal_to_twins(&runs, &twins, cluster.data_folder());
     for (run, twin) in runs.iter().zip(&twins) {
-        assert_eq!(states(run), states(twin), "strategy states of {}", run["id"]);
+        assert_eq!(
+            states(run),
+            states(twin),
+            "strategy states of {}",
+            run["id"]
+        );
     }
 }

@@ -456,8 +456,6 @@ pub struct StudyArgs {
     #[command(flatten)]
     pub mutation: MutationArgs,
     #[command(flatten)]
-    pub strategy: StrategyArgs,
-    #[command(flatten)]
     pub episode: EpisodeArgs,
     #[command(flatten)]
     pub verification: VerificationArgs,
@@ -524,6 +522,8 @@ pub struct RunSpecArgs {
     pub seed: u64,
     #[command(flatten)]
     pub mutation: MutationArgs,
+    #[command(flatten)]
+    pub strategy: StrategyArgs,
     #[command(flatten)]
     pub episode: EpisodeArgs,
     #[command(flatten)]

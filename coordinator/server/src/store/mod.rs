@@ -607,7 +607,10 @@ mod tests {
             ..Default::default()
         };
         store.commit_round("r", &record, &gait, &[]).unwrap();
-        assert_eq!(store.load_rounds("r", 0).unwrap(), [record.clone()]);
+        assert_eq!(
+            store.load_rounds("r", 0).unwrap(),
+            std::slice::from_ref(&record)
+        );
         assert_eq!(store.load_runs().unwrap()[0].rounds, [record]);
     }
 
