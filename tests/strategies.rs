@@ -2,9 +2,12 @@
 //! coordinator is killed (SIGKILL) mid-run and started again on the same data folder end bit
 //! for bit as their uninterrupted twins: the same best gait, the same fitness every round, and
 //! the same strategy state every round (the adaptive scale, the restarts' current climb), read
-//! back from the store on resuming (docs/cluster.md, "Strategies").
+//! back from the store on resuming (docs/cluster.md, "Strategies"). A strategy's parameter out
+//! of range is refused by `trot run create`, naming it.
 
-use crate::support::{Cluster, PATIENCE, assert_equal_to_twins, undisturbed, wait_until};
+use crate::support::{
+    Cluster, PATIENCE, assert_equal_to_twins, assert_refused, undisturbed, wait_until,
+};
 use serde_json::Value;
 
 const ADAPTIVE: &str = "--evaluations 80 --candidates 4 --seed 9 --duration 2 --strategy adaptive";
@@ -72,4 +75,23 @@ fn adaptive_and_restarts_runs_killed_mid_run_end_as_their_uninterrupted_twins() 
             run["id"]
         );
     }
+}
+
+#[test]
+fn a_restart_after_out_of_range_or_without_restarts_is_refused_naming_it() {
+    let cluster = Cluster::start(0);
+    let cases: [(&str, &[&str]); 2] = [
+        (
+            "--evaluations 4 --candidates 2 --strategy adaptive --restart-after 3",
+            &["restart_after = 3", "only the restarts strategy takes it"],
+        ),
+        (
+            "--evaluations 4 --candidates 2 --strategy restarts --restart-after 0",
+            &["restart_after = 0", "1..=1000000"],
+        ),
+    ];
+    for (spec, needles) in cases {
+        assert_refused(&cluster.try_create_run(spec), needles);
+    }
+    cluster.assert_no_runs();
 }
