@@ -71,6 +71,8 @@ fn a_spec_of_budget_and_seed_takes_the_defaults_stored_resolved_across_a_restart
         replicas: 0,
         worker_fingerprint: String::new(),
         requires: vec!["simulator=rapier".into()],
+        strategy: proto::Strategy::HillClimber as i32,
+        restart_after: 0,
     };
     assert_eq!(created.spec.as_ref(), Some(&resolved));
     // The built-in robot, as the command line names it, is the same bundle.

@@ -7,9 +7,9 @@
 //! Layout, one module per concern:
 //! - [`support`]: the `trot` binary under test, clusters of it, raw protocol clients, bounded
 //!   waits, the Python venvs and the services (Slurm, Compose) tests drive;
-//! - runs and the cluster: [`cluster`], [`study`], [`fingerprint`], [`verified`],
-//!   [`untrusted`], [`bundles`], [`capabilities`], [`export`], [`evaluators`] (the Python
-//!   SDK's workers);
+//! - runs and the cluster: [`cluster`], [`study`], [`strategies`], [`fingerprint`],
+//!   [`verified`], [`untrusted`], [`bundles`], [`capabilities`], [`export`], [`evaluators`]
+//!   (the Python SDK's workers);
 //! - faults and stops: [`faults`], [`stopping`], [`netns`], [`soak`], [`store`], [`deletion`];
 //! - the API's edges: [`api`], [`reflection`], [`limits`], [`listings`], [`wire`],
 //!   [`security`], [`cli`], [`golden`];
@@ -43,6 +43,7 @@ mod slurm;
 mod soak;
 mod stopping;
 mod store;
+mod strategies;
 mod study;
 mod systemd;
 mod untrusted;
