@@ -28,7 +28,6 @@ use crate::strategy::Choice;
 use crate::strategy::restarts::DEFAULT_RESTART_AFTER;
 use crate::verification::MAX_REPLICAS;
 use trot_proto::capabilities::{Capabilities, CapabilityError, RAPIER};
-use trot_proto::{MutationRule, RunSpec};
 use trot_proto::{MutationRule, RunSpec, Strategy};
 use trot_worker::EpisodeSettings;
 use trot_worker::episode::OutOfRange;
