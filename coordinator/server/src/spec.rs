@@ -385,7 +385,7 @@ mod tests {
             ["simulator=pybullet"],
             "replaced by the default"
         );
-        assert_eq!(check(&bullet).unwrap(), Mutation::Paper);
+        assert_eq!(check(&bullet).unwrap().mutation, Mutation::Paper);
         assert!(!bit_identical(&bullet));
         let robot = good_but(|s| s.requires = vec!["robot=physical:rig-1".into()]);
         assert!(!bit_identical(&robot));
