@@ -147,7 +147,6 @@ fn a_bundle_is_fetched_once_and_read_from_the_cache_afterwards() {
     let Some(venv) = sdk_venv() else { return };
     let cluster = Cluster::start(0);
     let fleet = SdkFleet::new(venv.clone(), &cluster.url);
-    let fingerprint = sdk_fingerprint(&venv, TOY_EVALUATOR);
     let mut first = fleet.start("first", TOY_EVALUATOR, &["--slots", "2"], &[]);
     wait_for_worker(&cluster, &first.name);
     let (_, run) = succeeded_run(&cluster, SMALL_RUN, TOY_EVALUATOR);
