@@ -14,7 +14,7 @@
 
 use crate::support::{
     Cluster, PATIENCE, PYBULLET_EVALUATOR, SdkFleet, TOY_EVALUATOR, sdk_fingerprint, sdk_venv,
-    wait_for_worker, wait_until,
+    wait_until,
 };
 use std::time::Duration;
 use trot_harness::Signal;
@@ -61,8 +61,8 @@ fn an_sdk_worker_completes_a_run_whose_best_fitness_is_the_python_function_s() {
     let Some(venv) = sdk_venv() else { return };
     let cluster = Cluster::start(0);
     let fleet = SdkFleet::new(venv.clone(), &cluster.url);
-    let worker = fleet.start("toy", TOY_EVALUATOR, &["--slots", "2"], &[]);
-    let listed = wait_for_worker(&cluster, &worker.name);
+    let mut worker = fleet.start("toy", TOY_EVALUATOR, &["--slots", "2"], &[]);
+    let listed = worker.wait_until_listed(&cluster);
     let fingerprint = sdk_fingerprint(&venv, TOY_EVALUATOR);
     assert_eq!(listed["fingerprint"], fingerprint.as_str(), "{listed}");
     assert_eq!(listed["slots"], 2, "{listed}");
@@ -83,8 +83,8 @@ fn an_exception_in_evaluate_is_the_candidate_s_error_not_the_worker_s() {
     let fleet = SdkFleet::new(venv.clone(), &cluster.url);
     // Every omega is below 11 (the bounds end at 10): the initial gait raises, failing the run.
     let env = [("TROT_TOY_FAIL_OMEGA_BELOW", "11")];
-    let worker = fleet.start("raising", TOY_EVALUATOR, &[], &env);
-    wait_for_worker(&cluster, &worker.name);
+    let mut worker = fleet.start("raising", TOY_EVALUATOR, &[], &env);
+    worker.wait_until_listed(&cluster);
     let id = run_on(&cluster, SMALL_RUN, TOY_EVALUATOR);
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(run["state"], "failed", "{run}");
@@ -105,7 +105,7 @@ fn sigterm_hands_the_tasks_back_and_another_sdk_worker_finishes_the_run() {
     // Each evaluation takes 30 s: the worker is stopped with its task in progress.
     let slow = [("TROT_TOY_SECONDS", "30")];
     let mut stopped = fleet.start("stopped", TOY_EVALUATOR, &["--grace", "0"], &slow);
-    wait_for_worker(&cluster, &stopped.name);
+    stopped.wait_until_listed(&cluster);
     let id = run_on(&cluster, SMALL_RUN, TOY_EVALUATOR);
     wait_until("the worker to hold a task", PATIENCE, || {
         let workers = cluster.workers();
@@ -133,10 +133,10 @@ fn an_sdk_worker_reconnects_after_the_coordinator_restarts() {
     let Some(venv) = sdk_venv() else { return };
     let mut cluster = Cluster::start(0);
     let fleet = SdkFleet::new(venv.clone(), &cluster.url);
-    let worker = fleet.start("reconnecting", TOY_EVALUATOR, &[], &[]);
-    wait_for_worker(&cluster, &worker.name);
+    let mut worker = fleet.start("reconnecting", TOY_EVALUATOR, &[], &[]);
+    worker.wait_until_listed(&cluster);
     cluster.restart_coordinator();
-    wait_for_worker(&cluster, &worker.name);
+    worker.wait_until_listed(&cluster);
     let (id, run) = succeeded_run(&cluster, SMALL_RUN, TOY_EVALUATOR);
     assert_eq!(cluster.stored_by(&id, &worker.name), 5, "{run}");
     worker.assert_logged("retrying in");
@@ -148,7 +148,7 @@ fn a_bundle_is_fetched_once_and_read_from_the_cache_afterwards() {
     let cluster = Cluster::start(0);
     let fleet = SdkFleet::new(venv.clone(), &cluster.url);
     let mut first = fleet.start("first", TOY_EVALUATOR, &["--slots", "2"], &[]);
-    wait_for_worker(&cluster, &first.name);
+    first.wait_until_listed(&cluster);
     let (_, run) = succeeded_run(&cluster, SMALL_RUN, TOY_EVALUATOR);
     let hash = run["bundle_hash"].as_str().unwrap().to_string();
     let fetched = format!("fetched bundle {hash}");
@@ -162,8 +162,8 @@ fn a_bundle_is_fetched_once_and_read_from_the_cache_afterwards() {
     first.signal(Signal::Term);
     first.exit_within(Duration::from_secs(20));
     // A new process finds the bundle on disk and fetches nothing.
-    let second = fleet.start("second", TOY_EVALUATOR, &[], &[]);
-    wait_for_worker(&cluster, &second.name);
+    let mut second = fleet.start("second", TOY_EVALUATOR, &[], &[]);
+    second.wait_until_listed(&cluster);
     succeeded_run(&cluster, SMALL_RUN, TOY_EVALUATOR);
     second.assert_logged(&format!("bundle {hash} found in the cache"));
     let log = second.log_text();
@@ -176,8 +176,8 @@ fn a_pybullet_worker_evaluates_small_runs_of_trotbot_and_of_the_paper_s_robot() 
     let cluster = Cluster::start(0);
     let fleet = SdkFleet::new(venv.clone(), &cluster.url);
     let args = ["--slots", "2", "--processes"];
-    let worker = fleet.start("pybullet", PYBULLET_EVALUATOR, &args, &[]);
-    let listed = wait_for_worker(&cluster, &worker.name);
+    let mut worker = fleet.start("pybullet", PYBULLET_EVALUATOR, &args, &[]);
+    let listed = worker.wait_until_listed(&cluster);
     let fingerprint = sdk_fingerprint(&venv, PYBULLET_EVALUATOR);
     assert_eq!(listed["fingerprint"], fingerprint.as_str(), "{listed}");
     let mut robots = vec!["builtin:trotbot"];
@@ -208,13 +208,13 @@ fn an_sdk_worker_presents_its_token_and_a_wrong_one_is_refused_with_exit_code_4(
     let status = refused.exit_within(PATIENCE);
     assert_eq!(status.code(), Some(4), "{}", refused.log_text());
     refused.assert_logged("wrong bearer token");
-    let worker = fleet.start(
+    let mut worker = fleet.start(
         "admitted",
         TOY_EVALUATOR,
         &["--token-file", right.to_str().unwrap()],
         &[],
     );
-    wait_for_worker(&cluster, &worker.name);
+    worker.wait_until_listed(&cluster);
     succeeded_run(&cluster, SMALL_RUN, TOY_EVALUATOR);
 }
 

@@ -116,6 +116,25 @@ pub struct SdkWorker {
 
 impl SdkWorker {
     /// What it has logged so far.
+    /// Waits until the coordinator lists this worker, and returns its listing (as `trot
+    /// workers --json` prints it). A worker that exits meanwhile (refused: another protocol
+    /// version, a wrong token) fails the wait at once, with its log.
+    pub fn wait_until_listed(&mut self, cluster: &super::Cluster) -> serde_json::Value {
+        let name = self.name.clone();
+        wait_for(&format!("worker {name} to join"), PATIENCE, || {
+            if let Some(status) = self.child.try_wait().expect("waiting for it") {
+                panic!(
+                    "worker {name} exited ({status}) before joining:\n{}",
+                    self.log_text()
+                );
+            }
+            cluster
+                .workers()
+                .into_iter()
+                .find(|w| w["name"] == name.as_str())
+        })
+    }
+
     pub fn log_text(&self) -> String {
         std::fs::read_to_string(&self.log).unwrap_or_default()
     }
@@ -150,12 +169,4 @@ impl Drop for SdkWorker {
         self.child.kill().ok();
         self.child.wait().ok();
     }
-}
-
-/// Waits until the coordinator lists a worker named `name`, and returns its listing (as
-/// `trot workers --json` prints it).
-pub fn wait_for_worker(cluster: &super::Cluster, name: &str) -> serde_json::Value {
-    wait_for(&format!("worker {name} to join"), PATIENCE, || {
-        cluster.workers().into_iter().find(|w| w["name"] == name)
-    })
 }
