@@ -15,13 +15,14 @@
 //! adding to every round's time (issue 13; docs/performance.md). Rounds are still committed
 //! in order, each before the next one's results are collected, and a run ends (cancelled,
 //! failed or done) only after its last selected round is committed, so nothing it finished is
-//! lost; a crash while a round is in flight loses at most that round, which a resume
-//! re-evaluates to the same bits. How a round's candidates follow from the last round's
-//! fitness is the run's [`Strategy`]: asked for the candidates, told their fitness, its state
-//! committed with each round and read back on resuming. The run's best gait ever is kept
-//! here, whatever the strategy climbs from. A verified run (`replicas` > 1) gets
-//! one result per candidate all the same: the scheduler settles each once enough workers
-//! agree, and the round's record names them all.
+//! lost; a crash loses only rounds not yet committed (the one in flight and, while its commit
+//! runs, its predecessor), which a resume evaluates again to the same bits.
+//!
+//! How a round's candidates follow from the last round's fitness is the run's [`Strategy`]:
+//! asked for the candidates, told their fitness, its state committed with each round and read
+//! back on resuming. The run's best gait ever is kept here, whatever the strategy climbs from.
+//! A verified run (`replicas` > 1) gets one result per candidate all the same: the scheduler
+//! settles each once enough workers agree, and the round's record names them all.
 
 use crate::climb::{self, Climber};
 use crate::metrics::Metrics;
