@@ -1,7 +1,7 @@
 //! Data over time, with real coordinator and worker processes: finished runs and studies are
 //! deleted (refused while they run, and a study's run on its own), from the store and from
 //! every listing, across restarts; a bundle goes with the last run that used it and a shared
-//! one stays; and `trot backup` copies a running coordinator's store into a file that a
+//! one stays; an uploaded bundle is deleted only once no run uses it, and then is gone; and `trot backup` copies a running coordinator's store into a file that a
 //! coordinator restored from it serves.
 
 use crate::support::{
@@ -231,6 +231,57 @@ fn a_bundle_goes_with_the_last_run_that_used_it_and_orphans_are_swept_on_restart
     // The shared bundle still serves: a new run of the same robot succeeds.
     let again = cluster.create_run(TINY_RUN);
     assert_eq!(cluster.wait_for_end(&again, PATIENCE)["state"], "succeeded");
+}
+
+#[test]
+fn an_uploaded_bundle_is_refused_deletion_while_a_run_uses_it_then_is_gone() {
+    let cluster = Cluster::start(1);
+    let trotbot = repo_root().join("robots/trotbot");
+    let trotbot = trotbot.to_str().expect("a UTF-8 path");
+    let uploaded = stdout_of(&cluster.client(&["robot", "upload", trotbot]));
+    let hash = uploaded
+        .split_whitespace()
+        .next()
+        .expect("a hash")
+        .to_string();
+    let listed = json_of(&cluster.client(&["robot", "list", "--json"]));
+    assert_eq!(listed[0]["hash"], hash.as_str(), "{listed}");
+    assert_eq!(listed[0]["robot"], "trotbot", "{listed}");
+    // The built-in robot's files, packed by the run's create: the same bundle.
+    let run = cluster.create_run(TINY_RUN);
+    let ended = cluster.wait_for_end(&run, PATIENCE);
+    assert_eq!(ended["bundle_hash"], hash.as_str(), "{ended}");
+
+    let refused = cluster.client(&["robot", "delete", &hash]);
+    assert_refused_now(
+        &refused,
+        &[&hash, &format!("run {run}"), "delete them first"],
+    );
+    let bundles = cluster.data_folder().join("bundles");
+    assert!(
+        bundles.join(&hash).is_dir(),
+        "a refused deletion removed files"
+    );
+    let deleted = stdout_of(&cluster.client(&["run", "delete", &run]));
+    assert!(!deleted.contains("removed bundle"), "{deleted}");
+    assert!(
+        bundles.join(&hash).is_dir(),
+        "an uploaded bundle went with its run"
+    );
+
+    let deleted = stdout_of(&cluster.client(&["robot", "delete", &hash]));
+    assert!(
+        deleted.contains(&format!("removed bundle {hash}")),
+        "{deleted}"
+    );
+    assert!(
+        !bundles.join(&hash).exists(),
+        "the deleted bundle's files stayed"
+    );
+    let listed = json_of(&cluster.client(&["robot", "list", "--json"]));
+    assert_eq!(listed, serde_json::json!([]));
+    let again = cluster.client(&["robot", "delete", &hash]);
+    assert_refused(&again, &["no uploaded bundle", &hash]);
 }
 
 #[test]

@@ -4,7 +4,9 @@
 //! computes; an exception in it is the candidate's error; SIGTERM hands the tasks held back
 //! and another worker finishes the run; a worker reconnects after the coordinator restarts; a
 //! bundle is fetched once and then read from the cache, by a later process too; and the
-//! PyBullet evaluator runs small runs of trotbot and of the paper's robot; the worker token is
+//! PyBullet evaluator runs small runs of trotbot and of the paper's robot, and a whole split
+//! study of the paper's robot (issue 14's end-to-end test of the paper's simulator as
+//! workers); the worker token is
 //! presented, and a wrong one ends the worker with exit code 4; and the SDK speaks this build's
 //! protocol version.
 //!
@@ -13,8 +15,8 @@
 //! ../shared beside the repository (skipped without it).
 
 use crate::support::{
-    Cluster, PATIENCE, PYBULLET_EVALUATOR, SdkFleet, TOY_EVALUATOR, sdk_fingerprint, sdk_venv,
-    wait_until,
+    Cluster, PATIENCE, PYBULLET_EVALUATOR, SdkFleet, TOY_EVALUATOR, json_of, sdk_fingerprint,
+    sdk_venv, study_id, temp_dir, wait_until,
 };
 use std::time::Duration;
 use trot_harness::Signal;
@@ -187,6 +189,50 @@ fn a_pybullet_worker_evaluates_small_runs_of_trotbot_and_of_the_paper_s_robot() 
         let (id, run) = succeeded_run(&cluster, &spec, PYBULLET_EVALUATOR);
         assert!(run["best_fitness"].as_f64().unwrap().is_finite(), "{run}");
         assert_eq!(cluster.stored_by(&id, &worker.name), 5, "{robot}: {run}");
+    }
+}
+
+#[test]
+fn a_split_study_of_the_paper_s_robot_runs_end_to_end_on_pybullet_workers() {
+    let Some(venv) = sdk_venv() else { return };
+    let Some(robot) = crate::support::paper_robot() else {
+        return;
+    };
+    let cluster = Cluster::start(0);
+    let fleet = SdkFleet::new(venv, &cluster.url);
+    let args = ["--slots", "2", "--processes"];
+    let mut worker = fleet.start("pybullet", PYBULLET_EVALUATOR, &args, &[]);
+    worker.wait_until_listed(&cluster);
+    let out = temp_dir();
+    let report = out.path().join("report");
+    let budget = format!(
+        "--evaluations 4 --candidates 1,2,4 --seeds 2 --duration 0.5 --robot {robot} \
+         --requires {}",
+        capability_of(PYBULLET_EVALUATOR)
+    );
+    let output = cluster.split_study(&budget, &report);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    let id = study_id(&output.stderr);
+    let study = json_of(&cluster.client(&["study", "get", &id, "--json"]));
+    assert_eq!(study["state"], "succeeded", "{study}");
+    let runs = study["runs"].as_array().expect("the study's runs");
+    assert_eq!(runs.len(), 3 * 2, "{study}");
+    for listed in runs {
+        let id = listed["id"].as_str().expect("a run id");
+        let run = cluster.run_status(id);
+        assert_eq!(run["bit_identical"], false, "{run}");
+        assert_eq!(run["spec"]["requires"][0], "simulator=pybullet", "{run}");
+        assert_eq!(cluster.stored_by(id, &worker.name), 5, "{run}");
+    }
+    let runs_csv = std::fs::read_to_string(report.join("runs.csv")).expect("runs.csv");
+    assert_eq!(runs_csv.lines().count(), 1 + 6, "{runs_csv}");
+    let markdown = std::fs::read_to_string(report.join("report.md")).expect("report.md");
+    for label in ["4x1", "2x2", "1x4"] {
+        assert!(
+            markdown.contains(label),
+            "no {label} in the report:\n{markdown}"
+        );
     }
 }
 

@@ -37,7 +37,7 @@ pub enum Command {
     /// rest, then one period to loop, every angle clamped to the robot's joint limits, in
     /// degrees and radians with the joint names (docs/export.md).
     Export(ExportArgs),
-    /// Inspect robot bundles.
+    /// Inspect robot bundles; upload, list and delete those a coordinator keeps.
     #[command(subcommand)]
     Robot(RobotCommand),
     /// Measure the project's speed and quality targets.
@@ -735,6 +735,31 @@ pub enum RobotCommand {
         /// Print as JSON.
         #[arg(long)]
         json: bool,
+    },
+    /// Keep a robot bundle on the coordinator, for runs and studies to name by its hash; prints
+    /// the hash (uploading it again is no error and prints the same).
+    Upload {
+        /// A robot bundle folder, its robot.toml, a bare URDF, or the built-in robot.
+        #[arg(default_value = BUILTIN_NAME)]
+        robot: PathBuf,
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+    },
+    /// List the bundles uploaded to the coordinator, the oldest first.
+    List {
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+        /// Print as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Delete an uploaded bundle from the coordinator (refused while a stored run or study
+    /// uses it, naming them: delete those first).
+    Delete {
+        /// The bundle's hash, as `trot robot upload` printed it.
+        hash: String,
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
     },
 }
 

@@ -1,16 +1,18 @@
 //! Deleting finished runs and studies: from the store (one transaction each), from the
 //! registry (GetRun and ListRuns stop knowing them) and, where no run uses their robot bundle
-//! any more, the bundle from memory and the data folder.
+//! any more, the bundle from memory and the data folder. And deleting an uploaded bundle.
 //!
 //! Only what has ended can go: a queued or running run is refused, naming its state (cancel it
 //! first), and so is a study any of whose runs is unfinished. A run of a study is refused on
 //! its own, naming the study: a study's report and status are of all its runs, so its runs go
-//! together, with `trot study delete`.
+//! together, with `trot study delete`. An uploaded bundle goes only once no stored run or
+//! study names it: a run keeps its robot for as long as it is kept, so that it can be resumed,
+//! replayed and re-evaluated.
 
 use crate::bundles::Removal;
 use crate::coordinator::Coordinator;
 use crate::run::{RunHandle, is_finished};
-use crate::store::StoreError;
+use crate::store::{BundleUsers, StoreError};
 use std::collections::BTreeSet;
 use trot_proto::RunState;
 
@@ -50,6 +52,13 @@ pub enum DeleteError {
         run: String,
         state: &'static str,
     },
+    #[error(
+        "no uploaded bundle with hash '{0}' (ListBundles and `trot robot list` show them; a \
+         bundle sent with a run goes with its last run)"
+    )]
+    UnknownBundle(String),
+    #[error("bundle {hash} is used by {users}: delete them first, and the bundle after")]
+    BundleInUse { hash: String, users: String },
     #[error("the store could not delete it: {0}")]
     Store(#[from] StoreError),
 }
@@ -140,6 +149,50 @@ pub async fn delete_study(coordinator: &Coordinator, id: &str) -> Result<Deleted
         study: Some(id.to_string()),
         bundles: prune(coordinator, bundles, &removal),
     })
+}
+
+/// How many of the runs and studies using a bundle a refusal names.
+const USERS_NAMED: usize = 5;
+
+/// Deletes the uploaded bundle `hash`, which no stored run or study names.
+pub async fn delete_bundle(coordinator: &Coordinator, hash: &str) -> Result<Deleted, DeleteError> {
+    let removal = coordinator.bundles.removal().await;
+    let users = coordinator.store.bundle_users(hash, USERS_NAMED)?;
+    if !users.is_empty() {
+        return Err(DeleteError::BundleInUse {
+            hash: hash.to_string(),
+            users: named(&users),
+        });
+    }
+    if !coordinator.store.delete_upload(hash)? {
+        return Err(DeleteError::UnknownBundle(hash.to_string()));
+    }
+    tracing::info!(bundle = %hash, "uploaded bundle deleted");
+    Ok(Deleted {
+        bundles: prune(coordinator, BTreeSet::from([hash.to_string()]), &removal),
+        ..Deleted::default()
+    })
+}
+
+/// The runs and studies of `users` as a refusal names them: "runs a, b and study s".
+fn named(users: &BundleUsers) -> String {
+    let group = |noun: &str, ids: &[String]| {
+        let more = if ids.len() == USERS_NAMED {
+            " (and maybe more)"
+        } else {
+            ""
+        };
+        match ids.len() {
+            0 => None,
+            1 => Some(format!("{noun} {}", ids[0])),
+            _ => Some(format!("{noun}s {}{more}", ids.join(", "))),
+        }
+    };
+    [group("run", &users.runs), group("study", &users.studies)]
+        .into_iter()
+        .flatten()
+        .collect::<Vec<_>>()
+        .join(" and ")
 }
 
 /// Removes those of `bundles` that no stored run or study names any more; returns them. A

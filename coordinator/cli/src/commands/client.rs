@@ -35,6 +35,23 @@ pub async fn connect(coordinator: &CoordinatorUrl) -> anyhow::Result<Client> {
     )
 }
 
+/// Every item of a paged listing: `page` answers the items after a page token and the next
+/// token, empty after the last page.
+pub async fn all_pages<T>(
+    mut page: impl AsyncFnMut(String) -> Result<(Vec<T>, String), tonic::Status>,
+) -> anyhow::Result<Vec<T>> {
+    let mut items = Vec::new();
+    let mut page_token = String::new();
+    loop {
+        let (more, next) = page(page_token).await?;
+        items.extend(more);
+        if next.is_empty() {
+            return Ok(items);
+        }
+        page_token = next;
+    }
+}
+
 /// The create request for `spec`: the robot is loaded and packed here, so the coordinator
 /// can be on another machine. The spec is checked here too: on the wire an unset field and a
 /// zero are one (the coordinator takes both for its default), while a zero typed on the

@@ -42,6 +42,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Render(args) => render::run(&args),
         Command::Export(args) => export::run(&args),
         Command::Robot(RobotCommand::Show { robot, json }) => robot::show(&robot, json),
+        Command::Robot(command) => runtime()?.block_on(robot::remote(&command)),
         Command::Bench(BenchCommand::Sim(args)) => bench::run(&args),
         Command::Bench(BenchCommand::Cluster(args)) => {
             runtime()?.block_on(bench_cluster::run(&args))
@@ -131,7 +132,7 @@ fn print(text: &str) -> anyhow::Result<()> {
 
 /// Prints what a command shows: with `--json`, `view` as JSON (keys sorted, as every `--json`
 /// but bench's), else `text`.
-fn print_json_or_text<V: Serialize>(
+pub(super) fn print_json_or_text<V: Serialize>(
     json: bool,
     view: impl FnOnce() -> V,
     text: impl FnOnce() -> Result<String, std::fmt::Error>,

@@ -1,6 +1,6 @@
 //! `trot run ...` and `trot workers` (and `trot workers unfence`): the client commands.
 
-use super::client::{self, Client, connect};
+use super::client::{self, Client, all_pages, connect};
 use super::print_json_or_text;
 use super::tracked::{cancel, watch};
 use crate::cli::{CoordinatorUrl, RunCommand, WorkersArgs, WorkersCommand};
@@ -75,20 +75,15 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
 
 /// Every run of the coordinator, as summaries in creation order, a page at a time.
 pub(super) async fn list_all(client: &mut Client) -> anyhow::Result<Vec<proto::Run>> {
-    let mut runs = Vec::new();
-    let mut page_token = String::new();
-    loop {
+    all_pages(async |page_token| {
         let request = ListRunsRequest {
             page_size: MAX_PAGE_SIZE,
             page_token,
         };
         let page = client.list_runs(request).await?.into_inner();
-        runs.extend(page.runs);
-        if page.next_page_token.is_empty() {
-            return Ok(runs);
-        }
-        page_token = page.next_page_token;
-    }
+        Ok((page.runs, page.next_page_token))
+    })
+    .await
 }
 
 async fn get(coordinator: &CoordinatorUrl, id: &str) -> anyhow::Result<proto::Run> {

@@ -1,4 +1,5 @@
-//! What was loaded from a robot bundle, as `trot robot show` prints it (`--json` or text).
+//! What was loaded from a robot bundle, as `trot robot show` prints it (`--json` or text), and
+//! the bundles a coordinator keeps, as `trot robot list` prints them.
 
 use serde::{Serialize, Serializer};
 use std::fmt::Write;
@@ -175,4 +176,37 @@ impl<'a> RobotView<'a> {
         }
         Ok(out)
     }
+}
+
+/// A bundle uploaded to a coordinator, as `trot robot list --json` prints it.
+#[derive(Debug, Serialize)]
+pub struct UploadView<'a> {
+    hash: &'a str,
+    robot: &'a str,
+    size: u64,
+}
+
+impl<'a> From<&'a trot_proto::UploadBundleResponse> for UploadView<'a> {
+    fn from(upload: &'a trot_proto::UploadBundleResponse) -> UploadView<'a> {
+        UploadView {
+            hash: &upload.hash,
+            robot: &upload.robot,
+            size: upload.size,
+        }
+    }
+}
+
+/// `trot robot list`: one line per uploaded bundle, the oldest first.
+pub fn uploads_table(
+    uploads: &[trot_proto::UploadBundleResponse],
+) -> Result<String, std::fmt::Error> {
+    let mut out = format!("{:<64}  {:<20} {:>10}\n", "hash", "robot", "bytes");
+    for upload in uploads {
+        writeln!(
+            out,
+            "{:<64}  {:<20} {:>10}",
+            upload.hash, upload.robot, upload.size
+        )?;
+    }
+    Ok(out)
 }

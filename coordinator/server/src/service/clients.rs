@@ -1,5 +1,5 @@
-//! `trot.v1.TrotService`: create, get, list, watch, cancel and delete runs; upload and list
-//! robot bundles; list workers and clear their fences. Its study calls are in [`super::studies`], its Backup in
+//! `trot.v1.TrotService`: create, get, list, watch, cancel and delete runs; upload, list and
+//! delete robot bundles; list workers and clear their fences. Its study calls are in [`super::studies`], its Backup in
 //! [`super::backups`]; deletions are [`crate::deletion`]'s.
 //!
 //! A create's unset spec fields take their defaults ([`spec::resolve`]) before anything is
@@ -139,6 +139,14 @@ impl TrotService for Clients {
     ) -> Result<Response<proto::ListBundlesResponse>, Status> {
         let page = listing::bundles_page(&self.coordinator.store, request.get_ref())?;
         Ok(Response::new(page))
+    }
+
+    async fn delete_bundle(
+        &self,
+        request: Request<proto::DeleteBundleRequest>,
+    ) -> Result<Response<proto::DeleteResponse>, Status> {
+        let done = deletion::delete_bundle(&self.coordinator, &request.into_inner().hash).await?;
+        Ok(Response::new(deleted(done)))
     }
 
     async fn create_study(

@@ -101,12 +101,13 @@ impl From<UnknownMetric> for Status {
 impl From<DeleteError> for Status {
     fn from(error: DeleteError) -> Status {
         match error {
-            DeleteError::UnknownRun(_) | DeleteError::UnknownStudy(_) => {
-                Status::not_found(error.to_string())
-            }
+            DeleteError::UnknownRun(_)
+            | DeleteError::UnknownStudy(_)
+            | DeleteError::UnknownBundle(_) => Status::not_found(error.to_string()),
             DeleteError::RunUnfinished { .. }
             | DeleteError::InStudy { .. }
-            | DeleteError::StudyUnfinished { .. } => Status::failed_precondition(error.to_string()),
+            | DeleteError::StudyUnfinished { .. }
+            | DeleteError::BundleInUse { .. } => Status::failed_precondition(error.to_string()),
             DeleteError::Store(_) => Status::internal(error.to_string()),
         }
     }

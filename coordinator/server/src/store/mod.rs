@@ -16,7 +16,7 @@ mod migrations;
 mod removal;
 mod uploads;
 
-pub use uploads::UploadPage;
+pub use uploads::{BundleUsers, UploadPage};
 
 use crate::study::{Member, StudyRecord};
 use checkpointer::Checkpointer;

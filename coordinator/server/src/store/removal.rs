@@ -108,6 +108,8 @@ mod tests {
         store.insert_run(&run("a", "h1")).unwrap();
         store.insert_run(&run("b", "h1")).unwrap();
         store.insert_run(&run("c", "h2")).unwrap();
+        assert_eq!(store.bundle_users("h1", 5).unwrap().runs, ["a", "b"]);
+        assert_eq!(store.bundle_users("h1", 1).unwrap().runs, ["a"]);
         for id in ["a", "b", "c"] {
             commit_a_round(&store, id);
         }
@@ -148,6 +150,9 @@ mod tests {
             .unwrap();
         commit_a_round(&store, "x");
         store.insert_run(&run("alone", "h")).unwrap();
+        let users = store.bundle_users("h", 5).unwrap();
+        assert_eq!(users.studies, ["s"]);
+        assert_eq!(users.runs.len(), 3, "{users:?}");
         store
             .delete_study("s", &["x".to_string(), "y".to_string()])
             .unwrap();

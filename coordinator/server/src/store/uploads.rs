@@ -1,6 +1,8 @@
 //! The bundles clients uploaded (UploadBundle), recorded in the store so that they outlive
 //! restarts: the sweep on opening and the pruning after a deletion keep every bundle listed
-//! here ([`Store::bundles_in_use`]), and ListBundles pages through them in upload order.
+//! here ([`Store::bundles_in_use`]), and ListBundles pages through them in upload order, until
+//! DeleteBundle takes one off the list ([`Store::delete_upload`]) once no run or study names
+//! it ([`Store::bundle_users`]).
 
 use super::{Store, StoreError, now_unix};
 use rusqlite::{OptionalExtension, params};
@@ -13,6 +15,19 @@ pub struct UploadPage {
     pub more_after: Option<String>,
 }
 
+/// The stored runs and studies that name a bundle (the first so many of each).
+#[derive(Debug, Default, PartialEq)]
+pub struct BundleUsers {
+    pub runs: Vec<String>,
+    pub studies: Vec<String>,
+}
+
+impl BundleUsers {
+    pub fn is_empty(&self) -> bool {
+        self.runs.is_empty() && self.studies.is_empty()
+    }
+}
+
 impl Store {
     /// Records an uploaded bundle; one uploaded again keeps its place in the order.
     pub fn record_upload(&self, upload: &proto::UploadBundleResponse) -> Result<(), StoreError> {
@@ -22,6 +37,33 @@ impl Store {
             params![upload.hash, upload.robot, upload.size as i64, now_unix()],
         )?;
         Ok(())
+    }
+
+    /// Takes the bundle `hash` off the uploaded list; false if it was not on it.
+    pub fn delete_upload(&self, hash: &str) -> Result<bool, StoreError> {
+        let deleted = self
+            .lock()
+            .execute("DELETE FROM uploaded_bundles WHERE hash = ?1", [hash])?;
+        Ok(deleted > 0)
+    }
+
+    /// The ids of the stored runs and studies that name the bundle `hash`, at most `limit` of
+    /// each, in creation order.
+    pub fn bundle_users(&self, hash: &str, limit: usize) -> Result<BundleUsers, StoreError> {
+        let connection = self.lock();
+        let ids = |table: &str| -> Result<Vec<String>, StoreError> {
+            let mut query = connection.prepare_cached(&format!(
+                "SELECT id FROM {table} WHERE bundle_hash = ?1 ORDER BY created_unix, rowid LIMIT ?2"
+            ))?;
+            let ids = query
+                .query_map(params![hash, limit as i64], |r| r.get(0))?
+                .collect::<Result<_, _>>()?;
+            Ok(ids)
+        };
+        Ok(BundleUsers {
+            runs: ids("runs")?,
+            studies: ids("studies")?,
+        })
     }
 
     /// At most `size` uploaded bundles after the one of hash `after` (from the first without
@@ -104,5 +146,19 @@ mod tests {
         assert!(store.uploads_page(Some("zzz"), 2).unwrap().is_none());
         assert!(store.bundle_in_use("b").unwrap());
         assert_eq!(store.bundles_in_use().unwrap().len(), 3);
+    }
+
+    #[test]
+    fn a_deleted_upload_is_off_the_list_and_no_longer_in_use() {
+        let folder = tempfile::tempdir().unwrap();
+        let store = Store::open(&folder.path().join("trot.sqlite")).unwrap();
+        store.record_upload(&upload("a")).unwrap();
+        store.record_upload(&upload("b")).unwrap();
+        assert_eq!(store.bundle_users("a", 5).unwrap(), BundleUsers::default());
+        assert!(store.delete_upload("a").unwrap());
+        assert!(!store.delete_upload("a").unwrap(), "deleted twice");
+        assert!(!store.bundle_in_use("a").unwrap());
+        let listed = store.uploads_page(None, 10).unwrap().unwrap();
+        assert_eq!(listed.bundles, [upload("b")]);
     }
 }
