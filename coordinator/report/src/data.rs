@@ -22,7 +22,8 @@ pub struct StudyData {
     pub name: String,
     pub kind: StudyKind,
     pub robot: String,
-    /// Episodes the cluster could simulate at once while the study ran.
+    /// Episodes the cluster could simulate at once while the study ran: the slots of the
+    /// workers offering what its runs require.
     pub worker_slots: u32,
     pub configs: Vec<ConfigData>,
 }

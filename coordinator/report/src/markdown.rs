@@ -23,8 +23,8 @@ pub fn report(summary: &StudySummary, plots: &[Plot], film: &[Plot]) -> String {
         summary.robot,
         summary.configs.len(),
         match summary.worker_slots {
-            0 => "no worker connected when the report was written".to_string(),
-            n => format!("{n} worker slots connected when the report was written"),
+            0 => "no worker able to serve it connected when the report was written".to_string(),
+            n => format!("{n} worker slots able to serve it connected when the report was written"),
         },
     );
     md += "## Results\n\n";

@@ -125,12 +125,16 @@ async fn gather(
             });
         }
     }
+    // Only the slots of workers that offer what the study's runs require serve it (a mixed
+    // cluster's other kinds do not).
+    let requires = spec.base.as_ref().map_or(&[][..], |b| &b.requires[..]);
     let worker_slots = client
         .list_workers(proto::ListWorkersRequest {})
         .await?
         .into_inner()
         .workers
         .iter()
+        .filter(|w| requires.iter().all(|r| w.capabilities.contains(r)))
         .map(|w| w.slots)
         .sum();
     let data = StudyData {
