@@ -22,6 +22,8 @@ pub struct StudyData {
     pub name: String,
     pub kind: StudyKind,
     pub robot: String,
+    /// What its runs require of their workers (RunSpec.requires, e.g. `simulator=pybullet`).
+    pub requires: Vec<String>,
     /// Episodes the cluster could simulate at once while the study ran: the slots of the
     /// workers offering what its runs require.
     pub worker_slots: u32,

@@ -75,10 +75,9 @@ pub fn report(summary: &StudySummary, plots: &[Plot], film: &[Plot]) -> String {
         embed(&mut md, film);
     }
 
-    md += "## Beside the paper\n\n\
-           The paper's figures were measured in PyBullet on its own robot, with candidates \
-           evaluated one after another; this study ran on another simulator and robot, with \
-           candidates in parallel. So the comparison is of shapes and ratios, not metres.\n\n";
+    md += "## Beside the paper\n\n";
+    md += &setting(summary);
+    md += "\n\n";
     let comparison = compare(summary);
     md += &comparison.table.markdown();
     md += "\n";
@@ -90,6 +89,42 @@ pub fn report(summary: &StudySummary, plots: &[Plot], film: &[Plot]) -> String {
            - `rounds.csv`: one row per round of every run.\n\
            - `summary.json`: the statistics above, per configuration.\n";
     md
+}
+
+/// The robot the paper's figures were measured on, by its robot.toml's name.
+const PAPER_ROBOT: &str = "urdf-assembly";
+
+/// Where the study ran beside where the paper's figures were measured, and so what the
+/// comparison can say.
+fn setting(summary: &StudySummary) -> String {
+    let simulator = summary
+        .requires
+        .iter()
+        .find_map(|r| r.strip_prefix("simulator="));
+    let evaluator = match simulator {
+        Some("pybullet") => "PyBullet".to_string(),
+        Some(other) => other.to_string(),
+        None if summary.requires.is_empty() => "rapier".to_string(),
+        None => format!("workers offering {}", summary.requires.join(", ")),
+    };
+    let paper_robot = summary.robot == PAPER_ROBOT;
+    let robot = if paper_robot {
+        "the paper's robot".to_string()
+    } else {
+        format!("robot `{}`", summary.robot)
+    };
+    let caveat = if paper_robot && simulator == Some("pybullet") {
+        "The same simulator and robot, but trot's protocol (its mutation rule and scale, \
+         episode settings and budget as this study set them) and candidates in parallel: \
+         compare shapes and ratios first, metres only with care."
+    } else {
+        "So the comparison is of shapes and ratios, not metres."
+    };
+    format!(
+        "The paper's figures were measured in PyBullet on its own robot, with candidates \
+         evaluated one after another; this study ran in {evaluator} on {robot}, with \
+         candidates in parallel. {caveat}"
+    )
 }
 
 fn kind_name(kind: StudyKind) -> &'static str {

@@ -44,6 +44,7 @@ fn study(kind: StudyKind) -> StudyData {
         name: "synthetic".into(),
         kind,
         robot: "trotbot".into(),
+        requires: vec!["simulator=rapier".into()],
         worker_slots: 4,
         configs,
     }
@@ -317,6 +318,32 @@ fn the_comparison_is_computed_from_both_sides() {
     let report = read(&out.join("report.md"));
     assert!(report.contains("Fastest walking here: 1.25 s"), "{report}");
     assert!(report.contains("paper: 1.25 s (0.274 m/s) (agrees)"));
+}
+
+#[test]
+fn the_comparison_says_where_the_study_ran_beside_the_paper() {
+    let (_root, out, _) = written(StudyKind::Split);
+    let report = read(&out.join("report.md"));
+    assert!(
+        report.contains("this study ran in rapier on robot `trotbot`"),
+        "{report}"
+    );
+    assert!(report.contains("not metres"), "{report}");
+
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("report");
+    let paper_s = StudyData {
+        robot: "urdf-assembly".into(),
+        requires: vec!["simulator=pybullet".into()],
+        ..study(StudyKind::Split)
+    };
+    write(&paper_s, &out, false, None).unwrap();
+    let report = read(&out.join("report.md"));
+    assert!(
+        report.contains("this study ran in PyBullet on the paper's robot"),
+        "{report}"
+    );
+    assert!(report.contains("The same simulator and robot"), "{report}");
 }
 
 /// A trace of a box with four legs walking 0.5 m in 2 s: eight joints, six frames.

@@ -145,6 +145,7 @@ async fn gather(
             StudyKind::Duration => trot_report::StudyKind::Duration,
             StudyKind::Split | StudyKind::Unspecified => trot_report::StudyKind::Split,
         },
+        requires: requires.to_vec(),
         robot: spec.base.map(|b| b.robot).unwrap_or_default(),
         worker_slots,
         configs,
