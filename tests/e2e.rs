@@ -9,7 +9,8 @@
 //!   waits, the Python venvs and the services (Slurm, Compose) tests drive;
 //! - runs and the cluster: [`cluster`], [`study`], [`strategies`], [`fingerprint`],
 //!   [`verified`], [`untrusted`], [`bundles`], [`capabilities`], [`export`], [`evaluators`]
-//!   (the Python SDK's workers);
+//!   (the Python SDK's workers), [`physical`] (a real robot's trials, with a stand-in for
+//!   hardware);
 //! - faults and stops: [`faults`], [`stopping`], [`netns`], [`soak`], [`store`], [`deletion`];
 //! - the API's edges: [`api`], [`reflection`], [`limits`], [`listings`], [`wire`],
 //!   [`security`], [`cli`], [`golden`];
@@ -36,6 +37,7 @@ mod limits;
 mod listings;
 mod logs;
 mod netns;
+mod physical;
 mod prometheus;
 mod reflection;
 mod security;

@@ -23,6 +23,11 @@ use std::fmt;
 /// What trot's own worker offers, and what a run requires unless it states otherwise.
 pub const RAPIER: &str = "simulator=rapier";
 
+/// How a capability naming a real robot begins: `robot=physical:NAME` is offered by an
+/// evaluator driving the robot NAME, and a run requiring one is a physical run, whose every
+/// task is a trial on the robot (docs/physical.md).
+pub const PHYSICAL_PREFIX: &str = "robot=physical:";
+
 /// A set of capabilities (or of requirements), each once, in order.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
 pub struct Capabilities(BTreeSet<String>);
@@ -69,6 +74,12 @@ impl Capabilities {
     /// [`RAPIER`], whose episodes one build reproduces bit for bit.
     pub fn bit_identical(&self) -> bool {
         self.contains(RAPIER)
+    }
+
+    /// Whether a run requiring this set drives a real robot: it requires a
+    /// `robot=physical:NAME` capability ([`PHYSICAL_PREFIX`]).
+    pub fn physical(&self) -> bool {
+        self.iter().any(|c| c.starts_with(PHYSICAL_PREFIX))
     }
 
     pub fn iter(&self) -> impl Iterator<Item = &str> {
@@ -135,6 +146,7 @@ mod tests {
         ])
         .unwrap();
         assert_eq!(set.to_vec(), ["robot=physical:rig-1", "simulator=pybullet"]);
+        assert!(set.physical() && !Capabilities::rapier().physical());
         assert_eq!(set.to_string(), "robot=physical:rig-1, simulator=pybullet");
         assert!(!set.bit_identical());
         assert!(Capabilities::rapier().bit_identical());

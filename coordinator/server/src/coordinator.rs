@@ -17,6 +17,7 @@ use crate::snapshot::{self, Snapshot, SnapshotError};
 use crate::spec::{self, Search, SpecError};
 use crate::store::{Store, StoreError};
 use crate::study::Studies;
+use crate::trials::{Gate, Gates, Policy};
 use crate::worker_kinds::Needs;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -42,6 +43,8 @@ pub struct Coordinator {
     /// Its Prometheus metrics, counted by the scheduler and the runners, the rest read from
     /// here at each scrape ([`Coordinator::metrics_reading`]).
     pub metrics: Arc<Metrics>,
+    /// The trial gates of the physical runs it drives, for the operator's calls.
+    pub trials: Gates,
     /// Claimed while the coordinator lives: one coordinator per data folder.
     folder: DataFolder,
 }
@@ -145,6 +148,7 @@ impl Coordinator {
                 capacity: RunCapacity::new(max_runs),
                 fingerprint,
                 metrics,
+                trials: Gates::default(),
                 folder,
             }
         });
@@ -340,6 +344,18 @@ impl Coordinator {
             best_fitness: last.best_fitness,
             strategy_state: last.strategy_state.clone(),
         });
+        let needs = self.needs(&spec);
+        let trials = Policy::of(&spec).map(|policy| {
+            let gate = Gate::new(
+                run.clone(),
+                self.scheduler.clone(),
+                self.store.clone(),
+                needs.clone(),
+                policy,
+            );
+            self.trials.insert(gate.clone());
+            gate
+        });
         let runner = Runner {
             run,
             scheduler: self.scheduler.clone(),
@@ -353,10 +369,11 @@ impl Coordinator {
             },
             strategy: search.strategy,
             rounds: spec::rounds(&spec),
-            needs: self.needs(&spec),
+            needs,
             spec,
             bundle_hash: status.bundle_hash,
             resume,
+            trials,
         };
         // Every line a run's runner logs carries its id; a round's lines the round too.
         let span = tracing::info_span!("run", run = %runner.run.id);

@@ -101,6 +101,7 @@ pub async fn delete_run(coordinator: &Coordinator, id: &str) -> Result<Deleted, 
     }
     coordinator.store.delete_run(id)?;
     coordinator.runs.remove(id);
+    coordinator.trials.remove(id);
     tracing::info!(run = %id, "run deleted");
     Ok(Deleted {
         runs: vec![id.to_string()],
@@ -132,6 +133,7 @@ pub async fn delete_study(coordinator: &Coordinator, id: &str) -> Result<Deleted
     coordinator.store.delete_study(id, &runs)?;
     for run in &runs {
         coordinator.runs.remove(run);
+        coordinator.trials.remove(run);
     }
     coordinator.studies.remove(id);
     tracing::info!(study = %id, runs = runs.len(), "study deleted");

@@ -14,6 +14,9 @@
 //! - [`listing`]: ListRuns a page at a time, as summaries.
 //! - [`study`]: studies, named sets of runs (configurations x seeds) and their status.
 //! - [`runner`]: drives one run through its rounds, a state machine from queued to done.
+//! - [`trials`]: a physical run's trials, between its runner and the scheduler: each waits on
+//!   the operator (approval, fitness) as the run says, invalid ones are repeated, and every
+//!   change is stored at once, so that a restart never performs a trial again.
 //! - [`registry`]: runs and studies by id, in creation order, whole or a page at a time.
 //! - [`scheduler`]: the one queue all runs share, served fairly; worker sessions, their free
 //!   slots and the tasks leased to them; each run served only by workers of the kind it needs.
@@ -78,5 +81,6 @@ pub mod spec;
 pub mod store;
 pub mod strategy;
 pub mod study;
+pub mod trials;
 pub mod verification;
 pub mod worker_kinds;

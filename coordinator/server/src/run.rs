@@ -119,6 +119,8 @@ pub fn summary(run: &Run) -> Run {
         error,
         waiting_reason,
         bit_identical,
+        trials_awaiting_approval,
+        trials_awaiting_fitness,
     } = run;
     Run {
         id: id.clone(),
@@ -136,6 +138,8 @@ pub fn summary(run: &Run) -> Run {
         error: error.clone(),
         waiting_reason: waiting_reason.clone(),
         bit_identical: *bit_identical,
+        trials_awaiting_approval: *trials_awaiting_approval,
+        trials_awaiting_fitness: *trials_awaiting_fitness,
     }
 }
 

@@ -23,6 +23,10 @@
 //! back on resuming. The run's best gait ever is kept here, whatever the strategy climbs from.
 //! A verified run (`replicas` > 1) gets one result per candidate all the same: the scheduler
 //! settles each once enough workers agree, and the round's record names them all.
+//!
+//! A physical run's candidates go to its trial gate ([`crate::trials`]) instead of the
+//! scheduler: each is performed on the robot as one or more trials, waiting on the operator
+//! as the run says, and its result comes back as from the scheduler.
 
 use crate::climb::{self, Climber};
 use crate::metrics::Metrics;
@@ -30,6 +34,7 @@ use crate::run::RunHandle;
 use crate::scheduler::{Evaluated, Scheduler};
 use crate::store::{EvaluationRow, Store, StoreError};
 use crate::strategy::{self, Choice, Parent, StateError, Strategy};
+use crate::trials::{self, Gate};
 use crate::worker_kinds::Needs;
 use std::collections::BTreeSet;
 use std::sync::Arc;
@@ -60,6 +65,8 @@ pub struct Runner {
     pub rounds: u32,
     /// Where a resumed run stands; None for a new run.
     pub resume: Option<ResumePoint>,
+    /// A physical run's trial gate, through which its candidates go to the scheduler.
+    pub trials: Option<Arc<Gate>>,
 }
 
 /// Where a run stands after a committed round: the round, the best gait after it and the
@@ -167,6 +174,9 @@ impl Runner {
             Err(e) => format!("{error} (and the store could not record the end: {e})"),
         };
         self.run.end(state, error);
+        if let Some(gate) = &self.trials {
+            gate.close();
+        }
         self.metrics.run_ended(state);
     }
 
@@ -314,8 +324,13 @@ impl Runner {
             })
             .collect::<Vec<_>>();
         let count = tasks.len();
-        self.scheduler
-            .submit(&self.run.id, &self.needs, self.spec.replicas, tasks, &reply);
+        match &self.trials {
+            Some(gate) => gate.issue(round, tasks, &reply),
+            None => {
+                self.scheduler
+                    .submit(&self.run.id, &self.needs, self.spec.replicas, tasks, &reply);
+            }
+        }
         Issued {
             round,
             count,
@@ -339,6 +354,10 @@ impl Runner {
         while remaining > 0 {
             tokio::select! {
                 Some(evaluated) = results.recv() => {
+                    let evaluated = match self.trials {
+                        Some(_) => evaluated,
+                        None => trials::outside_trials(evaluated),
+                    };
                     let slot = &mut done[evaluated.candidate as usize];
                     if slot.is_none() {
                         *slot = Some(evaluated);

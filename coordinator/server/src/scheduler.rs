@@ -366,7 +366,7 @@ impl Scheduler {
 
     /// Queues `tasks` (their ids are assigned here) for `run`, to be evaluated only by workers
     /// of a kind that serves `needs`, each answered alike by `replicas` different workers
-    /// (0 or 1: by one); results arrive on `reply`.
+    /// (0 or 1: by one); results arrive on `reply`. Returns the ids given, in order.
     pub fn submit(
         &self,
         run: &str,
@@ -374,14 +374,16 @@ impl Scheduler {
         replicas: u32,
         tasks: Vec<proto::Task>,
         reply: &mpsc::UnboundedSender<Evaluated>,
-    ) {
+    ) -> Vec<u64> {
         let mut state = self.lock();
         let now = Instant::now();
         let needs = Arc::new(needs.clone());
+        let mut ids = Vec::with_capacity(tasks.len());
         for mut task in tasks {
             state.next_task = state.next_task.wrapping_add(1);
             let id = state.next_task;
             task.task_id = id;
+            ids.push(id);
             state
                 .run_tasks
                 .entry(run.to_string())
@@ -411,6 +413,15 @@ impl Scheduler {
             state.turns.push_back(run.to_string());
         }
         state.dispatch();
+        ids
+    }
+
+    /// The name of the worker holding a lease on task `id`, if one does (the first, for a
+    /// verified task): a physical run's trial is then being performed.
+    pub fn holder(&self, id: u64) -> Option<String> {
+        let state = self.lock();
+        let lease = state.tasks.get(&id)?.leases.first()?;
+        state.workers.get(&lease.worker).map(|s| s.name.clone())
     }
 
     /// Drops every task of `run` and tells the workers holding some to skip them.

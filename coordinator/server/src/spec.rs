@@ -22,6 +22,11 @@
 //! requires it is inside the bit-identical contract ([`bit_identical`]), any other is not. A
 //! spec stored before runs stated requirements reads as requiring the default
 //! ([`requirements`]), which is what every run then was.
+//!
+//! A run that requires a `robot=physical:NAME` capability is physical ([`physical`]): each of
+//! its tasks is a trial on the robot ([`crate::trials`]). Its `trials` are resolved to their
+//! defaults if unset (it is a trial run either way); `trials` on any other run is refused, and
+//! so is verified evaluation (`replicas` > 1: a robot is not a fleet of replicas).
 
 use crate::climb::Mutation;
 use crate::strategy::Choice;
@@ -56,6 +61,11 @@ pub const DEFAULT_MUTATION_RATE: f64 = 0.9;
 pub const DEFAULT_REQUIRES: &str = RAPIER;
 /// Most flat rounds before a restart: as many as a run may have.
 pub const MAX_RESTART_AFTER: u32 = MAX_EVALUATIONS as u32;
+/// Invalid trials of one candidate after which a physical run's candidate fails, when its
+/// spec names none.
+pub const DEFAULT_MAX_ATTEMPTS: u32 = 3;
+/// Most invalid trials of one candidate a physical run may allow.
+pub const MAX_ATTEMPTS: u32 = 100;
 
 /// What a checked spec asks of the search: its mutation rule and its strategy.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -103,7 +113,21 @@ pub fn resolve(mut spec: RunSpec) -> RunSpec {
     if spec.requires.is_empty() {
         spec.requires = vec![DEFAULT_REQUIRES.to_string()];
     }
+    if physical(&spec) {
+        spec.trials.get_or_insert_default();
+    }
+    if let Some(trials) = spec.trials.as_mut()
+        && trials.max_attempts == 0
+    {
+        trials.max_attempts = DEFAULT_MAX_ATTEMPTS;
+    }
     spec
+}
+
+/// Whether a run of `spec` drives a real robot: it requires a `robot=physical:NAME`
+/// capability, and each of its tasks is a trial ([`crate::trials`]).
+pub fn physical(spec: &RunSpec) -> bool {
+    requirements(spec).physical()
 }
 
 /// What a run of `spec` (checked) requires of its workers: its `requires`, or, if empty (a
@@ -179,6 +203,17 @@ pub enum SpecError {
     RestartAfter(u32),
     #[error("restart_after = {after}: only the restarts strategy takes it, not {strategy}")]
     RestartAfterUnused { after: u32, strategy: &'static str },
+    #[error(
+        "trials: only a physical run takes them (one whose requires holds \
+         robot=physical:NAME); this one requires {0}"
+    )]
+    TrialsNotPhysical(String),
+    #[error("trials.max_attempts = {0}: must be in 1..={MAX_ATTEMPTS} (0: {DEFAULT_MAX_ATTEMPTS})")]
+    MaxAttempts(u32),
+    #[error(
+        "replicas = {0}: a physical run's trials are performed once each on its robot (0 or 1)"
+    )]
+    PhysicalReplicas(u32),
 }
 
 /// Checks `spec` and returns the mutation and the strategy it asks for.
@@ -228,10 +263,29 @@ pub fn check(spec: &RunSpec) -> Result<Search, SpecError> {
         Fingerprint::parse(&spec.worker_fingerprint).map_err(SpecError::WorkerFingerprint)?;
     }
     Capabilities::parse(&spec.requires).map_err(SpecError::Requires)?;
+    check_trials(spec, &requirements(spec))?;
     Ok(Search {
         mutation,
         strategy: strategy(spec)?,
     })
+}
+
+/// A physical run's trials and replicas; `trials` on a run that is not physical.
+fn check_trials(spec: &RunSpec, requires: &Capabilities) -> Result<(), SpecError> {
+    if !requires.physical() {
+        return match spec.trials {
+            Some(_) => Err(SpecError::TrialsNotPhysical(requires.to_string())),
+            None => Ok(()),
+        };
+    }
+    if spec.replicas > 1 {
+        return Err(SpecError::PhysicalReplicas(spec.replicas));
+    }
+    let attempts = spec.trials.map_or(DEFAULT_MAX_ATTEMPTS, |t| t.max_attempts);
+    if !(1..=MAX_ATTEMPTS).contains(&attempts) {
+        return Err(SpecError::MaxAttempts(attempts));
+    }
+    Ok(())
 }
 
 /// The strategy `spec` names, with its parameters.
@@ -285,6 +339,7 @@ mod tests {
             requires: vec![RAPIER.into()],
             strategy: Strategy::HillClimber as i32,
             restart_after: 0,
+            trials: None,
         }
     }
 
@@ -529,5 +584,39 @@ mod tests {
                 "{m} names not all of {named:?}"
             );
         }
+    }
+
+    #[test]
+    fn a_physical_run_gets_default_trials_and_others_may_not_have_any() {
+        let physical = |s: &mut RunSpec| s.requires = vec!["robot=physical:rig".into()];
+        let resolved = resolve(good_but(physical));
+        let trials = resolved.trials.expect("a physical run's trials");
+        assert_eq!(
+            (trials.approval, trials.operator_fitness, trials.max_attempts),
+            (false, false, DEFAULT_MAX_ATTEMPTS)
+        );
+        assert!(physical_run_passes(&resolved));
+        assert_eq!(resolve(good()).trials, None, "a rapier run got trials");
+        let with_trials = good_but(|s| s.trials = Some(trot_proto::Trials::default()));
+        let m = refused(resolve(with_trials));
+        assert!(m.starts_with("trials: only a physical run"), "{m}");
+        assert!(m.contains("simulator=rapier"), "{m}");
+        let too_many = good_but(|s| {
+            physical(s);
+            s.trials = Some(trot_proto::Trials {
+                max_attempts: MAX_ATTEMPTS + 1,
+                ..Default::default()
+            });
+        });
+        assert!(refused(too_many).contains("trials.max_attempts = 101"));
+        let replicated = good_but(|s| {
+            physical(s);
+            s.replicas = 2;
+        });
+        assert!(refused(resolve(replicated)).contains("replicas = 2: a physical run"));
+    }
+
+    fn physical_run_passes(spec: &RunSpec) -> bool {
+        check(spec).is_ok() && physical(spec) && !bit_identical(spec)
     }
 }

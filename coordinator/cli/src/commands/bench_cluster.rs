@@ -16,7 +16,8 @@ use super::client::{self, connect};
 use super::local_cluster::LocalCluster;
 use crate::cli::{
     BenchClusterArgs, CoordinatorUrl, DEFAULT_MUTATION_SCALE, EpisodeArgs, MutationArgs,
-    MutationRuleArg, RobotArg, RunSpecArgs, ServingArgs, StrategyArgs, VerificationArgs,
+    MutationRuleArg, RobotArg, RunSpecArgs, ServingArgs, StrategyArgs, TrialArgs,
+    VerificationArgs,
 };
 use std::fmt::Write;
 use std::time::Instant;
@@ -83,7 +84,7 @@ fn full_episode() -> EpisodeArgs {
 /// Runs `spec` to the end on the coordinator at `url`; returns the final status and the wall
 /// time.
 pub(super) async fn timed_run(url: &str, spec: &RunSpecArgs) -> anyhow::Result<(proto::Run, f64)> {
-    let request = client::create_request(spec)?;
+    let request = client::create_request(spec, &TrialArgs::default())?;
     let started = Instant::now();
     let coordinator = CoordinatorUrl::local(url);
     let run = connect(&coordinator)

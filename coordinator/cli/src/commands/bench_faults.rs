@@ -18,7 +18,7 @@
 
 use super::bench_cluster;
 use super::client::{self, Client, connect};
-use crate::cli::{BenchFaultsArgs, CoordinatorUrl, EpisodeArgs, RobotArg};
+use crate::cli::{BenchFaultsArgs, CoordinatorUrl, EpisodeArgs, RobotArg, TrialArgs};
 use anyhow::Context;
 use std::fmt::Write;
 use std::time::{Duration, Instant};
@@ -96,13 +96,10 @@ pub(super) fn run_spec(
         settle,
         step_hz: 240.0,
     };
-    client::create_request(&bench_cluster::spec(
-        &robot,
-        evaluations,
-        candidates,
-        1,
-        episode,
-    ))
+    client::create_request(
+        &bench_cluster::spec(&robot, evaluations, candidates, 1, episode),
+        &TrialArgs::default(),
+    )
 }
 
 /// The names of the workers holding tasks now.

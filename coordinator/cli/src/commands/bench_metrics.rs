@@ -15,7 +15,7 @@
 use super::bench::median as median_of;
 use super::bench_cluster::{Overhead, round_overhead, verdict};
 use super::client::{self, connect};
-use crate::cli::{BenchMetricsArgs, CoordinatorUrl, EpisodeArgs, RobotArg};
+use crate::cli::{BenchMetricsArgs, CoordinatorUrl, EpisodeArgs, RobotArg, TrialArgs};
 use crate::exit::InvalidInput;
 use anyhow::Context;
 use std::fmt::Write;
@@ -79,7 +79,7 @@ async fn scrape_figures(
             seed: seed as u64,
             ..spec.clone()
         };
-        client.create_run(client::create_request(&spec)?).await?;
+        client.create_run(client::create_request(&spec, &TrialArgs::default())?).await?;
     }
     let started = Instant::now();
     let settled = loop {

@@ -2,7 +2,7 @@
 
 use crate::cli::{
     CoordinatorUrl, EpisodeArgs, MutationArgs, MutationRuleArg, RobotArg, RunSpecArgs, ServingArgs,
-    StrategyArg, StrategyArgs,
+    StrategyArg, StrategyArgs, TrialArgs,
 };
 use crate::exit::InvalidInput;
 use tonic::service::interceptor::InterceptedService;
@@ -38,14 +38,19 @@ pub async fn connect(coordinator: &CoordinatorUrl) -> anyhow::Result<Client> {
 /// The create request for `spec`: the robot is loaded and packed here, so the coordinator
 /// can be on another machine. The spec is checked here too: on the wire an unset field and a
 /// zero are one (the coordinator takes both for its default), while a zero typed on the
-/// command line is a value, refused as the coordinator would refuse it.
-pub fn create_request(spec: &RunSpecArgs) -> anyhow::Result<proto::CreateRunRequest> {
+/// command line is a value, refused as the coordinator would refuse it. A physical run's
+/// `trials` are set only if a trial option is given.
+pub fn create_request(
+    spec: &RunSpecArgs,
+    trials: &TrialArgs,
+) -> anyhow::Result<proto::CreateRunRequest> {
     let (base, bundle) = base_spec(&spec.robot, &spec.mutation, &spec.episode, &spec.serving)?;
     let spec = proto::RunSpec {
         evaluations: spec.evaluations,
         candidates: spec.candidates,
         seed: Some(spec.seed),
         replicas: spec.verification.replicas,
+        trials: trials_spec(trials),
         ..strategy_spec(&spec.strategy, base)
     };
     trot_coordinator::spec::check(&spec).map_err(|e| InvalidInput(e.to_string()))?;
@@ -53,6 +58,18 @@ pub fn create_request(spec: &RunSpecArgs) -> anyhow::Result<proto::CreateRunRequ
         spec: Some(spec),
         bundle: Some(bundle),
         robot: None,
+    })
+}
+
+/// The trials the options ask for; none if no trial option is given.
+fn trials_spec(args: &TrialArgs) -> Option<proto::Trials> {
+    let given = args.approval || args.operator_fitness || args.max_attempts.is_some();
+    given.then(|| proto::Trials {
+        approval: args.approval,
+        operator_fitness: args.operator_fitness,
+        max_attempts: args
+            .max_attempts
+            .unwrap_or(trot_coordinator::spec::DEFAULT_MAX_ATTEMPTS),
     })
 }
 

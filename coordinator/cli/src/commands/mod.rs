@@ -23,6 +23,7 @@ mod run;
 mod store;
 mod study;
 mod tracked;
+mod trial;
 mod up;
 mod worker;
 
@@ -60,6 +61,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Worker(args) => until_stopped(worker::run(&args)),
         Command::Up(args) => runtime()?.block_on(up::run(&args)),
         Command::Run(command) => runtime()?.block_on(run::run(&command)),
+        Command::Trial(command) => runtime()?.block_on(trial::run(&command)),
         Command::Study(command) => runtime()?.block_on(study::run(&command)),
         Command::Health {
             coordinator,

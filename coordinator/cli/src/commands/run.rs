@@ -17,9 +17,10 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
         RunCommand::Create {
             coordinator,
             spec,
+            trials,
             json,
         } => {
-            let request = client::create_request(spec)?;
+            let request = client::create_request(spec, trials)?;
             let run = connect(coordinator)
                 .await?
                 .create_run(request)

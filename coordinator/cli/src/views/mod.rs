@@ -9,6 +9,7 @@ pub mod eval;
 pub mod robot;
 pub mod run;
 pub mod study;
+pub mod trial;
 pub mod worker;
 
 use serde::Serialize;

@@ -53,6 +53,19 @@ pub struct RunSummaryView {
     /// and seed give the same run, bit for bit.
     bit_identical: bool,
     error: String,
+    /// A physical run's trials: how they wait on the operator, and how many wait now; absent
+    /// for any other run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    trials: Option<TrialsView>,
+}
+
+#[derive(Debug, Serialize)]
+struct TrialsView {
+    approval: bool,
+    operator_fitness: bool,
+    max_attempts: u32,
+    awaiting_approval: u32,
+    awaiting_fitness: u32,
 }
 
 #[derive(Debug, Serialize)]
@@ -189,6 +202,13 @@ impl From<&proto::Run> for RunSummaryView {
             waiting_reason: run.waiting_reason.clone(),
             bit_identical: run.bit_identical,
             error: run.error.clone(),
+            trials: spec.trials.map(|t| TrialsView {
+                approval: t.approval,
+                operator_fitness: t.operator_fitness,
+                max_attempts: t.max_attempts,
+                awaiting_approval: run.trials_awaiting_approval,
+                awaiting_fitness: run.trials_awaiting_fitness,
+            }),
         }
     }
 }
@@ -275,6 +295,26 @@ pub fn describe(run: &proto::Run) -> Result<String, std::fmt::Error> {
             " (outside the bit-identical contract: its fitness need not repeat bit for bit)"
         }
     )?;
+    if let Some(trials) = spec.trials {
+        writeln!(
+            out,
+            "trials        {}, {} fitness, at most {} attempts per candidate; waiting on the \
+             operator: {} for approval, {} for a fitness",
+            if trials.approval {
+                "each approved by the operator"
+            } else {
+                "no approval"
+            },
+            if trials.operator_fitness {
+                "the operator's"
+            } else {
+                "the evaluator's"
+            },
+            trials.max_attempts,
+            run.trials_awaiting_approval,
+            run.trials_awaiting_fitness
+        )?;
+    }
     if !spec.worker_fingerprint.is_empty() {
         writeln!(
             out,

@@ -1,6 +1,6 @@
 //! `trot.v1.TrotService`: create, get, list, watch, cancel and delete runs; upload and list
 //! robot bundles; list workers and clear their fences. Its study calls are in [`super::studies`], its Backup in
-//! [`super::backups`]; deletions are [`crate::deletion`]'s.
+//! [`super::backups`], its trial calls in [`super::trials`]; deletions are [`crate::deletion`]'s.
 //!
 //! A create's unset spec fields take their defaults ([`spec::resolve`]) before anything is
 //! checked. Every request is checked before anything changes: a bad spec or bundle, or a
@@ -9,7 +9,7 @@
 //! name that holds no fence. ListRuns answers a page of summaries ([`crate::listing`]);
 //! WatchRun sends the run whole, then only what changed ([`crate::run_updates`]).
 
-use super::{backups, studies};
+use super::{backups, studies, trials};
 use crate::coordinator::Coordinator;
 use crate::deletion::{self, Deleted};
 use crate::fences::Unfence;
@@ -189,6 +189,34 @@ impl TrotService for Clients {
         Ok(Response::new(proto::ListWorkersResponse {
             workers: self.coordinator.workers(),
         }))
+    }
+
+    async fn list_trials(
+        &self,
+        request: Request<proto::ListTrialsRequest>,
+    ) -> Result<Response<proto::ListTrialsResponse>, Status> {
+        trials::list(&self.coordinator, request.into_inner()).map(Response::new)
+    }
+
+    async fn approve_trial(
+        &self,
+        request: Request<proto::TrialRequest>,
+    ) -> Result<Response<proto::Trial>, Status> {
+        trials::approve(&self.coordinator, request.into_inner()).map(Response::new)
+    }
+
+    async fn reject_trial(
+        &self,
+        request: Request<proto::RejectTrialRequest>,
+    ) -> Result<Response<proto::Trial>, Status> {
+        trials::reject(&self.coordinator, request.into_inner()).map(Response::new)
+    }
+
+    async fn set_trial_fitness(
+        &self,
+        request: Request<proto::SetTrialFitnessRequest>,
+    ) -> Result<Response<proto::Trial>, Status> {
+        trials::set_fitness(&self.coordinator, request.into_inner()).map(Response::new)
     }
 
     async fn clear_fences(

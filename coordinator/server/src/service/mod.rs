@@ -5,6 +5,7 @@
 //! - [`clients`]: `trot.v1.TrotService`, runs and workers for clients;
 //! - [`studies`]: its study calls;
 //! - [`backups`]: its Backup call, a copy of the store streamed in chunks;
+//! - [`trials`]: its calls on a physical run's trials (list, approve, reject, fitness);
 //! - [`scaler`]: `externalscaler.ExternalScaler`, KEDA's external scaler, on the probe port;
 //! - [`refusals`]: the status each domain error is answered with.
 
@@ -13,4 +14,5 @@ pub mod clients;
 mod refusals;
 pub mod scaler;
 pub mod studies;
+pub mod trials;
 pub mod workers;

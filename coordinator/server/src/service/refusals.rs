@@ -4,7 +4,9 @@
 //! never accepted NOT_FOUND, and so is clearing the fence of a worker that has none (exit 3);
 //! an autoscaler's bad `slotsPerWorker` is INVALID_ARGUMENT and an unknown metric NOT_FOUND;
 //! deleting an unknown run or study is NOT_FOUND, an unfinished one (or a run of a study)
-//! FAILED_PRECONDITION (clients exit 4); a backup the store could not give, INTERNAL (or
+//! FAILED_PRECONDITION (clients exit 4); an unknown trial is NOT_FOUND, one in the wrong
+//! state (or of an ended run) FAILED_PRECONDITION, a non-finite fitness or a missing reason
+//! INVALID_ARGUMENT; a backup the store could not give, INTERNAL (or
 //! UNAVAILABLE while the store stays locked, to try again); the message is the error's, word
 //! for word.
 
@@ -19,6 +21,7 @@ use crate::snapshot::SnapshotError;
 use crate::spec::SpecError;
 use crate::store::backup::BackupError;
 use crate::study::StudyError;
+use crate::trials::{TrialError, Unreadable};
 use tonic::Status;
 
 impl From<SpecError> for Status {
@@ -109,6 +112,28 @@ impl From<DeleteError> for Status {
             | DeleteError::StudyUnfinished { .. } => Status::failed_precondition(error.to_string()),
             DeleteError::Store(_) => Status::internal(error.to_string()),
         }
+    }
+}
+
+impl From<TrialError> for Status {
+    fn from(error: TrialError) -> Status {
+        match error {
+            TrialError::Unknown(_) => Status::not_found(error.to_string()),
+            TrialError::WrongState { .. } | TrialError::RunEnded { .. } => {
+                Status::failed_precondition(error.to_string())
+            }
+            TrialError::NotFinite(_) | TrialError::Reason { .. } => {
+                Status::invalid_argument(error.to_string())
+            }
+            TrialError::Resuming { .. } => Status::unavailable(error.to_string()),
+            TrialError::Store { .. } => Status::internal(error.to_string()),
+        }
+    }
+}
+
+impl From<Unreadable> for Status {
+    fn from(error: Unreadable) -> Status {
+        Status::internal(error.to_string())
     }
 }
 

@@ -96,6 +96,23 @@ CREATE TABLE uploaded_bundles (
     r#"
 ALTER TABLE rounds ADD COLUMN strategy_state BLOB;
 "#,
+    r#"
+CREATE TABLE trials (
+    run_id        TEXT NOT NULL REFERENCES runs(id),
+    round         INTEGER NOT NULL,
+    candidate     INTEGER NOT NULL,
+    attempt       INTEGER NOT NULL,
+    state         TEXT NOT NULL,
+    gait          TEXT NOT NULL,
+    fitness       REAL,
+    outcome       BLOB,
+    reason        TEXT NOT NULL DEFAULT '',
+    worker        TEXT NOT NULL DEFAULT '',
+    created_unix  REAL NOT NULL,
+    updated_unix  REAL NOT NULL,
+    PRIMARY KEY (run_id, round, candidate, attempt)
+);
+"#,
 ];
 
 /// Brings the schema of `connection`, the store at `path`, up to the last migration.

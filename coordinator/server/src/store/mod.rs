@@ -8,12 +8,14 @@
 //! evaluation is the store's hot path, and nothing in trot reads it back); specs as their
 //! protobuf bytes, which is what the coordinator reads back, and so is a round's strategy
 //! state (NULL for the hill-climber, which has none). The schema's versions are
-//! [`migrations`]; deleting runs and studies is [`removal`], copies are [`backup`].
+//! [`migrations`]; deleting runs and studies is [`removal`], copies are [`backup`]; a physical
+//! run's trials, each stored as it changes, are [`trials`].
 
 pub mod backup;
 mod checkpointer;
 mod migrations;
 mod removal;
+mod trials;
 mod uploads;
 
 pub use uploads::UploadPage;

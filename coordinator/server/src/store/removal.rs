@@ -1,5 +1,5 @@
 //! Runs and studies deleted from the store, and the bundles its runs still name: a deletion
-//! takes a run's evaluations, rounds and study membership with it in one transaction, so that
+//! takes a run's evaluations, rounds, trials and study membership with it in one transaction, so that
 //! no copy or reader ever sees half a deleted run.
 
 use super::{Store, StoreError};
@@ -8,7 +8,7 @@ use std::collections::BTreeSet;
 
 /// Deletes run `id` and everything stored of it, within `tx`; false if no such run was stored.
 fn delete_run(tx: &Transaction<'_>, id: &str) -> rusqlite::Result<bool> {
-    for table in ["evaluations", "rounds", "study_runs"] {
+    for table in ["evaluations", "rounds", "trials", "study_runs"] {
         tx.prepare_cached(&format!("DELETE FROM {table} WHERE run_id = ?1"))?
             .execute([id])?;
     }

@@ -12,12 +12,14 @@ coordinator, fetches and caches each robot bundle, and returns your outcomes as 
     trot_evaluator.serve(evaluate, "http://127.0.0.1:50051", slots=2)
 
 or from the shell: `trot-evaluator --coordinator URL --slots 2 my_module:evaluate`.
-`trot_evaluator.pybullet.evaluate` runs the paper's protocol in PyBullet.
+`trot_evaluator.pybullet.evaluate` runs the paper's protocol in PyBullet. An evaluator driving a
+real robot raises `InvalidTrial(reason)` for a trial that did not count, and may take a `task`
+parameter (a TaskInfo: run, round, candidate) to tell the operator which trial it performs.
 """
 
 from importlib.metadata import version
 
-from .episode import Gait, Outcome, Settings
+from .episode import Gait, InvalidTrial, Outcome, Settings, TaskInfo
 from .fingerprint import fingerprint
 from .robot import BundleError, Joint, Motor, Robot, Spawn
 from .session import Refused
@@ -28,6 +30,7 @@ __version__ = version("trot-evaluator")
 __all__ = [
     "BundleError",
     "Gait",
+    "InvalidTrial",
     "Joint",
     "Motor",
     "Outcome",
@@ -35,6 +38,7 @@ __all__ = [
     "Robot",
     "Settings",
     "Spawn",
+    "TaskInfo",
     "fingerprint",
     "serve",
 ]

@@ -1,5 +1,7 @@
 """What an evaluation is given and gives back: the gait (its parameter vector and what each
-number means), the task's episode settings, and the Outcome an evaluate function returns.
+number means), the task's episode settings, which task it is (TaskInfo, for an evaluate function
+that asks for it), and the Outcome an evaluate function returns, or InvalidTrial, which an
+evaluator driving a real robot raises for a trial that did not count.
 
 They mirror trot.proto's Gait, EpisodeSettings and Outcome, with the arithmetic an evaluator
 needs: a joint's target angle at a time, and the step counts of an episode, rounded as the
@@ -71,6 +73,34 @@ class Gait:
             a * self.omega * math.cos(self.omega * t + b)
             for a, b in zip(self.amplitude, self.phase)
         ]
+
+
+@dataclass(frozen=True)
+class TaskInfo:
+    """Which task an evaluation is: given to an evaluate function that declares a parameter
+    named `task` (evaluate(robot, gait, settings, task)), e.g. to tell the operator of a real
+    robot which trial it performs. `task_id` is the coordinator's id of this dispatch (a
+    re-issued candidate gets another); run_id, round and candidate name the candidate."""
+
+    run_id: str
+    round: int
+    candidate: int
+    task_id: int
+
+
+class InvalidTrial(Exception):
+    """Raise it from evaluate when a trial on a real robot did not count: the robot fell off the
+    mat, the tracker lost it. The coordinator repeats the trial as a new attempt of the same
+    candidate, not counted (docs/physical.md); `reason` is shown to the operator. Only a
+    physical run (one that requires robot=physical:NAME) repeats trials: in any other run the
+    candidate fails with the reason."""
+
+    def __init__(self, reason):
+        reason = str(reason).strip()
+        if not reason:
+            raise ValueError("InvalidTrial needs a reason (why the trial did not count)")
+        super().__init__(reason)
+        self.reason = reason
 
 
 @dataclass

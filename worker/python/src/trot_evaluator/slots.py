@@ -5,9 +5,11 @@ slot's own (for evaluators that hold the GIL, as PyBullet does, so that slots ru
 Every task gets exactly one result, sent to the session it came from: skipped as "cancelled"
 if its run was cancelled before it started; the worker's fault if its robot could not be
 fetched or loaded, or the evaluator process died; the candidate's error if evaluate raised or
-returned no usable Outcome; otherwise its outcome.
+returned no usable Outcome; an invalid trial's outcome if it raised InvalidTrial; otherwise its
+outcome. An evaluate function that declares a `task` parameter is given the task's TaskInfo.
 """
 
+import inspect
 import logging
 import multiprocessing
 import queue
@@ -18,31 +20,46 @@ import traceback
 
 from . import wire
 from .bundles import FetchError
+from .episode import InvalidTrial, TaskInfo
 from .robot import BundleError
 
 log = logging.getLogger("trot_evaluator")
 
 
-def guarded(evaluate, robot, gait, settings):
-    """Calls evaluate: ("ok", its result), or ("error", what it raised)."""
+def wants_task(evaluate):
+    """Whether evaluate declares a parameter named `task` (it is then given a TaskInfo)."""
     try:
+        return "task" in inspect.signature(evaluate).parameters
+    except (TypeError, ValueError):
+        return False
+
+
+def guarded(evaluate, robot, gait, settings, task):
+    """Calls evaluate: ("ok", its result), ("invalid", why) if it raised InvalidTrial, or
+    ("error", what else it raised)."""
+    try:
+        if wants_task(evaluate):
+            return "ok", evaluate(robot, gait, settings, task=task)
         return "ok", evaluate(robot, gait, settings)
+    except InvalidTrial as e:
+        log.info("trial invalid: %s", e.reason)
+        return "invalid", e.reason
     except Exception as e:  # noqa: BLE001 - any exception of user code is the candidate's error
         log.warning("evaluate raised:\n%s", traceback.format_exc().rstrip())
         return "error", f"evaluate raised {type(e).__name__}: {e}"
 
 
 def _serve_evaluations(evaluate, connection):
-    """An evaluator process's loop: (robot, gait, settings) in, guarded's answer out. Ctrl-C
+    """An evaluator process's loop: (robot, gait, settings, task) in, guarded's answer out. Ctrl-C
     in a terminal reaches the whole process group: the worker, not this process, handles it."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     logging.basicConfig(level=logging.INFO, format="trot-evaluator: %(message)s")
     while True:
         try:
-            robot, gait, settings = connection.recv()
+            robot, gait, settings, task = connection.recv()
         except EOFError:
             return
-        connection.send(guarded(evaluate, robot, gait, settings))
+        connection.send(guarded(evaluate, robot, gait, settings, task))
 
 
 class EvaluatorProcess:
@@ -62,10 +79,10 @@ class EvaluatorProcess:
         self._process.start()
         child.close()
 
-    def __call__(self, robot, gait, settings):
+    def __call__(self, robot, gait, settings, task):
         """guarded's answer, or ("crash", why) if the process died meanwhile."""
         try:
-            self._connection.send((robot, gait, settings))
+            self._connection.send((robot, gait, settings, task))
             return self._connection.recv()
         except (EOFError, OSError):
             self._process.join(1)
@@ -93,8 +110,8 @@ class SlotPool:
                 self._processes.append(call)
             else:
 
-                def call(robot, gait, settings):
-                    return guarded(evaluate, robot, gait, settings)
+                def call(robot, gait, settings, task):
+                    return guarded(evaluate, robot, gait, settings, task)
 
             threading.Thread(
                 target=self._work, args=(call,), name=f"trot-slot-{i}", daemon=True
@@ -124,9 +141,12 @@ class SlotPool:
         except (BundleError, FetchError) as e:
             return wire.failure(task.task_id, str(e), True)
         settings = wire.settings_of(task)
+        info = TaskInfo(task.run_id, task.round, task.candidate, task.task_id)
         started = time.perf_counter()
-        verdict, answer = call(robot, wire.gait_of(task, robot.joint_names), settings)
+        verdict, answer = call(robot, wire.gait_of(task, robot.joint_names), settings, info)
         elapsed = time.perf_counter() - started
         if verdict == "ok":
             return wire.success(task.task_id, answer, settings, elapsed)
+        if verdict == "invalid":
+            return wire.invalid(task.task_id, answer, settings, elapsed)
         return wire.failure(task.task_id, answer, verdict == "crash")

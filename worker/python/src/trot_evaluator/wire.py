@@ -37,6 +37,18 @@ def failure(task_id, error, worker_fault):
     return pb.TaskResult(task_id=task_id, error=error, worker_fault=worker_fault)
 
 
+def invalid(task_id, reason, settings, wall_time_s):
+    """The TaskResult of an invalid trial (evaluate raised InvalidTrial): an Outcome whose
+    `invalid` says why, its fitness 0 and unused, its steps the episode's (the coordinator checks
+    them as any outcome's)."""
+    return pb.TaskResult(
+        task_id=task_id,
+        outcome=pb.Outcome(
+            fitness=0.0, steps=settings.total_steps, wall_time_s=wall_time_s, invalid=reason
+        ),
+    )
+
+
 def success(task_id, outcome, settings, wall_time_s):
     """The TaskResult of an Outcome (or of a bare number, taken as the fitness); the steps and
     wall time it leaves unset are filled in. A result that is no Outcome, or whose fitness is
