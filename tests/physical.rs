@@ -11,7 +11,7 @@
 //! and skip, except under CI, where they fail.
 
 use crate::support::{
-    Cluster, PATIENCE, SdkFleet, assert_refused, json_of, sdk_venv, temp_dir, wait_for,
+    Cluster, PATIENCE, SdkFleet, SdkWorker, assert_refused, json_of, sdk_venv, temp_dir, wait_for,
     wait_until,
 };
 use std::collections::BTreeMap;
@@ -28,7 +28,7 @@ const ROBOT: &str = "robot=physical:standin";
 struct Rig {
     cluster: Cluster,
     log: PathBuf,
-    _worker: crate::support::SdkWorker,
+    _worker: SdkWorker,
     _fleet: SdkFleet,
     _folder: tempfile::TempDir,
 }
@@ -96,7 +96,10 @@ fn assert_each_valid_once(log: &Path, run: &str, expected: &[(u32, u32)]) -> usi
         *valid.entry((p.round, p.candidate)).or_default() += 1;
     }
     let once: BTreeMap<(u32, u32), usize> = expected.iter().map(|&k| (k, 1)).collect();
-    assert_eq!(valid, once, "valid trials performed, by (round, candidate): {lines:?}");
+    assert_eq!(
+        valid, once,
+        "valid trials performed, by (round, candidate): {lines:?}"
+    );
     lines.iter().filter(|p| p.run == run && !p.valid).count()
 }
 
@@ -198,7 +201,13 @@ fn trials_wait_for_approval_invalid_ones_are_repeated_and_none_is_performed_twic
         (id == rejected).then_some("the mat is being cleaned")
     });
     assert_eq!(status["state"], "succeeded", "{status}");
-    assert_eq!(status["evaluations_done"], 6, "{status}");
+    // One evaluation per candidate (the initial gait's included), whatever its attempts.
+    assert_eq!(status["evaluations_done"], 7, "{status}");
+    assert_eq!(
+        status["workers"],
+        serde_json::json!(["standin"]),
+        "{status}"
+    );
     assert_eq!(status["trials"]["awaiting_approval"], 0, "{status}");
     let candidates: Vec<(u32, u32)> = [(0, 0), (1, 0), (2, 0), (2, 1), (3, 0), (3, 1)].into();
     let invalid = assert_each_valid_once(&rig.log, &run, &candidates);
@@ -223,17 +232,25 @@ fn trials_wait_for_approval_invalid_ones_are_repeated_and_none_is_performed_twic
         );
         assert_eq!(t["reason"], "the stand-in fell off the mat", "{t}");
     }
-    let refused = listed.iter().find(|t| t["id"] == rejected.as_str()).unwrap();
+    let refused = listed
+        .iter()
+        .find(|t| t["id"] == rejected.as_str())
+        .unwrap();
     assert_eq!(refused["reason"], "the mat is being cleaned", "{refused}");
-    assert_eq!(cluster.failed_evaluations(&run), 1, "the rejected candidate");
+    assert_eq!(
+        cluster.failed_evaluations(&run),
+        1,
+        "the rejected candidate"
+    );
 }
 
 #[test]
 fn an_operator_s_typed_fitness_is_what_the_round_records() {
     let Some(rig) = rig(0) else { return };
     let cluster = &rig.cluster;
-    let spec =
-        format!("--evaluations 2 --candidates 2 --duration 1 --requires {ROBOT} --operator-fitness");
+    let spec = format!(
+        "--evaluations 2 --candidates 2 --duration 1 --requires {ROBOT} --operator-fitness"
+    );
     let run = cluster.create_run(&spec);
     let typed = |id: &str| -> Option<&'static str> {
         match id.strip_prefix(&format!("{run}-"))? {
@@ -308,7 +325,7 @@ fn a_coordinator_killed_mid_round_never_repeats_a_done_trial() {
     assert_eq!(done.len(), 2, "round 0's and {first}: {done:?}");
     let status = operate_until_end(&rig.cluster, &run, |_| None);
     assert_eq!(status["state"], "succeeded", "{status}");
-    assert_eq!(status["evaluations_done"], 4, "{status}");
+    assert_eq!(status["evaluations_done"], 5, "{status}");
     let candidates = [(0, 0), (1, 0), (1, 1), (2, 0), (2, 1)];
     assert_each_valid_once(&rig.log, &run, &candidates);
 }
@@ -362,7 +379,9 @@ fn unknown_trials_wrong_states_bad_fitness_and_trials_off_a_physical_run_are_ref
     assert_eq!(late.status.code(), Some(4), "{late:?}");
     let stderr = String::from_utf8_lossy(&late.stderr);
     assert!(
-        stderr.contains(&format!("trial {initial} is rejected, and its run has ended")),
+        stderr.contains(&format!(
+            "trial {initial} is rejected, and its run has ended"
+        )),
         "{stderr}"
     );
     assert_refused(

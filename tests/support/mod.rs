@@ -18,7 +18,9 @@ pub use cluster::{
 };
 pub use compose::Compose;
 pub use raw_worker::{Answer, RawWorker, plausible_outcome};
-pub use sdk_worker::{PYBULLET_EVALUATOR, SdkFleet, TOY_EVALUATOR, sdk_fingerprint, sdk_venv};
+pub use sdk_worker::{
+    PYBULLET_EVALUATOR, SdkFleet, SdkWorker, TOY_EVALUATOR, sdk_fingerprint, sdk_venv,
+};
 pub use slurm::{Ended, JobFolder, requeue, restore_backup, signal_batch_shell, slurm_available};
 pub use venv::Venv;
 pub use wait::{finish_within, output_within, wait_for, wait_until};

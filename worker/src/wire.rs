@@ -57,6 +57,8 @@ impl From<EpisodeOutcome> for proto::Outcome {
             tracking_max_deg: o.tracking_max_deg,
             steps: o.steps,
             wall_time_s: o.wall_time_s,
+            // trot's own worker never reports an invalid trial (docs/physical.md).
+            invalid: String::new(),
         }
     }
 }

@@ -126,12 +126,15 @@ mod tests {
             ),
         ];
         for (fitness, message) in lies {
-            let lie = proto::Outcome { fitness, ..outcome };
+            let lie = proto::Outcome {
+                fitness,
+                ..outcome.clone()
+            };
             assert_eq!(check(&lie, &settings).unwrap_err().to_string(), message);
         }
         let steps = proto::Outcome {
             steps: outcome.steps + 1,
-            ..outcome
+            ..outcome.clone()
         };
         assert!(matches!(
             check(&steps, &settings),
@@ -139,7 +142,7 @@ mod tests {
         ));
         let negative = proto::Outcome {
             tracking_max_deg: -0.5,
-            ..outcome
+            ..outcome.clone()
         };
         assert_eq!(
             check(&negative, &settings).unwrap_err().to_string(),

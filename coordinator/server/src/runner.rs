@@ -475,7 +475,9 @@ impl Recorder {
             r.best_gait = Some(best.into());
             r.rounds.push(record);
             let mut workers: BTreeSet<String> = r.workers.drain(..).collect();
-            for e in &results {
+            // A candidate no worker evaluated (a physical run's trial the operator rejected)
+            // names none.
+            for e in results.iter().filter(|e| !e.worker.is_empty()) {
                 workers.insert(e.worker.clone());
                 workers.extend(e.confirmed_by.iter().cloned());
             }

@@ -592,7 +592,11 @@ mod tests {
         let resolved = resolve(good_but(physical));
         let trials = resolved.trials.expect("a physical run's trials");
         assert_eq!(
-            (trials.approval, trials.operator_fitness, trials.max_attempts),
+            (
+                trials.approval,
+                trials.operator_fitness,
+                trials.max_attempts
+            ),
             (false, false, DEFAULT_MAX_ATTEMPTS)
         );
         assert!(physical_run_passes(&resolved));

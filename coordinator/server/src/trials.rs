@@ -88,7 +88,9 @@ pub enum Verdict {
 /// Why an operator's call on a trial was refused.
 #[derive(Debug, thiserror::Error)]
 pub enum TrialError {
-    #[error("no trial with id {0:?} (trial ids are RUN-ROUND-CANDIDATE-ATTEMPT, as ListTrials gives them)")]
+    #[error(
+        "no trial with id {0:?} (trial ids are RUN-ROUND-CANDIDATE-ATTEMPT, as ListTrials gives them)"
+    )]
     Unknown(String),
     #[error("trial {id} is {state}: {needs}")]
     WrongState {
@@ -428,8 +430,7 @@ impl Gate {
             Some((TrialState::AwaitingFitness, trial)) => {
                 candidate.trial = trial.clone();
                 let outcome = trial.outcome.clone().unwrap_or_default();
-                candidate.performed =
-                    Some(settled(k, Ok(outcome), &trial.worker, trial.attempt));
+                candidate.performed = Some(settled(k, Ok(outcome), &trial.worker, trial.attempt));
             }
             Some((TrialState::Queued | TrialState::Running, trial)) => {
                 // Approved, and perhaps performed, but no result was stored: asked again.
@@ -448,7 +449,10 @@ impl Gate {
                     candidate: k,
                     attempt: next_attempt - 1,
                     gait: candidate.task.gait.clone(),
-                    reason: same_gait.last().map(|t| t.reason.clone()).unwrap_or_default(),
+                    reason: same_gait
+                        .last()
+                        .map(|t| t.reason.clone())
+                        .unwrap_or_default(),
                     ..Default::default()
                 };
                 self.next_attempt(&mut candidate, effects);
@@ -466,9 +470,12 @@ impl Gate {
                 "was invalid in all of its {} trials (the last: {})",
                 candidate.invalid, candidate.trial.reason
             );
-            effects
-                .send
-                .push(settled(k, Err(error), &candidate.trial.worker, candidate.trial.attempt));
+            effects.send.push(settled(
+                k,
+                Err(error),
+                &candidate.trial.worker,
+                candidate.trial.attempt,
+            ));
             return;
         }
         let attempt = candidate.trial.attempt + 1;
@@ -521,10 +528,9 @@ impl Gate {
                 fitness,
                 ..outcome.clone()
             }),
-            (TrialState::Rejected, _, _) => Err(format!(
-                "was rejected by the operator: {}",
-                trial.reason
-            )),
+            (TrialState::Rejected, _, _) => {
+                Err(format!("was rejected by the operator: {}", trial.reason))
+            }
             _ => Err(trial.reason.clone()),
         };
         settled(trial.candidate, result, &trial.worker, trial.attempt)
@@ -820,7 +826,14 @@ mod tests {
         let id = trial_id("3f2a9c1b0d4e", 2, 1, 3);
         assert_eq!(id, "3f2a9c1b0d4e-2-1-3");
         assert_eq!(parse_trial_id(&id), Some(("3f2a9c1b0d4e", 2, 1, 3)));
-        for bad in ["", "3f2a9c1b0d4e", "3f2a9c1b0d4e-2-1", "-2-1-3", "a-b-2-1-3", "x-2-1-y"] {
+        for bad in [
+            "",
+            "3f2a9c1b0d4e",
+            "3f2a9c1b0d4e-2-1",
+            "-2-1-3",
+            "a-b-2-1-3",
+            "x-2-1-y",
+        ] {
             assert_eq!(parse_trial_id(bad), None, "{bad}");
         }
     }

@@ -218,7 +218,8 @@ impl std::fmt::Display for Field {
 
 /// Every field of `outcome` that answers must agree on: all but the wall time. The pattern
 /// names every field, so a field added to Outcome fails to compile here until it is placed.
-fn fields(outcome: &proto::Outcome) -> [(&'static str, Field); 7] {
+/// An invalid trial's reason is free text: answers agree on whether there is one.
+fn fields(outcome: &proto::Outcome) -> [(&'static str, Field); 8] {
     let proto::Outcome {
         fitness,
         lateral_drift,
@@ -228,6 +229,7 @@ fn fields(outcome: &proto::Outcome) -> [(&'static str, Field); 7] {
         tracking_max_deg,
         steps,
         wall_time_s: _,
+        ref invalid,
     } = *outcome;
     [
         ("fitness", Field::Real(fitness)),
@@ -237,6 +239,7 @@ fn fields(outcome: &proto::Outcome) -> [(&'static str, Field); 7] {
         ("tracking_rms_deg", Field::Real(tracking_rms_deg)),
         ("tracking_max_deg", Field::Real(tracking_max_deg)),
         ("steps", Field::Count(steps)),
+        ("invalid", Field::Flag(!invalid.is_empty())),
     ]
 }
 
@@ -275,14 +278,14 @@ mod tests {
         let honest = outcome(0.25);
         let slower = proto::Outcome {
             wall_time_s: 9.0,
-            ..honest
+            ..honest.clone()
         };
-        assert!(agree(&Ok(honest), &Ok(slower)));
+        assert!(agree(&Ok(honest.clone()), &Ok(slower)));
         let one_ulp = proto::Outcome {
             fitness: f64::from_bits(honest.fitness.to_bits() + 1),
-            ..honest
+            ..honest.clone()
         };
-        assert!(!agree(&Ok(honest), &Ok(one_ulp)));
+        assert!(!agree(&Ok(honest.clone()), &Ok(one_ulp)));
         let negative_zero = proto::Outcome {
             lateral_drift: -0.0,
             ..outcome(0.25)
@@ -297,16 +300,16 @@ mod tests {
         );
         let fell = proto::Outcome {
             fell: true,
-            ..honest
+            ..honest.clone()
         };
         assert_eq!(
-            difference(&Ok(fell), &Ok(honest)).unwrap(),
+            difference(&Ok(fell), &Ok(honest.clone())).unwrap(),
             "fell = true where they found false"
         );
         let diverged: Answer = Err("diverged at step 9".into());
         assert!(agree(&diverged, &diverged.clone()));
         assert!(!agree(&diverged, &Err("diverged at step 10".into())));
-        assert!(!agree(&diverged, &Ok(honest)));
+        assert!(!agree(&diverged, &Ok(honest.clone())));
     }
 
     #[test]

@@ -16,8 +16,7 @@ use super::client::{self, connect};
 use super::local_cluster::LocalCluster;
 use crate::cli::{
     BenchClusterArgs, CoordinatorUrl, DEFAULT_MUTATION_SCALE, EpisodeArgs, MutationArgs,
-    MutationRuleArg, RobotArg, RunSpecArgs, ServingArgs, StrategyArgs, TrialArgs,
-    VerificationArgs,
+    MutationRuleArg, RobotArg, RunSpecArgs, ServingArgs, StrategyArgs, TrialArgs, VerificationArgs,
 };
 use std::fmt::Write;
 use std::time::Instant;

@@ -79,7 +79,9 @@ async fn scrape_figures(
             seed: seed as u64,
             ..spec.clone()
         };
-        client.create_run(client::create_request(&spec, &TrialArgs::default())?).await?;
+        client
+            .create_run(client::create_request(&spec, &TrialArgs::default())?)
+            .await?;
     }
     let started = Instant::now();
     let settled = loop {

@@ -53,7 +53,9 @@ pub fn table(trials: &[proto::Trial]) -> Result<String, std::fmt::Error> {
         "trial                  state              fitness (m)  worker           reason\n",
     );
     for t in trials {
-        let fitness = t.fitness.map_or_else(|| "-".to_string(), |f| format!("{f:.4}"));
+        let fitness = t
+            .fitness
+            .map_or_else(|| "-".to_string(), |f| format!("{f:.4}"));
         writeln!(
             out,
             "{:<22} {:<18} {:>11}  {:<16} {}",

@@ -35,7 +35,9 @@ pub fn approve(
     coordinator: &Coordinator,
     request: proto::TrialRequest,
 ) -> Result<proto::Trial, Status> {
-    let trial = coordinator.trials.approve(&coordinator.store, &request.id)?;
+    let trial = coordinator
+        .trials
+        .approve(&coordinator.store, &request.id)?;
     tracing::info!(trial = %trial.id, "trial approved by the operator");
     Ok(trial)
 }

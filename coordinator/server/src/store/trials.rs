@@ -46,7 +46,11 @@ impl Store {
 
     /// The trials of run `id`, in order of round, candidate and attempt; of `round` alone if
     /// given.
-    pub fn load_trials(&self, id: &str, round: Option<u32>) -> Result<Vec<proto::Trial>, StoreError> {
+    pub fn load_trials(
+        &self,
+        id: &str,
+        round: Option<u32>,
+    ) -> Result<Vec<proto::Trial>, StoreError> {
         let connection = self.lock();
         let mut query = connection.prepare_cached(&format!(
             "SELECT {COLUMNS} FROM trials WHERE run_id = ?1 AND (?2 IS NULL OR round = ?2)
@@ -127,7 +131,10 @@ mod tests {
         });
         trial.worker = "rig".into();
         store.record_trial(&mut trial).unwrap();
-        assert_eq!(store.load_trials(&run.id, Some(2)).unwrap(), vec![trial.clone()]);
+        assert_eq!(
+            store.load_trials(&run.id, Some(2)).unwrap(),
+            vec![trial.clone()]
+        );
         assert_eq!(store.load_trials(&run.id, None).unwrap(), vec![trial]);
         assert!(store.load_trials(&run.id, Some(1)).unwrap().is_empty());
         assert!(store.delete_run(&run.id).unwrap());

@@ -20,6 +20,7 @@ pub fn of(task: &proto::Task, took: Duration) -> proto::Outcome {
         tracking_max_deg: 0.0,
         steps: settings.total_steps(),
         wall_time_s: took.as_secs_f64(),
+        invalid: String::new(),
     }
 }
 
