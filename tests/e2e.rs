@@ -7,7 +7,8 @@
 //! Layout, one module per concern:
 //! - [`support`]: the `trot` binary under test, clusters of it, raw protocol clients, bounded
 //!   waits, the Python venvs and the services (Slurm, Compose) tests drive;
-//! - runs and the cluster: [`cluster`], [`study`], [`strategies`], [`fingerprint`],
+//! - runs and the cluster: [`cluster`], [`study`], [`strategies`], [`continuing`],
+//!   [`fingerprint`],
 //!   [`verified`], [`untrusted`], [`bundles`], [`capabilities`], [`export`], [`evaluators`]
 //!   (the Python SDK's workers);
 //! - faults and stops: [`faults`], [`stopping`], [`netns`], [`soak`], [`store`], [`deletion`];
@@ -24,6 +25,7 @@ mod capabilities;
 mod cli;
 mod cluster;
 mod compose;
+mod continuing;
 mod dashboard;
 mod deletion;
 mod evaluators;

@@ -1,7 +1,8 @@
-//! Strategies end to end, with real processes: an adaptive run and a restarts run whose
+//! Strategies end to end, with real processes: an adaptive, a restarts and a CMA-ES run whose
 //! coordinator is killed (SIGKILL) mid-run and started again on the same data folder end bit
 //! for bit as their uninterrupted twins: the same best gait, the same fitness every round, and
-//! the same strategy state every round (the adaptive scale, the restarts' current climb), read
+//! the same strategy state every round (the adaptive scale, the restarts' current climb, the
+//! CMA-ES distribution), read
 //! back from the store on resuming (docs/cluster.md, "Strategies"). A strategy's parameter out
 //! of range is refused by `trot run create`, naming it.
 
@@ -14,6 +15,7 @@ const ADAPTIVE: &str = "--evaluations 80 --candidates 4 --seed 9 --duration 2 --
 /// Two candidates a round and a restart after one flat round, so that the climb restarts.
 const RESTARTS: &str =
     "--evaluations 80 --candidates 2 --seed 9 --duration 2 --strategy restarts --restart-after 1";
+const CMA_ES: &str = "--evaluations 80 --candidates 4 --seed 9 --duration 2 --strategy cma-es";
 
 /// Every round's strategy state, as `trot run get --json` shows it.
 fn states(run: &Value) -> Vec<Value> {
@@ -26,8 +28,8 @@ fn states(run: &Value) -> Vec<Value> {
 }
 
 #[test]
-fn adaptive_and_restarts_runs_killed_mid_run_end_as_their_uninterrupted_twins() {
-    let twins = undisturbed(&[ADAPTIVE, RESTARTS]);
+fn adaptive_restarts_and_cma_es_runs_killed_mid_run_end_as_their_uninterrupted_twins() {
+    let twins = undisturbed(&[ADAPTIVE, RESTARTS, CMA_ES]);
     // The twins did what their strategies say: the scale moved, the climb restarted.
     let scales: Vec<f64> = states(&twins[0])
         .iter()
@@ -48,10 +50,23 @@ fn adaptive_and_restarts_runs_killed_mid_run_end_as_their_uninterrupted_twins() 
     );
     assert_eq!(twins[1]["spec"]["strategy"], "STRATEGY_RESTARTS");
     assert_eq!(twins[1]["spec"]["restart_after"], 1);
+    let sigmas: Vec<f64> = states(&twins[2])
+        .iter()
+        .map(|s| s["cma"]["sigma"].as_f64().expect("a CMA-ES state"))
+        .collect();
+    assert!(
+        sigmas.iter().any(|s| *s != 0.1),
+        "CMA-ES's step size never moved: {sigmas:?}"
+    );
+    assert_eq!(twins[2]["spec"]["strategy"], "STRATEGY_CMA_ES");
 
     let mut cluster = Cluster::start(2);
-    let ids = [cluster.create_run(ADAPTIVE), cluster.create_run(RESTARTS)];
-    wait_until("both runs to reach round 3", PATIENCE, || {
+    let ids = [
+        cluster.create_run(ADAPTIVE),
+        cluster.create_run(RESTARTS),
+        cluster.create_run(CMA_ES),
+    ];
+    wait_until("every run to reach round 3", PATIENCE, || {
         ids.iter()
             .all(|id| cluster.run_status(id)["round"].as_u64().unwrap() >= 3)
     });

@@ -468,8 +468,10 @@ pub struct StudyArgs {
 pub struct StrategyArgs {
     /// The search strategy: the paper's greedy hill-climber; adaptive mutation (a
     /// (1+lambda)-ES whose scale follows the one-fifth success rule, starting at
-    /// --mutation-scale); or the hill-climber restarted from a fresh random gait after
-    /// --restart-after rounds without improvement, keeping the best ever.
+    /// --mutation-scale); the hill-climber restarted from a fresh random gait after
+    /// --restart-after rounds without improvement, keeping the best ever; or CMA-ES
+    /// (lambda = --candidates, at least 2; step size starting at --mutation-scale, in units of
+    /// each parameter's range).
     #[arg(long, value_enum, default_value_t = StrategyArg::HillClimber)]
     pub strategy: StrategyArg,
     /// With --strategy restarts: rounds in a row without improvement before a restart
@@ -484,6 +486,7 @@ pub enum StrategyArg {
     HillClimber,
     Adaptive,
     Restarts,
+    CmaEs,
 }
 
 /// Verified evaluation, for fleets that are not trusted.
@@ -524,6 +527,10 @@ pub struct RunSpecArgs {
     pub mutation: MutationArgs,
     #[command(flatten)]
     pub strategy: StrategyArgs,
+    /// Start from this gait instead of a random one (a warm start): JSON as `trot eval --gait`
+    /// reads it, e.g. the best-gait.json of `trot run results`. It must fit the robot.
+    #[arg(long, value_name = "FILE")]
+    pub initial_gait: Option<PathBuf>,
     #[command(flatten)]
     pub episode: EpisodeArgs,
     #[command(flatten)]
@@ -605,6 +612,16 @@ pub enum RunCommand {
     /// Cancel a run.
     Cancel {
         id: String,
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+    },
+    /// Give a succeeded run more evaluations: it goes on from its last round and ends as one
+    /// run of the total budget would (bit for bit). Prints its id.
+    Extend {
+        id: String,
+        /// Evaluations to add: a multiple of the run's candidates.
+        #[arg(long)]
+        evaluations: u64,
         #[command(flatten)]
         coordinator: CoordinatorUrl,
     },

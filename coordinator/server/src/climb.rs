@@ -12,7 +12,8 @@
 //! [`crate::spec::MAX_CANDIDATES`]); from it up they are a strategy's own draws: a restart in
 //! round `r` draws its fresh gait from stream `(r << 32) | 2^31` ([`Climber::fresh`]). So no
 //! strategy's draw can take a candidate's numbers. Strategies that move the scale draw their
-//! candidates through [`Climber::candidate_at`], from the same candidate streams.
+//! candidates through [`Climber::candidate_at`], from the same candidate streams; CMA-ES draws
+//! candidate k's normal vector from stream `(r << 32) | k` too ([`rng`]).
 //!
 //! Mutation rules (see the proto's `MutationRule`):
 //! - paper (default): every parameter `x` moves by `U(-scale*|x|, +scale*|x|)`;
@@ -69,11 +70,28 @@ pub fn restart_stream(round: u32) -> u64 {
     (u64::from(round) << 32) | u64::from(STRATEGY_STREAMS)
 }
 
+/// Stream `stream` of the run seed `seed`.
+pub fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(stream);
+    rng
+}
+
 impl Climber {
     fn rng(&self, stream: u64) -> ChaCha8Rng {
-        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
-        rng.set_stream(stream);
-        rng
+        rng(self.seed, stream)
+    }
+
+    /// Each gait parameter's bounds, in [`Gait::to_vector`]'s order, and whether it wraps
+    /// round them (a phase) rather than being clamped.
+    pub fn ranges(&self) -> Vec<([f64; 2], bool)> {
+        let joints = self.bounds.joints.len();
+        (0..1 + 3 * joints)
+            .map(|i| {
+                let (kind, range) = self.parameter(i, joints);
+                (range, kind == Kind::Phase)
+            })
+            .collect()
     }
 
     /// `P_best ~ U(P_min, P_max)`.

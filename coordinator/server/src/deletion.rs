@@ -54,8 +54,8 @@ pub enum DeleteError {
     Store(#[from] StoreError),
 }
 
-/// An unfinished state as messages name it.
-fn state_name(state: RunState) -> &'static str {
+/// A run's state as messages name it.
+pub(crate) fn state_name(state: RunState) -> &'static str {
     match state {
         RunState::Queued => "queued",
         RunState::Running => "running",

@@ -5,7 +5,8 @@
 //! - [`climb`]: the hill-climber of the paper (Algorithm 1): candidate k of round r drawn from
 //!   its own RNG stream, the paper's mutation rule and the seed code's, greedy selection.
 //! - [`strategy`]: how a round's fitness becomes the next round's candidates: the paper's
-//!   hill-climber, adaptive mutation (one-fifth rule), restarts; their state stored per round.
+//!   hill-climber, adaptive mutation (one-fifth rule), restarts, CMA-ES; their state stored per
+//!   round.
 //! - [`spec`]: run specifications, checked field by field before anything is created.
 //! - [`run`]: a run's status (state, rounds, best gait, phase times) and its watchers; a
 //!   finished run keeps its summary only.
@@ -14,6 +15,8 @@
 //! - [`listing`]: ListRuns a page at a time, as summaries.
 //! - [`study`]: studies, named sets of runs (configurations x seeds) and their status.
 //! - [`runner`]: drives one run through its rounds, a state machine from queued to done.
+//! - [`extension`]: a succeeded run given more evaluations (ExtendRun), going on from its last
+//!   round to end as one run of the total budget would.
 //! - [`registry`]: runs and studies by id, in creation order, whole or a page at a time.
 //! - [`scheduler`]: the one queue all runs share, served fairly; worker sessions, their free
 //!   slots and the tasks leased to them; each run served only by workers of the kind it needs.
@@ -60,6 +63,7 @@ pub mod coordinator;
 pub mod data_folder;
 pub mod deletion;
 pub mod demand;
+pub mod extension;
 pub mod fences;
 pub mod http;
 pub mod listing;

@@ -76,6 +76,23 @@ impl RunHandle {
         });
     }
 
+    /// Takes a succeeded run back to queued with `extended` (its longer spec, its total
+    /// rounds and every round so far), if it is still succeeded; answers whether it was.
+    /// Atomic, so that of two extensions at once only one goes ahead.
+    pub fn reopen(&self, extended: impl FnOnce(&mut Run)) -> bool {
+        let mut reopened = false;
+        self.status.send_if_modified(|run| {
+            if run.state() != RunState::Succeeded {
+                return false;
+            }
+            extended(run);
+            run.set_state(RunState::Queued);
+            reopened = true;
+            true
+        });
+        reopened
+    }
+
     pub fn subscribe(&self) -> watch::Receiver<Run> {
         self.status.subscribe()
     }

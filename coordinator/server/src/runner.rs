@@ -1,6 +1,7 @@
 //! Drives one run: queued, running round after round, then succeeded, failed or cancelled.
 //!
-//! Round 0 evaluates the initial gait; each later round mutates the best gait into the run's
+//! Round 0 evaluates the initial gait (the spec's warm start, or the random one of its seed);
+//! each later round mutates the best gait into the run's
 //! candidates, queues them all at once, waits for every result, and keeps the best if it walks
 //! farther. Each round's record carries the best fitness so far and the time of each phase.
 //! A candidate whose evaluation failed (a diverged simulation) cannot win its round; if the
@@ -267,7 +268,10 @@ impl Runner {
     /// Round 0: the initial gait, evaluated alone.
     async fn initial_round(&self) -> Result<Selected, Stop> {
         let started = Instant::now();
-        let initial = self.climber.initial();
+        let initial = match &self.spec.initial_gait {
+            Some(warm) => Gait::from(warm.clone()),
+            None => self.climber.initial(),
+        };
         let mutation = started.elapsed();
         let issued = self.issue(0, vec![initial.clone()]);
         let results = self

@@ -15,7 +15,8 @@
 //! be a fingerprint as workers announce it (it is not checked against the workers connected: a
 //! run may wait for its fleet). The `strategy` ([`crate::strategy`]) must be one this
 //! coordinator knows; `restart_after` is for the restarts strategy alone, in
-//! 1..=[`MAX_RESTART_AFTER`].
+//! 1..=[`MAX_RESTART_AFTER`]; CMA-ES needs at least 2 candidates a round. A warm start's
+//! `initial_gait` is checked against the robot once it is known ([`check_initial_gait`]).
 //!
 //! What a run requires of its workers (`requires`, capabilities as workers offer them:
 //! `trot_proto::capabilities`) defaults to [`DEFAULT_REQUIRES`], trot's own worker; a run that
@@ -29,8 +30,8 @@ use crate::strategy::restarts::DEFAULT_RESTART_AFTER;
 use crate::verification::MAX_REPLICAS;
 use trot_proto::capabilities::{Capabilities, CapabilityError, RAPIER};
 use trot_proto::{MutationRule, RunSpec, Strategy};
-use trot_worker::EpisodeSettings;
 use trot_worker::episode::OutOfRange;
+use trot_worker::{EpisodeSettings, GaitBounds, GaitError};
 use trot_worker::fingerprint::{Fingerprint, MalformedFingerprint};
 
 /// Most candidates per round: a round of this many is issued to as many worker sessions at
@@ -169,9 +170,14 @@ pub enum SpecError {
     Requires(CapabilityError),
     #[error(
         "strategy = {0}: not a strategy this coordinator knows (STRATEGY_HILL_CLIMBER = 1, \
-         STRATEGY_ADAPTIVE = 2, STRATEGY_RESTARTS = 3)"
+         STRATEGY_ADAPTIVE = 2, STRATEGY_RESTARTS = 3, STRATEGY_CMA_ES = 4)"
     )]
     UnknownStrategy(i32),
+    #[error(
+        "candidates = {0}: STRATEGY_CMA_ES needs at least 2 candidates a round (with one it has \
+         nothing to select from)"
+    )]
+    CmaCandidates(u32),
     #[error(
         "restart_after = {0}: the restarts strategy needs 1..={MAX_RESTART_AFTER} rounds \
          without improvement before a restart"
@@ -179,6 +185,8 @@ pub enum SpecError {
     RestartAfter(u32),
     #[error("restart_after = {after}: only the restarts strategy takes it, not {strategy}")]
     RestartAfterUnused { after: u32, strategy: &'static str },
+    #[error("initial_gait: {0}")]
+    InitialGait(GaitError),
 }
 
 /// Checks `spec` and returns the mutation and the strategy it asks for.
@@ -242,6 +250,10 @@ fn strategy(spec: &RunSpec) -> Result<Choice, SpecError> {
     let choice = match strategy {
         Strategy::Unspecified | Strategy::HillClimber => Choice::HillClimber,
         Strategy::Adaptive => Choice::Adaptive,
+        Strategy::CmaEs if spec.candidates < 2 => {
+            return Err(SpecError::CmaCandidates(spec.candidates));
+        }
+        Strategy::CmaEs => Choice::CmaEs,
         Strategy::Restarts if (1..=MAX_RESTART_AFTER).contains(&after) => {
             return Ok(Choice::Restarts { after });
         }
@@ -254,6 +266,17 @@ fn strategy(spec: &RunSpec) -> Result<Choice, SpecError> {
         });
     }
     Ok(choice)
+}
+
+/// Checks the warm start's gait, if `spec` gives one, against the robot's `bounds`: one
+/// value per driven joint in each field, each finite and within its bounds.
+pub fn check_initial_gait(spec: &RunSpec, bounds: &GaitBounds) -> Result<(), SpecError> {
+    match &spec.initial_gait {
+        Some(gait) => bounds
+            .check(&gait.clone().into())
+            .map_err(SpecError::InitialGait),
+        None => Ok(()),
+    }
 }
 
 /// Rounds after the initial gait.
@@ -285,6 +308,7 @@ mod tests {
             requires: vec![RAPIER.into()],
             strategy: Strategy::HillClimber as i32,
             restart_after: 0,
+            initial_gait: None,
         }
     }
 
@@ -461,11 +485,16 @@ mod tests {
         );
         let adaptive = resolve(good_but(|s| s.set_strategy(Strategy::Adaptive)));
         assert_eq!(check(&adaptive).unwrap().strategy, Choice::Adaptive);
+        let cma = resolve(good_but(|s| {
+            s.set_strategy(Strategy::CmaEs);
+            s.candidates = 2;
+        }));
+        assert_eq!(check(&cma).unwrap().strategy, Choice::CmaEs);
         let cases = [
             (
                 good_but(|s| s.strategy = 9),
                 "strategy = 9: not a strategy this coordinator knows (STRATEGY_HILL_CLIMBER = 1, \
-                 STRATEGY_ADAPTIVE = 2, STRATEGY_RESTARTS = 3)",
+                 STRATEGY_ADAPTIVE = 2, STRATEGY_RESTARTS = 3, STRATEGY_CMA_ES = 4)",
             ),
             (
                 good_but(|s| s.set_strategy(Strategy::Restarts)),
@@ -479,6 +508,14 @@ mod tests {
                 }),
                 "restart_after = 1000001: the restarts strategy needs 1..=1000000 rounds \
                  without improvement before a restart",
+            ),
+            (
+                good_but(|s| {
+                    s.set_strategy(Strategy::CmaEs);
+                    s.candidates = 1;
+                }),
+                "candidates = 1: STRATEGY_CMA_ES needs at least 2 candidates a round (with one \
+                 it has nothing to select from)",
             ),
             (
                 good_but(|s| {

@@ -66,6 +66,7 @@ pub(super) fn spec(
             mutation_rate: crate::cli::DEFAULT_MUTATION_RATE,
         },
         strategy: StrategyArgs::default(),
+        initial_gait: None,
         episode,
         verification: VerificationArgs { replicas: 1 },
         serving: ServingArgs::default(),

@@ -46,6 +46,10 @@ pub fn create_request(spec: &RunSpecArgs) -> anyhow::Result<proto::CreateRunRequ
         candidates: spec.candidates,
         seed: Some(spec.seed),
         replicas: spec.verification.replicas,
+        initial_gait: match &spec.initial_gait {
+            Some(path) => Some(super::read_gait(path)?.into()),
+            None => None,
+        },
         ..strategy_spec(&spec.strategy, base)
     };
     trot_coordinator::spec::check(&spec).map_err(|e| InvalidInput(e.to_string()))?;
@@ -63,6 +67,7 @@ fn strategy_spec(args: &StrategyArgs, base: proto::RunSpec) -> proto::RunSpec {
         StrategyArg::HillClimber => (proto::Strategy::HillClimber, 0),
         StrategyArg::Adaptive => (proto::Strategy::Adaptive, 0),
         StrategyArg::Restarts => (proto::Strategy::Restarts, DEFAULT_RESTART_AFTER),
+        StrategyArg::CmaEs => (proto::Strategy::CmaEs, 0),
     };
     proto::RunSpec {
         strategy: strategy as i32,

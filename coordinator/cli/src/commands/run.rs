@@ -49,6 +49,22 @@ pub async fn run(command: &RunCommand) -> anyhow::Result<()> {
             super::print(&describe(&run)?)
         }
         RunCommand::Cancel { id, coordinator } => cancel::<proto::Run>(coordinator, id).await,
+        RunCommand::Extend {
+            id,
+            evaluations,
+            coordinator,
+        } => {
+            let request = proto::ExtendRunRequest {
+                id: id.clone(),
+                evaluations: *evaluations,
+            };
+            let run = connect(coordinator)
+                .await?
+                .extend_run(request)
+                .await?
+                .into_inner();
+            super::print(&format!("{}\n", run.id))
+        }
         RunCommand::Delete { id, coordinator } => {
             let request = proto::DeleteRunRequest { id: id.clone() };
             let deleted = connect(coordinator)

@@ -79,6 +79,9 @@ struct SpecView {
     /// Flat rounds before a restart; absent but for the restarts strategy.
     #[serde(skip_serializing_if = "Option::is_none")]
     restart_after: Option<u32>,
+    /// The warm start's gait; absent for a run that started from a random gait.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    initial_gait: Option<Gait>,
 }
 
 #[derive(Debug, Serialize)]
@@ -114,6 +117,16 @@ enum StrategyStateView {
         flat_rounds: u32,
         restarts: u32,
     },
+    /// CMA-ES's distribution in the normalised parameter space (CmaState).
+    Cma {
+        mean: Vec<f64>,
+        sigma: f64,
+        /// n x n, row-major.
+        covariance: Vec<f64>,
+        path_sigma: Vec<f64>,
+        path_c: Vec<f64>,
+        generation: u32,
+    },
 }
 
 impl StrategyStateView {
@@ -126,6 +139,14 @@ impl StrategyStateView {
                 current_fitness: r.current_fitness.is_finite().then_some(r.current_fitness),
                 flat_rounds: r.flat_rounds,
                 restarts: r.restarts,
+            },
+            State::Cma(c) => StrategyStateView::Cma {
+                mean: c.mean.clone(),
+                sigma: c.sigma,
+                covariance: c.covariance.clone(),
+                path_sigma: c.path_sigma.clone(),
+                path_c: c.path_c.clone(),
+                generation: c.generation,
             },
         })
     }
@@ -178,6 +199,7 @@ impl From<&proto::Run> for RunSummaryView {
                 strategy: strategy_name(&spec),
                 restart_after: (spec.strategy() == proto::Strategy::Restarts)
                     .then_some(spec.restart_after),
+                initial_gait: spec.initial_gait.clone().map(Gait::from),
             },
             round: run.round,
             total_rounds: run.total_rounds,

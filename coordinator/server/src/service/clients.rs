@@ -1,4 +1,4 @@
-//! `trot.v1.TrotService`: create, get, list, watch, cancel and delete runs; upload and list
+//! `trot.v1.TrotService`: create, get, list, watch, cancel, extend and delete runs; upload and list
 //! robot bundles; list workers and clear their fences. Its study calls are in [`super::studies`], its Backup in
 //! [`super::backups`]; deletions are [`crate::deletion`]'s.
 //!
@@ -15,7 +15,7 @@ use crate::deletion::{self, Deleted};
 use crate::fences::Unfence;
 use crate::run::RunHandle;
 use crate::store::StoreError;
-use crate::{listing, run_history, run_updates, spec};
+use crate::{extension, listing, run_history, run_updates, spec};
 use std::pin::Pin;
 use std::sync::Arc;
 use tokio_stream::wrappers::ReceiverStream;
@@ -73,6 +73,7 @@ impl TrotService for Clients {
             .coordinator
             .robot_bundle(request.bundle, request.robot)
             .await?;
+        spec::check_initial_gait(&spec, &bundle.accepted.bounds)?;
         spec::name_robot(&mut spec, &bundle.accepted.robot);
         let run = Coordinator::new_run(spec, &bundle.hash);
         self.coordinator
@@ -123,6 +124,15 @@ impl TrotService for Clients {
             run.ended().await;
         }
         Ok(Response::new(self.whole(&run)?))
+    }
+
+    async fn extend_run(
+        &self,
+        request: Request<proto::ExtendRunRequest>,
+    ) -> Result<Response<proto::Run>, Status> {
+        let request = request.into_inner();
+        let run = extension::extend(&self.coordinator, &request.id, request.evaluations).await?;
+        Ok(Response::new(run))
     }
 
     async fn upload_bundle(

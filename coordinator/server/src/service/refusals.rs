@@ -4,7 +4,8 @@
 //! never accepted NOT_FOUND, and so is clearing the fence of a worker that has none (exit 3);
 //! an autoscaler's bad `slotsPerWorker` is INVALID_ARGUMENT and an unknown metric NOT_FOUND;
 //! deleting an unknown run or study is NOT_FOUND, an unfinished one (or a run of a study)
-//! FAILED_PRECONDITION (clients exit 4); a backup the store could not give, INTERNAL (or
+//! FAILED_PRECONDITION (clients exit 4), and so is extending a run that has not succeeded or
+//! is a study's (a bad count of evaluations to add is INVALID_ARGUMENT); a backup the store could not give, INTERNAL (or
 //! UNAVAILABLE while the store stays locked, to try again); the message is the error's, word
 //! for word.
 
@@ -12,6 +13,7 @@ use crate::bundles::Unavailable;
 use crate::capacity::AtCapacity;
 use crate::coordinator::BundleRefused;
 use crate::deletion::DeleteError;
+use crate::extension::ExtendError;
 use crate::demand::{TargetError, UnknownMetric};
 use crate::fences::UnfenceError;
 use crate::listing::PageError;
@@ -108,6 +110,24 @@ impl From<DeleteError> for Status {
             | DeleteError::InStudy { .. }
             | DeleteError::StudyUnfinished { .. } => Status::failed_precondition(error.to_string()),
             DeleteError::Store(_) => Status::internal(error.to_string()),
+        }
+    }
+}
+
+impl From<ExtendError> for Status {
+    fn from(error: ExtendError) -> Status {
+        match error {
+            ExtendError::UnknownRun(_) => Status::not_found(error.to_string()),
+            ExtendError::NotSucceeded { .. } | ExtendError::InStudy { .. } => {
+                Status::failed_precondition(error.to_string())
+            }
+            ExtendError::Evaluations { .. } | ExtendError::Spec(_) => {
+                Status::invalid_argument(error.to_string())
+            }
+            ExtendError::AtCapacity(_) => Status::resource_exhausted(error.to_string()),
+            ExtendError::Bundle { .. } | ExtendError::Store(_) | ExtendError::Interrupted(_) => {
+                Status::internal(error.to_string())
+            }
         }
     }
 }

@@ -47,6 +47,7 @@ pub async fn create(
     let bundle = coordinator
         .robot_bundle(request.bundle, request.robot)
         .await?;
+    spec::check_initial_gait(&plans[0].spec, &bundle.accepted.bounds)?;
     let mut spec = spec;
     if let Some(base) = spec.base.as_mut() {
         spec::name_robot(base, &bundle.accepted.robot);

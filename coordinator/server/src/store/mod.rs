@@ -203,6 +203,28 @@ impl Store {
         Ok(())
     }
 
+    /// Stores run `id`'s longer spec (an extension) with its total rounds, and the run
+    /// queued again, so that a restart resumes it with its new budget.
+    pub fn extend_run(
+        &self,
+        id: &str,
+        spec: &proto::RunSpec,
+        total_rounds: u32,
+    ) -> Result<(), StoreError> {
+        self.lock().execute(
+            "UPDATE runs SET spec = ?2, evaluations = ?3, total_rounds = ?4, state = ?5,
+             error = '' WHERE id = ?1",
+            params![
+                id,
+                spec.encode_to_vec(),
+                spec.evaluations as i64,
+                total_rounds,
+                state_name(RunState::Queued),
+            ],
+        )?;
+        Ok(())
+    }
+
     /// Commits one round and its evaluations, all or nothing.
     pub fn commit_round(
         &self,

@@ -12,10 +12,11 @@
 //!
 //! The strategies, one file each: [`hill_climber`] (the paper's, the default), [`adaptive`]
 //! (a (1+lambda)-ES with the one-fifth success rule), [`restarts`] (the hill-climber
-//! restarted from a fresh random gait after R rounds without improvement). docs/cluster.md,
-//! "Strategies".
+//! restarted from a fresh random gait after R rounds without improvement), [`cma_es`]
+//! (CMA-ES, lambda = M, on the gait's normalised parameters). docs/cluster.md, "Strategies".
 
 pub mod adaptive;
+pub mod cma_es;
 pub mod hill_climber;
 pub mod restarts;
 
@@ -44,6 +45,7 @@ pub enum Choice {
     Restarts {
         after: u32,
     },
+    CmaEs,
 }
 
 /// Why a stored strategy state cannot be resumed from.
@@ -55,6 +57,8 @@ pub enum StateError {
     NoGait,
     #[error("the stored current gait does not fit the robot: {0}")]
     Gait(GaitError),
+    #[error("the stored CMA-ES state is malformed: {0}")]
+    Malformed(String),
 }
 
 /// The strategy `choice` with its climb at `parent`: for a new run, the initial gait
@@ -94,6 +98,11 @@ pub fn build(
                     expected: "restarts",
                 });
             }
+        },
+        Choice::CmaEs => match state {
+            None => Box::new(cma_es::CmaEs::new(climber, parent)),
+            Some(State::Cma(s)) => Box::new(cma_es::CmaEs::resume(climber, s)?),
+            Some(_) => return Err(StateError::WrongKind { expected: "cma-es" }),
         },
     })
 }
@@ -201,6 +210,7 @@ mod tests {
         for (choice, expected) in [
             (Choice::HillClimber, "hill-climber"),
             (Choice::Restarts { after: 3 }, "restarts"),
+            (Choice::CmaEs, "cma-es"),
         ] {
             let error = build(choice, c.clone(), start(&c, 0.0), Some(&adaptive))
                 .err()
