@@ -1,5 +1,6 @@
 //! Studies end to end on real processes: `trot study split` on a coordinator with workers
-//! writes a complete report, its configurations start from the same initial gait per seed
+//! writes a complete report, a tiny `trot study strategies` completes with paired seeds and a
+//! report naming each strategy, its configurations start from the same initial gait per seed
 //! index, the study outlives a coordinator restart, and one SIGKILLed mid-study finishes as if
 //! undisturbed, its follower carrying on; a local-cluster study; and bad studies
 //! (duplicates, budgets that do not divide, an existing output folder, an unknown id) are
@@ -55,6 +56,57 @@ fn files_in(folder: &Path) -> Vec<String> {
         .collect();
     names.sort();
     names
+}
+
+#[test]
+fn a_tiny_strategies_study_completes_and_its_report_names_each_strategy() {
+    let cluster = Cluster::start(2);
+    let out = temp_dir();
+    let report = out.path().join("report");
+    let output = cluster.client(&[
+        "study",
+        "strategies",
+        "--strategies",
+        "hill-climber,cma-es",
+        "--evaluations",
+        "8",
+        "--candidates",
+        "4",
+        "--seeds",
+        "2",
+        "--duration",
+        "0.5",
+        "--out",
+        report.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    let id = study_id(&output.stderr);
+    let study = json_of(&cluster.client(&["study", "get", &id, "--json"]));
+    assert_eq!(study["state"], "succeeded", "{study}");
+    assert_eq!(study["kind"], "strategies");
+    // Paired seeds: the same seeds, so the same initial gait, in both configurations.
+    let runs = study["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 4);
+    for seed_index in 0..2 {
+        let specs: Vec<serde_json::Value> = runs
+            .iter()
+            .filter(|r| r["seed_index"] == seed_index)
+            .map(|r| cluster.run_status(r["id"].as_str().unwrap()))
+            .collect();
+        assert_eq!(specs[0]["spec"]["seed"], specs[1]["spec"]["seed"]);
+        assert_eq!(
+            specs[0]["rounds"][0]["best_fitness"],
+            specs[1]["rounds"][0]["best_fitness"]
+        );
+    }
+    let markdown = std::fs::read_to_string(report.join("report.md")).unwrap();
+    for name in ["hill-climber", "cma-es", "## Strategies, seed by seed", "minus hill-climber"] {
+        assert!(markdown.contains(name), "no {name} in {markdown}");
+    }
+    let summary = std::fs::read_to_string(report.join("summary.json")).unwrap();
+    assert!(summary.contains("paired_vs_first"), "{summary}");
+    assert!(files_in(&report.join("plots")).contains(&"best-so-far.svg".to_string()));
 }
 
 #[test]

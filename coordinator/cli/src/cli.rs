@@ -368,6 +368,31 @@ pub enum StudyCommand {
         #[command(flatten)]
         study: StudyArgs,
     },
+    /// Search strategies compared at equal budgets, with paired seeds (issue 15).
+    Strategies {
+        /// Strategies, one configuration each (comma-separated); each is compared with the
+        /// first, seed by seed.
+        #[arg(
+            long,
+            value_enum,
+            value_delimiter = ',',
+            default_values_t = [
+                StrategyArg::HillClimber,
+                StrategyArg::Adaptive,
+                StrategyArg::Restarts,
+                StrategyArg::CmaEs,
+            ]
+        )]
+        strategies: Vec<StrategyArg>,
+        /// The evaluation budget of every run.
+        #[arg(long, default_value_t = 400)]
+        evaluations: u64,
+        /// Candidates per round in every configuration (lambda for CMA-ES: at least 2).
+        #[arg(long, default_value_t = 4)]
+        candidates: u32,
+        #[command(flatten)]
+        study: StudyArgs,
+    },
     /// Simulated durations, compared by walking speed (the paper's figure 6).
     Duration {
         /// Measured seconds per episode, one configuration each (comma-separated).
@@ -455,6 +480,10 @@ pub struct StudyArgs {
     pub out: ReportOut,
     #[command(flatten)]
     pub mutation: MutationArgs,
+    /// Every run's strategy (a strategies study takes --strategies instead; its
+    /// --restart-after is the restarts configuration's).
+    #[command(flatten)]
+    pub strategy: StrategyArgs,
     #[command(flatten)]
     pub episode: EpisodeArgs,
     #[command(flatten)]
@@ -472,8 +501,9 @@ pub struct StrategyArgs {
     /// --restart-after rounds without improvement, keeping the best ever; or CMA-ES
     /// (lambda = --candidates, at least 2; step size starting at --mutation-scale, in units of
     /// each parameter's range).
-    #[arg(long, value_enum, default_value_t = StrategyArg::HillClimber)]
-    pub strategy: StrategyArg,
+    /// [default: hill-climber]
+    #[arg(long, value_enum)]
+    pub strategy: Option<StrategyArg>,
     /// With --strategy restarts: rounds in a row without improvement before a restart
     /// [default: 10].
     #[arg(long, value_name = "R")]

@@ -19,7 +19,77 @@ pub fn compare(summary: &StudySummary) -> Comparison {
         StudyKind::Split => split(summary),
         StudyKind::Iterations => iterations(summary),
         StudyKind::Duration => duration(summary),
+        StudyKind::Strategies => strategies(summary),
     }
+}
+
+/// Strategies beside the first (the hill-climber, the paper's, by default): the paper has no
+/// figure of them, only its closing words that greedy climbing "is also prone to local optima"
+/// and that adaptive mutation rates or hybrid methods might do better; so each is set beside
+/// the first configuration seed by seed, with the paired difference's 95% interval.
+fn strategies(summary: &StudySummary) -> Comparison {
+    let first = &summary.configs[0];
+    let interval = |s: &Spread| match s.ci95_half {
+        Some(half) => {
+            let (lo, hi) = s.ci95();
+            format!("{:+.3} [{lo:+.3}, {hi:+.3}]", s.mean)
+        }
+        None => format!("{:+.3} (one pair)", s.mean),
+    };
+    let mut table = Table::new(&[
+        "strategy",
+        "distance (m), mean [95%]",
+        &format!("minus {} (m), paired mean [95%]", first.label),
+        "pairs",
+    ]);
+    let mut statements = Vec::new();
+    for c in &summary.configs {
+        let distance = c.final_fitness.as_ref().map_or("all runs failed".into(), |s| {
+            let (lo, hi) = s.ci95();
+            format!("{:.3} [{lo:.3}, {hi:.3}]", s.mean)
+        });
+        let (paired, pairs) = match (&c.paired_vs_first, std::ptr::eq(c, first)) {
+            (_, true) => ("(the reference)".to_string(), String::new()),
+            (Some(d), false) => (interval(d), d.n.to_string()),
+            (None, false) => ("no pair succeeded".to_string(), "0".into()),
+        };
+        table
+            .rows
+            .push(vec![c.label.clone(), distance, paired, pairs]);
+        if let Some(d) = &c.paired_vs_first {
+            let (lo, hi) = d.ci95();
+            let verdict = match d.ci95_half {
+                None => "one pair: no interval",
+                Some(_) if lo > 0.0 => "farther, the interval excludes 0",
+                Some(_) if hi < 0.0 => "shorter, the interval excludes 0",
+                Some(_) => "no difference shown at 95%",
+            };
+            statements.push(format!(
+                "{} against {}: {} m per paired seed ({verdict}).",
+                c.label,
+                first.label,
+                interval(d)
+            ));
+        }
+    }
+    statements.insert(
+        0,
+        match summary.best() {
+            Some(best) => format!(
+                "Best strategy here by mean distance: {} ({:.3} m); order: {}.",
+                best.label,
+                best.mean_fitness(),
+                ranking(
+                    summary
+                        .configs
+                        .iter()
+                        .map(|c| (c.label.as_str(), c.mean_fitness()))
+                )
+            ),
+            None => "Every run failed: no strategy to rank.".into(),
+        },
+    );
+    Comparison { table, statements }
 }
 
 /// Whether a ratio says "grows", "shrinks" or "stays flat" (within 10%).

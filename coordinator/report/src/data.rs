@@ -14,6 +14,8 @@ pub enum StudyKind {
     Iterations,
     /// The simulated duration of an episode (the paper's figure 6).
     Duration,
+    /// Search strategies at equal budgets, paired seed by seed against the first (issue 15).
+    Strategies,
 }
 
 #[derive(Debug, Clone)]

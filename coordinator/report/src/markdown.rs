@@ -75,10 +75,23 @@ pub fn report(summary: &StudySummary, plots: &[Plot], film: &[Plot]) -> String {
         embed(&mut md, film);
     }
 
-    md += "## Beside the paper\n\n\
-           The paper's figures were measured in PyBullet on its own robot, with candidates \
-           evaluated one after another; this study ran on another simulator and robot, with \
-           candidates in parallel. So the comparison is of shapes and ratios, not metres.\n\n";
+    md += match summary.kind {
+        StudyKind::Strategies => {
+            "## Strategies, seed by seed\n\n\
+             The paper has no figure of other strategies: it ends saying that greedy climbing \
+             \"is also prone to local optima\" and that adaptive mutation rates or hybrid \
+             methods might do better. Each strategy ran at the same budget from the same seeds \
+             (so from the same initial gait) as the first; the paired difference is its final \
+             distance minus the first's for the same seed, with the 95% Student t interval of \
+             the mean difference.\n\n"
+        }
+        _ => {
+            "## Beside the paper\n\n\
+             The paper's figures were measured in PyBullet on its own robot, with candidates \
+             evaluated one after another; this study ran on another simulator and robot, with \
+             candidates in parallel. So the comparison is of shapes and ratios, not metres.\n\n"
+        }
+    };
     let comparison = compare(summary);
     md += &comparison.table.markdown();
     md += "\n";
@@ -97,6 +110,7 @@ fn kind_name(kind: StudyKind) -> &'static str {
         StudyKind::Split => "split (iterations x candidates)",
         StudyKind::Iterations => "iterations",
         StudyKind::Duration => "duration",
+        StudyKind::Strategies => "strategies",
     }
 }
 

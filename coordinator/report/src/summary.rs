@@ -1,6 +1,7 @@
 //! The numbers of a study, per configuration: the spread of the final distance over the seeds
-//! that succeeded, wall time against the sequential equivalent, and the time per phase per
-//! round; and for the whole study, its parallel speed-up. `summary.json` is this, serialised;
+//! that succeeded, wall time against the sequential equivalent, the time per phase per round,
+//! and in a strategies study the paired difference from the first configuration; and for the
+//! whole study, its parallel speed-up. `summary.json` is this, serialised;
 //! the tables, plots and comparison read it too.
 //!
 //! The speed-up is the study's, not a configuration's: the runs of a study share the cluster's
@@ -47,6 +48,11 @@ pub struct ConfigSummary {
     pub final_fitness: Option<Spread>,
     /// Final distance / duration (m/s).
     pub speed_m_per_s: Option<Spread>,
+    /// Strategies studies, but the first configuration: its final distance minus the first
+    /// configuration's, seed index by seed index (the same seed, so the same initial gait),
+    /// over the seeds where both succeeded.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub paired_vs_first: Option<Spread>,
     pub seeds: Vec<SeedValue>,
     pub mean_wall_s: Option<f64>,
     /// Mean of the summed episode times: the wall time of one worker doing it all.
@@ -99,7 +105,17 @@ pub fn summarise(study: &StudyData) -> Result<StudySummary, ReportError> {
         kind: study.kind,
         robot: study.robot.clone(),
         worker_slots: study.worker_slots,
-        configs: study.configs.iter().map(summarise_config).collect(),
+        configs: study
+            .configs
+            .iter()
+            .map(|config| ConfigSummary {
+                paired_vs_first: match study.kind {
+                    StudyKind::Strategies => paired(&study.configs[0], config),
+                    _ => None,
+                },
+                ..summarise_config(config)
+            })
+            .collect(),
         cluster: cluster_use(study),
     })
 }
@@ -113,6 +129,27 @@ fn cluster_use(study: &StudyData) -> ClusterUse {
         sequential_s,
         speedup: (wall_s > 0.0).then(|| sequential_s / wall_s),
     }
+}
+
+/// `config`'s final distance minus `first`'s, seed index by seed index where both succeeded;
+/// none for the first itself or without a pair.
+fn paired(first: &ConfigData, config: &ConfigData) -> Option<Spread> {
+    if std::ptr::eq(first, config) {
+        return None;
+    }
+    let differences: Vec<f64> = config
+        .runs
+        .iter()
+        .filter(|r| r.succeeded())
+        .filter_map(|r| {
+            let twin = first
+                .runs
+                .iter()
+                .find(|f| f.seed_index == r.seed_index && f.succeeded())?;
+            Some(r.final_fitness - twin.final_fitness)
+        })
+        .collect();
+    Spread::of(&differences)
 }
 
 fn summarise_config(config: &ConfigData) -> ConfigSummary {
@@ -143,6 +180,7 @@ fn summarise_config(config: &ConfigData) -> ConfigSummary {
             .collect(),
         final_fitness: Spread::of(&fitness),
         speed_m_per_s: Spread::of(&speeds).filter(|_| config.duration_s > 0.0),
+        paired_vs_first: None,
         seeds: config
             .runs
             .iter()

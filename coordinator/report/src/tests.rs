@@ -23,6 +23,9 @@ fn study(kind: StudyKind) -> StudyData {
                 StudyKind::Split => format!("{iterations}x{candidates}"),
                 StudyKind::Iterations => format!("{} evaluations", 4000 / (i + 1)),
                 StudyKind::Duration => format!("{duration_s} s"),
+                StudyKind::Strategies => {
+                    ["hill-climber", "adaptive", "restarts (R = 10)", "cma-es"][i].to_string()
+                }
             };
             let runs = (0..3)
                 .map(|seed| run(i, seed, iterations, candidates))
@@ -104,7 +107,12 @@ fn written(kind: StudyKind) -> (tempfile::TempDir, std::path::PathBuf, Summary) 
 
 #[test]
 fn a_report_has_every_file_and_its_plots_draw() {
-    for kind in [StudyKind::Split, StudyKind::Iterations, StudyKind::Duration] {
+    for kind in [
+        StudyKind::Split,
+        StudyKind::Iterations,
+        StudyKind::Duration,
+        StudyKind::Strategies,
+    ] {
         let (_root, out, summary) = written(kind);
         assert_eq!(summary.report, out.join("report.md"));
         for file in ["runs.csv", "rounds.csv", "summary.json", "report.md"] {
@@ -422,4 +430,26 @@ fn a_report_shows_the_best_gait_when_given_its_trace() {
     assert!(report.contains("## The best run's gait"));
     assert!(report.contains("(plots/filmstrip.png)") && report.contains("(plots/joints.png)"));
     assert_png(&out.join("plots/filmstrip.png"));
+}
+
+#[test]
+fn a_strategies_report_names_each_strategy_with_its_paired_difference() {
+    let (_root, out, _) = written(StudyKind::Strategies);
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(&out.join("summary.json"))).unwrap();
+    let configs = summary["configs"].as_array().unwrap();
+    assert!(configs[0].get("paired_vs_first").is_none());
+    // Config 3 walks 0.6 m less than config 0 on every seed: a paired difference of -0.6
+    // with no spread; config 1 failed on seed 0, so it has two pairs.
+    let cma = &configs[3]["paired_vs_first"];
+    assert!((cma["mean"].as_f64().unwrap() + 0.6).abs() < 1e-12, "{cma}");
+    assert_eq!(cma["n"], 3);
+    assert_eq!(configs[1]["paired_vs_first"]["n"], 2);
+    let report = read(&out.join("report.md"));
+    assert!(report.contains("## Strategies, seed by seed"), "{report}");
+    for name in ["hill-climber", "adaptive", "restarts (R = 10)", "cma-es"] {
+        assert!(report.contains(name), "{name} not named");
+    }
+    assert!(report.contains("cma-es against hill-climber: -0.600"), "{report}");
+    assert!(report.contains("shorter, the interval excludes 0"), "{report}");
 }

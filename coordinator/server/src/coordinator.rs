@@ -316,16 +316,16 @@ impl Coordinator {
     }
 
     /// Lists new runs (already in the store) in the places reserved for them and starts
-    /// driving them.
+    /// driving them, each with its search.
     pub fn launch(
         &self,
         reservation: Reservation<'_>,
-        runs: Vec<Arc<RunHandle>>,
+        runs: Vec<(Arc<RunHandle>, Search)>,
         accepted: &Accepted,
-        search: Search,
     ) {
-        reservation.admit(&self.runs, &runs);
-        for run in runs {
+        let handles: Vec<Arc<RunHandle>> = runs.iter().map(|(run, _)| run.clone()).collect();
+        reservation.admit(&self.runs, &handles);
+        for (run, search) in runs {
             self.start(run, accepted.bounds.clone(), search);
         }
     }

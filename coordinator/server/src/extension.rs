@@ -119,7 +119,7 @@ pub async fn extend(
     }
     tracing::info!(run = %id, evaluations = more, total_rounds, "run extended");
     let answer = run.summary();
-    coordinator.launch(reservation, vec![run], &accepted, search);
+    coordinator.launch(reservation, vec![(run, search)], &accepted);
     Ok(answer)
 }
 

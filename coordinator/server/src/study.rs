@@ -7,13 +7,15 @@
 //!
 //! The seed rule gives common random numbers: the run for seed index `i` has seed
 //! `first_seed + i` in every configuration, and since the climber draws the initial gait from
-//! the seed alone, paired runs start from the same gait.
+//! the seed alone, paired runs start from the same gait. A configuration may name its own
+//! strategy (a strategies study compares them so, paired seed by seed); one that names none
+//! runs the base spec's.
 
 use crate::registry::Registry;
 use crate::run::{Runs, has_ended, is_finished};
 use crate::spec::{self, SpecError};
 use std::collections::BTreeSet;
-use trot_proto::{self as proto, RunSpec, RunState, StudyKind};
+use trot_proto::{self as proto, RunSpec, RunState, Strategy, StudyKind};
 
 /// Most configurations in one study.
 pub const MAX_CONFIGS: usize = 64;
@@ -39,7 +41,7 @@ pub struct Member {
 /// A study refused, naming the field (and, for a configuration, its index and label).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StudyError {
-    #[error("kind: missing (split, iterations or duration)")]
+    #[error("kind: missing (split, iterations, duration or strategies)")]
     MissingKind,
     #[error("name: empty")]
     EmptyName,
@@ -104,9 +106,21 @@ pub fn plan(mut spec: proto::StudySpec) -> Result<(proto::StudySpec, Vec<RunPlan
             settings.duration = config.duration;
         }
         run.settings = Some(settings);
+        if config.strategy != Strategy::Unspecified as i32 {
+            if config.strategy != run.strategy {
+                run.restart_after = 0;
+            }
+            run.strategy = config.strategy;
+        }
+        if config.restart_after > 0 {
+            run.restart_after = config.restart_after;
+        }
+        let run = spec::resolve(run);
         config.evaluations = run.evaluations;
         config.candidates = run.candidates;
         config.duration = settings.duration;
+        config.strategy = run.strategy;
+        config.restart_after = run.restart_after;
         config.label = label(kind, config);
         spec::check(&run).map_err(|error| StudyError::Config {
             index: i,
@@ -117,6 +131,8 @@ pub fn plan(mut spec: proto::StudySpec) -> Result<(proto::StudySpec, Vec<RunPlan
             config.evaluations,
             config.candidates,
             config.duration.to_bits(),
+            config.strategy,
+            config.restart_after,
         );
         if !seen.insert(key) {
             return Err(StudyError::Duplicate {
@@ -156,9 +172,21 @@ fn label(kind: StudyKind, config: &proto::StudyConfig) -> String {
             config.evaluations, config.candidates
         ),
         StudyKind::Duration => format!("{} s", config.duration),
+        StudyKind::Strategies => strategy_label(config),
         StudyKind::Split | StudyKind::Unspecified => {
             format!("{iterations}x{}", config.candidates)
         }
+    }
+}
+
+/// A strategy as the command line names it ("hill-climber", "restarts (R = 10)", ...).
+fn strategy_label(config: &proto::StudyConfig) -> String {
+    match Strategy::try_from(config.strategy) {
+        Ok(Strategy::Unspecified | Strategy::HillClimber) => "hill-climber".into(),
+        Ok(Strategy::Adaptive) => "adaptive".into(),
+        Ok(Strategy::Restarts) => format!("restarts (R = {})", config.restart_after),
+        Ok(Strategy::CmaEs) => "cma-es".into(),
+        Err(_) => format!("strategy {}", config.strategy),
     }
 }
 
@@ -296,6 +324,54 @@ mod tests {
         let mut spec = split(&[1]);
         spec.base.as_mut().unwrap().replicas = 9;
         assert!(refusal(spec).starts_with("configs[0] (40x1): replicas = 9: must be in 0..=3"));
+    }
+
+    #[test]
+    fn a_strategies_study_runs_each_configuration_s_strategy_with_paired_seeds() {
+        let mut spec = split(&[2, 2, 2, 2]);
+        spec.set_kind(StudyKind::Strategies);
+        for (config, strategy) in spec.configs.iter_mut().zip([
+            Strategy::HillClimber,
+            Strategy::Adaptive,
+            Strategy::Restarts,
+            Strategy::CmaEs,
+        ]) {
+            config.set_strategy(strategy);
+        }
+        spec.configs[2].restart_after = 4;
+        let (spec, plans) = plan(spec).unwrap();
+        let labels: Vec<&str> = spec.configs.iter().map(|c| c.label.as_str()).collect();
+        assert_eq!(
+            labels,
+            ["hill-climber", "adaptive", "restarts (R = 4)", "cma-es"]
+        );
+        let of = |config: u32| plans.iter().filter(move |p| p.config == config);
+        assert!(of(2).all(|p| p.spec.restart_after == 4));
+        assert!(of(3).all(|p| p.spec.strategy() == Strategy::CmaEs));
+        for seed_index in 0..3 {
+            let seeds: Vec<_> = plans
+                .iter()
+                .filter(|p| p.seed_index == seed_index)
+                .map(|p| p.spec.seed)
+                .collect();
+            assert_eq!(seeds, [Some(10 + u64::from(seed_index)); 4], "paired seeds");
+        }
+        // Restarts without R take the default; the same strategy twice is a duplicate; CMA-ES
+        // with one candidate is refused naming the configuration.
+        let mut spec = split(&[2, 2]);
+        spec.set_kind(StudyKind::Strategies);
+        spec.configs[0].set_strategy(Strategy::Restarts);
+        spec.configs[1].set_strategy(Strategy::Restarts);
+        let refusal = plan(spec).err().expect("a duplicate").to_string();
+        assert_eq!(
+            refusal,
+            "configs[1] (restarts (R = 10)): a duplicate of an earlier configuration"
+        );
+        let mut spec = split(&[1]);
+        spec.set_kind(StudyKind::Strategies);
+        spec.configs[0].set_strategy(Strategy::CmaEs);
+        let refusal = plan(spec).err().expect("refused").to_string();
+        assert!(refusal.starts_with("configs[0] (cma-es): candidates = 1"), "{refusal}");
     }
 
     #[test]

@@ -60,19 +60,29 @@ pub fn create_request(spec: &RunSpecArgs) -> anyhow::Result<proto::CreateRunRequ
     })
 }
 
-/// `base` with the strategy `args` name; `--restart-after` defaults for the restarts
-/// strategy only, so that one given with another strategy is refused by the check.
-fn strategy_spec(args: &StrategyArgs, base: proto::RunSpec) -> proto::RunSpec {
-    let (strategy, default_after) = match args.strategy {
-        StrategyArg::HillClimber => (proto::Strategy::HillClimber, 0),
-        StrategyArg::Adaptive => (proto::Strategy::Adaptive, 0),
-        StrategyArg::Restarts => (proto::Strategy::Restarts, DEFAULT_RESTART_AFTER),
-        StrategyArg::CmaEs => (proto::Strategy::CmaEs, 0),
+/// `base` with the strategy `args` name (the hill-climber if none); `--restart-after` defaults
+/// for the restarts strategy only, so that one given with another strategy is refused by the
+/// check.
+pub fn strategy_spec(args: &StrategyArgs, base: proto::RunSpec) -> proto::RunSpec {
+    let strategy = args.strategy.unwrap_or_default();
+    let default_after = match strategy {
+        StrategyArg::Restarts => DEFAULT_RESTART_AFTER,
+        _ => 0,
     };
     proto::RunSpec {
-        strategy: strategy as i32,
+        strategy: wire_strategy(strategy) as i32,
         restart_after: args.restart_after.unwrap_or(default_after),
         ..base
+    }
+}
+
+/// The wire's name of a strategy the command line names.
+pub fn wire_strategy(strategy: StrategyArg) -> proto::Strategy {
+    match strategy {
+        StrategyArg::HillClimber => proto::Strategy::HillClimber,
+        StrategyArg::Adaptive => proto::Strategy::Adaptive,
+        StrategyArg::Restarts => proto::Strategy::Restarts,
+        StrategyArg::CmaEs => proto::Strategy::CmaEs,
     }
 }
 

@@ -20,5 +20,12 @@ pub async fn run(args: &UpArgs) -> anyhow::Result<()> {
         (QUICK_EVALUATIONS, QUICK_SEEDS)
     };
     let configs = split_configs(evaluations, &CANDIDATES);
-    conduct(StudyKind::Split, configs, &args.study, seeds).await
+    conduct(
+        StudyKind::Split,
+        configs,
+        &args.study,
+        &args.study.strategy,
+        seeds,
+    )
+    .await
 }

@@ -12,6 +12,7 @@ pub fn kind_name(kind: StudyKind) -> &'static str {
         StudyKind::Split => "split",
         StudyKind::Iterations => "iterations",
         StudyKind::Duration => "duration",
+        StudyKind::Strategies => "strategies",
         StudyKind::Unspecified => "unknown",
     }
 }

@@ -81,7 +81,7 @@ impl TrotService for Clients {
             .insert_run(&run.status())
             .map_err(|e| Status::internal(format!("the store could not record the run: {e}")))?;
         self.coordinator
-            .launch(reservation, vec![run.clone()], &bundle.accepted, search);
+            .launch(reservation, vec![(run.clone(), search)], &bundle.accepted);
         let id = &run.id;
         tracing::info!(run = %id, "run created");
         Ok(Response::new(run.status()))

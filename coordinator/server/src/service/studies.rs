@@ -43,7 +43,10 @@ pub async fn create(
         .ok_or_else(|| Status::invalid_argument("spec: missing"))?;
     let (spec, plans) = study::plan(spec)?;
     let reservation = coordinator.reserve(plans.len())?;
-    let search = spec::check(&plans[0].spec)?;
+    let searches = plans
+        .iter()
+        .map(|plan| spec::check(&plan.spec))
+        .collect::<Result<Vec<_>, _>>()?;
     let bundle = coordinator
         .robot_bundle(request.bundle, request.robot)
         .await?;
@@ -81,7 +84,8 @@ pub async fn create(
         .map_err(|e| Status::internal(format!("the store could not record the study: {e}")))?;
     let record = Arc::new(record);
     coordinator.studies.insert(&record.id, record.clone());
-    coordinator.launch(reservation, runs, &bundle.accepted, search);
+    let runs = runs.into_iter().zip(searches).collect();
+    coordinator.launch(reservation, runs, &bundle.accepted);
     tracing::info!(study = %record.id, runs = record.runs.len(), "study created");
     Ok(record.status(&coordinator.runs))
 }

@@ -2,7 +2,7 @@
 //! it, follow it to the end, then write its report.
 
 use super::report::{self, RESULTS, refuse_existing, report_folder, reportable};
-use crate::cli::{CoordinatorUrl, StudyArgs};
+use crate::cli::{CoordinatorUrl, StrategyArgs, StudyArgs};
 use crate::commands::client::{self, Client, connect};
 use crate::commands::follow::follow;
 use crate::commands::local_cluster::LocalCluster;
@@ -14,11 +14,13 @@ use trot_proto::{self as proto, RunState, StudyConfig, StudyKind};
 /// Runs per configuration when `--seeds` is not given.
 pub const DEFAULT_SEEDS: u32 = 5;
 
-/// Creates the study, follows it to the end and writes its report.
+/// Creates the study, its base spec's strategy `base_strategy`, follows it to the end and
+/// writes its report.
 pub async fn conduct(
     kind: StudyKind,
     configs: Vec<StudyConfig>,
     args: &StudyArgs,
+    base_strategy: &StrategyArgs,
     default_seeds: u32,
 ) -> anyhow::Result<()> {
     if let Some(out) = &args.out.out {
@@ -28,7 +30,7 @@ pub async fn conduct(
         client::base_spec(&args.robot, &args.mutation, &args.episode, &args.serving)?;
     let base = proto::RunSpec {
         replicas: args.verification.replicas,
-        ..base
+        ..client::strategy_spec(base_strategy, base)
     };
     let mut spec = proto::StudySpec {
         name: args.name.clone().unwrap_or_else(|| kind_name(kind).into()),

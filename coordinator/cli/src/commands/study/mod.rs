@@ -8,9 +8,10 @@ mod report;
 
 pub use conduct::{DEFAULT_SEEDS, conduct};
 
-use super::client::{Client, connect};
+use super::client::{Client, connect, wire_strategy};
 use super::tracked::{cancel, watch};
-use crate::cli::StudyCommand;
+use crate::cli::{StrategyArg, StrategyArgs, StudyArgs, StudyCommand};
+use clap::ValueEnum;
 use crate::exit::InvalidInput;
 use crate::views::run::state_name;
 use crate::views::study::{StudyView, describe, table};
@@ -24,7 +25,14 @@ pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
             study,
         } => {
             let configs = split_configs(*evaluations, candidates);
-            conduct(StudyKind::Split, configs, study, DEFAULT_SEEDS).await
+            conduct(
+                StudyKind::Split,
+                configs,
+                study,
+                &study.strategy,
+                DEFAULT_SEEDS,
+            )
+            .await
         }
         StudyCommand::Iterations {
             evaluations,
@@ -40,6 +48,23 @@ pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
                 StudyKind::Iterations,
                 configs.collect(),
                 study,
+                &study.strategy,
+                DEFAULT_SEEDS,
+            )
+            .await
+        }
+        StudyCommand::Strategies {
+            strategies,
+            evaluations,
+            candidates,
+            study,
+        } => {
+            let configs = strategy_configs(strategies, *evaluations, *candidates, study)?;
+            conduct(
+                StudyKind::Strategies,
+                configs,
+                study,
+                &StrategyArgs::default(),
                 DEFAULT_SEEDS,
             )
             .await
@@ -56,7 +81,14 @@ pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
                 duration,
                 ..Default::default()
             });
-            conduct(StudyKind::Duration, configs.collect(), study, DEFAULT_SEEDS).await
+            conduct(
+                StudyKind::Duration,
+                configs.collect(),
+                study,
+                &study.strategy,
+                DEFAULT_SEEDS,
+            )
+            .await
         }
         StudyCommand::Get {
             id,
@@ -123,6 +155,46 @@ pub fn split_configs(evaluations: u64, candidates: &[u32]) -> Vec<StudyConfig> {
             ..Default::default()
         })
         .collect()
+}
+
+/// A strategies study's configurations: one per strategy, at one budget; `--restart-after`
+/// is the restarts configuration's, and `--strategy` is refused (the list names them).
+fn strategy_configs(
+    strategies: &[StrategyArg],
+    evaluations: u64,
+    candidates: u32,
+    study: &StudyArgs,
+) -> Result<Vec<StudyConfig>, InvalidInput> {
+    if let Some(strategy) = study.strategy.strategy {
+        return Err(InvalidInput(format!(
+            "--strategy {}: a strategies study compares the --strategies it is given",
+            strategy
+                .to_possible_value()
+                .map_or(String::new(), |v| v.get_name().to_string())
+        )));
+    }
+    let restart_after = study.strategy.restart_after;
+    if restart_after.is_some() && !strategies.contains(&StrategyArg::Restarts) {
+        return Err(InvalidInput(
+            "--restart-after: only with restarts among --strategies".into(),
+        ));
+    }
+    Ok(strategies
+        .iter()
+        .map(|&strategy| {
+            let mut config = StudyConfig {
+                evaluations,
+                candidates,
+                restart_after: match strategy {
+                    StrategyArg::Restarts => restart_after.unwrap_or(0),
+                    _ => 0,
+                },
+                ..Default::default()
+            };
+            config.set_strategy(wire_strategy(strategy));
+            config
+        })
+        .collect())
 }
 
 async fn get(client: &mut Client, id: &str) -> anyhow::Result<proto::Study> {

@@ -139,6 +139,7 @@ async fn gather(
         kind: match spec.kind() {
             StudyKind::Iterations => trot_report::StudyKind::Iterations,
             StudyKind::Duration => trot_report::StudyKind::Duration,
+            StudyKind::Strategies => trot_report::StudyKind::Strategies,
             StudyKind::Split | StudyKind::Unspecified => trot_report::StudyKind::Split,
         },
         robot: spec.base.map(|b| b.robot).unwrap_or_default(),
