@@ -78,7 +78,12 @@ impl Parameters {
             .map(|i| ((lambda as f64 + 1.0) / 2.0).ln() - (i as f64).ln())
             .collect();
         let sum: f64 = raw.iter().sum();
-        let weights: Vec<f64> = raw.iter().map(|w| w / sum).collect();
+        // lambda = 1: the one log weight is ln 1 - ln 1 = 0; its parent weighs 1.
+        let weights: Vec<f64> = if sum > 0.0 {
+            raw.iter().map(|w| w / sum).collect()
+        } else {
+            vec![1.0 / mu as f64; mu]
+        };
         let mu_eff = 1.0 / weights.iter().map(|w| w * w).sum::<f64>();
         let n = n as f64;
         let c_sigma = (mu_eff + 2.0) / (n + mu_eff + 5.0);
@@ -161,13 +166,14 @@ impl Distribution {
                 ));
             }
         }
-        let values = state
+        let bad = state
             .mean
             .iter()
             .chain(&state.covariance)
             .chain(&state.path_sigma)
-            .chain(&state.path_c);
-        if let Some(bad) = values.clone().find(|v| !v.is_finite()) {
+            .chain(&state.path_c)
+            .find(|v| !v.is_finite());
+        if let Some(bad) = bad {
             return malformed(format!("it holds {bad}, not a finite number"));
         }
         if !(state.sigma.is_finite() && state.sigma > 0.0) {
@@ -308,7 +314,8 @@ impl Cma {
                 .eigenvalues
                 .iter()
                 .fold((f64::INFINITY, 0.0_f64), |(lo, hi), v| (lo.min(*v), hi.max(*v)));
-            if lo > 0.0 && hi.is_finite() && hi / lo <= MAX_CONDITION {
+            let finite = eigen.eigenvalues.iter().all(|v| v.is_finite());
+            if finite && lo > 0.0 && hi / lo <= MAX_CONDITION {
                 return (eigen.eigenvectors, eigen.eigenvalues.map(f64::sqrt));
             }
         }
@@ -563,9 +570,12 @@ mod tests {
             other => panic!("not a CMA-ES state: {other:?}"),
         };
         assert_eq!(cma.generation, 1);
+        // The mean starts at the initial gait (to rounding: normalised and back).
         let fresh = CmaEs::new(c.clone(), start(&c, f64::NEG_INFINITY));
-        let initial: Vec<f64> = fresh.cma.distribution().mean.iter().copied().collect();
-        assert_eq!(fresh.gait(&DVector::from_vec(initial)), c.initial());
+        let mean = fresh.gait(&fresh.cma.distribution().mean).to_vector();
+        for (x, y) in mean.iter().zip(c.initial().to_vector()) {
+            assert!((x - y).abs() <= 1e-12 * y.abs().max(1.0), "{x} vs {y}");
+        }
         // It learns: the last round's best beats the first round's.
         let best = |candidates: &Vec<Gait>| candidates.iter().map(fitness).fold(f64::MIN, f64::max);
         assert!(best(&rounds[39].0) > best(&rounds[0].0));
