@@ -67,9 +67,15 @@ fn extending_a_run_that_has_not_succeeded_or_by_a_bad_count_is_refused() {
     let done = cluster.create_run("--evaluations 2 --candidates 2 --duration 1");
     cluster.wait_for_end(&done, PATIENCE);
     for (count, needle) in [
-        ("0", "evaluations = 0: must be a positive multiple of the run's candidates (2)"),
+        (
+            "0",
+            "evaluations = 0: must be a positive multiple of the run's candidates (2)",
+        ),
         ("3", "evaluations = 3"),
-        ("1000000", "the extended spec is refused: evaluations = 1000002"),
+        (
+            "1000000",
+            "the extended spec is refused: evaluations = 1000002",
+        ),
     ] {
         let output = cluster.client(&["run", "extend", &done, "--evaluations", count]);
         assert_refused(&output, &[needle]);
@@ -88,7 +94,10 @@ fn extending_a_run_that_has_not_succeeded_or_by_a_bad_count_is_refused() {
         "{stderr}"
     );
     let status = cluster.run_status(&done);
-    assert_eq!(status["spec"]["evaluations"], 2, "a refusal changed the run");
+    assert_eq!(
+        status["spec"]["evaluations"], 2,
+        "a refusal changed the run"
+    );
 }
 
 #[test]
@@ -119,8 +128,16 @@ fn a_warm_started_run_evaluates_the_given_gait_first_and_one_that_does_not_fit_i
     let mut fast = serde_json::from_str::<Value>(&std::fs::read_to_string(&gait).unwrap()).unwrap();
     fast["omega"] = Value::from(1e6);
     for (name, bad, needle) in [
-        ("short.json", short, "initial_gait: gait field 'amplitude' has"),
-        ("fast.json", fast, "initial_gait: gait omega = 1000000 is outside its bounds"),
+        (
+            "short.json",
+            short,
+            "initial_gait: gait field 'amplitude' has",
+        ),
+        (
+            "fast.json",
+            fast,
+            "initial_gait: gait omega = 1000000 is outside its bounds",
+        ),
     ] {
         let path = folder.path().join(name);
         std::fs::write(&path, bad.to_string()).unwrap();

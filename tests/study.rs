@@ -101,7 +101,12 @@ fn a_tiny_strategies_study_completes_and_its_report_names_each_strategy() {
         );
     }
     let markdown = std::fs::read_to_string(report.join("report.md")).unwrap();
-    for name in ["hill-climber", "cma-es", "## Strategies, seed by seed", "minus hill-climber"] {
+    for name in [
+        "hill-climber",
+        "cma-es",
+        "## Strategies, seed by seed",
+        "minus hill-climber",
+    ] {
         assert!(markdown.contains(name), "no {name} in {markdown}");
     }
     let summary = std::fs::read_to_string(report.join("summary.json")).unwrap();

@@ -30,7 +30,7 @@ pub fn compare(summary: &StudySummary) -> Comparison {
 fn strategies(summary: &StudySummary) -> Comparison {
     let first = &summary.configs[0];
     let interval = |s: &Spread| match s.ci95_half {
-        Some(half) => {
+        Some(_) => {
             let (lo, hi) = s.ci95();
             format!("{:+.3} [{lo:+.3}, {hi:+.3}]", s.mean)
         }
@@ -44,10 +44,13 @@ fn strategies(summary: &StudySummary) -> Comparison {
     ]);
     let mut statements = Vec::new();
     for c in &summary.configs {
-        let distance = c.final_fitness.as_ref().map_or("all runs failed".into(), |s| {
-            let (lo, hi) = s.ci95();
-            format!("{:.3} [{lo:.3}, {hi:.3}]", s.mean)
-        });
+        let distance = c
+            .final_fitness
+            .as_ref()
+            .map_or("all runs failed".into(), |s| {
+                let (lo, hi) = s.ci95();
+                format!("{:.3} [{lo:.3}, {hi:.3}]", s.mean)
+            });
         let (paired, pairs) = match (&c.paired_vs_first, std::ptr::eq(c, first)) {
             (_, true) => ("(the reference)".to_string(), String::new()),
             (Some(d), false) => (interval(d), d.n.to_string()),

@@ -450,6 +450,12 @@ fn a_strategies_report_names_each_strategy_with_its_paired_difference() {
     for name in ["hill-climber", "adaptive", "restarts (R = 10)", "cma-es"] {
         assert!(report.contains(name), "{name} not named");
     }
-    assert!(report.contains("cma-es against hill-climber: -0.600"), "{report}");
-    assert!(report.contains("shorter, the interval excludes 0"), "{report}");
+    assert!(
+        report.contains("cma-es against hill-climber: -0.600"),
+        "{report}"
+    );
+    assert!(
+        report.contains("shorter, the interval excludes 0"),
+        "{report}"
+    );
 }

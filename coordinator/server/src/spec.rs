@@ -31,8 +31,8 @@ use crate::verification::MAX_REPLICAS;
 use trot_proto::capabilities::{Capabilities, CapabilityError, RAPIER};
 use trot_proto::{MutationRule, RunSpec, Strategy};
 use trot_worker::episode::OutOfRange;
-use trot_worker::{EpisodeSettings, GaitBounds, GaitError};
 use trot_worker::fingerprint::{Fingerprint, MalformedFingerprint};
+use trot_worker::{EpisodeSettings, GaitBounds, GaitError};
 
 /// Most candidates per round: a round of this many is issued to as many worker sessions at
 /// once (`trot bench coordinator` loads 10,000 of them); the scheduler's cost per task does

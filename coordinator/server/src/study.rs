@@ -371,7 +371,10 @@ mod tests {
         spec.set_kind(StudyKind::Strategies);
         spec.configs[0].set_strategy(Strategy::CmaEs);
         let refusal = plan(spec).err().expect("refused").to_string();
-        assert!(refusal.starts_with("configs[0] (cma-es): candidates = 1"), "{refusal}");
+        assert!(
+            refusal.starts_with("configs[0] (cma-es): candidates = 1"),
+            "{refusal}"
+        );
     }
 
     #[test]

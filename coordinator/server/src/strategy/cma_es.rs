@@ -273,9 +273,8 @@ impl Cma {
         }
         // c_m = 1.
         d.mean += d.sigma * &y_w;
-        let inverse_sqrt = &basis
-            * DMatrix::from_diagonal(&scales.map(|s| 1.0 / s))
-            * basis.transpose();
+        let inverse_sqrt =
+            &basis * DMatrix::from_diagonal(&scales.map(|s| 1.0 / s)) * basis.transpose();
         let c_s = p.c_sigma;
         d.path_sigma = (1.0 - c_s) * &d.path_sigma
             + (c_s * (2.0 - c_s) * p.mu_eff).sqrt() * (inverse_sqrt * &y_w);
@@ -294,9 +293,7 @@ impl Cma {
             rank_mu += *w * &steps[i] * steps[i].transpose();
         }
         let keep = 1.0 + p.c_1 * delta - p.c_1 - p.c_mu;
-        let c = keep * &d.covariance
-            + p.c_1 * &d.path_c * d.path_c.transpose()
-            + p.c_mu * rank_mu;
+        let c = keep * &d.covariance + p.c_1 * &d.path_c * d.path_c.transpose() + p.c_mu * rank_mu;
         // Exactly symmetric, whatever the rounding.
         d.covariance = (&c + c.transpose()) * 0.5;
         d.sigma = (d.sigma * ((c_s / p.d_sigma) * (norm / p.chi_n - 1.0)).exp())
@@ -313,7 +310,9 @@ impl Cma {
             let (lo, hi) = eigen
                 .eigenvalues
                 .iter()
-                .fold((f64::INFINITY, 0.0_f64), |(lo, hi), v| (lo.min(*v), hi.max(*v)));
+                .fold((f64::INFINITY, 0.0_f64), |(lo, hi), v| {
+                    (lo.min(*v), hi.max(*v))
+                });
             let finite = eigen.eigenvalues.iter().all(|v| v.is_finite());
             if finite && lo > 0.0 && hi / lo <= MAX_CONDITION {
                 return (eigen.eigenvectors, eigen.eigenvalues.map(f64::sqrt));

@@ -11,10 +11,10 @@ pub use conduct::{DEFAULT_SEEDS, conduct};
 use super::client::{Client, connect, wire_strategy};
 use super::tracked::{cancel, watch};
 use crate::cli::{StrategyArg, StrategyArgs, StudyArgs, StudyCommand};
-use clap::ValueEnum;
 use crate::exit::InvalidInput;
 use crate::views::run::state_name;
 use crate::views::study::{StudyView, describe, table};
+use clap::ValueEnum;
 use trot_proto::{self as proto, StudyConfig, StudyKind};
 
 pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
