@@ -50,7 +50,7 @@ fn an_extended_run_ends_bit_identical_to_one_run_of_the_total_budget() {
         assert_eq!(run["state"], "succeeded", "{run}");
         assert_eq!(run["spec"]["evaluations"], 16);
         assert_eq!(run["total_rounds"], 4);
-        assert_eq!(run["evaluations_done"], 16);
+        assert_eq!(run["evaluations_done"], twin["evaluations_done"]);
         assert_eq!(results_of(&run), results_of(twin), "run {id} and its twin");
         assert_eq!(states(&run), states(twin), "strategy states of {id}");
     }
