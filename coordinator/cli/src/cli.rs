@@ -372,6 +372,31 @@ pub enum StudyCommand {
         #[command(flatten)]
         study: StudyArgs,
     },
+    /// Search strategies compared at equal budgets, with paired seeds (issue 15).
+    Strategies {
+        /// Strategies, one configuration each (comma-separated); each is compared with the
+        /// first, seed by seed.
+        #[arg(
+            long,
+            value_enum,
+            value_delimiter = ',',
+            default_values_t = [
+                StrategyArg::HillClimber,
+                StrategyArg::Adaptive,
+                StrategyArg::Restarts,
+                StrategyArg::CmaEs,
+            ]
+        )]
+        strategies: Vec<StrategyArg>,
+        /// The evaluation budget of every run.
+        #[arg(long, default_value_t = 400)]
+        evaluations: u64,
+        /// Candidates per round in every configuration (lambda for CMA-ES: at least 2).
+        #[arg(long, default_value_t = 4)]
+        candidates: u32,
+        #[command(flatten)]
+        study: StudyArgs,
+    },
     /// Simulated durations, compared by walking speed (the paper's figure 6).
     Duration {
         /// Measured seconds per episode, one configuration each (comma-separated).
@@ -459,6 +484,10 @@ pub struct StudyArgs {
     pub out: ReportOut,
     #[command(flatten)]
     pub mutation: MutationArgs,
+    /// Every run's strategy (a strategies study takes --strategies instead; its
+    /// --restart-after is the restarts configuration's).
+    #[command(flatten)]
+    pub strategy: StrategyArgs,
     #[command(flatten)]
     pub episode: EpisodeArgs,
     #[command(flatten)]
@@ -472,10 +501,13 @@ pub struct StudyArgs {
 pub struct StrategyArgs {
     /// The search strategy: the paper's greedy hill-climber; adaptive mutation (a
     /// (1+lambda)-ES whose scale follows the one-fifth success rule, starting at
-    /// --mutation-scale); or the hill-climber restarted from a fresh random gait after
-    /// --restart-after rounds without improvement, keeping the best ever.
-    #[arg(long, value_enum, default_value_t = StrategyArg::HillClimber)]
-    pub strategy: StrategyArg,
+    /// --mutation-scale); the hill-climber restarted from a fresh random gait after
+    /// --restart-after rounds without improvement, keeping the best ever; or CMA-ES
+    /// (lambda = --candidates, at least 2; step size starting at --mutation-scale, in units of
+    /// each parameter's range).
+    /// [default: hill-climber]
+    #[arg(long, value_enum)]
+    pub strategy: Option<StrategyArg>,
     /// With --strategy restarts: rounds in a row without improvement before a restart
     /// [default: 10].
     #[arg(long, value_name = "R")]
@@ -488,6 +520,7 @@ pub enum StrategyArg {
     HillClimber,
     Adaptive,
     Restarts,
+    CmaEs,
 }
 
 /// Verified evaluation, for fleets that are not trusted.
@@ -528,6 +561,10 @@ pub struct RunSpecArgs {
     pub mutation: MutationArgs,
     #[command(flatten)]
     pub strategy: StrategyArgs,
+    /// Start from this gait instead of a random one (a warm start): JSON as `trot eval --gait`
+    /// reads it, e.g. the best-gait.json of `trot run results`. It must fit the robot.
+    #[arg(long, value_name = "FILE")]
+    pub initial_gait: Option<PathBuf>,
     #[command(flatten)]
     pub episode: EpisodeArgs,
     #[command(flatten)]
@@ -611,6 +648,16 @@ pub enum RunCommand {
     /// Cancel a run.
     Cancel {
         id: String,
+        #[command(flatten)]
+        coordinator: CoordinatorUrl,
+    },
+    /// Give a succeeded run more evaluations: it goes on from its last round and ends as one
+    /// run of the total budget would (bit for bit). Prints its id.
+    Extend {
+        id: String,
+        /// Evaluations to add: a multiple of the run's candidates.
+        #[arg(long)]
+        evaluations: u64,
         #[command(flatten)]
         coordinator: CoordinatorUrl,
     },

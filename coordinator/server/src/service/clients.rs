@@ -1,5 +1,5 @@
-//! `trot.v1.TrotService`: create, get, list, watch, cancel and delete runs; upload, list and
-//! delete robot bundles; list workers and clear their fences. Its study calls are in
+//! `trot.v1.TrotService`: create, get, list, watch, cancel, extend and delete runs; upload,
+//! list and delete robot bundles; list workers and clear their fences. Its study calls are in
 //! [`super::studies`], its Backup in [`super::backups`], its trial calls in [`super::trials`];
 //! deletions are [`crate::deletion`]'s.
 //!
@@ -16,7 +16,7 @@ use crate::deletion::{self, Deleted};
 use crate::fences::Unfence;
 use crate::run::RunHandle;
 use crate::store::StoreError;
-use crate::{listing, run_history, run_updates, spec};
+use crate::{extension, listing, run_history, run_updates, spec};
 use std::pin::Pin;
 use std::sync::Arc;
 use tokio_stream::wrappers::ReceiverStream;
@@ -74,6 +74,7 @@ impl TrotService for Clients {
             .coordinator
             .robot_bundle(request.bundle, request.robot)
             .await?;
+        spec::check_initial_gait(&spec, &bundle.accepted.bounds)?;
         spec::name_robot(&mut spec, &bundle.accepted.robot);
         let run = Coordinator::new_run(spec, &bundle.hash);
         self.coordinator
@@ -81,7 +82,7 @@ impl TrotService for Clients {
             .insert_run(&run.status())
             .map_err(|e| Status::internal(format!("the store could not record the run: {e}")))?;
         self.coordinator
-            .launch(reservation, vec![run.clone()], &bundle.accepted, search);
+            .launch(reservation, vec![(run.clone(), search)], &bundle.accepted);
         let id = &run.id;
         tracing::info!(run = %id, "run created");
         Ok(Response::new(run.status()))
@@ -124,6 +125,15 @@ impl TrotService for Clients {
             run.ended().await;
         }
         Ok(Response::new(self.whole(&run)?))
+    }
+
+    async fn extend_run(
+        &self,
+        request: Request<proto::ExtendRunRequest>,
+    ) -> Result<Response<proto::Run>, Status> {
+        let request = request.into_inner();
+        let run = extension::extend(&self.coordinator, &request.id, request.evaluations).await?;
+        Ok(Response::new(run))
     }
 
     async fn upload_bundle(
