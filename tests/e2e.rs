@@ -8,8 +8,8 @@
 //! - [`support`]: the `trot` binary under test, clusters of it, raw protocol clients, bounded
 //!   waits, the Python venvs and the services (Slurm, Compose) tests drive;
 //! - runs and the cluster: [`cluster`], [`study`], [`strategies`], [`fingerprint`],
-//!   [`verified`], [`untrusted`], [`bundles`], [`capabilities`], [`export`], [`evaluators`]
-//!   (the Python SDK's workers);
+//!   [`verified`], [`untrusted`], [`bundles`], [`capabilities`], [`envelope`] (the safety
+//!   envelope of a physical robot), [`export`], [`evaluators`] (the Python SDK's workers);
 //! - faults and stops: [`faults`], [`stopping`], [`netns`], [`soak`], [`store`], [`deletion`];
 //! - the API's edges: [`api`], [`reflection`], [`limits`], [`listings`], [`wire`],
 //!   [`security`], [`cli`], [`golden`];
@@ -26,6 +26,7 @@ mod cluster;
 mod compose;
 mod dashboard;
 mod deletion;
+mod envelope;
 mod evaluators;
 mod export;
 mod faults;

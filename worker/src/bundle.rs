@@ -8,6 +8,7 @@
 //! compiled into the binary so that `trot` runs with no files at all.
 
 use crate::bundle_error::BundleError;
+use crate::envelope::Envelope;
 use crate::manifest::Manifest;
 use crate::urdf::{self, CheckedUrdf, MeshFile};
 use std::path::{Path, PathBuf};
@@ -41,6 +42,8 @@ pub struct RobotBundle {
     pub urdf: CheckedUrdf,
     /// The bundle folder that bounds its files; `None` for the built-in robot.
     pub root: Option<PathBuf>,
+    /// The safety envelope its manifest's `[safety]` sets; `None` without one.
+    pub envelope: Option<Envelope>,
 }
 
 impl RobotBundle {
@@ -132,6 +135,15 @@ impl RobotBundle {
         root: Option<PathBuf>,
     ) -> Result<RobotBundle, BundleError> {
         check_driven_joints(&manifest, &urdf)?;
+        let envelope = Envelope::of(&manifest, &urdf::movable_joints(&urdf.robot)).map_err(
+            |problem| BundleError::Manifest {
+                path: match &manifest_source {
+                    ManifestSource::File(path) => path.clone(),
+                    ManifestSource::Inferred | ManifestSource::Builtin => urdf_path.clone(),
+                },
+                problem,
+            },
+        )?;
         let name = manifest
             .name
             .clone()
@@ -143,6 +155,7 @@ impl RobotBundle {
             urdf_path,
             urdf,
             root,
+            envelope,
         })
     }
 

@@ -8,7 +8,14 @@
 //! compares that target with the angle reached. A non-finite or runaway state is an error,
 //! never a fitness; so is, on a worker, an episode past its wall-clock cap
 //! ([`run_episode_within`]), which the worker reports as its own fault.
+//!
+//! A robot whose `[safety]` sets a ramp-in or ramp-out ([`crate::envelope::Ramp`]) starts
+//! from its pose at rest instead: it is posed and settles there, and the window's targets are
+//! the gait ramped in from rest over its first `ramp_in` seconds and out to rest over its last
+//! `ramp_out` seconds (the distance is still measured over the whole window). Any other robot's
+//! episode is the gait alone, exactly as without the envelope.
 
+use crate::envelope::Ramp;
 use crate::gait::{Gait, GaitError};
 use crate::model::RobotModel;
 use rapier3d::math::{Real, Vector};
@@ -216,11 +223,12 @@ pub(crate) fn simulate(
         }),
         _ => Ok(()),
     };
-    let mut world = World::new(model, gait, settings.step_hz);
+    let targets = Targets::new(model, gait, settings.duration);
+    let mut world = World::new(model, &targets, settings.step_hz);
     let dt = 1.0 / settings.step_hz;
 
     let settle_steps = EpisodeSettings::steps(settings.settle, settings.step_hz);
-    world.hold(gait);
+    world.hold(&targets);
     for step in 0..settle_steps {
         let time = step as f64 * dt;
         world.step(time)?;
@@ -235,7 +243,7 @@ pub(crate) fn simulate(
     let mut max_error: f64 = 0.0;
     for step in 0..window_steps {
         let t_end = (step + 1) as f64 * dt;
-        world.drive(gait, t_end);
+        world.drive(&targets, t_end);
         let time = settings.settle + step as f64 * dt;
         world.step(time)?;
         within_limit(time)?;
@@ -264,6 +272,48 @@ pub(crate) fn simulate(
     })
 }
 
+/// What an episode commands the motors at each time of the window: the gait itself, or on a
+/// robot with ramps, the gait ramped in from the pose at rest and out to it (module docs).
+struct Targets<'g> {
+    gait: &'g Gait,
+    /// The ramps and the pose at rest, in gait order; `None`: the gait alone.
+    ramp: Option<(Ramp, Vec<f64>)>,
+    /// The window's length (s), where the ramp-out ends.
+    duration: f64,
+}
+
+impl<'g> Targets<'g> {
+    fn new(model: &RobotModel, gait: &'g Gait, duration: f64) -> Self {
+        let ramp = model
+            .envelope
+            .as_ref()
+            .filter(|envelope| !envelope.ramp.is_none())
+            .map(|envelope| (envelope.ramp, envelope.rest()));
+        Targets {
+            gait,
+            ramp,
+            duration,
+        }
+    }
+
+    fn joints(&self) -> usize {
+        self.gait.joints()
+    }
+
+    /// Joint `j`'s target angle and angular velocity at time `t` of the window.
+    fn at(&self, j: usize, t: f64) -> (f64, f64) {
+        let (angle, velocity) = (self.gait.angle(j, t), self.gait.angular_velocity(j, t));
+        match &self.ramp {
+            None => (angle, velocity),
+            Some((ramp, rest)) => {
+                let (weight, slope) = ramp.weight(t, self.duration);
+                let from_rest = angle - rest[j];
+                (rest[j] + weight * from_rest, slope * from_rest + weight * velocity)
+            }
+        }
+    }
+}
+
 /// An episode's own copy of the model's physics.
 pub(crate) struct World<'m> {
     model: &'m RobotModel,
@@ -274,9 +324,10 @@ pub(crate) struct World<'m> {
 }
 
 impl<'m> World<'m> {
-    /// A world with the robot posed in the gait's t = 0 pose (see [`RobotModel::posed_bodies`]).
-    fn new(model: &'m RobotModel, gait: &Gait, step_hz: f64) -> Self {
-        let start: Vec<f64> = (0..gait.joints()).map(|j| gait.angle(j, 0.0)).collect();
+    /// A world with the robot posed in the targets' t = 0 pose (see
+    /// [`RobotModel::posed_bodies`]).
+    fn new(model: &'m RobotModel, targets: &Targets, step_hz: f64) -> Self {
+        let start: Vec<f64> = (0..targets.joints()).map(|j| targets.at(j, 0.0).0).collect();
         let mut physics = PhysicsWorld::new();
         physics.bodies = model.posed_bodies(&start);
         physics.colliders = model.colliders.clone();
@@ -295,14 +346,19 @@ impl<'m> World<'m> {
         }
     }
 
-    /// Sets every motor to hold the gait's t = 0 angle, at rest.
-    fn hold(&mut self, gait: &Gait) {
-        self.command(|j| (gait.angle(j, 0.0), 0.0));
+    /// Sets every motor to hold the targets' t = 0 angle, at rest.
+    fn hold(&mut self, targets: &Targets) {
+        self.command(|j| (targets.at(j, 0.0).0, 0.0));
     }
 
-    /// Sets every motor's target to the gait's angle and angular velocity at time `t`.
-    fn drive(&mut self, gait: &Gait, t: f64) {
-        self.command(|j| (gait.angle(j, t), gait.angular_velocity(j, t)));
+    /// Sets every motor's target to the targets' angle and angular velocity at time `t`.
+    fn drive(&mut self, targets: &Targets, t: f64) {
+        self.command(|j| targets.at(j, t));
+    }
+
+    /// The angle each motor was last commanded, in gait order.
+    pub(crate) fn targets(&self) -> &[f64] {
+        &self.targets
     }
 
     /// Sets motor `j` to the target `(angle, angular velocity)` given by `target(j)`, and

@@ -19,10 +19,15 @@
 //!   received, read back and re-hashed before it is used again.
 //! - [`gait`]: the gait vector `P = [omega, a_1..a_J, b_1..b_J, c_1..c_J]`, its bounds, its
 //!   validation and random draws.
+//! - [`envelope`]: a robot's safety envelope (`[safety]`: joint angle limits, caps on the
+//!   peak joint speed and acceleration, ramp-in and ramp-out): the one deterministic clamp of a
+//!   gait into it, which the coordinator applies before dispatch and `trot export` before
+//!   writing, and the ramps episodes and exports play.
 //! - [`episode`]: one evaluation: settle, walk the measured window, measure the distance and the
 //!   metrics that say whether to trust it.
-//! - [`playback`]: a gait as servo angles per tick (ramp-in, one period to loop, clamped to
-//!   the joint limits), for `trot export`.
+//! - [`playback`]: a gait as servo angles per tick (clamped into the safety envelope if the
+//!   robot has one, ramp-in, one period to loop, clamped to the joint limits), for
+//!   `trot export`.
 //! - [`trace`]: one episode recorded for pictures: side views of the robot and every joint's
 //!   angle against time.
 //! - [`fingerprint`]: the build's determinism fingerprint (its identity and the bits of a
@@ -45,6 +50,7 @@ pub mod agent;
 pub mod bundle;
 mod bundle_cache;
 pub mod bundle_error;
+pub mod envelope;
 pub mod episode;
 pub mod fingerprint;
 pub mod gait;
@@ -63,6 +69,7 @@ pub mod wire;
 
 pub use bundle::RobotBundle;
 pub use bundle_error::BundleError;
+pub use envelope::Envelope;
 pub use episode::{EpisodeError, EpisodeOutcome, EpisodeSettings, run_episode, run_episode_within};
 pub use fingerprint::Fingerprint;
 pub use gait::{Gait, GaitBounds, GaitError};

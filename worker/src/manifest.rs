@@ -41,7 +41,38 @@ pub struct Manifest {
     /// The driven joints, in gait order.
     #[serde(rename = "joint", default)]
     pub joints: Vec<DrivenJoint>,
+    /// The safety envelope for a robot on the bench ([`crate::envelope`]); `None`: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub safety: Option<Safety>,
 }
+
+/// `[safety]`: what a physical robot may be asked to do. The coordinator clamps every
+/// candidate of a run on this robot into it before dispatch, episodes and `trot export` ramp
+/// the gait in (and episodes out) over the times given; [`crate::envelope`] says how.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Safety {
+    /// Largest peak joint speed `|a| * omega` (rad/s); `None`: no cap.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_speed: Option<f64>,
+    /// Largest peak joint acceleration `|a| * omega^2` (rad/s^2); `None`: no cap.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_acceleration: Option<f64>,
+    /// Seconds over which a gait starts from the pose at rest (0: none).
+    #[serde(default)]
+    pub ramp_in: f64,
+    /// Seconds at the end of an episode over which the gait returns to the pose at rest (0:
+    /// none).
+    #[serde(default)]
+    pub ramp_out: f64,
+    /// Joint angle limits (rad) by driven joint name, narrower than the URDF's; a joint not
+    /// named keeps its URDF limits (a continuous joint: none).
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub limits: std::collections::BTreeMap<String, Range>,
+}
+
+/// The longest ramp-in or ramp-out (s).
+pub const MAX_RAMP: f64 = 600.0;
 
 /// How the robot is placed in the world before the episode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -210,6 +241,7 @@ impl Manifest {
             contact: Contact::default(),
             omega: DEFAULT_OMEGA,
             joints,
+            safety: None,
         }
     }
 
@@ -248,6 +280,59 @@ impl Manifest {
             check_range(&at("offset"), joint.offset, f64::NEG_INFINITY)?;
             if let Some(motor) = &joint.motor {
                 motor.check(&at("motor"))?;
+            }
+        }
+        if let Some(safety) = &self.safety {
+            self.check_safety(safety)?;
+        }
+        Ok(())
+    }
+
+    /// Checks `[safety]`: positive finite caps, ramps in `[0, MAX_RAMP]`, limits of driven
+    /// joints only, and, since the envelope may shrink any swing to nothing, amplitude bounds
+    /// that start at 0.
+    fn check_safety(&self, safety: &Safety) -> Result<(), ManifestError> {
+        for (field, cap) in [
+            ("safety.max_speed", safety.max_speed),
+            ("safety.max_acceleration", safety.max_acceleration),
+        ] {
+            if let Some(cap) = cap
+                && !(cap.is_finite() && cap > 0.0)
+            {
+                return Err(ManifestError::field(field, cap, "a finite number > 0"));
+            }
+        }
+        for (field, ramp) in [
+            ("safety.ramp_in", safety.ramp_in),
+            ("safety.ramp_out", safety.ramp_out),
+        ] {
+            if !(ramp.is_finite() && (0.0..=MAX_RAMP).contains(&ramp)) {
+                return Err(ManifestError::field(
+                    field,
+                    ramp,
+                    format!("a number of seconds in [0, {MAX_RAMP}]"),
+                ));
+            }
+        }
+        for (name, limits) in &safety.limits {
+            let field = format!("safety.limits.{name}");
+            if !self.joints.iter().any(|j| &j.name == name) {
+                let driven: Vec<&str> = self.joints.iter().map(|j| j.name.as_str()).collect();
+                return Err(ManifestError::field(
+                    &field,
+                    format!("{limits:?}"),
+                    format!("limits of a driven joint (they are: {})", driven.join(", ")),
+                ));
+            }
+            check_range(&field, *limits, f64::NEG_INFINITY)?;
+        }
+        for joint in &self.joints {
+            if joint.amplitude[0] != 0.0 {
+                return Err(ManifestError::field(
+                    &format!("joint '{}' amplitude", joint.name),
+                    format!("{:?}", joint.amplitude),
+                    "[0, max] on a robot with [safety], whose envelope may shrink any swing to 0",
+                ));
             }
         }
         Ok(())
@@ -334,6 +419,40 @@ mod tests {
         assert!(err.contains("joint 'knee' amplitude"), "{err}");
         let err = refusal("urdf = 'r.urdf'\n[spawn]\nforward = [0, 0, 1]\n");
         assert!(err.contains("spawn.forward"), "{err}");
+    }
+
+    const HIP: &str = "urdf = 'r.urdf'\n[[joint]]\nname = 'hip'\namplitude = [0, 0.5]\n\
+                       offset = [-0.1, 0.1]\n";
+
+    #[test]
+    fn a_safety_section_is_optional_and_its_defaults_are_no_caps_and_no_ramps() {
+        assert_eq!(Manifest::parse(HIP).unwrap().safety, None);
+        let m = Manifest::parse(&format!("{HIP}[safety]\nmax_speed = 2\n")).unwrap();
+        let safety = m.safety.unwrap();
+        assert_eq!(safety.max_speed, Some(2.0));
+        assert_eq!(safety.max_acceleration, None);
+        assert_eq!((safety.ramp_in, safety.ramp_out), (0.0, 0.0));
+        assert!(safety.limits.is_empty());
+    }
+
+    #[test]
+    fn bad_safety_fields_are_named() {
+        let refusal = |extra: &str| {
+            Manifest::parse(&format!("{HIP}[safety]\n{extra}"))
+                .unwrap_err()
+                .to_string()
+        };
+        assert!(refusal("max_speed = 0\n").starts_with("safety.max_speed = 0"));
+        assert!(refusal("max_acceleration = -1\n").starts_with("safety.max_acceleration"));
+        assert!(refusal("ramp_in = 601\n").starts_with("safety.ramp_in = 601"));
+        assert!(refusal("ramp_out = -1\n").starts_with("safety.ramp_out"));
+        let err = refusal("[safety.limits]\nknee = [0, 1]\n");
+        assert!(err.contains("safety.limits.knee") && err.contains("hip"), "{err}");
+        assert!(refusal("[safety.limits]\nhip = [1, 0]\n").starts_with("safety.limits.hip"));
+        assert!(refusal("speed = 1\n").contains("speed"));
+        let lifted = HIP.replace("[0, 0.5]", "[0.1, 0.5]");
+        let err = Manifest::parse(&format!("{lifted}[safety]\n")).unwrap_err();
+        assert!(err.to_string().contains("joint 'hip' amplitude"), "{err}");
     }
 
     #[test]

@@ -78,6 +78,8 @@ pub struct RobotModel {
     pub links: Vec<LinkSummary>,
     /// Largest distance by which a simplified collision hull falls inside its mesh (m).
     pub hull_deviation: f64,
+    /// The bundle's safety envelope, whose ramps episodes play; `None` without `[safety]`.
+    pub envelope: Option<crate::envelope::Envelope>,
 }
 
 impl RobotModel {
@@ -218,6 +220,7 @@ impl RobotModel {
             spawn_height: height as f64,
             links,
             hull_deviation,
+            envelope: bundle.envelope.clone(),
         })
     }
 

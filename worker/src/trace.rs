@@ -114,8 +114,8 @@ pub fn record(
     let outcome = episode::simulate(model, gait, settings, None, |step, time, world| {
         if samples.next_if_eq(&step).is_some() {
             trace.times.push(time);
-            for (j, motor) in model.motors.iter().enumerate() {
-                trace.target_deg[j].push(gait.angle(j, time).to_degrees());
+            for (j, (motor, target)) in model.motors.iter().zip(world.targets()).enumerate() {
+                trace.target_deg[j].push(target.to_degrees());
                 trace.actual_deg[j].push(world.joint_angle(motor).to_degrees());
             }
         }

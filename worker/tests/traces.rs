@@ -160,3 +160,41 @@ fn bad_arguments_are_refused() {
     assert!(matches!(error, EpisodeError::Gait(_)));
     assert!(record(&model, &gait, &settings, 481, 1e9).is_ok());
 }
+
+/// trotbot with a `[safety]` section of ramps only: 0.5 s in, 0.5 s out.
+fn trotbot_with_ramps() -> RobotModel {
+    let mut bundle = trot_worker::RobotBundle::builtin().unwrap();
+    bundle.manifest.safety = Some(trot_worker::manifest::Safety {
+        max_speed: None,
+        max_acceleration: None,
+        ramp_in: 0.5,
+        ramp_out: 0.5,
+        limits: Default::default(),
+    });
+    let joints = trot_worker::urdf::movable_joints(&bundle.urdf.robot);
+    bundle.envelope = trot_worker::Envelope::of(&bundle.manifest, &joints).unwrap();
+    RobotModel::build(&bundle).unwrap()
+}
+
+#[test]
+fn a_robot_with_ramps_starts_and_ends_its_window_at_rest_and_walks_the_gait_between() {
+    let model = trotbot_with_ramps();
+    let gait = example_gait(&trotbot_dir());
+    let settings = two_seconds();
+    let trace = record(&model, &gait, &settings, 2, 60.0).unwrap();
+    let rest = model.envelope.as_ref().unwrap().rest();
+    for (j, targets) in trace.target_deg.iter().enumerate() {
+        assert_eq!(targets[0], rest[j].to_degrees(), "joint {j} starts off rest");
+        assert_near(*targets.last().unwrap(), rest[j].to_degrees(), 1e-9);
+        for (time, target) in trace.times.iter().zip(targets) {
+            if (0.5..=1.5).contains(time) {
+                assert_near(*target, gait.angle(j, *time).to_degrees(), 1e-9);
+            }
+        }
+    }
+    // The ramps change the episode; without them it is the gait's alone, as before.
+    let ramped = run_episode(&model, &gait, &settings).unwrap();
+    let plain = run_episode(&trotbot(), &gait, &settings).unwrap();
+    assert_ne!(ramped.fitness, plain.fitness);
+    assert_eq!(trace.fitness, ramped.fitness);
+}

@@ -33,9 +33,10 @@ pub enum Command {
     /// Simulate one gait and draw it: the robot from the side at regular moments (a
     /// filmstrip) and every joint's commanded and measured angle against time.
     Render(RenderArgs),
-    /// Write a gait as servo angles per tick for a microcontroller: a ramp-in from the pose at
-    /// rest, then one period to loop, every angle clamped to the robot's joint limits, in
-    /// degrees and radians with the joint names (docs/export.md).
+    /// Write a gait as servo angles per tick for a microcontroller: the gait clamped into the
+    /// robot's safety envelope if it has one, a ramp-in from the pose at rest, then one period
+    /// to loop, every angle clamped to the robot's joint limits, in degrees and radians with
+    /// the joint names (docs/export.md).
     Export(ExportArgs),
     /// Inspect robot bundles.
     #[command(subcommand)]
@@ -661,9 +662,10 @@ pub struct ExportArgs {
     /// Ticks per second of the table (a servo loop's rate).
     #[arg(long, default_value_t = 50.0)]
     pub hz: f64,
-    /// Seconds of ramp-in, from the pose at rest to the gait (0: none).
-    #[arg(long, value_name = "SECONDS", default_value_t = 1.0)]
-    pub ramp_in: f64,
+    /// Seconds of ramp-in, from the pose at rest to the gait (0: none). Default: the robot's
+    /// [safety] ramp_in if it sets one, else 1; never less than the robot's [safety] ramp_in.
+    #[arg(long, value_name = "SECONDS")]
+    pub ramp_in: Option<f64>,
     #[arg(long, value_enum, default_value_t = ExportFormat::Csv)]
     pub format: ExportFormat,
     /// The file to write (default: stdout).

@@ -22,17 +22,21 @@ use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use tokio::sync::{OwnedRwLockReadGuard, OwnedRwLockWriteGuard, RwLock};
 use trot_worker::pack::check_hash;
-use trot_worker::{BundleError, GaitBounds, PackedBundle, RobotBundle, RobotModel, unpacked};
+use trot_worker::{
+    BundleError, Envelope, GaitBounds, PackedBundle, RobotBundle, RobotModel, unpacked,
+};
 
 /// The default cap of the bundles held in memory (bytes): twice the largest bundle.
 pub const DEFAULT_CACHE_BYTES: usize = 2 * trot_proto::limits::MAX_BUNDLE_BYTES;
 
-/// A bundle the coordinator accepted: its files, its robot's name and the gait bounds its
-/// manifest sets.
+/// A bundle the coordinator accepted: its files, its robot's name, the gait bounds its
+/// manifest sets and its safety envelope (`[safety]`), which every candidate of its runs is
+/// clamped into before dispatch.
 pub struct Accepted {
     pub packed: Arc<PackedBundle>,
     pub robot: String,
     pub bounds: GaitBounds,
+    pub envelope: Option<Envelope>,
 }
 
 /// Why a bundle a worker asked for cannot be served.
@@ -184,6 +188,7 @@ impl BundleStore {
             packed: Arc::new(packed),
             robot: robot.name,
             bounds: model.bounds,
+            envelope: model.envelope,
         });
         let evicted =
             self.cache

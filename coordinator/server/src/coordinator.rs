@@ -326,12 +326,12 @@ impl Coordinator {
     ) {
         reservation.admit(&self.runs, &runs);
         for run in runs {
-            self.start(run, accepted.bounds.clone(), search);
+            self.start(run, accepted, search);
         }
     }
 
     /// Starts driving a new or resumed run.
-    fn start(&self, run: Arc<RunHandle>, bounds: trot_worker::GaitBounds, search: Search) {
+    fn start(&self, run: Arc<RunHandle>, accepted: &Accepted, search: Search) {
         let status = run.status();
         let spec = status.spec.clone().unwrap_or_default();
         let resume = status.rounds.last().map(|last| ResumePoint {
@@ -346,12 +346,13 @@ impl Coordinator {
             store: self.store.clone(),
             metrics: self.metrics.clone(),
             climber: Climber {
-                bounds,
+                bounds: accepted.bounds.clone(),
                 mutation: search.mutation,
                 scale: spec.mutation_scale,
                 seed: spec.seed(),
             },
             strategy: search.strategy,
+            envelope: accepted.envelope.clone(),
             rounds: spec::rounds(&spec),
             needs: self.needs(&spec),
             spec,
@@ -429,7 +430,7 @@ impl Coordinator {
         match self.resumable(&run) {
             Ok((accepted, search)) => {
                 tracing::info!(run = %run.id, round = run.round, "resuming");
-                self.start(handle, accepted.bounds.clone(), search);
+                self.start(handle, &accepted, search);
             }
             Err(why) => {
                 tracing::error!(run = %run.id, "cannot resume: {why}");

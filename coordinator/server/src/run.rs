@@ -119,6 +119,7 @@ pub fn summary(run: &Run) -> Run {
         error,
         waiting_reason,
         bit_identical,
+        candidates_clamped,
     } = run;
     Run {
         id: id.clone(),
@@ -136,6 +137,7 @@ pub fn summary(run: &Run) -> Run {
         error: error.clone(),
         waiting_reason: waiting_reason.clone(),
         bit_identical: *bit_identical,
+        candidates_clamped: *candidates_clamped,
     }
 }
 

@@ -23,6 +23,13 @@
 //! back on resuming. The run's best gait ever is kept here, whatever the strategy climbs from.
 //! A verified run (`replicas` > 1) gets one result per candidate all the same: the scheduler
 //! settles each once enough workers agree, and the round's record names them all.
+//!
+//! On a robot with a safety envelope (robot.toml's `[safety]`), every gait the strategy gives,
+//! the initial one included, is clamped into it ([`trot_worker::envelope`]) before it is
+//! issued: the clamped gait is the candidate, stored, evaluated, told to the strategy and
+//! selected, so no worker is ever sent a gait outside the envelope. Each round counts its
+//! clamped candidates (`RoundRecord.candidates_clamped`). The clamp is deterministic, so a
+//! resumed run clamps as the uninterrupted one did.
 
 use crate::climb::{self, Climber};
 use crate::metrics::Metrics;
@@ -38,7 +45,7 @@ use tokio::sync::mpsc;
 use tokio::time::MissedTickBehavior;
 use tracing::Instrument;
 use trot_proto::{self as proto, RunState};
-use trot_worker::Gait;
+use trot_worker::{Envelope, Gait};
 
 /// How often a run whose queued tasks no worker may take refreshes its `waiting_for_workers`
 /// flag and its reason.
@@ -53,6 +60,8 @@ pub struct Runner {
     pub climber: Climber,
     /// The strategy the spec names.
     pub strategy: Choice,
+    /// The robot's safety envelope, every candidate clamped into; `None` without `[safety]`.
+    pub envelope: Option<Envelope>,
     pub spec: proto::RunSpec,
     pub bundle_hash: String,
     /// What the workers that may evaluate its candidates must offer, and their fingerprint.
@@ -97,6 +106,13 @@ enum Failure {
     Commit { round: u32, error: StoreError },
     #[error("round {round}'s strategy state cannot be resumed from: {error}")]
     StrategyState { round: u32, error: StateError },
+    /// A gait the strategy drew that the safety envelope cannot clamp (not of the robot's
+    /// shape, or not finite).
+    #[error("a gait of round {round} cannot be clamped into the safety envelope: {error}")]
+    Envelope {
+        round: u32,
+        error: trot_worker::GaitError,
+    },
     #[error("the commit of round {round} stopped: {error}")]
     CommitStopped {
         round: u32,
@@ -119,6 +135,8 @@ struct RoundSummary {
     round_best: f64,
     /// Whether a candidate replaced the best gait.
     improved: bool,
+    /// How many of its candidates were clamped into the safety envelope.
+    clamped: u32,
 }
 
 /// What a round took in all (`wall`), and its mutation and selection.
@@ -196,7 +214,7 @@ impl Runner {
         let mut round_started = Instant::now();
         for round in start.round + 1..=self.rounds {
             let mutating = Instant::now();
-            let candidates = strategy.ask(round, self.spec.candidates);
+            let (candidates, clamped) = self.enveloped(round, strategy.ask(round, self.spec.candidates))?;
             let mutation = mutating.elapsed();
             let issued = self.issue(round, candidates.clone());
             if let Some(previous) = pending.take() {
@@ -235,6 +253,7 @@ impl Runner {
                     best_fitness,
                     round_best,
                     improved: winner.is_some(),
+                    clamped,
                 },
                 best: best.clone(),
                 candidates,
@@ -267,7 +286,8 @@ impl Runner {
     /// Round 0: the initial gait, evaluated alone.
     async fn initial_round(&self) -> Result<Selected, Stop> {
         let started = Instant::now();
-        let initial = self.climber.initial();
+        let (mut initial, clamped) = self.enveloped(0, vec![self.climber.initial()])?;
+        let initial = initial.remove(0);
         let mutation = started.elapsed();
         let issued = self.issue(0, vec![initial.clone()]);
         let results = self
@@ -284,6 +304,7 @@ impl Runner {
                 best_fitness: fitness,
                 round_best: fitness,
                 improved: true,
+                clamped,
             },
             best: initial.clone(),
             candidates: vec![initial],
@@ -295,6 +316,26 @@ impl Runner {
             },
             strategy_state: None,
         })
+    }
+
+    /// Round `round`'s `gaits` clamped into the robot's safety envelope, and how many the
+    /// clamp changed; as they are without one.
+    fn enveloped(&self, round: u32, gaits: Vec<Gait>) -> Result<(Vec<Gait>, u32), Failure> {
+        let Some(envelope) = &self.envelope else {
+            return Ok((gaits, 0));
+        };
+        let mut clamped = 0;
+        let gaits = gaits
+            .iter()
+            .map(|gait| {
+                let inside = envelope
+                    .clamp(gait)
+                    .map_err(|error| Failure::Envelope { round, error })?;
+                clamped += u32::from(inside.parameters > 0);
+                Ok(inside.gait)
+            })
+            .collect::<Result<_, Failure>>()?;
+        Ok((gaits, clamped))
     }
 
     /// Queues one round's gaits as tasks.
@@ -401,8 +442,9 @@ impl Recorder {
             best_fitness,
             round_best,
             improved,
+            clamped,
         } = summary;
-        tracing::info!(round, best_fitness, round_best, improved, "round committed");
+        tracing::info!(round, best_fitness, round_best, improved, clamped, "round committed");
         let first = results.iter().map(|e| e.dispatched).min();
         let last = results.iter().map(|e| e.finished).max();
         let evaluation = match (first, last) {
@@ -431,6 +473,7 @@ impl Recorder {
             improved,
             times: Some(times),
             strategy_state,
+            candidates_clamped: clamped,
         };
         let rows: Vec<EvaluationRow> = results
             .iter()
@@ -452,6 +495,7 @@ impl Recorder {
         self.run.update(|r| {
             r.round = round;
             r.evaluations_done += results.len() as u64;
+            r.candidates_clamped += u64::from(clamped);
             r.best_fitness = best_fitness;
             r.best_gait = Some(best.into());
             r.rounds.push(record);

@@ -1,6 +1,6 @@
 //! `trot export`: a gait as a table of servo angles for a microcontroller
-//! ([`trot_worker::playback`] makes the table: ramp-in, one period, joint limits applied), written
-//! as CSV, JSON or a C array (docs/export.md shows how to play each back).
+//! ([`trot_worker::playback`] makes the table: safety envelope, ramp-in, one period, joint limits
+//! applied), written as CSV, JSON or a C array (docs/export.md shows how to play each back).
 
 use crate::cli::{ExportArgs, ExportFormat};
 use std::fmt::Write;
@@ -16,6 +16,12 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
         ExportFormat::Json => json(&robot.name, &table)?,
         ExportFormat::CArray => c_array(&robot.name, &table)?,
     };
+    if let Some(applied) = &table.envelope {
+        eprintln!(
+            "safety envelope applied: {} gait parameters clamped into it",
+            applied.parameters_clamped
+        );
+    }
     for joint in table.joints.iter().filter(|j| j.clamped_ticks > 0) {
         let [lower, upper] = joint.limits.unwrap_or_default();
         eprintln!(
@@ -68,7 +74,8 @@ fn csv(table: &Playback) -> Result<String, std::fmt::Error> {
     Ok(out)
 }
 
-/// The table with its robot, rate, sections and joints (limits, rest, clamping).
+/// The table with its robot, rate, sections, joints (limits, rest, clamping) and the safety
+/// envelope applied (null without one).
 fn json(robot: &str, table: &Playback) -> serde_json::Result<String> {
     let degrees: Vec<Vec<f64>> = table
         .angles
@@ -82,6 +89,7 @@ fn json(robot: &str, table: &Playback) -> serde_json::Result<String> {
         "loop_ticks": table.loop_ticks,
         "period_s": table.period_s,
         "joints": table.joints,
+        "envelope": table.envelope,
         "angles_rad": table.angles,
         "angles_deg": degrees,
     });
@@ -99,6 +107,13 @@ fn c_array(robot: &str, table: &Playback) -> Result<String, std::fmt::Error> {
          joint limits.",
         table.hz
     )?;
+    if let Some(applied) = &table.envelope {
+        writeln!(
+            out,
+            "// The robot's safety envelope applied: {} gait parameters clamped into it.",
+            applied.parameters_clamped
+        )?;
+    }
     writeln!(out, "#define TROT_JOINTS {}", table.joints.len())?;
     writeln!(out, "#define TROT_HZ {}", table.hz)?;
     writeln!(out, "#define TROT_RAMP_TICKS {}", table.ramp_ticks)?;

@@ -7,7 +7,7 @@ use trot_worker::bundle::ManifestSource;
 use trot_worker::manifest::{MotorGains, Range};
 use trot_worker::model::LinkSummary;
 use trot_worker::urdf::MeshFile;
-use trot_worker::{RobotBundle, RobotModel};
+use trot_worker::{Envelope, RobotBundle, RobotModel};
 
 #[derive(Debug, Serialize)]
 pub struct RobotView<'a> {
@@ -25,6 +25,9 @@ pub struct RobotView<'a> {
     /// The mesh files (in JSON, their paths only).
     #[serde(serialize_with = "mesh_paths")]
     meshes: &'a [MeshFile],
+    /// The safety envelope (`[safety]`); absent without one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    safety: Option<&'a Envelope>,
 }
 
 #[derive(Debug, Serialize)]
@@ -104,6 +107,7 @@ impl<'a> RobotView<'a> {
                 })
                 .collect(),
             meshes: bundle.meshes(),
+            safety: bundle.envelope.as_ref(),
         }
     }
 
@@ -126,6 +130,19 @@ impl<'a> RobotView<'a> {
             self.spawn.height, self.spawn.rpy, self.spawn.forward
         )?;
         writeln!(out, "friction  {}", self.friction)?;
+        if let Some(safety) = self.safety {
+            let cap = |cap: Option<f64>, unit: &str| {
+                cap.map_or("no cap".to_string(), |cap| format!("{cap} {unit}"))
+            };
+            writeln!(
+                out,
+                "safety    peak speed {}, peak acceleration {}, ramp-in {} s, ramp-out {} s",
+                cap(safety.max_speed, "rad/s"),
+                cap(safety.max_acceleration, "rad/s^2"),
+                safety.ramp.ramp_in,
+                safety.ramp.ramp_out
+            )?;
+        }
         writeln!(out, "\nlinks (mass kg, collision shapes)")?;
         for link in self.links {
             writeln!(

@@ -52,6 +52,10 @@ pub struct RunSummaryView {
     /// Inside the bit-identical contract (it requires simulator=rapier): the same spec, robot
     /// and seed give the same run, bit for bit.
     bit_identical: bool,
+    /// Candidates clamped into the robot's safety envelope before dispatch; absent when none
+    /// was (always, for a robot without `[safety]`).
+    #[serde(skip_serializing_if = "is_zero")]
+    candidates_clamped: u64,
     error: String,
 }
 
@@ -188,6 +192,7 @@ impl From<&proto::Run> for RunSummaryView {
             waiting_for_workers: run.waiting_for_workers,
             waiting_reason: run.waiting_reason.clone(),
             bit_identical: run.bit_identical,
+            candidates_clamped: run.candidates_clamped,
             error: run.error.clone(),
         }
     }
@@ -296,6 +301,13 @@ pub fn describe(run: &proto::Run) -> Result<String, std::fmt::Error> {
     if run.best_fitness.is_finite() {
         writeln!(out, "best          {:.4} m", run.best_fitness)?;
     }
+    if run.candidates_clamped > 0 {
+        writeln!(
+            out,
+            "envelope      {} candidates clamped into the robot's safety envelope",
+            run.candidates_clamped
+        )?;
+    }
     if !run.workers.is_empty() {
         writeln!(out, "workers       {}", run.workers.join(", "))?;
     }
@@ -401,4 +413,8 @@ mod tests {
             Some("3,0.0000001,250000000000000000000,true,0,0,0,0,0,0")
         );
     }
+}
+
+fn is_zero(count: &u64) -> bool {
+    *count == 0
 }

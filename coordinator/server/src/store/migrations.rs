@@ -96,6 +96,10 @@ CREATE TABLE uploaded_bundles (
     r#"
 ALTER TABLE rounds ADD COLUMN strategy_state BLOB;
 "#,
+    // Migration 8 (issue 14, the safety envelope): each round's candidates clamped into it.
+    r#"
+ALTER TABLE rounds ADD COLUMN candidates_clamped INTEGER NOT NULL DEFAULT 0;
+"#,
 ];
 
 /// Brings the schema of `connection`, the store at `path`, up to the last migration.

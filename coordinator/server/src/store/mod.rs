@@ -216,7 +216,7 @@ impl Store {
         let t = record.times.unwrap_or_default();
         tx.execute(
             "INSERT INTO rounds VALUES
-             (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)",
+             (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)",
             params![
                 id,
                 record.round,
@@ -232,6 +232,7 @@ impl Store {
                 t.slowest_candidate,
                 t.episodes,
                 record.strategy_state.as_ref().map(Message::encode_to_vec),
+                record.candidates_clamped,
             ],
         )?;
         let mut insert = tx.prepare_cached(
@@ -294,6 +295,9 @@ impl Store {
         let mut last_round_query = connection.prepare(&format!(
             "SELECT {ROUND_COLUMNS} FROM rounds WHERE run_id = ?1 ORDER BY round DESC LIMIT 1"
         ))?;
+        let mut clamped_query = connection.prepare(
+            "SELECT COALESCE(SUM(candidates_clamped), 0) FROM rounds WHERE run_id = ?1",
+        )?;
         let mut evaluated_query = connection.prepare(
             "SELECT COUNT(*), GROUP_CONCAT(DISTINCT worker), GROUP_CONCAT(DISTINCT confirmed_by)
              FROM evaluations WHERE run_id = ?1",
@@ -341,6 +345,8 @@ impl Store {
                     .optional()?
                     .unwrap_or((0, None, None));
             run.evaluations_done = count as u64;
+            let clamped: i64 = clamped_query.query_row([&id], |r| r.get(0))?;
+            run.candidates_clamped = clamped as u64;
             let mut names = BTreeSet::new();
             for list in [workers, confirmers].into_iter().flatten() {
                 names.extend(
@@ -373,7 +379,7 @@ fn rounds_query(connection: &Connection) -> rusqlite::Result<rusqlite::CachedSta
 /// The columns of `rounds` that [`read_rounds`] reads, in its order.
 const ROUND_COLUMNS: &str = "round, best_fitness, round_best, improved, best_gait, mutation_s, \
     evaluation_s, selection_s, waiting_s, wall_s, slowest_candidate_s, episodes_s, \
-    strategy_state";
+    strategy_state, candidates_clamped";
 
 /// The rounds (each with the best gait after it) that `query` selects for run `id`, given
 /// `from` as its second parameter if it takes one.
@@ -399,6 +405,7 @@ fn read_rounds(
             improved: r.get(3)?,
             times: Some(times),
             strategy_state: None,
+            candidates_clamped: r.get(13)?,
         };
         let state: Option<Vec<u8>> = r.get(12)?;
         Ok((record, r.get::<_, String>(4)?, state))
