@@ -73,6 +73,7 @@ fn a_spec_of_budget_and_seed_takes_the_defaults_stored_resolved_across_a_restart
         requires: vec!["simulator=rapier".into()],
         strategy: proto::Strategy::HillClimber as i32,
         restart_after: 0,
+        champion_reevaluations: 0,
     };
     assert_eq!(created.spec.as_ref(), Some(&resolved));
     // The built-in robot, as the command line names it, is the same bundle.

@@ -9,7 +9,8 @@
 //!   waits, the Python venvs and the services (Slurm, Compose) tests drive;
 //! - runs and the cluster: [`cluster`], [`study`], [`strategies`], [`fingerprint`],
 //!   [`verified`], [`untrusted`], [`bundles`], [`capabilities`], [`envelope`] (the safety
-//!   envelope of a physical robot), [`export`], [`evaluators`] (the Python SDK's workers);
+//!   envelope of a physical robot), [`noisy`] (noisy fitness: the champion re-evaluated),
+//!   [`export`], [`evaluators`] (the Python SDK's workers);
 //! - faults and stops: [`faults`], [`stopping`], [`netns`], [`soak`], [`store`], [`deletion`];
 //! - the API's edges: [`api`], [`reflection`], [`limits`], [`listings`], [`wire`],
 //!   [`security`], [`cli`], [`golden`];
@@ -37,6 +38,7 @@ mod limits;
 mod listings;
 mod logs;
 mod netns;
+mod noisy;
 mod prometheus;
 mod reflection;
 mod security;

@@ -71,7 +71,11 @@ fn every_candidate_on_a_robot_with_safety_is_clamped_into_its_envelope_before_di
         let omega = gait[0];
         for j in 0..JOINTS {
             let (a, c) = (gait[1 + j].abs(), gait[1 + 2 * JOINTS + j]);
-            assert!(a * omega <= MAX_SPEED, "joint {j} speed {} in {gait:?}", a * omega);
+            assert!(
+                a * omega <= MAX_SPEED,
+                "joint {j} speed {} in {gait:?}",
+                a * omega
+            );
             assert!(
                 a * omega * omega <= MAX_ACCELERATION,
                 "joint {j} acceleration in {gait:?}"
@@ -85,7 +89,9 @@ fn every_candidate_on_a_robot_with_safety_is_clamped_into_its_envelope_before_di
         }
     }
     // trotbot's bounds draw faster gaits than these caps allow: most are clamped.
-    let clamped = run["candidates_clamped"].as_u64().expect("candidates_clamped");
+    let clamped = run["candidates_clamped"]
+        .as_u64()
+        .expect("candidates_clamped");
     assert!(clamped > 0 && clamped <= 13, "{clamped} clamped: {run}");
 
     // The run's best gait is inside already: exporting it clamps nothing, after the robot's
@@ -107,7 +113,11 @@ fn every_candidate_on_a_robot_with_safety_is_clamped_into_its_envelope_before_di
         String::from_utf8_lossy(&exported.stderr)
     );
     let table: serde_json::Value = serde_json::from_slice(&exported.stdout).unwrap();
-    assert_eq!(table["envelope"]["parameters_clamped"], 0, "{}", table["envelope"]);
+    assert_eq!(
+        table["envelope"]["parameters_clamped"], 0,
+        "{}",
+        table["envelope"]
+    );
     assert_eq!(table["ramp_ticks"], 15);
     let stderr = String::from_utf8_lossy(&exported.stderr);
     assert!(stderr.contains("safety envelope applied: 0"), "{stderr}");

@@ -135,15 +135,16 @@ impl RobotBundle {
         root: Option<PathBuf>,
     ) -> Result<RobotBundle, BundleError> {
         check_driven_joints(&manifest, &urdf)?;
-        let envelope = Envelope::of(&manifest, &urdf::movable_joints(&urdf.robot)).map_err(
-            |problem| BundleError::Manifest {
-                path: match &manifest_source {
-                    ManifestSource::File(path) => path.clone(),
-                    ManifestSource::Inferred | ManifestSource::Builtin => urdf_path.clone(),
-                },
-                problem,
-            },
-        )?;
+        let envelope =
+            Envelope::of(&manifest, &urdf::movable_joints(&urdf.robot)).map_err(|problem| {
+                BundleError::Manifest {
+                    path: match &manifest_source {
+                        ManifestSource::File(path) => path.clone(),
+                        ManifestSource::Inferred | ManifestSource::Builtin => urdf_path.clone(),
+                    },
+                    problem,
+                }
+            })?;
         let name = manifest
             .name
             .clone()

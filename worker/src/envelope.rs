@@ -202,9 +202,10 @@ impl Envelope {
     /// clamp starts with and ends on.
     pub fn contains(&self, gait: &Gait) -> bool {
         let omega = gait.omega.abs();
-        self.joints.iter().enumerate().all(|(j, joint)| {
-            self.fits(omega, gait.amplitude[j].abs(), gait.offset[j], joint)
-        })
+        self.joints
+            .iter()
+            .enumerate()
+            .all(|(j, joint)| self.fits(omega, gait.amplitude[j].abs(), gait.offset[j], joint))
     }
 
     fn check_shape(&self, gait: &Gait) -> Result<(), GaitError> {
@@ -418,7 +419,10 @@ mod tests {
             for j in 0..3 {
                 let a = c.amplitude[j].abs();
                 assert!(a <= g.amplitude[j].abs());
-                assert!(a * omega <= 2.0 && a * omega * omega <= 6.0, "{a} at {omega}");
+                assert!(
+                    a * omega <= 2.0 && a * omega * omega <= 6.0,
+                    "{a} at {omega}"
+                );
                 if let Some([lo, hi]) = e.joints[j].limits {
                     for tick in 0..200 {
                         let angle = c.angle(j, tick as f64 * 0.05);
@@ -462,10 +466,17 @@ mod tests {
         assert_eq!(e.joints[0].limits, Some([0.2, 0.6]));
         assert_eq!(e.rest(), [0.2, 0.0], "rest: 0 clamped into the limits");
         let wider = "[safety]\n[safety.limits]\nhip = [-2, 0.5]\n";
-        let err = Envelope::of(&manifest(wider), &urdf).unwrap_err().to_string();
-        assert!(err.starts_with("safety.limits.hip") && err.contains("URDF"), "{err}");
+        let err = Envelope::of(&manifest(wider), &urdf)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with("safety.limits.hip") && err.contains("URDF"),
+            "{err}"
+        );
         let apart = "[safety]\n[safety.limits]\nhip = [0.7, 0.9]\n";
-        let err = Envelope::of(&manifest(apart), &urdf).unwrap_err().to_string();
+        let err = Envelope::of(&manifest(apart), &urdf)
+            .unwrap_err()
+            .to_string();
         assert!(err.starts_with("joint 'hip' offset"), "{err}");
     }
 

@@ -308,7 +308,10 @@ impl<'g> Targets<'g> {
             Some((ramp, rest)) => {
                 let (weight, slope) = ramp.weight(t, self.duration);
                 let from_rest = angle - rest[j];
-                (rest[j] + weight * from_rest, slope * from_rest + weight * velocity)
+                (
+                    rest[j] + weight * from_rest,
+                    slope * from_rest + weight * velocity,
+                )
             }
         }
     }
@@ -327,7 +330,9 @@ impl<'m> World<'m> {
     /// A world with the robot posed in the targets' t = 0 pose (see
     /// [`RobotModel::posed_bodies`]).
     fn new(model: &'m RobotModel, targets: &Targets, step_hz: f64) -> Self {
-        let start: Vec<f64> = (0..targets.joints()).map(|j| targets.at(j, 0.0).0).collect();
+        let start: Vec<f64> = (0..targets.joints())
+            .map(|j| targets.at(j, 0.0).0)
+            .collect();
         let mut physics = PhysicsWorld::new();
         physics.bodies = model.posed_bodies(&start);
         physics.colliders = model.colliders.clone();

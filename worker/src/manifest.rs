@@ -447,7 +447,10 @@ mod tests {
         assert!(refusal("ramp_in = 601\n").starts_with("safety.ramp_in = 601"));
         assert!(refusal("ramp_out = -1\n").starts_with("safety.ramp_out"));
         let err = refusal("[safety.limits]\nknee = [0, 1]\n");
-        assert!(err.contains("safety.limits.knee") && err.contains("hip"), "{err}");
+        assert!(
+            err.contains("safety.limits.knee") && err.contains("hip"),
+            "{err}"
+        );
         assert!(refusal("[safety.limits]\nhip = [1, 0]\n").starts_with("safety.limits.hip"));
         assert!(refusal("speed = 1\n").contains("speed"));
         let lifted = HIP.replace("[0, 0.5]", "[0.1, 0.5]");

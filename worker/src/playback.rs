@@ -285,8 +285,14 @@ mod tests {
         }
         assert!(table.joints.iter().all(|j| j.clamped_ticks == 0));
         let refused = playback(&robot, &gait, 50.0, Some(1.0)).unwrap_err();
-        assert!(refused.to_string().contains("[safety] ramp_in"), "{refused}");
-        assert_eq!(playback(&robot, &gait, 50.0, Some(3.0)).unwrap().ramp_ticks, 150);
+        assert!(
+            refused.to_string().contains("[safety] ramp_in"),
+            "{refused}"
+        );
+        assert_eq!(
+            playback(&robot, &gait, 50.0, Some(3.0)).unwrap().ramp_ticks,
+            150
+        );
     }
 
     #[test]

@@ -184,7 +184,11 @@ fn a_robot_with_ramps_starts_and_ends_its_window_at_rest_and_walks_the_gait_betw
     let trace = record(&model, &gait, &settings, 2, 60.0).unwrap();
     let rest = model.envelope.as_ref().unwrap().rest();
     for (j, targets) in trace.target_deg.iter().enumerate() {
-        assert_eq!(targets[0], rest[j].to_degrees(), "joint {j} starts off rest");
+        assert_eq!(
+            targets[0],
+            rest[j].to_degrees(),
+            "joint {j} starts off rest"
+        );
         assert_near(*targets.last().unwrap(), rest[j].to_degrees(), 1e-9);
         for (time, target) in trace.times.iter().zip(targets) {
             if (0.5..=1.5).contains(time) {

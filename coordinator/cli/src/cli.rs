@@ -477,6 +477,12 @@ pub struct StrategyArgs {
     /// [default: 10].
     #[arg(long, value_name = "R")]
     pub restart_after: Option<u32>,
+    /// Noisy fitness: evaluate the champion (the best gait) K more times each round beside
+    /// the candidates, and replace it only by a challenger that beats the mean of its
+    /// evaluations (0: off; at most 100; hill-climber and restarts only). The budget counts
+    /// candidates: the re-evaluations are extra episodes.
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    pub reevaluate_champion: u32,
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, clap::ValueEnum)]

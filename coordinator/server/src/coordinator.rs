@@ -7,6 +7,7 @@
 
 use crate::bundles::{Accepted, BundleClaim, BundleStore, Unavailable};
 use crate::capacity::{AtCapacity, Reservation, RunCapacity};
+use crate::champion::Champion;
 use crate::climb::Climber;
 use crate::data_folder::{DataFolder, FolderError};
 use crate::metrics::{Metrics, Reading, RunProgress};
@@ -339,6 +340,10 @@ impl Coordinator {
             best: status.best_gait.clone().unwrap_or_default().into(),
             best_fitness: last.best_fitness,
             strategy_state: last.strategy_state.clone(),
+            champion: (last.champion_evaluations > 0).then_some(Champion {
+                mean: last.champion_mean,
+                evaluations: last.champion_evaluations,
+            }),
         });
         let runner = Runner {
             run,

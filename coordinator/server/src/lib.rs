@@ -4,6 +4,8 @@
 //! Layout:
 //! - [`climb`]: the hill-climber of the paper (Algorithm 1): candidate k of round r drawn from
 //!   its own RNG stream, the paper's mutation rule and the seed code's, greedy selection.
+//! - [`champion`]: noisy fitness, the champion re-evaluated each round and selected against by
+//!   the mean of its evaluations.
 //! - [`strategy`]: how a round's fitness becomes the next round's candidates: the paper's
 //!   hill-climber, adaptive mutation (one-fifth rule), restarts; their state stored per round.
 //! - [`spec`]: run specifications, checked field by field before anything is created.
@@ -55,6 +57,7 @@
 pub mod bundles;
 pub mod byte_lru;
 pub mod capacity;
+pub mod champion;
 pub mod climb;
 pub mod coordinator;
 pub mod data_folder;

@@ -120,6 +120,7 @@ pub fn summary(run: &Run) -> Run {
         waiting_reason,
         bit_identical,
         candidates_clamped,
+        champion_reevaluations_done,
     } = run;
     Run {
         id: id.clone(),
@@ -138,6 +139,7 @@ pub fn summary(run: &Run) -> Run {
         waiting_reason: waiting_reason.clone(),
         bit_identical: *bit_identical,
         candidates_clamped: *candidates_clamped,
+        champion_reevaluations_done: *champion_reevaluations_done,
     }
 }
 

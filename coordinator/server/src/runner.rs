@@ -30,7 +30,15 @@
 //! selected, so no worker is ever sent a gait outside the envelope. Each round counts its
 //! clamped candidates (`RoundRecord.candidates_clamped`). The clamp is deterministic, so a
 //! resumed run clamps as the uninterrupted one did.
+//!
+//! Noisy fitness (`champion_reevaluations` = k > 0, [`crate::champion`]): each round after
+//! round 0 also issues the champion (the best gait) k times, as candidates M..M+k-1; their
+//! fitness is folded into the champion's mean, which is then the best fitness a challenger
+//! must beat (the strategy is told it too), and each round's record stores the champion's mean
+//! and evaluation count after its selection, which a resumed run reads back. With k = 0 none
+//! of this happens.
 
+use crate::champion::Champion;
 use crate::climb::{self, Climber};
 use crate::metrics::Metrics;
 use crate::run::RunHandle;
@@ -80,6 +88,8 @@ pub struct ResumePoint {
     pub best: Gait,
     pub best_fitness: f64,
     pub strategy_state: Option<proto::StrategyState>,
+    /// The champion's mean fitness and evaluations, for a run that re-evaluates it.
+    pub champion: Option<Champion>,
 }
 
 /// Why a run stops before its last round.
@@ -137,6 +147,10 @@ struct RoundSummary {
     improved: bool,
     /// How many of its candidates were clamped into the safety envelope.
     clamped: u32,
+    /// The champion after the round, for a run that re-evaluates it.
+    champion: Option<Champion>,
+    /// How many of its results are re-evaluations of the champion (the last ones).
+    reevaluations: u32,
 }
 
 /// What a round took in all (`wall`), and its mutation and selection.
@@ -200,6 +214,7 @@ impl Runner {
                     best: initial.best.clone(),
                     best_fitness: initial.summary.best_fitness,
                     strategy_state: None,
+                    champion: initial.summary.champion,
                 };
                 (start, Some(initial))
             }
@@ -209,14 +224,21 @@ impl Runner {
             initial.strategy_state = strategy.state();
         }
         let (mut best, mut best_fitness) = (start.best, start.best_fitness);
+        let reevaluations = self.spec.champion_reevaluations;
+        let mut champion =
+            (reevaluations > 0).then(|| start.champion.unwrap_or(Champion::new(best_fitness)));
+        let reissued = if champion.is_some() { reevaluations } else { 0 };
         // A round's wall time starts where its predecessor's selection ended, so that the
         // rounds tile the run's time; its predecessor's commit overlaps it.
         let mut round_started = Instant::now();
         for round in start.round + 1..=self.rounds {
             let mutating = Instant::now();
-            let (candidates, clamped) = self.enveloped(round, strategy.ask(round, self.spec.candidates))?;
+            let (mut gaits, clamped) =
+                self.enveloped(round, strategy.ask(round, self.spec.candidates))?;
+            let count = gaits.len();
+            gaits.extend(std::iter::repeat_n(best.clone(), reissued as usize));
             let mutation = mutating.elapsed();
-            let issued = self.issue(round, candidates.clone());
+            let issued = self.issue(round, gaits.clone());
             if let Some(previous) = pending.take() {
                 self.commit(previous).await?;
             }
@@ -225,21 +247,28 @@ impl Runner {
                 .instrument(tracing::info_span!("round", round))
                 .await?;
             let selecting = Instant::now();
-            let fitness: Vec<Option<f64>> = results
+            let all: Vec<Option<f64>> = results
                 .iter()
                 .map(|e| e.result.as_ref().ok().map(|o| o.fitness))
                 .collect();
+            let (fitness, reevaluated) = all.split_at(count);
             let round_best = fitness
                 .iter()
                 .flatten()
                 .copied()
                 .fold(f64::NEG_INFINITY, f64::max);
-            let winner = climb::select(best_fitness, &fitness);
-            if let Some(k) = winner {
-                best = candidates[k].clone();
-                best_fitness = fitness[k].expect("a valid winner");
+            if let Some(champion) = &mut champion {
+                champion.reevaluated(reevaluated);
+                best_fitness = champion.mean;
+                strategy.champion_reevaluated(&best, champion.mean);
             }
-            strategy.tell(&candidates, &fitness);
+            let winner = climb::select(best_fitness, fitness);
+            if let Some(k) = winner {
+                best = gaits[k].clone();
+                best_fitness = fitness[k].expect("a valid winner");
+                champion = champion.map(|_| Champion::new(best_fitness));
+            }
+            strategy.tell(&gaits[..count], fitness);
             let selected = Instant::now();
             let timing = Timing {
                 wall: selected - round_started,
@@ -254,9 +283,11 @@ impl Runner {
                     round_best,
                     improved: winner.is_some(),
                     clamped,
+                    champion,
+                    reevaluations: reissued,
                 },
                 best: best.clone(),
-                candidates,
+                candidates: gaits,
                 results,
                 timing,
                 strategy_state: strategy.state(),
@@ -305,6 +336,8 @@ impl Runner {
                 round_best: fitness,
                 improved: true,
                 clamped,
+                champion: (self.spec.champion_reevaluations > 0).then(|| Champion::new(fitness)),
+                reevaluations: 0,
             },
             best: initial.clone(),
             candidates: vec![initial],
@@ -443,8 +476,17 @@ impl Recorder {
             round_best,
             improved,
             clamped,
+            champion,
+            reevaluations,
         } = summary;
-        tracing::info!(round, best_fitness, round_best, improved, clamped, "round committed");
+        tracing::info!(
+            round,
+            best_fitness,
+            round_best,
+            improved,
+            clamped,
+            "round committed"
+        );
         let first = results.iter().map(|e| e.dispatched).min();
         let last = results.iter().map(|e| e.finished).max();
         let evaluation = match (first, last) {
@@ -474,6 +516,8 @@ impl Recorder {
             times: Some(times),
             strategy_state,
             candidates_clamped: clamped,
+            champion_mean: champion.map_or(0.0, |c| c.mean),
+            champion_evaluations: champion.map_or(0, |c| c.evaluations),
         };
         let rows: Vec<EvaluationRow> = results
             .iter()
@@ -494,8 +538,9 @@ impl Recorder {
         self.count(committing.elapsed(), &results);
         self.run.update(|r| {
             r.round = round;
-            r.evaluations_done += results.len() as u64;
+            r.evaluations_done += (results.len() - reevaluations as usize) as u64;
             r.candidates_clamped += u64::from(clamped);
+            r.champion_reevaluations_done += u64::from(reevaluations);
             r.best_fitness = best_fitness;
             r.best_gait = Some(best.into());
             r.rounds.push(record);

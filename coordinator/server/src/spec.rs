@@ -15,7 +15,9 @@
 //! be a fingerprint as workers announce it (it is not checked against the workers connected: a
 //! run may wait for its fleet). The `strategy` ([`crate::strategy`]) must be one this
 //! coordinator knows; `restart_after` is for the restarts strategy alone, in
-//! 1..=[`MAX_RESTART_AFTER`].
+//! 1..=[`MAX_RESTART_AFTER`]. `champion_reevaluations` (noisy fitness: the champion evaluated
+//! again each round, [`crate::runner`]) is at most [`MAX_CHAMPION_REEVALUATIONS`], for the
+//! hill-climber and the restarts strategy only.
 //!
 //! What a run requires of its workers (`requires`, capabilities as workers offer them:
 //! `trot_proto::capabilities`) defaults to [`DEFAULT_REQUIRES`], trot's own worker; a run that
@@ -56,6 +58,8 @@ pub const DEFAULT_MUTATION_RATE: f64 = 0.9;
 pub const DEFAULT_REQUIRES: &str = RAPIER;
 /// Most flat rounds before a restart: as many as a run may have.
 pub const MAX_RESTART_AFTER: u32 = MAX_EVALUATIONS as u32;
+/// Most re-evaluations of the champion a round: beyond this many the mean hardly moves.
+pub const MAX_CHAMPION_REEVALUATIONS: u32 = 100;
 
 /// What a checked spec asks of the search: its mutation rule and its strategy.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -179,6 +183,17 @@ pub enum SpecError {
     RestartAfter(u32),
     #[error("restart_after = {after}: only the restarts strategy takes it, not {strategy}")]
     RestartAfterUnused { after: u32, strategy: &'static str },
+    #[error("champion_reevaluations = {0}: must be in 0..={MAX_CHAMPION_REEVALUATIONS}")]
+    ChampionReevaluations(u32),
+    #[error(
+        "champion_reevaluations = {reevaluations}: only STRATEGY_HILL_CLIMBER and \
+         STRATEGY_RESTARTS re-evaluate their champion, not {strategy} (whose selection does not \
+         compare challengers with one champion's fitness)"
+    )]
+    ChampionReevaluationsUnsupported {
+        reevaluations: u32,
+        strategy: &'static str,
+    },
 }
 
 /// Checks `spec` and returns the mutation and the strategy it asks for.
@@ -228,10 +243,18 @@ pub fn check(spec: &RunSpec) -> Result<Search, SpecError> {
         Fingerprint::parse(&spec.worker_fingerprint).map_err(SpecError::WorkerFingerprint)?;
     }
     Capabilities::parse(&spec.requires).map_err(SpecError::Requires)?;
-    Ok(Search {
-        mutation,
-        strategy: strategy(spec)?,
-    })
+    let strategy = strategy(spec)?;
+    let reevaluations = spec.champion_reevaluations;
+    if reevaluations > MAX_CHAMPION_REEVALUATIONS {
+        return Err(SpecError::ChampionReevaluations(reevaluations));
+    }
+    if reevaluations > 0 && !matches!(strategy, Choice::HillClimber | Choice::Restarts { .. }) {
+        return Err(SpecError::ChampionReevaluationsUnsupported {
+            reevaluations,
+            strategy: spec.strategy().as_str_name(),
+        });
+    }
+    Ok(Search { mutation, strategy })
 }
 
 /// The strategy `spec` names, with its parameters.
@@ -285,6 +308,7 @@ mod tests {
             requires: vec![RAPIER.into()],
             strategy: Strategy::HillClimber as i32,
             restart_after: 0,
+            champion_reevaluations: 0,
         }
     }
 
@@ -491,6 +515,32 @@ mod tests {
         for (spec, message) in cases {
             assert_eq!(refused(spec), message);
         }
+    }
+
+    #[test]
+    fn champion_reevaluations_are_bounded_and_only_for_strategies_with_one_champion() {
+        for k in [0, 1, MAX_CHAMPION_REEVALUATIONS] {
+            assert!(check(&good_but(|s| s.champion_reevaluations = k)).is_ok());
+            let restarts = good_but(|s| {
+                s.set_strategy(Strategy::Restarts);
+                s.restart_after = 3;
+                s.champion_reevaluations = k;
+            });
+            assert!(check(&restarts).is_ok());
+        }
+        assert_eq!(
+            refused(good_but(|s| s.champion_reevaluations = 101)),
+            "champion_reevaluations = 101: must be in 0..=100"
+        );
+        let adaptive = refused(good_but(|s| {
+            s.set_strategy(Strategy::Adaptive);
+            s.champion_reevaluations = 2;
+        }));
+        assert!(
+            adaptive.starts_with("champion_reevaluations = 2: only STRATEGY_HILL_CLIMBER")
+                && adaptive.contains("not STRATEGY_ADAPTIVE"),
+            "{adaptive}"
+        );
     }
 
     #[test]

@@ -56,8 +56,9 @@ pub fn create_request(spec: &RunSpecArgs) -> anyhow::Result<proto::CreateRunRequ
     })
 }
 
-/// `base` with the strategy `args` name; `--restart-after` defaults for the restarts
-/// strategy only, so that one given with another strategy is refused by the check.
+/// `base` with the strategy `args` name and its champion re-evaluations; `--restart-after`
+/// defaults for the restarts strategy only, so that one given with another strategy is refused
+/// by the check.
 fn strategy_spec(args: &StrategyArgs, base: proto::RunSpec) -> proto::RunSpec {
     let (strategy, default_after) = match args.strategy {
         StrategyArg::HillClimber => (proto::Strategy::HillClimber, 0),
@@ -67,6 +68,7 @@ fn strategy_spec(args: &StrategyArgs, base: proto::RunSpec) -> proto::RunSpec {
     proto::RunSpec {
         strategy: strategy as i32,
         restart_after: args.restart_after.unwrap_or(default_after),
+        champion_reevaluations: args.reevaluate_champion,
         ..base
     }
 }

@@ -56,6 +56,9 @@ pub struct RunSummaryView {
     /// was (always, for a robot without `[safety]`).
     #[serde(skip_serializing_if = "is_zero")]
     candidates_clamped: u64,
+    /// Re-evaluations of the champion done, beside evaluations_done; absent when none were.
+    #[serde(skip_serializing_if = "is_zero")]
+    champion_reevaluations_done: u64,
     error: String,
 }
 
@@ -83,6 +86,9 @@ struct SpecView {
     /// Flat rounds before a restart; absent but for the restarts strategy.
     #[serde(skip_serializing_if = "Option::is_none")]
     restart_after: Option<u32>,
+    /// Re-evaluations of the champion each round (noisy fitness); absent when off.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    champion_reevaluations: Option<u32>,
 }
 
 #[derive(Debug, Serialize)]
@@ -102,6 +108,20 @@ struct RoundView {
     /// The strategy's state after the round, as the wire has it; absent for the hill-climber.
     #[serde(skip_serializing_if = "Option::is_none")]
     strategy_state: Option<StrategyStateView>,
+    /// Candidates clamped into the robot's safety envelope; absent when none was.
+    #[serde(skip_serializing_if = "is_zero_u32")]
+    candidates_clamped: u32,
+    /// The champion after the round, for a run that re-evaluates it; absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    champion: Option<ChampionView>,
+}
+
+/// The champion of a run that re-evaluates it: its mean fitness over its evaluations since it
+/// became champion, and how many they are.
+#[derive(Debug, Serialize)]
+struct ChampionView {
+    mean: f64,
+    evaluations: u32,
 }
 
 /// A round's strategy state.
@@ -182,6 +202,8 @@ impl From<&proto::Run> for RunSummaryView {
                 strategy: strategy_name(&spec),
                 restart_after: (spec.strategy() == proto::Strategy::Restarts)
                     .then_some(spec.restart_after),
+                champion_reevaluations: (spec.champion_reevaluations > 0)
+                    .then_some(spec.champion_reevaluations),
             },
             round: run.round,
             total_rounds: run.total_rounds,
@@ -193,6 +215,7 @@ impl From<&proto::Run> for RunSummaryView {
             waiting_reason: run.waiting_reason.clone(),
             bit_identical: run.bit_identical,
             candidates_clamped: run.candidates_clamped,
+            champion_reevaluations_done: run.champion_reevaluations_done,
             error: run.error.clone(),
         }
     }
@@ -218,6 +241,11 @@ impl From<&proto::RoundRecord> for RoundView {
                 .strategy_state
                 .as_ref()
                 .and_then(StrategyStateView::of),
+            candidates_clamped: round.candidates_clamped,
+            champion: (round.champion_evaluations > 0).then_some(ChampionView {
+                mean: round.champion_mean,
+                evaluations: round.champion_evaluations,
+            }),
         }
     }
 }
@@ -403,7 +431,7 @@ mod tests {
                 round_best: 2.5e20,
                 improved: true,
                 times: None,
-                strategy_state: None,
+                ..Default::default()
             }],
             ..Default::default()
         };
@@ -416,5 +444,9 @@ mod tests {
 }
 
 fn is_zero(count: &u64) -> bool {
+    *count == 0
+}
+
+fn is_zero_u32(count: &u32) -> bool {
     *count == 0
 }

@@ -96,9 +96,12 @@ CREATE TABLE uploaded_bundles (
     r#"
 ALTER TABLE rounds ADD COLUMN strategy_state BLOB;
 "#,
-    // Migration 8 (issue 14, the safety envelope): each round's candidates clamped into it.
+    // Migration 8 (issue 14): each round's candidates clamped into the safety envelope, and
+    // the champion re-evaluated for noisy fitness (its mean and evaluations after the round).
     r#"
 ALTER TABLE rounds ADD COLUMN candidates_clamped INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE rounds ADD COLUMN champion_mean REAL;
+ALTER TABLE rounds ADD COLUMN champion_evaluations INTEGER NOT NULL DEFAULT 0;
 "#,
 ];
 

@@ -216,7 +216,7 @@ impl Store {
         let t = record.times.unwrap_or_default();
         tx.execute(
             "INSERT INTO rounds VALUES
-             (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)",
+             (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17)",
             params![
                 id,
                 record.round,
@@ -233,6 +233,8 @@ impl Store {
                 t.episodes,
                 record.strategy_state.as_ref().map(Message::encode_to_vec),
                 record.candidates_clamped,
+                (record.champion_evaluations > 0).then_some(record.champion_mean),
+                record.champion_evaluations,
             ],
         )?;
         let mut insert = tx.prepare_cached(
@@ -295,11 +297,12 @@ impl Store {
         let mut last_round_query = connection.prepare(&format!(
             "SELECT {ROUND_COLUMNS} FROM rounds WHERE run_id = ?1 ORDER BY round DESC LIMIT 1"
         ))?;
-        let mut clamped_query = connection.prepare(
-            "SELECT COALESCE(SUM(candidates_clamped), 0) FROM rounds WHERE run_id = ?1",
-        )?;
+        let mut clamped_query = connection
+            .prepare("SELECT COALESCE(SUM(candidates_clamped), 0) FROM rounds WHERE run_id = ?1")?;
+        // Rows past a round's candidates (round 0 has one) are re-evaluations of its champion.
         let mut evaluated_query = connection.prepare(
-            "SELECT COUNT(*), GROUP_CONCAT(DISTINCT worker), GROUP_CONCAT(DISTINCT confirmed_by)
+            "SELECT COUNT(*), GROUP_CONCAT(DISTINCT worker), GROUP_CONCAT(DISTINCT confirmed_by),
+                    COALESCE(SUM(round > 0 AND candidate >= ?2), 0)
              FROM evaluations WHERE run_id = ?1",
         )?;
         let rows: Vec<(String, String, u32, String, String, Vec<u8>)> = runs_query
@@ -339,12 +342,20 @@ impl Store {
             if !crate::run::is_finished(&run) {
                 run.rounds = rounds.into_iter().map(|(record, _)| record).collect();
             }
-            let (count, workers, confirmers): (i64, Option<String>, Option<String>) =
-                evaluated_query
-                    .query_row([&id], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)))
-                    .optional()?
-                    .unwrap_or((0, None, None));
-            run.evaluations_done = count as u64;
+            let candidates = run.spec.as_ref().map_or(0, |s| s.candidates);
+            let (count, workers, confirmers, reevaluations): (
+                i64,
+                Option<String>,
+                Option<String>,
+                i64,
+            ) = evaluated_query
+                .query_row(params![id, candidates], |r| {
+                    Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?))
+                })
+                .optional()?
+                .unwrap_or((0, None, None, 0));
+            run.evaluations_done = (count - reevaluations) as u64;
+            run.champion_reevaluations_done = reevaluations as u64;
             let clamped: i64 = clamped_query.query_row([&id], |r| r.get(0))?;
             run.candidates_clamped = clamped as u64;
             let mut names = BTreeSet::new();
@@ -379,7 +390,7 @@ fn rounds_query(connection: &Connection) -> rusqlite::Result<rusqlite::CachedSta
 /// The columns of `rounds` that [`read_rounds`] reads, in its order.
 const ROUND_COLUMNS: &str = "round, best_fitness, round_best, improved, best_gait, mutation_s, \
     evaluation_s, selection_s, waiting_s, wall_s, slowest_candidate_s, episodes_s, \
-    strategy_state, candidates_clamped";
+    strategy_state, candidates_clamped, champion_mean, champion_evaluations";
 
 /// The rounds (each with the best gait after it) that `query` selects for run `id`, given
 /// `from` as its second parameter if it takes one.
@@ -406,6 +417,8 @@ fn read_rounds(
             times: Some(times),
             strategy_state: None,
             candidates_clamped: r.get(13)?,
+            champion_mean: r.get::<_, Option<f64>>(14)?.unwrap_or_default(),
+            champion_evaluations: r.get(15)?,
         };
         let state: Option<Vec<u8>> = r.get(12)?;
         Ok((record, r.get::<_, String>(4)?, state))
@@ -550,6 +563,9 @@ mod tests {
             improved: true,
             times: Some(proto::PhaseTimes::default()),
             strategy_state: None,
+            candidates_clamped: 1,
+            champion_mean: 0.1 + 0.2,
+            champion_evaluations: 3,
         };
         {
             let store = Store::open(&path).unwrap();
@@ -656,6 +672,9 @@ mod tests {
                 improved: true,
                 times: Some(proto::PhaseTimes::default()),
                 strategy_state: None,
+                candidates_clamped: round,
+                champion_mean: 0.0,
+                champion_evaluations: 0,
             })
             .collect();
         for record in &records {
@@ -667,6 +686,7 @@ mod tests {
         assert!(loaded.rounds.is_empty(), "{:?}", loaded.rounds);
         assert_eq!((loaded.round, loaded.best_fitness), (2, 0.2));
         assert_eq!(loaded.best_gait, Some(gait(2.0).into()));
+        assert_eq!(loaded.candidates_clamped, 3, "the rounds' clamps summed");
         assert_eq!(store.load_rounds("done", 0).unwrap(), records);
         assert_eq!(store.load_rounds("done", 1).unwrap(), records[1..]);
         assert!(store.load_rounds("done", 3).unwrap().is_empty());

@@ -26,6 +26,10 @@ impl Strategy for HillClimber {
             .around(&self.climber, self.climber.scale, round, 0..count)
     }
 
+    fn champion_reevaluated(&mut self, champion: &Gait, mean: f64) {
+        self.parent.reevaluated(champion, mean);
+    }
+
     fn tell(&mut self, candidates: &[Gait], fitness: &[Option<f64>]) {
         self.parent.tell(candidates, fitness);
     }

@@ -33,6 +33,13 @@ pub trait Strategy: Send {
     fn tell(&mut self, candidates: &[Gait], fitness: &[Option<f64>]);
     /// Its state after the last round it was told of (None: nothing beyond the best gait).
     fn state(&self) -> Option<StrategyState>;
+    /// Told, before a round's [`Strategy::tell`], that the champion `champion` (the run's
+    /// best gait) was evaluated again and its fitness for selection is now `mean` (the run's
+    /// `champion_reevaluations`): a climb from that gait compares its candidates with the mean.
+    /// Only the strategies the spec lets re-evaluate ([`crate::spec::check`]) are told.
+    fn champion_reevaluated(&mut self, champion: &Gait, mean: f64) {
+        let _ = (champion, mean);
+    }
 }
 
 /// The strategy a run's spec names, with its parameters ([`crate::spec::check`]).
@@ -119,6 +126,13 @@ impl Parent {
                 true
             }
             None => false,
+        }
+    }
+
+    /// Takes `mean` as its fitness if it is the gait `champion` (re-evaluated).
+    fn reevaluated(&mut self, champion: &Gait, mean: f64) {
+        if self.gait == *champion {
+            self.fitness = mean;
         }
     }
 

@@ -84,6 +84,10 @@ impl Strategy for Restarts {
             .collect()
     }
 
+    fn champion_reevaluated(&mut self, champion: &Gait, mean: f64) {
+        self.current.reevaluated(champion, mean);
+    }
+
     fn tell(&mut self, candidates: &[Gait], fitness: &[Option<f64>]) {
         if self.current.tell(candidates, fitness) {
             self.flat = 0;
