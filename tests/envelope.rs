@@ -92,7 +92,7 @@ fn every_candidate_on_a_robot_with_safety_is_clamped_into_its_envelope_before_di
     let clamped = run["candidates_clamped"]
         .as_u64()
         .expect("candidates_clamped");
-    assert!(clamped > 0 && clamped <= 13, "{clamped} clamped: {run}");
+    assert!((1..=13).contains(&clamped), "{clamped} clamped: {run}");
 
     // The run's best gait is inside already: exporting it clamps nothing, after the robot's
     // ramp-in of 0.3 s (15 ticks at 50 Hz).

@@ -109,7 +109,7 @@ struct RoundView {
     #[serde(skip_serializing_if = "Option::is_none")]
     strategy_state: Option<StrategyStateView>,
     /// Candidates clamped into the robot's safety envelope; absent when none was.
-    #[serde(skip_serializing_if = "is_zero_u32")]
+    #[serde(skip_serializing_if = "is_zero")]
     candidates_clamped: u32,
     /// The champion after the round, for a run that re-evaluates it; absent otherwise.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -408,6 +408,11 @@ pub fn history_csv(run: &proto::Run) -> Result<Vec<u8>, csv::Error> {
         .map_err(|e| csv::Error::from(e.into_error()))
 }
 
+/// Whether a count is zero: such counts are left out of the JSON.
+fn is_zero<T: Default + PartialEq>(count: &T) -> bool {
+    *count == T::default()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -441,12 +446,4 @@ mod tests {
             Some("3,0.0000001,250000000000000000000,true,0,0,0,0,0,0")
         );
     }
-}
-
-fn is_zero(count: &u64) -> bool {
-    *count == 0
-}
-
-fn is_zero_u32(count: &u32) -> bool {
-    *count == 0
 }
