@@ -8,10 +8,10 @@
 //! - [`support`]: the `trot` binary under test, clusters of it, raw protocol clients, bounded
 //!   waits, the Python venvs and the services (Slurm, Compose) tests drive;
 //! - runs and the cluster: [`cluster`], [`study`], [`strategies`], [`continuing`],
-//!   [`fingerprint`],
-//!   [`verified`], [`untrusted`], [`bundles`], [`capabilities`], [`export`], [`evaluators`]
-//!   (the Python SDK's workers), [`physical`] (a real robot's trials, with a stand-in for
-//!   hardware);
+//!   [`fingerprint`], [`verified`], [`untrusted`], [`bundles`], [`capabilities`], [`envelope`]
+//!   (the safety envelope of a physical robot), [`noisy`] (noisy fitness: the champion
+//!   re-evaluated), [`export`], [`evaluators`] (the Python SDK's workers), [`physical`] (a real
+//!   robot's trials, with a stand-in for hardware);
 //! - faults and stops: [`faults`], [`stopping`], [`netns`], [`soak`], [`store`], [`deletion`];
 //! - the API's edges: [`api`], [`reflection`], [`limits`], [`listings`], [`wire`],
 //!   [`security`], [`cli`], [`golden`];
@@ -29,6 +29,7 @@ mod compose;
 mod continuing;
 mod dashboard;
 mod deletion;
+mod envelope;
 mod evaluators;
 mod export;
 mod faults;
@@ -39,6 +40,7 @@ mod limits;
 mod listings;
 mod logs;
 mod netns;
+mod noisy;
 mod physical;
 mod prometheus;
 mod reflection;

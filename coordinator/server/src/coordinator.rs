@@ -7,6 +7,7 @@
 
 use crate::bundles::{Accepted, BundleClaim, BundleStore, Unavailable};
 use crate::capacity::{AtCapacity, Reservation, RunCapacity};
+use crate::champion::Champion;
 use crate::climb::Climber;
 use crate::data_folder::{DataFolder, FolderError};
 use crate::metrics::{Metrics, Reading, RunProgress};
@@ -330,12 +331,12 @@ impl Coordinator {
         let handles: Vec<Arc<RunHandle>> = runs.iter().map(|(run, _)| run.clone()).collect();
         reservation.admit(&self.runs, &handles);
         for (run, search) in runs {
-            self.start(run, accepted.bounds.clone(), search);
+            self.start(run, accepted, search);
         }
     }
 
     /// Starts driving a new or resumed run.
-    fn start(&self, run: Arc<RunHandle>, bounds: trot_worker::GaitBounds, search: Search) {
+    fn start(&self, run: Arc<RunHandle>, accepted: &Accepted, search: Search) {
         let status = run.status();
         let spec = status.spec.clone().unwrap_or_default();
         let resume = status.rounds.last().map(|last| ResumePoint {
@@ -343,6 +344,10 @@ impl Coordinator {
             best: status.best_gait.clone().unwrap_or_default().into(),
             best_fitness: last.best_fitness,
             strategy_state: last.strategy_state.clone(),
+            champion: (last.champion_evaluations > 0).then_some(Champion {
+                mean: last.champion_mean,
+                evaluations: last.champion_evaluations,
+            }),
         });
         let needs = self.needs(&spec);
         let trials = Policy::of(&spec).map(|policy| {
@@ -362,12 +367,13 @@ impl Coordinator {
             store: self.store.clone(),
             metrics: self.metrics.clone(),
             climber: Climber {
-                bounds,
+                bounds: accepted.bounds.clone(),
                 mutation: search.mutation,
                 scale: spec.mutation_scale,
                 seed: spec.seed(),
             },
             strategy: search.strategy,
+            envelope: accepted.envelope.clone(),
             rounds: spec::rounds(&spec),
             needs,
             spec,
@@ -446,7 +452,7 @@ impl Coordinator {
         match self.resumable(&run) {
             Ok((accepted, search)) => {
                 tracing::info!(run = %run.id, round = run.round, "resuming");
-                self.start(handle, accepted.bounds.clone(), search);
+                self.start(handle, &accepted, search);
             }
             Err(why) => {
                 tracing::error!(run = %run.id, "cannot resume: {why}");

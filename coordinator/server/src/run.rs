@@ -138,6 +138,8 @@ pub fn summary(run: &Run) -> Run {
         bit_identical,
         trials_awaiting_approval,
         trials_awaiting_fitness,
+        candidates_clamped,
+        champion_reevaluations_done,
     } = run;
     Run {
         id: id.clone(),
@@ -157,6 +159,8 @@ pub fn summary(run: &Run) -> Run {
         bit_identical: *bit_identical,
         trials_awaiting_approval: *trials_awaiting_approval,
         trials_awaiting_fitness: *trials_awaiting_fitness,
+        candidates_clamped: *candidates_clamped,
+        champion_reevaluations_done: *champion_reevaluations_done,
     }
 }
 

@@ -28,7 +28,21 @@
 //! A physical run's candidates go to its trial gate ([`crate::trials`]) instead of the
 //! scheduler: each is performed on the robot as one or more trials, waiting on the operator
 //! as the run says, and its result comes back as from the scheduler.
+//! On a robot with a safety envelope (robot.toml's `[safety]`), every gait the strategy gives,
+//! the initial one included, is clamped into it ([`trot_worker::envelope`]) before it is
+//! issued: the clamped gait is the candidate, stored, evaluated, told to the strategy and
+//! selected, so no worker is ever sent a gait outside the envelope. Each round counts its
+//! clamped candidates (`RoundRecord.candidates_clamped`). The clamp is deterministic, so a
+//! resumed run clamps as the uninterrupted one did.
+//!
+//! Noisy fitness (`champion_reevaluations` = k > 0, [`crate::champion`]): each round after
+//! round 0 also issues the champion (the best gait) k times, as candidates M..M+k-1; their
+//! fitness is folded into the champion's mean, which is then the best fitness a challenger
+//! must beat (the strategy is told it too), and each round's record stores the champion's mean
+//! and evaluation count after its selection, which a resumed run reads back. With k = 0 none
+//! of this happens.
 
+use crate::champion::Champion;
 use crate::climb::{self, Climber};
 use crate::metrics::Metrics;
 use crate::run::RunHandle;
@@ -44,7 +58,7 @@ use tokio::sync::mpsc;
 use tokio::time::MissedTickBehavior;
 use tracing::Instrument;
 use trot_proto::{self as proto, RunState};
-use trot_worker::Gait;
+use trot_worker::{Envelope, Gait};
 
 /// How often a run whose queued tasks no worker may take refreshes its `waiting_for_workers`
 /// flag and its reason.
@@ -59,6 +73,8 @@ pub struct Runner {
     pub climber: Climber,
     /// The strategy the spec names.
     pub strategy: Choice,
+    /// The robot's safety envelope, every candidate clamped into; `None` without `[safety]`.
+    pub envelope: Option<Envelope>,
     pub spec: proto::RunSpec,
     pub bundle_hash: String,
     /// What the workers that may evaluate its candidates must offer, and their fingerprint.
@@ -79,6 +95,8 @@ pub struct ResumePoint {
     pub best: Gait,
     pub best_fitness: f64,
     pub strategy_state: Option<proto::StrategyState>,
+    /// The champion's mean fitness and evaluations, for a run that re-evaluates it.
+    pub champion: Option<Champion>,
 }
 
 /// Why a run stops before its last round.
@@ -105,6 +123,13 @@ enum Failure {
     Commit { round: u32, error: StoreError },
     #[error("round {round}'s strategy state cannot be resumed from: {error}")]
     StrategyState { round: u32, error: StateError },
+    /// A gait the strategy drew that the safety envelope cannot clamp (not of the robot's
+    /// shape, or not finite).
+    #[error("a gait of round {round} cannot be clamped into the safety envelope: {error}")]
+    Envelope {
+        round: u32,
+        error: trot_worker::GaitError,
+    },
     #[error("the commit of round {round} stopped: {error}")]
     CommitStopped {
         round: u32,
@@ -127,6 +152,12 @@ struct RoundSummary {
     round_best: f64,
     /// Whether a candidate replaced the best gait.
     improved: bool,
+    /// How many of its candidates were clamped into the safety envelope.
+    clamped: u32,
+    /// The champion after the round, for a run that re-evaluates it.
+    champion: Option<Champion>,
+    /// How many of its results are re-evaluations of the champion (the last ones).
+    reevaluations: u32,
 }
 
 /// What a round took in all (`wall`), and its mutation and selection.
@@ -193,6 +224,7 @@ impl Runner {
                     best: initial.best.clone(),
                     best_fitness: initial.summary.best_fitness,
                     strategy_state: None,
+                    champion: initial.summary.champion,
                 };
                 (start, Some(initial))
             }
@@ -202,14 +234,21 @@ impl Runner {
             initial.strategy_state = strategy.state();
         }
         let (mut best, mut best_fitness) = (start.best, start.best_fitness);
+        let reevaluations = self.spec.champion_reevaluations;
+        let mut champion =
+            (reevaluations > 0).then(|| start.champion.unwrap_or(Champion::new(best_fitness)));
+        let reissued = if champion.is_some() { reevaluations } else { 0 };
         // A round's wall time starts where its predecessor's selection ended, so that the
         // rounds tile the run's time; its predecessor's commit overlaps it.
         let mut round_started = Instant::now();
         for round in start.round + 1..=self.rounds {
             let mutating = Instant::now();
-            let candidates = strategy.ask(round, self.spec.candidates);
+            let (mut gaits, clamped) =
+                self.enveloped(round, strategy.ask(round, self.spec.candidates))?;
+            let count = gaits.len();
+            gaits.extend(std::iter::repeat_n(best.clone(), reissued as usize));
             let mutation = mutating.elapsed();
-            let issued = self.issue(round, candidates.clone());
+            let issued = self.issue(round, gaits.clone());
             if let Some(previous) = pending.take() {
                 self.commit(previous).await?;
             }
@@ -218,21 +257,28 @@ impl Runner {
                 .instrument(tracing::info_span!("round", round))
                 .await?;
             let selecting = Instant::now();
-            let fitness: Vec<Option<f64>> = results
+            let all: Vec<Option<f64>> = results
                 .iter()
                 .map(|e| e.result.as_ref().ok().map(|o| o.fitness))
                 .collect();
+            let (fitness, reevaluated) = all.split_at(count);
             let round_best = fitness
                 .iter()
                 .flatten()
                 .copied()
                 .fold(f64::NEG_INFINITY, f64::max);
-            let winner = climb::select(best_fitness, &fitness);
-            if let Some(k) = winner {
-                best = candidates[k].clone();
-                best_fitness = fitness[k].expect("a valid winner");
+            if let Some(champion) = &mut champion {
+                champion.reevaluated(reevaluated);
+                best_fitness = champion.mean;
+                strategy.champion_reevaluated(&best, champion.mean);
             }
-            strategy.tell(&candidates, &fitness);
+            let winner = climb::select(best_fitness, fitness);
+            if let Some(k) = winner {
+                best = gaits[k].clone();
+                best_fitness = fitness[k].expect("a valid winner");
+                champion = champion.map(|_| Champion::new(best_fitness));
+            }
+            strategy.tell(&gaits[..count], fitness);
             let selected = Instant::now();
             let timing = Timing {
                 wall: selected - round_started,
@@ -246,9 +292,12 @@ impl Runner {
                     best_fitness,
                     round_best,
                     improved: winner.is_some(),
+                    clamped,
+                    champion,
+                    reevaluations: reissued,
                 },
                 best: best.clone(),
-                candidates,
+                candidates: gaits,
                 results,
                 timing,
                 strategy_state: strategy.state(),
@@ -282,6 +331,8 @@ impl Runner {
             Some(warm) => Gait::from(warm.clone()),
             None => self.climber.initial(),
         };
+        let (mut initial, clamped) = self.enveloped(0, vec![initial])?;
+        let initial = initial.remove(0);
         let mutation = started.elapsed();
         let issued = self.issue(0, vec![initial.clone()]);
         let results = self
@@ -298,6 +349,9 @@ impl Runner {
                 best_fitness: fitness,
                 round_best: fitness,
                 improved: true,
+                clamped,
+                champion: (self.spec.champion_reevaluations > 0).then(|| Champion::new(fitness)),
+                reevaluations: 0,
             },
             best: initial.clone(),
             candidates: vec![initial],
@@ -309,6 +363,26 @@ impl Runner {
             },
             strategy_state: None,
         })
+    }
+
+    /// Round `round`'s `gaits` clamped into the robot's safety envelope, and how many the
+    /// clamp changed; as they are without one.
+    fn enveloped(&self, round: u32, gaits: Vec<Gait>) -> Result<(Vec<Gait>, u32), Failure> {
+        let Some(envelope) = &self.envelope else {
+            return Ok((gaits, 0));
+        };
+        let mut clamped = 0;
+        let gaits = gaits
+            .iter()
+            .map(|gait| {
+                let inside = envelope
+                    .clamp(gait)
+                    .map_err(|error| Failure::Envelope { round, error })?;
+                clamped += u32::from(inside.parameters > 0);
+                Ok(inside.gait)
+            })
+            .collect::<Result<_, Failure>>()?;
+        Ok((gaits, clamped))
     }
 
     /// Queues one round's gaits as tasks.
@@ -424,8 +498,18 @@ impl Recorder {
             best_fitness,
             round_best,
             improved,
+            clamped,
+            champion,
+            reevaluations,
         } = summary;
-        tracing::info!(round, best_fitness, round_best, improved, "round committed");
+        tracing::info!(
+            round,
+            best_fitness,
+            round_best,
+            improved,
+            clamped,
+            "round committed"
+        );
         let first = results.iter().map(|e| e.dispatched).min();
         let last = results.iter().map(|e| e.finished).max();
         let evaluation = match (first, last) {
@@ -454,6 +538,9 @@ impl Recorder {
             improved,
             times: Some(times),
             strategy_state,
+            candidates_clamped: clamped,
+            champion_mean: champion.map_or(0.0, |c| c.mean),
+            champion_evaluations: champion.map_or(0, |c| c.evaluations),
         };
         let rows: Vec<EvaluationRow> = results
             .iter()
@@ -474,7 +561,9 @@ impl Recorder {
         self.count(committing.elapsed(), &results);
         self.run.update(|r| {
             r.round = round;
-            r.evaluations_done += results.len() as u64;
+            r.evaluations_done += (results.len() - reevaluations as usize) as u64;
+            r.candidates_clamped += u64::from(clamped);
+            r.champion_reevaluations_done += u64::from(reevaluations);
             r.best_fitness = best_fitness;
             r.best_gait = Some(best.into());
             r.rounds.push(record);

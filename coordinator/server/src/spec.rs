@@ -17,6 +17,9 @@
 //! coordinator knows; `restart_after` is for the restarts strategy alone, in
 //! 1..=[`MAX_RESTART_AFTER`]; CMA-ES needs at least 2 candidates a round. A warm start's
 //! `initial_gait` is checked against the robot once it is known ([`check_initial_gait`]).
+//! `champion_reevaluations` (noisy fitness: the champion evaluated again each round,
+//! [`crate::runner`]) is at most [`MAX_CHAMPION_REEVALUATIONS`], for the hill-climber and the
+//! restarts strategy only.
 //!
 //! What a run requires of its workers (`requires`, capabilities as workers offer them:
 //! `trot_proto::capabilities`) defaults to [`DEFAULT_REQUIRES`], trot's own worker; a run that
@@ -67,6 +70,8 @@ pub const MAX_RESTART_AFTER: u32 = MAX_EVALUATIONS as u32;
 pub const DEFAULT_MAX_ATTEMPTS: u32 = 3;
 /// Most invalid trials of one candidate a physical run may allow.
 pub const MAX_ATTEMPTS: u32 = 100;
+/// Most re-evaluations of the champion a round: beyond this many the mean hardly moves.
+pub const MAX_CHAMPION_REEVALUATIONS: u32 = 100;
 
 /// What a checked spec asks of the search: its mutation rule and its strategy.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -222,6 +227,17 @@ pub enum SpecError {
     PhysicalReplicas(u32),
     #[error("initial_gait: {0}")]
     InitialGait(GaitError),
+    #[error("champion_reevaluations = {0}: must be in 0..={MAX_CHAMPION_REEVALUATIONS}")]
+    ChampionReevaluations(u32),
+    #[error(
+        "champion_reevaluations = {reevaluations}: only STRATEGY_HILL_CLIMBER and \
+         STRATEGY_RESTARTS re-evaluate their champion, not {strategy} (whose selection does not \
+         compare challengers with one champion's fitness)"
+    )]
+    ChampionReevaluationsUnsupported {
+        reevaluations: u32,
+        strategy: &'static str,
+    },
 }
 
 /// Checks `spec` and returns the mutation and the strategy it asks for.
@@ -272,10 +288,18 @@ pub fn check(spec: &RunSpec) -> Result<Search, SpecError> {
     }
     Capabilities::parse(&spec.requires).map_err(SpecError::Requires)?;
     check_trials(spec, &requirements(spec))?;
-    Ok(Search {
-        mutation,
-        strategy: strategy(spec)?,
-    })
+    let strategy = strategy(spec)?;
+    let reevaluations = spec.champion_reevaluations;
+    if reevaluations > MAX_CHAMPION_REEVALUATIONS {
+        return Err(SpecError::ChampionReevaluations(reevaluations));
+    }
+    if reevaluations > 0 && !matches!(strategy, Choice::HillClimber | Choice::Restarts { .. }) {
+        return Err(SpecError::ChampionReevaluationsUnsupported {
+            reevaluations,
+            strategy: spec.strategy().as_str_name(),
+        });
+    }
+    Ok(Search { mutation, strategy })
 }
 
 /// A physical run's trials and replicas; `trials` on a run that is not physical.
@@ -364,6 +388,7 @@ mod tests {
             restart_after: 0,
             trials: None,
             initial_gait: None,
+            champion_reevaluations: 0,
         }
     }
 
@@ -583,6 +608,32 @@ mod tests {
         for (spec, message) in cases {
             assert_eq!(refused(spec), message);
         }
+    }
+
+    #[test]
+    fn champion_reevaluations_are_bounded_and_only_for_strategies_with_one_champion() {
+        for k in [0, 1, MAX_CHAMPION_REEVALUATIONS] {
+            assert!(check(&good_but(|s| s.champion_reevaluations = k)).is_ok());
+            let restarts = good_but(|s| {
+                s.set_strategy(Strategy::Restarts);
+                s.restart_after = 3;
+                s.champion_reevaluations = k;
+            });
+            assert!(check(&restarts).is_ok());
+        }
+        assert_eq!(
+            refused(good_but(|s| s.champion_reevaluations = 101)),
+            "champion_reevaluations = 101: must be in 0..=100"
+        );
+        let adaptive = refused(good_but(|s| {
+            s.set_strategy(Strategy::Adaptive);
+            s.champion_reevaluations = 2;
+        }));
+        assert!(
+            adaptive.starts_with("champion_reevaluations = 2: only STRATEGY_HILL_CLIMBER")
+                && adaptive.contains("not STRATEGY_ADAPTIVE"),
+            "{adaptive}"
+        );
     }
 
     #[test]

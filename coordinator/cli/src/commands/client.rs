@@ -94,9 +94,9 @@ fn trials_spec(args: &TrialArgs) -> Option<proto::Trials> {
     })
 }
 
-/// `base` with the strategy `args` name (the hill-climber if none); `--restart-after` defaults
-/// for the restarts strategy only, so that one given with another strategy is refused by the
-/// check.
+/// `base` with the strategy `args` name (the hill-climber if none) and its champion
+/// re-evaluations; `--restart-after` defaults for the restarts strategy only, so that one
+/// given with another strategy is refused by the check.
 pub fn strategy_spec(args: &StrategyArgs, base: proto::RunSpec) -> proto::RunSpec {
     let strategy = args.strategy.unwrap_or_default();
     let default_after = match strategy {
@@ -106,6 +106,7 @@ pub fn strategy_spec(args: &StrategyArgs, base: proto::RunSpec) -> proto::RunSpe
     proto::RunSpec {
         strategy: wire_strategy(strategy) as i32,
         restart_after: args.restart_after.unwrap_or(default_after),
+        champion_reevaluations: args.reevaluate_champion,
         ..base
     }
 }

@@ -52,6 +52,13 @@ pub struct RunSummaryView {
     /// Inside the bit-identical contract (it requires simulator=rapier): the same spec, robot
     /// and seed give the same run, bit for bit.
     bit_identical: bool,
+    /// Candidates clamped into the robot's safety envelope before dispatch; absent when none
+    /// was (always, for a robot without `[safety]`).
+    #[serde(skip_serializing_if = "is_zero")]
+    candidates_clamped: u64,
+    /// Re-evaluations of the champion done, beside evaluations_done; absent when none were.
+    #[serde(skip_serializing_if = "is_zero")]
+    champion_reevaluations_done: u64,
     error: String,
     /// A physical run's trials: how they wait on the operator, and how many wait now; absent
     /// for any other run.
@@ -95,6 +102,9 @@ struct SpecView {
     /// The warm start's gait; absent for a run that started from a random gait.
     #[serde(skip_serializing_if = "Option::is_none")]
     initial_gait: Option<Gait>,
+    /// Re-evaluations of the champion each round (noisy fitness); absent when off.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    champion_reevaluations: Option<u32>,
 }
 
 #[derive(Debug, Serialize)]
@@ -114,6 +124,20 @@ struct RoundView {
     /// The strategy's state after the round, as the wire has it; absent for the hill-climber.
     #[serde(skip_serializing_if = "Option::is_none")]
     strategy_state: Option<StrategyStateView>,
+    /// Candidates clamped into the robot's safety envelope; absent when none was.
+    #[serde(skip_serializing_if = "is_zero")]
+    candidates_clamped: u32,
+    /// The champion after the round, for a run that re-evaluates it; absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    champion: Option<ChampionView>,
+}
+
+/// The champion of a run that re-evaluates it: its mean fitness over its evaluations since it
+/// became champion, and how many they are.
+#[derive(Debug, Serialize)]
+struct ChampionView {
+    mean: f64,
+    evaluations: u32,
 }
 
 /// A round's strategy state.
@@ -213,6 +237,8 @@ impl From<&proto::Run> for RunSummaryView {
                 restart_after: (spec.strategy() == proto::Strategy::Restarts)
                     .then_some(spec.restart_after),
                 initial_gait: spec.initial_gait.clone().map(Gait::from),
+                champion_reevaluations: (spec.champion_reevaluations > 0)
+                    .then_some(spec.champion_reevaluations),
             },
             round: run.round,
             total_rounds: run.total_rounds,
@@ -223,6 +249,8 @@ impl From<&proto::Run> for RunSummaryView {
             waiting_for_workers: run.waiting_for_workers,
             waiting_reason: run.waiting_reason.clone(),
             bit_identical: run.bit_identical,
+            candidates_clamped: run.candidates_clamped,
+            champion_reevaluations_done: run.champion_reevaluations_done,
             error: run.error.clone(),
             trials: spec.trials.map(|t| TrialsView {
                 approval: t.approval,
@@ -255,6 +283,11 @@ impl From<&proto::RoundRecord> for RoundView {
                 .strategy_state
                 .as_ref()
                 .and_then(StrategyStateView::of),
+            candidates_clamped: round.candidates_clamped,
+            champion: (round.champion_evaluations > 0).then_some(ChampionView {
+                mean: round.champion_mean,
+                evaluations: round.champion_evaluations,
+            }),
         }
     }
 }
@@ -358,6 +391,13 @@ pub fn describe(run: &proto::Run) -> Result<String, std::fmt::Error> {
     if run.best_fitness.is_finite() {
         writeln!(out, "best          {:.4} m", run.best_fitness)?;
     }
+    if run.candidates_clamped > 0 {
+        writeln!(
+            out,
+            "envelope      {} candidates clamped into the robot's safety envelope",
+            run.candidates_clamped
+        )?;
+    }
     if !run.workers.is_empty() {
         writeln!(out, "workers       {}", run.workers.join(", "))?;
     }
@@ -430,6 +470,11 @@ pub fn history_csv(run: &proto::Run) -> Result<Vec<u8>, csv::Error> {
         .map_err(|e| csv::Error::from(e.into_error()))
 }
 
+/// Whether a count is zero: such counts are left out of the JSON.
+fn is_zero<T: Default + PartialEq>(count: &T) -> bool {
+    *count == T::default()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -453,7 +498,7 @@ mod tests {
                 round_best: 2.5e20,
                 improved: true,
                 times: None,
-                strategy_state: None,
+                ..Default::default()
             }],
             ..Default::default()
         };

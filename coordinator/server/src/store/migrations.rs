@@ -113,6 +113,13 @@ CREATE TABLE trials (
     PRIMARY KEY (run_id, round, candidate, attempt)
 );
 "#,
+    // Migration 8 (issue 14): each round's candidates clamped into the safety envelope, and
+    // the champion re-evaluated for noisy fitness (its mean and evaluations after the round).
+    r#"
+ALTER TABLE rounds ADD COLUMN candidates_clamped INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE rounds ADD COLUMN champion_mean REAL;
+ALTER TABLE rounds ADD COLUMN champion_evaluations INTEGER NOT NULL DEFAULT 0;
+"#,
 ];
 
 /// Brings the schema of `connection`, the store at `path`, up to the last migration.
