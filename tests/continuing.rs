@@ -5,23 +5,15 @@
 //! warm-started from another run's best gait evaluates that gait first, to the same bits, and
 //! a gait that does not fit the robot is refused, naming the field.
 
-use crate::support::{Cluster, PATIENCE, assert_refused, results_of, temp_dir, undisturbed};
+use crate::support::{
+    Cluster, PATIENCE, assert_refused, results_of, strategy_states, temp_dir, undisturbed,
+};
 use serde_json::Value;
 
 const BASE: &str = "--candidates 4 --seed 5 --duration 1";
 
 fn spec(strategy: &str, evaluations: u64) -> String {
     format!("{BASE} --strategy {strategy} --evaluations {evaluations}")
-}
-
-/// Every round's strategy state, as `trot run get --json` shows it.
-fn states(run: &Value) -> Vec<Value> {
-    run["rounds"]
-        .as_array()
-        .expect("rounds")
-        .iter()
-        .map(|round| round["strategy_state"].clone())
-        .collect()
 }
 
 #[test]
@@ -52,10 +44,16 @@ fn an_extended_run_ends_bit_identical_to_one_run_of_the_total_budget() {
         assert_eq!(run["total_rounds"], 4);
         assert_eq!(run["evaluations_done"], twin["evaluations_done"]);
         assert_eq!(results_of(&run), results_of(twin), "run {id} and its twin");
-        assert_eq!(states(&run), states(twin), "strategy states of {id}");
+        assert_eq!(
+            strategy_states(&run),
+            strategy_states(twin),
+            "strategy states of {id}"
+        );
     }
     assert!(
-        states(&twins[1]).iter().all(|s| s["cma"].is_object()),
+        strategy_states(&twins[1])
+            .iter()
+            .all(|s| s["cma"].is_object()),
         "the CMA-ES run stored no state: {}",
         twins[1]
     );

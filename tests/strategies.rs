@@ -7,7 +7,8 @@
 //! of range is refused by `trot run create`, naming it.
 
 use crate::support::{
-    Cluster, PATIENCE, assert_equal_to_twins, assert_refused, undisturbed, wait_until,
+    Cluster, PATIENCE, assert_equal_to_twins, assert_refused, strategy_states, undisturbed,
+    wait_until,
 };
 use serde_json::Value;
 
@@ -17,21 +18,11 @@ const RESTARTS: &str =
     "--evaluations 80 --candidates 2 --seed 9 --duration 2 --strategy restarts --restart-after 1";
 const CMA_ES: &str = "--evaluations 80 --candidates 4 --seed 9 --duration 2 --strategy cma-es";
 
-/// Every round's strategy state, as `trot run get --json` shows it.
-fn states(run: &Value) -> Vec<Value> {
-    run["rounds"]
-        .as_array()
-        .expect("rounds")
-        .iter()
-        .map(|round| round["strategy_state"].clone())
-        .collect()
-}
-
 #[test]
 fn adaptive_restarts_and_cma_es_runs_killed_mid_run_end_as_their_uninterrupted_twins() {
     let twins = undisturbed(&[ADAPTIVE, RESTARTS, CMA_ES]);
     // The twins did what their strategies say: the scale moved, the climb restarted.
-    let scales: Vec<f64> = states(&twins[0])
+    let scales: Vec<f64> = strategy_states(&twins[0])
         .iter()
         .map(|s| s["adaptive"]["scale"].as_f64().expect("an adaptive state"))
         .collect();
@@ -40,7 +31,7 @@ fn adaptive_restarts_and_cma_es_runs_killed_mid_run_end_as_their_uninterrupted_t
         scales.iter().any(|s| *s != 0.1),
         "the scale never moved: {scales:?}"
     );
-    let last = states(&twins[1]).pop().unwrap();
+    let last = strategy_states(&twins[1]).pop().unwrap();
     assert!(
         last["restarts"]["restarts"]
             .as_u64()
@@ -50,7 +41,7 @@ fn adaptive_restarts_and_cma_es_runs_killed_mid_run_end_as_their_uninterrupted_t
     );
     assert_eq!(twins[1]["spec"]["strategy"], "STRATEGY_RESTARTS");
     assert_eq!(twins[1]["spec"]["restart_after"], 1);
-    let sigmas: Vec<f64> = states(&twins[2])
+    let sigmas: Vec<f64> = strategy_states(&twins[2])
         .iter()
         .map(|s| s["cma"]["sigma"].as_f64().expect("a CMA-ES state"))
         .collect();
@@ -84,8 +75,8 @@ fn adaptive_restarts_and_cma_es_runs_killed_mid_run_end_as_their_uninterrupted_t
     assert_equal_to_twins(&runs, &twins, cluster.data_folder());
     for (run, twin) in runs.iter().zip(&twins) {
         assert_eq!(
-            states(run),
-            states(twin),
+            strategy_states(run),
+            strategy_states(twin),
             "strategy states of {}",
             run["id"]
         );

@@ -67,6 +67,16 @@ pub fn paper_robot() -> Option<&'static str> {
     }
 }
 
+/// Every round's strategy state, as `trot run get --json` shows it.
+pub fn strategy_states(run: &serde_json::Value) -> Vec<serde_json::Value> {
+    run["rounds"]
+        .as_array()
+        .expect("rounds")
+        .iter()
+        .map(|round| round["strategy_state"].clone())
+        .collect()
+}
+
 /// Asserts that a `trot` command was refused: exit code 3 (invalid input), a message
 /// containing every `needle`, and no panic.
 pub fn assert_refused(output: &Output, needles: &[&str]) {

@@ -209,20 +209,7 @@ impl Envelope {
     }
 
     fn check_shape(&self, gait: &Gait) -> Result<(), GaitError> {
-        let expected = self.joints.len();
-        for (field, values) in [
-            ("amplitude", &gait.amplitude),
-            ("phase", &gait.phase),
-            ("offset", &gait.offset),
-        ] {
-            if values.len() != expected {
-                return Err(GaitError::WrongLength {
-                    field,
-                    expected,
-                    found: values.len(),
-                });
-            }
-        }
+        gait.check_joint_count(self.joints.len())?;
         let values = std::iter::once(("omega".to_string(), gait.omega)).chain(
             ["amplitude", "phase", "offset"]
                 .into_iter()

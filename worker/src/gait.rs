@@ -56,6 +56,25 @@ pub enum GaitError {
 }
 
 impl Gait {
+    /// Refuses a gait whose amplitudes, phases or offsets are not one per driven joint
+    /// (`joints` of them), naming the field.
+    pub fn check_joint_count(&self, joints: usize) -> Result<(), GaitError> {
+        for (field, values) in [
+            ("amplitude", &self.amplitude),
+            ("phase", &self.phase),
+            ("offset", &self.offset),
+        ] {
+            if values.len() != joints {
+                return Err(GaitError::WrongLength {
+                    field,
+                    expected: joints,
+                    found: values.len(),
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// Target angle of joint `j` at time `t` (s) of the measured window.
     pub fn angle(&self, j: usize, t: f64) -> f64 {
         self.offset[j] + self.amplitude[j] * (self.omega * t + self.phase[j]).sin()
@@ -139,20 +158,7 @@ impl GaitBounds {
     /// Refuses a gait of the wrong shape, with a non-finite value, or out of bounds; the error
     /// names the field and the joint.
     pub fn check(&self, gait: &Gait) -> Result<(), GaitError> {
-        let expected = self.joints.len();
-        for (field, values) in [
-            ("amplitude", &gait.amplitude),
-            ("phase", &gait.phase),
-            ("offset", &gait.offset),
-        ] {
-            if values.len() != expected {
-                return Err(GaitError::WrongLength {
-                    field,
-                    expected,
-                    found: values.len(),
-                });
-            }
-        }
+        gait.check_joint_count(self.joints.len())?;
         check_value("omega".into(), gait.omega, self.omega)?;
         for (j, bounds) in self.joints.iter().enumerate() {
             let name = |field: &str| format!("{field}[{j}] (joint '{}')", bounds.name);

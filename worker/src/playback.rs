@@ -98,20 +98,7 @@ pub fn playback(
     ramp_in: Option<f64>,
 ) -> Result<Playback, PlaybackError> {
     let driven = &robot.manifest.joints;
-    for (field, found) in [
-        ("amplitude", gait.amplitude.len()),
-        ("phase", gait.phase.len()),
-        ("offset", gait.offset.len()),
-    ] {
-        if found != driven.len() {
-            return Err(GaitError::WrongLength {
-                field,
-                expected: driven.len(),
-                found,
-            }
-            .into());
-        }
-    }
+    gait.check_joint_count(driven.len())?;
     if !(hz.is_finite() && hz > 0.0 && hz <= 100_000.0) {
         return Err(PlaybackError::Rate(hz));
     }

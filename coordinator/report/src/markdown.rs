@@ -76,16 +76,14 @@ pub fn report(summary: &StudySummary, plots: &[Plot], film: &[Plot]) -> String {
     }
 
     md += &match summary.kind {
-        StudyKind::Strategies => {
-            "## Strategies, seed by seed\n\n\
+        StudyKind::Strategies => "## Strategies, seed by seed\n\n\
              The paper has no figure of other strategies: it ends saying that greedy climbing \
              \"is also prone to local optima\" and that adaptive mutation rates or hybrid \
              methods might do better. Each strategy ran at the same budget from the same seeds \
              (so from the same initial gait) as the first; the paired difference is its final \
              distance minus the first's for the same seed, with the 95% Student t interval of \
              the mean difference.\n\n"
-                .to_string()
-        }
+            .to_string(),
         _ => format!("## Beside the paper\n\n{}\n\n", setting(summary)),
     };
     let comparison = compare(summary);
