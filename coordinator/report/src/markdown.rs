@@ -123,8 +123,8 @@ fn setting(summary: &StudySummary) -> String {
     };
     let caveat = if paper_robot && simulator == Some("pybullet") {
         "The same simulator and robot, but trot's protocol (its mutation rule and scale, \
-         episode settings and budget as this study set them) and candidates in parallel: \
-         compare shapes and ratios first, metres only with care."
+         episode settings and budget as this study set them): compare shapes and ratios first, \
+         metres only with care."
     } else {
         "So the comparison is of shapes and ratios, not metres."
     };
