@@ -10,8 +10,9 @@
 //! - runs and the cluster: [`cluster`], [`study`], [`strategies`], [`continuing`],
 //!   [`fingerprint`], [`verified`], [`untrusted`], [`bundles`], [`capabilities`], [`envelope`]
 //!   (the safety envelope of a physical robot), [`noisy`] (noisy fitness: the champion
-//!   re-evaluated), [`export`], [`evaluators`] (the Python SDK's workers), [`physical`] (a real
-//!   robot's trials, with a stand-in for hardware);
+//!   re-evaluated), [`terrains`] (rough ground and robust fitness), [`export`], [`evaluators`]
+//!   (the Python SDK's workers), [`physical`] (a real robot's trials, with a stand-in for
+//!   hardware);
 //! - faults and stops: [`faults`], [`stopping`], [`netns`], [`soak`], [`store`], [`deletion`];
 //! - the API's edges: [`api`], [`reflection`], [`limits`], [`listings`], [`wire`],
 //!   [`security`], [`cli`], [`golden`];
@@ -52,6 +53,7 @@ mod store;
 mod strategies;
 mod study;
 mod systemd;
+mod terrains;
 mod untrusted;
 mod verified;
 mod wire;

@@ -14,10 +14,17 @@
 //! the gait ramped in from rest over its first `ramp_in` seconds and out to rest over its last
 //! `ramp_out` seconds (the distance is still measured over the whole window). Any other robot's
 //! episode is the gait alone, exactly as without the envelope.
+//!
+//! An episode plays on a [`Scene`] ([`crate::terrain`]): its ground and where the robot starts
+//! on it. [`run_episode`] plays the plain one (the flat plane, the usual start); a robust
+//! evaluation ([`crate::robust`]) plays one per condition, on its terrain. The fitness and the
+//! sideways drift are measured along the scene's heading (the forward axis turned by the
+//! start's yaw).
 
 use crate::envelope::Ramp;
 use crate::gait::{Gait, GaitError};
 use crate::model::RobotModel;
+use crate::terrain::Scene;
 use rapier3d::math::{Real, Vector};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -186,7 +193,7 @@ pub fn run_episode(
     gait: &Gait,
     settings: &EpisodeSettings,
 ) -> Result<EpisodeOutcome, EpisodeError> {
-    simulate(model, gait, settings, None, |_, _, _| {})
+    simulate(model, gait, settings, &Scene::default(), None, |_, _, _| {})
 }
 
 /// Simulates `gait` on `model` as [`run_episode`] does, but gives up with
@@ -198,11 +205,22 @@ pub fn run_episode_within(
     settings: &EpisodeSettings,
     limit: std::time::Duration,
 ) -> Result<EpisodeOutcome, EpisodeError> {
-    simulate(model, gait, settings, Some(limit), |_, _, _| {})
+    simulate(model, gait, settings, &Scene::default(), Some(limit), |_, _, _| {})
 }
 
-/// The episode loop behind [`run_episode`], which also shows `observe` the world at every
-/// state of the measured window: `observe(step, time, world)` after `step` window steps
+/// Simulates `gait` on `model` in `scene`, within a wall-clock `limit` if one is given.
+pub fn run_episode_in(
+    model: &RobotModel,
+    gait: &Gait,
+    settings: &EpisodeSettings,
+    scene: &Scene,
+    limit: Option<std::time::Duration>,
+) -> Result<EpisodeOutcome, EpisodeError> {
+    simulate(model, gait, settings, scene, limit, |_, _, _| {})
+}
+
+/// The episode loop behind [`run_episode`] (in `scene`), which also shows `observe` the world
+/// at every state of the measured window: `observe(step, time, world)` after `step` window steps
 /// (0 to the window's step count), `time` seconds into the window. The observer only reads,
 /// so it cannot change the outcome; [`crate::trace`] records pictures with it. With a
 /// `limit`, the loop gives up once it has taken longer than that of wall time.
@@ -210,6 +228,7 @@ pub(crate) fn simulate(
     model: &RobotModel,
     gait: &Gait,
     settings: &EpisodeSettings,
+    scene: &Scene,
     limit: Option<std::time::Duration>,
     mut observe: impl FnMut(u64, f64, &World),
 ) -> Result<EpisodeOutcome, EpisodeError> {
@@ -224,7 +243,7 @@ pub(crate) fn simulate(
         _ => Ok(()),
     };
     let targets = Targets::new(model, gait, settings.duration);
-    let mut world = World::new(model, &targets, settings.step_hz);
+    let mut world = World::new(model, &targets, settings, scene);
     let dt = 1.0 / settings.step_hz;
 
     let settle_steps = EpisodeSettings::steps(settings.settle, settings.step_hz);
@@ -260,9 +279,10 @@ pub(crate) fn simulate(
 
     let displacement = end - start;
     let samples = (window_steps as usize * model.motors.len()).max(1) as f64;
+    let (forward, lateral) = scene.heading(model);
     Ok(EpisodeOutcome {
-        fitness: displacement.dot(model.forward) as f64,
-        lateral_drift: displacement.dot(model.lateral) as f64,
+        fitness: displacement.dot(forward) as f64,
+        lateral_drift: displacement.dot(lateral) as f64,
         final_height: end.z as f64,
         fell,
         tracking_rms_deg: (squared_error_sum / samples).sqrt().to_degrees(),
@@ -328,14 +348,26 @@ pub(crate) struct World<'m> {
 
 impl<'m> World<'m> {
     /// A world with the robot posed in the targets' t = 0 pose (see
-    /// [`RobotModel::posed_bodies`]).
-    fn new(model: &'m RobotModel, targets: &Targets, step_hz: f64) -> Self {
+    /// [`RobotModel::posed_bodies`]), set in `scene` ([`Scene::set`]).
+    fn new(
+        model: &'m RobotModel,
+        targets: &Targets,
+        settings: &EpisodeSettings,
+        scene: &Scene,
+    ) -> Self {
+        let step_hz = settings.step_hz;
         let start: Vec<f64> = (0..targets.joints())
             .map(|j| targets.at(j, 0.0).0)
             .collect();
         let mut physics = PhysicsWorld::new();
         physics.bodies = model.posed_bodies(&start);
         physics.colliders = model.colliders.clone();
+        scene.set(
+            model,
+            settings.duration,
+            &mut physics.bodies,
+            &mut physics.colliders,
+        );
         physics.impulse_joints = model.joints.clone();
         physics.gravity = Vector::new(0.0, 0.0, -GRAVITY);
         physics.integration_parameters.dt = (1.0 / step_hz) as Real;

@@ -25,6 +25,9 @@
 //!   writing, and the ramps episodes and exports play.
 //! - [`episode`]: one evaluation: settle, walk the measured window, measure the distance and the
 //!   metrics that say whether to trust it.
+//! - [`terrain`]: the ground an episode walks on (the flat plane, a slope, a seeded rough
+//!   heightfield) and the start perturbations of robust fitness.
+//! - [`robust`]: a task's K conditions, one episode each, as one outcome (their mean fitness).
 //! - [`playback`]: a gait as servo angles per tick (clamped into the safety envelope if the
 //!   robot has one, ramp-in, one period to loop, clamped to the joint limits), for
 //!   `trot export`.
@@ -62,6 +65,8 @@ pub mod pack;
 pub mod playback;
 mod pool;
 mod prepare;
+pub mod robust;
+pub mod terrain;
 pub mod trace;
 pub mod unpacked;
 pub mod urdf;

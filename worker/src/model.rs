@@ -24,7 +24,7 @@ use rapier3d_urdf::urdf_rs::Geometry;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfRobot};
 
 /// Gap left under the lowest collision shape when the spawn height is inferred (m).
-const INFERRED_SPAWN_CLEARANCE: Real = 0.02;
+pub(crate) const INFERRED_SPAWN_CLEARANCE: Real = 0.02;
 const ROBOT_GROUP: Group = Group::GROUP_1;
 const GROUND_GROUP: Group = Group::GROUP_2;
 

@@ -12,7 +12,9 @@
 //! coordinator's lifetime, so a new connection starts with none.
 
 use crate::bundle_cache::BundleFetchError;
-use crate::episode::{EpisodeError, run_episode_within};
+use crate::episode::EpisodeError;
+use crate::robust::{MAX_CONDITIONS, run_conditions};
+use crate::terrain::{Condition, Terrain};
 use crate::gait::Gait;
 use crate::metrics::WorkerMetrics;
 use crate::model::RobotModel;
@@ -161,8 +163,21 @@ fn simulate(job: &Job, episode_timeout: Duration) -> proto::TaskResult {
         Ok(model) => model,
     };
     let gait: Gait = task.gait.clone().unwrap_or_default().into();
-    let settings = task.settings.unwrap_or_default().into();
-    match run_episode_within(model, &gait, &settings, episode_timeout) {
+    let settings = task.settings.unwrap_or_default();
+    let terrain = match Terrain::from_proto(settings.terrain.as_ref()) {
+        Ok(terrain) => terrain,
+        Err(error) => return failure(task.task_id, error.to_string(), false),
+    };
+    if task.conditions.len() > MAX_CONDITIONS {
+        let error = format!(
+            "{} conditions: a task carries at most {MAX_CONDITIONS}",
+            task.conditions.len()
+        );
+        return failure(task.task_id, error, false);
+    }
+    let conditions: Vec<Condition> = task.conditions.iter().map(Condition::from).collect();
+    let limit = Some(episode_timeout);
+    match run_conditions(model, &gait, &settings.into(), terrain, &conditions, limit) {
         Ok(outcome) if outcome.fitness.is_finite() => proto::TaskResult {
             task_id: task.task_id,
             result: Some(proto::task_result::Result::Outcome(outcome.into())),

@@ -111,7 +111,7 @@ pub fn record(
         frames: Vec::with_capacity(frames),
         fitness: 0.0,
     };
-    let outcome = episode::simulate(model, gait, settings, None, |step, time, world| {
+    let outcome = episode::simulate(model, gait, settings, &Default::default(), None, |step, time, world| {
         if samples.next_if_eq(&step).is_some() {
             trace.times.push(time);
             for (j, (motor, target)) in model.motors.iter().zip(world.targets()).enumerate() {

@@ -10,8 +10,10 @@
 //! Stream spaces: the low 32 bits of a stream split in two. Below [`STRATEGY_STREAMS`]
 //! (2^31) they are a candidate's index, which never reaches it (a round has at most
 //! [`crate::spec::MAX_CANDIDATES`]); from it up they are a strategy's own draws: a restart in
-//! round `r` draws its fresh gait from stream `(r << 32) | 2^31` ([`Climber::fresh`]). So no
-//! strategy's draw can take a candidate's numbers. Strategies that move the scale draw their
+//! round `r` draws its fresh gait from stream `(r << 32) | 2^31` ([`Climber::fresh`]), and a
+//! robust run's round `r` draws its conditions (terrain seeds, start yaws and offsets,
+//! [`crate::conditions`]) from stream `(r << 32) | (2^31 + 1)` ([`conditions_stream`]). So no
+//! strategy's draw can take a candidate's numbers, nor another's. Strategies that move the scale draw their
 //! candidates through [`Climber::candidate_at`], from the same candidate streams; CMA-ES draws
 //! candidate k's normal vector from stream `(r << 32) | k` too ([`rng`]).
 //!
@@ -68,6 +70,11 @@ pub fn candidate_stream(round: u32, candidate: u32) -> u64 {
 /// The stream a restart in round `round` draws its fresh gait from.
 pub fn restart_stream(round: u32) -> u64 {
     (u64::from(round) << 32) | u64::from(STRATEGY_STREAMS)
+}
+
+/// The stream a robust run's round `round` draws its conditions from.
+pub fn conditions_stream(round: u32) -> u64 {
+    (u64::from(round) << 32) | u64::from(STRATEGY_STREAMS + 1)
 }
 
 /// Stream `stream` of the run seed `seed`.

@@ -9,6 +9,8 @@
 //! - [`strategy`]: how a round's fitness becomes the next round's candidates: the paper's
 //!   hill-climber, adaptive mutation (one-fifth rule), restarts, CMA-ES; their state stored per
 //!   round.
+//! - [`conditions`]: a robust run's K conditions per round (terrain seeds, start yaws and
+//!   offsets), drawn from the run's seed, the same for every candidate of the round.
 //! - [`spec`]: run specifications, checked field by field before anything is created.
 //! - [`run`]: a run's status (state, rounds, best gait, phase times) and its watchers; a
 //!   finished run keeps its summary only.
@@ -65,6 +67,7 @@ pub mod byte_lru;
 pub mod capacity;
 pub mod champion;
 pub mod climb;
+pub mod conditions;
 pub mod coordinator;
 pub mod data_folder;
 pub mod deletion;

@@ -4,7 +4,8 @@
 //! ever, so a result is believed only if it could be an honest episode of its task: a finite
 //! fitness and sideways drift no larger than the top speed of an episode
 //! ([`trot_worker::episode::TOP_SPEED`], past which a worker reports divergence) times the
-//! measured window; exactly the episode's step count; finite metrics, the tracking errors and
+//! measured window; exactly the episode's step count (times the task's conditions, each one
+//! episode: [`trot_worker::robust`]); finite metrics, the tracking errors and
 //! the wall time not negative. An outcome that fails is refused as the worker's fault, so the
 //! scheduler gives the task to another worker.
 
@@ -36,7 +37,8 @@ pub fn vetted(result: proto::TaskResult, task: &proto::Task) -> proto::TaskResul
         return result;
     };
     let settings: EpisodeSettings = task.settings.unwrap_or_default().into();
-    match check(outcome, &settings) {
+    let episodes = task.conditions.len().max(1) as u64;
+    match check(outcome, &settings, episodes) {
         Ok(()) => result,
         Err(implausible) => proto::TaskResult {
             task_id: result.task_id,
@@ -48,8 +50,13 @@ pub fn vetted(result: proto::TaskResult, task: &proto::Task) -> proto::TaskResul
     }
 }
 
-/// Whether `outcome` could be an honest episode of `settings`.
-pub fn check(outcome: &proto::Outcome, settings: &EpisodeSettings) -> Result<(), Implausible> {
+/// Whether `outcome` could be honest for `episodes` episodes of `settings` (their fitness and
+/// drift means, their steps summed).
+pub fn check(
+    outcome: &proto::Outcome,
+    settings: &EpisodeSettings,
+    episodes: u64,
+) -> Result<(), Implausible> {
     let window = settings.duration;
     let reach = f64::from(TOP_SPEED) * window;
     for (field, value) in [
@@ -76,7 +83,7 @@ pub fn check(outcome: &proto::Outcome, settings: &EpisodeSettings) -> Result<(),
             return Err(Implausible::Negative { field, value });
         }
     }
-    let expected = settings.total_steps();
+    let expected = settings.total_steps() * episodes;
     if outcome.steps != expected {
         return Err(Implausible::Steps {
             steps: outcome.steps,
@@ -116,7 +123,7 @@ mod tests {
             ..EpisodeSettings::default()
         };
         let outcome = honest(&settings);
-        assert_eq!(check(&outcome, &settings), Ok(()));
+        assert_eq!(check(&outcome, &settings, 1), Ok(()));
         let lies = [
             (f64::INFINITY, "fitness = inf is not finite"),
             (f64::NAN, "fitness = NaN is not finite"),
@@ -130,14 +137,14 @@ mod tests {
                 fitness,
                 ..outcome.clone()
             };
-            assert_eq!(check(&lie, &settings).unwrap_err().to_string(), message);
+            assert_eq!(check(&lie, &settings, 1).unwrap_err().to_string(), message);
         }
         let steps = proto::Outcome {
             steps: outcome.steps + 1,
             ..outcome.clone()
         };
         assert!(matches!(
-            check(&steps, &settings),
+            check(&steps, &settings, 1),
             Err(Implausible::Steps { .. })
         ));
         let negative = proto::Outcome {
@@ -145,7 +152,7 @@ mod tests {
             ..outcome.clone()
         };
         assert_eq!(
-            check(&negative, &settings).unwrap_err().to_string(),
+            check(&negative, &settings, 1).unwrap_err().to_string(),
             "tracking_max_deg = -0.5 is negative"
         );
     }

@@ -41,6 +41,10 @@
 //! must beat (the strategy is told it too), and each round's record stores the champion's mean
 //! and evaluation count after its selection, which a resumed run reads back. With k = 0 none
 //! of this happens.
+//!
+//! Robust fitness (`robustness`, a rough terrain): every task of a round, champion
+//! re-evaluations included, carries the round's K conditions ([`crate::conditions`]), drawn
+//! from the run's seed and the round alone, so a resumed round is issued exactly as before.
 
 use crate::champion::Champion;
 use crate::climb::{self, Climber};
@@ -385,9 +389,11 @@ impl Runner {
         Ok((gaits, clamped))
     }
 
-    /// Queues one round's gaits as tasks.
+    /// Queues one round's gaits as tasks, each with the round's conditions (a robust run's,
+    /// [`crate::conditions`]).
     fn issue(&self, round: u32, gaits: Vec<Gait>) -> Issued {
         let (reply, results) = mpsc::unbounded_channel();
+        let conditions = crate::conditions::of_round(&self.spec, round);
         let tasks = gaits
             .into_iter()
             .enumerate()
@@ -399,6 +405,7 @@ impl Runner {
                 gait: Some(gait.into()),
                 settings: self.spec.settings,
                 bundle_hash: self.bundle_hash.clone(),
+                conditions: conditions.clone(),
             })
             .collect::<Vec<_>>();
         let count = tasks.len();

@@ -27,6 +27,13 @@
 //! spec stored before runs stated requirements reads as requiring the default
 //! ([`requirements`]), which is what every run then was.
 //!
+//! Robust fitness: `settings.terrain` (flat unless set) must be a terrain trot's worker can
+//! build ([`Terrain::from_proto`], naming the field and its range), and `robustness`, when set,
+//! takes 1..=[`MAX_CONDITIONS`] conditions (0 resolves to 1), a yaw offset of at most 180
+//! degrees and a position offset of at most [`MAX_START_OFFSET`] m. Either needs a run that
+//! requires `simulator=rapier`: only trot's own worker simulates them, and a run on another
+//! simulator (the Python SDK's evaluators) is refused rather than have its conditions ignored.
+//!
 //! A run that requires a `robot=physical:NAME` capability is physical ([`physical`]): each of
 //! its tasks is a trial on the robot ([`crate::trials`]). Its `trials` are resolved to their
 //! defaults if unset (it is a trial run either way); `trials` on any other run is refused, and
@@ -40,6 +47,8 @@ use trot_proto::capabilities::{Capabilities, CapabilityError, RAPIER};
 use trot_proto::{MutationRule, RunSpec, Strategy};
 use trot_worker::episode::OutOfRange;
 use trot_worker::fingerprint::{Fingerprint, MalformedFingerprint};
+use trot_worker::robust::MAX_CONDITIONS;
+use trot_worker::terrain::{DEFAULT_CELL, Terrain, TerrainError};
 use trot_worker::{EpisodeSettings, GaitBounds, GaitError};
 
 /// Most candidates per round: a round of this many is issued to as many worker sessions at
@@ -72,6 +81,10 @@ pub const DEFAULT_MAX_ATTEMPTS: u32 = 3;
 pub const MAX_ATTEMPTS: u32 = 100;
 /// Most re-evaluations of the champion a round: beyond this many the mean hardly moves.
 pub const MAX_CHAMPION_REEVALUATIONS: u32 = 100;
+/// Largest start yaw offset of a robust run (degrees): any heading.
+pub const MAX_START_YAW: f64 = 180.0;
+/// Largest start position offset of a robust run (m).
+pub const MAX_START_OFFSET: f64 = 5.0;
 
 /// What a checked spec asks of the search: its mutation rule and its strategy.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -119,6 +132,17 @@ pub fn resolve(mut spec: RunSpec) -> RunSpec {
     if spec.requires.is_empty() {
         spec.requires = vec![DEFAULT_REQUIRES.to_string()];
     }
+    if let Some(robustness) = spec.robustness.as_mut()
+        && robustness.conditions == 0
+    {
+        robustness.conditions = 1;
+    }
+    if let Some(terrain) = settings_terrain(&mut spec)
+        && terrain.kind() == trot_proto::TerrainKind::Rough
+        && terrain.cell_m == 0.0
+    {
+        terrain.cell_m = DEFAULT_CELL;
+    }
     if physical(&spec) {
         spec.trials.get_or_insert_default();
     }
@@ -128,6 +152,10 @@ pub fn resolve(mut spec: RunSpec) -> RunSpec {
         trials.max_attempts = DEFAULT_MAX_ATTEMPTS;
     }
     spec
+}
+
+fn settings_terrain(spec: &mut RunSpec) -> Option<&mut trot_proto::Terrain> {
+    spec.settings.as_mut()?.terrain.as_mut()
 }
 
 /// Whether a run of `spec` drives a real robot: it requires a `robot=physical:NAME`
@@ -225,6 +253,21 @@ pub enum SpecError {
         "replicas = {0}: a physical run's trials are performed once each on its robot (0 or 1)"
     )]
     PhysicalReplicas(u32),
+    #[error("{0}")]
+    Terrain(TerrainError),
+    #[error("robustness.conditions = {0}: must be in 1..={MAX_CONDITIONS} (0: 1)")]
+    Conditions(u32),
+    #[error("robustness.yaw_deg = {0}: must be in [0, {MAX_START_YAW}] degrees")]
+    StartYaw(f64),
+    #[error("robustness.offset_m = {0}: must be in [0, {MAX_START_OFFSET}] m")]
+    StartOffset(f64),
+    #[error(
+        "{field}: only trot's rapier worker simulates terrains and robust fitness, and this run          requires {requires} (require simulator=rapier, or leave {field} unset)"
+    )]
+    RobustSimulator {
+        field: &'static str,
+        requires: String,
+    },
     #[error("initial_gait: {0}")]
     InitialGait(GaitError),
     #[error("champion_reevaluations = {0}: must be in 0..={MAX_CHAMPION_REEVALUATIONS}")]
@@ -280,6 +323,7 @@ pub fn check(spec: &RunSpec) -> Result<Search, SpecError> {
     if let Some(setting) = settings.out_of_range() {
         return Err(SpecError::Setting(setting));
     }
+    check_robustness(spec)?;
     if spec.replicas > MAX_REPLICAS {
         return Err(SpecError::Replicas(spec.replicas));
     }
@@ -300,6 +344,39 @@ pub fn check(spec: &RunSpec) -> Result<Search, SpecError> {
         });
     }
     Ok(Search { mutation, strategy })
+}
+
+/// The run's terrain and robustness, each in its ranges and only on trot's own simulator.
+fn check_robustness(spec: &RunSpec) -> Result<(), SpecError> {
+    let terrain = spec.settings.and_then(|s| s.terrain);
+    let flat = Terrain::from_proto(terrain.as_ref()).map_err(SpecError::Terrain)? == Terrain::Flat;
+    if let Some(robustness) = spec.robustness {
+        let conditions = robustness.conditions;
+        if !(1..=MAX_CONDITIONS as u32).contains(&conditions) {
+            return Err(SpecError::Conditions(conditions));
+        }
+        let yaw = robustness.yaw_deg;
+        if !(yaw.is_finite() && (0.0..=MAX_START_YAW).contains(&yaw)) {
+            return Err(SpecError::StartYaw(yaw));
+        }
+        let offset = robustness.offset_m;
+        if !(offset.is_finite() && (0.0..=MAX_START_OFFSET).contains(&offset)) {
+            return Err(SpecError::StartOffset(offset));
+        }
+    }
+    let requires = requirements(spec);
+    if requires.bit_identical() {
+        return Ok(());
+    }
+    let field = match (flat, spec.robustness.is_some()) {
+        (false, _) => "settings.terrain",
+        (true, true) => "robustness",
+        (true, false) => return Ok(()),
+    };
+    Err(SpecError::RobustSimulator {
+        field,
+        requires: requires.to_string(),
+    })
 }
 
 /// A physical run's trials and replicas; `trials` on a run that is not physical.
@@ -380,6 +457,7 @@ mod tests {
                 duration: 10.0,
                 settle: 0.5,
                 step_hz: 240.0,
+                terrain: None,
             }),
             replicas: 0,
             worker_fingerprint: String::new(),
@@ -389,6 +467,7 @@ mod tests {
             trials: None,
             initial_gait: None,
             champion_reevaluations: 0,
+            robustness: None,
         }
     }
 
@@ -440,6 +519,7 @@ mod tests {
                 duration: 2.0,
                 settle: 0.0,
                 step_hz: 240.0,
+                terrain: None,
             })
         );
         assert_eq!(
@@ -710,5 +790,62 @@ mod tests {
 
     fn physical_run_passes(spec: &RunSpec) -> bool {
         check(spec).is_ok() && physical(spec) && !bit_identical(spec)
+    }
+
+    fn rough(roughness_m: f64) -> trot_proto::Terrain {
+        trot_proto::Terrain {
+            kind: trot_proto::TerrainKind::Rough.into(),
+            roughness_m,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn terrains_and_robustness_resolve_and_are_checked_with_their_ranges() {
+        let robust = resolve(good_but(|s| {
+            s.settings.as_mut().unwrap().terrain = Some(rough(0.03));
+            s.robustness = Some(trot_proto::Robustness::default());
+        }));
+        assert_eq!(robust.robustness.unwrap().conditions, 1);
+        assert_eq!(robust.settings.unwrap().terrain.unwrap().cell_m, DEFAULT_CELL);
+        assert!(check(&robust).is_ok());
+        let too_rough = good_but(|s| s.settings.as_mut().unwrap().terrain = Some(rough(0.5)));
+        let m = refused(too_rough);
+        assert!(m.starts_with("settings.terrain.roughness_m = 0.5"), "{m}");
+        let robustness = |r: trot_proto::Robustness| good_but(|s| s.robustness = Some(r));
+        let many = robustness(trot_proto::Robustness {
+            conditions: 17,
+            ..Default::default()
+        });
+        assert!(refused(many).starts_with("robustness.conditions = 17: must be in 1..=16"));
+        let yaw = robustness(trot_proto::Robustness {
+            conditions: 2,
+            yaw_deg: 200.0,
+            ..Default::default()
+        });
+        assert!(refused(yaw).starts_with("robustness.yaw_deg = 200"));
+    }
+
+    #[test]
+    fn terrains_and_robustness_on_another_simulator_are_refused_naming_the_field() {
+        let bullet = |change: fn(&mut RunSpec)| {
+            good_but(|s| {
+                s.requires = vec!["simulator=pybullet".into()];
+                change(s);
+            })
+        };
+        assert!(check(&bullet(|_| {})).is_ok(), "a flat pybullet run is as before");
+        let m = refused(bullet(|s| {
+            s.settings.as_mut().unwrap().terrain = Some(rough(0.03));
+        }));
+        assert!(m.starts_with("settings.terrain: only trot's rapier worker"), "{m}");
+        assert!(m.contains("simulator=pybullet"), "{m}");
+        let m = refused(bullet(|s| {
+            s.robustness = Some(trot_proto::Robustness {
+                conditions: 3,
+                ..Default::default()
+            });
+        }));
+        assert!(m.starts_with("robustness: only trot's rapier worker"), "{m}");
     }
 }

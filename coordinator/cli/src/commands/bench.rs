@@ -3,7 +3,8 @@
 //! Each robot runs `--evaluations` seeded random gaits with the paper's protocol (10 s window,
 //! 0.5 s settle, 240 Hz by default) on one thread; the figure is the median. It also runs the
 //! stance gait (every joint holding the middle of its offset range, no swing) to check that
-//! the robot stays standing.
+//! the robot stays standing. `--terrain` runs them all on that ground instead of the flat plane
+//! (a rough one from seed 0), to measure what a terrain costs.
 
 use crate::cli::BenchArgs;
 use crate::views::bench::{RobotBench, table};
@@ -12,7 +13,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
 use trot_worker::bundle::BUILTIN_NAME;
-use trot_worker::{EpisodeOutcome, Gait, RobotModel, run_episode};
+use trot_worker::robust::run_conditions;
+use trot_worker::{EpisodeOutcome, Gait, RobotModel};
 
 /// The paper's robot, read in place from the shared folder.
 const PAPER_ROBOT: &str = "robots/urdf-assembly";
@@ -29,6 +31,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         args.robot.clone()
     };
     let settings = args.episode.settings();
+    let terrain = args.terrain.terrain;
+    let run_episode = |model: &RobotModel, gait: &Gait| {
+        run_conditions(model, gait, &settings, terrain, &[], None)
+    };
     let mut results = Vec::new();
     for path in &robots {
         let model = match super::load_model(path) {
@@ -42,10 +48,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         let outcomes = (0..args.evaluations.max(1))
             .map(|i| {
                 let mut rng = ChaCha8Rng::seed_from_u64(args.seed + i as u64);
-                run_episode(&model, &model.bounds.sample(&mut rng), &settings)
+                run_episode(&model, &model.bounds.sample(&mut rng))
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let stance = run_episode(&model, &stance_gait(&model), &settings)?;
+        let stance = run_episode(&model, &stance_gait(&model))?;
         results.push(summarise(&model, &outcomes, &stance));
     }
     if args.json {

@@ -1,8 +1,8 @@
 //! What client commands share: dialling the coordinator, packing the robot into a request.
 
 use crate::cli::{
-    CoordinatorUrl, EpisodeArgs, MutationArgs, MutationRuleArg, RobotArg, RunSpecArgs, ServingArgs,
-    StrategyArg, StrategyArgs, TrialArgs,
+    CoordinatorUrl, EpisodeArgs, MutationArgs, MutationRuleArg, RobotArg, RobustnessArgs,
+    RunSpecArgs, ServingArgs, StrategyArg, StrategyArgs, TerrainArgs, TrialArgs,
 };
 use crate::exit::InvalidInput;
 use tonic::service::interceptor::InterceptedService;
@@ -61,7 +61,14 @@ pub fn create_request(
     spec: &RunSpecArgs,
     trials: &TrialArgs,
 ) -> anyhow::Result<proto::CreateRunRequest> {
-    let (base, bundle) = base_spec(&spec.robot, &spec.mutation, &spec.episode, &spec.serving)?;
+    let (base, bundle) = base_spec(
+        &spec.robot,
+        &spec.mutation,
+        &spec.episode,
+        &spec.terrain,
+        &spec.robustness,
+        &spec.serving,
+    )?;
     let spec = proto::RunSpec {
         evaluations: spec.evaluations,
         candidates: spec.candidates,
@@ -122,11 +129,14 @@ pub fn wire_strategy(strategy: StrategyArg) -> proto::Strategy {
 }
 
 /// The robot loaded and packed, and a spec with its name, the mutation, the episode settings
-/// and what its workers must offer and be (the budget and seed left at zero).
+/// and terrain, its robustness and what its workers must offer and be (the budget and seed
+/// left at zero).
 pub fn base_spec(
     robot: &RobotArg,
     mutation: &MutationArgs,
     episode: &EpisodeArgs,
+    terrain: &TerrainArgs,
+    robustness: &RobustnessArgs,
     serving: &ServingArgs,
 ) -> anyhow::Result<(proto::RunSpec, proto::Bundle)> {
     let bundle = RobotBundle::load(&robot.robot)?;
@@ -140,7 +150,11 @@ pub fn base_spec(
         mutation_scale: mutation.mutation_scale,
         mutation_rule: mutation_rule as i32,
         mutation_rate: mutation.mutation_rate,
-        settings: Some(episode.settings().into()),
+        settings: Some(proto::EpisodeSettings {
+            terrain: terrain.terrain.to_proto(),
+            ..episode.settings().into()
+        }),
+        robustness: robustness.spec(),
         worker_fingerprint: serving.worker_fingerprint.clone().unwrap_or_default(),
         requires: serving.requires.clone(),
         ..Default::default()

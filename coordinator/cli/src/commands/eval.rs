@@ -1,10 +1,11 @@
-//! `trot eval`: simulate one gait and print the fitness and the metrics.
+//! `trot eval`: simulate one gait and print the fitness and the metrics, on the flat plane or
+//! the `--terrain` given (a rough one from seed 0), from the usual start.
 
 use crate::cli::EvalArgs;
 use crate::views::eval::EvalView;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use trot_worker::run_episode;
+use trot_worker::robust::run_conditions;
 
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let (_, model) = super::load_model(&args.robot.robot)?;
@@ -18,7 +19,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         ),
     };
     let settings = args.episode.settings();
-    let outcome = run_episode(&model, &gait, &settings)?;
+    let outcome = run_conditions(&model, &gait, &settings, args.terrain.terrain, &[], None)?;
     let view = EvalView {
         robot: &model.name,
         gait: &gait,

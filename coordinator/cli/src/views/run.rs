@@ -5,6 +5,8 @@
 //! A run of a strategy other than the paper's hill-climber shows it in its spec (`strategy`,
 //! and `restart_after` for restarts) and each round's strategy state (`strategy_state`); a
 //! hill-climber run shows neither, so its output is what it was before strategies existed.
+//! Likewise a run on another terrain than the flat plane shows it (`settings.terrain`), and a
+//! robust run its `robustness`; a flat run without robustness shows neither.
 
 use serde::Serialize;
 use std::fmt::Write;
@@ -105,6 +107,9 @@ struct SpecView {
     /// Re-evaluations of the champion each round (noisy fitness); absent when off.
     #[serde(skip_serializing_if = "Option::is_none")]
     champion_reevaluations: Option<u32>,
+    /// Robust fitness (conditions per candidate, start yaw and offset); absent when off.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    robustness: Option<RobustnessView>,
 }
 
 #[derive(Debug, Serialize)]
@@ -112,6 +117,28 @@ struct SettingsView {
     duration: f64,
     settle: f64,
     step_hz: f64,
+    /// The ground; absent for the flat plane.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    terrain: Option<TerrainView>,
+}
+
+#[derive(Debug, Serialize)]
+struct TerrainView {
+    /// The kind's name in the wire protocol (`TERRAIN_KIND_ROUGH`, ...).
+    kind: &'static str,
+    #[serde(skip_serializing_if = "is_zero")]
+    slope_deg: f64,
+    #[serde(skip_serializing_if = "is_zero")]
+    roughness_m: f64,
+    #[serde(skip_serializing_if = "is_zero")]
+    cell_m: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct RobustnessView {
+    conditions: u32,
+    yaw_deg: f64,
+    offset_m: f64,
 }
 
 #[derive(Debug, Serialize)]
@@ -229,6 +256,12 @@ impl From<&proto::Run> for RunSummaryView {
                     duration: settings.duration,
                     settle: settings.settle,
                     step_hz: settings.step_hz,
+                    terrain: settings.terrain.map(|t| TerrainView {
+                        kind: t.kind().as_str_name(),
+                        slope_deg: t.slope_deg,
+                        roughness_m: t.roughness_m,
+                        cell_m: t.cell_m,
+                    }),
                 },
                 replicas: spec.replicas.max(1),
                 worker_fingerprint: spec.worker_fingerprint.clone(),
@@ -239,6 +272,11 @@ impl From<&proto::Run> for RunSummaryView {
                 initial_gait: spec.initial_gait.clone().map(Gait::from),
                 champion_reevaluations: (spec.champion_reevaluations > 0)
                     .then_some(spec.champion_reevaluations),
+                robustness: spec.robustness.map(|r| RobustnessView {
+                    conditions: r.conditions,
+                    yaw_deg: r.yaw_deg,
+                    offset_m: r.offset_m,
+                }),
             },
             round: run.round,
             total_rounds: run.total_rounds,

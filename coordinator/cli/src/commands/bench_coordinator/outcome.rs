@@ -67,7 +67,7 @@ mod tests {
         };
         for k in 0..100 {
             let outcome = of(&task(k), Duration::from_millis(1));
-            outcome_check::check(&outcome, &settings.into()).unwrap();
+            outcome_check::check(&outcome, &settings.into(), 1).unwrap();
             assert_eq!(outcome, of(&task(k), Duration::from_millis(1)));
         }
         assert_ne!(of(&task(0), Duration::ZERO), of(&task(1), Duration::ZERO));

@@ -27,7 +27,14 @@ pub async fn conduct(
         refuse_existing(out, args.out.force)?;
     }
     let (base, bundle) =
-        client::base_spec(&args.robot, &args.mutation, &args.episode, &args.serving)?;
+        client::base_spec(
+            &args.robot,
+            &args.mutation,
+            &args.episode,
+            &args.terrain,
+            &args.robustness,
+            &args.serving,
+        )?;
     let base = proto::RunSpec {
         replicas: args.verification.replicas,
         ..client::strategy_spec(base_strategy, base)
