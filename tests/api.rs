@@ -76,6 +76,7 @@ fn a_spec_of_budget_and_seed_takes_the_defaults_stored_resolved_across_a_restart
         trials: None,
         initial_gait: None,
         champion_reevaluations: 0,
+        robustness: None,
     };
     assert_eq!(created.spec.as_ref(), Some(&resolved));
     // The built-in robot, as the command line names it, is the same bundle.

@@ -31,7 +31,11 @@ fn a_rough_terrain_run_of_three_conditions_resumes_bit_identical_to_its_twin() {
         "three episodes a candidate, one evaluation"
     );
     assert_eq!(flat["spec"]["settings"]["terrain"], serde_json::Value::Null);
-    assert_ne!(results_of(twin), results_of(flat), "the terrain changed nothing");
+    assert_ne!(
+        results_of(twin),
+        results_of(flat),
+        "the terrain changed nothing"
+    );
 
     let mut cluster = Cluster::start(2);
     let id = cluster.create_run(ROUGH);
@@ -59,14 +63,20 @@ fn terrains_out_of_range_and_robust_runs_on_another_simulator_are_refused() {
     let too_rough = cluster.try_create_run("--evaluations 4 --terrain rough:0.5");
     let stderr = String::from_utf8_lossy(&too_rough.stderr);
     assert_eq!(too_rough.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("roughness_m = 0.5: must be in (0, 0.2] m"), "{stderr}");
+    assert!(
+        stderr.contains("roughness_m = 0.5: must be in (0, 0.2] m"),
+        "{stderr}"
+    );
     let too_many = cluster.try_create_run("--evaluations 4 --conditions 17");
     assert_refused(&too_many, &["robustness.conditions = 17", "1..=16"]);
-    let bullet = cluster
-        .try_create_run("--evaluations 4 --terrain slope:5 --requires simulator=pybullet");
+    let bullet =
+        cluster.try_create_run("--evaluations 4 --terrain slope:5 --requires simulator=pybullet");
     assert_refused(
         &bullet,
-        &["settings.terrain: only trot's rapier worker", "simulator=pybullet"],
+        &[
+            "settings.terrain: only trot's rapier worker",
+            "simulator=pybullet",
+        ],
     );
     let bullet =
         cluster.try_create_run("--evaluations 4 --conditions 3 --requires simulator=pybullet");

@@ -205,7 +205,14 @@ pub fn run_episode_within(
     settings: &EpisodeSettings,
     limit: std::time::Duration,
 ) -> Result<EpisodeOutcome, EpisodeError> {
-    simulate(model, gait, settings, &Scene::default(), Some(limit), |_, _, _| {})
+    simulate(
+        model,
+        gait,
+        settings,
+        &Scene::default(),
+        Some(limit),
+        |_, _, _| {},
+    )
 }
 
 /// Simulates `gait` on `model` in `scene`, within a wall-clock `limit` if one is given.

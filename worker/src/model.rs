@@ -251,13 +251,7 @@ impl RobotModel {
         } else {
             lift.max(0.0)
         };
-        let robot: Vec<_> = self
-            .tree
-            .iter()
-            .map(|l| l.child)
-            .chain([self.base])
-            .collect();
-        for handle in robot {
+        for handle in self.robot_bodies() {
             let body = &mut bodies[handle];
             let pose = body
                 .position()
@@ -265,6 +259,15 @@ impl RobotModel {
             body.set_position(pose, false);
         }
         bodies
+    }
+
+    /// The robot's bodies: every link of the kinematic tree, then the base.
+    pub(crate) fn robot_bodies(&self) -> Vec<RigidBodyHandle> {
+        self.tree
+            .iter()
+            .map(|l| l.child)
+            .chain([self.base])
+            .collect()
     }
 
     /// The robot's colliders (the ground's left out), each with its world pose when the

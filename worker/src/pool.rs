@@ -13,11 +13,11 @@
 
 use crate::bundle_cache::BundleFetchError;
 use crate::episode::EpisodeError;
-use crate::robust::{MAX_CONDITIONS, run_conditions};
-use crate::terrain::{Condition, Terrain};
 use crate::gait::Gait;
 use crate::metrics::WorkerMetrics;
 use crate::model::RobotModel;
+use crate::robust::{MAX_CONDITIONS, run_conditions};
+use crate::terrain::{Condition, Terrain};
 use std::collections::HashSet;
 use std::sync::{Arc, Mutex, mpsc};
 use std::time::Duration;

@@ -80,8 +80,8 @@ impl Terrain {
         let Some(t) = terrain else {
             return Ok(Terrain::Flat);
         };
-        let kind = proto::TerrainKind::try_from(t.kind)
-            .map_err(|_| TerrainError::UnknownKind(t.kind))?;
+        let kind =
+            proto::TerrainKind::try_from(t.kind).map_err(|_| TerrainError::UnknownKind(t.kind))?;
         let unused = |field, value: f64, kind| {
             if value == 0.0 {
                 Ok(())
@@ -121,7 +121,11 @@ impl Terrain {
                         range: "(0, 0.2] m",
                     });
                 }
-                let cell = if t.cell_m == 0.0 { DEFAULT_CELL } else { t.cell_m };
+                let cell = if t.cell_m == 0.0 {
+                    DEFAULT_CELL
+                } else {
+                    t.cell_m
+                };
                 let [min, max] = CELL_RANGE;
                 if !(cell.is_finite() && (min..=max).contains(&cell)) {
                     return Err(TerrainError::OutOfRange {
@@ -232,19 +236,14 @@ impl Scene {
         match self.terrain {
             Terrain::Flat => {}
             Terrain::Slope { degrees } => {
-                if let Some(handle) = ground {
-                    colliders[handle].set_shape(SharedShape::halfspace(slope_normal(
-                        model.forward,
-                        degrees,
-                    )));
+                if let Some(collider) = ground.and_then(|handle| colliders.get_mut(handle)) {
+                    let normal = slope_normal(model.forward, degrees);
+                    collider.set_shape(SharedShape::halfspace(normal));
                 }
             }
             Terrain::Rough { roughness, cell } => {
-                if let Some(handle) = ground {
-                    let (friction, groups) = {
-                        let c = &colliders[handle];
-                        (c.friction(), c.collision_groups())
-                    };
+                if let Some(c) = ground.and_then(|handle| colliders.get(handle)) {
+                    let (friction, groups) = (c.friction(), c.collision_groups());
                     let field = Heightfield::generate(
                         self.condition.terrain_seed,
                         roughness,
@@ -264,12 +263,7 @@ impl Scene {
 
     /// Turns and moves the posed robot, then lifts it until it clears the ground under it.
     fn place(&self, model: &RobotModel, bodies: &mut RigidBodySet) {
-        let robot: Vec<_> = model
-            .tree
-            .iter()
-            .map(|l| l.child)
-            .chain([model.base])
-            .collect();
+        let robot = model.robot_bodies();
         if self.condition.yaw_deg != 0.0 || self.moves() {
             let pivot = bodies[model.base].position().translation * Vector::new(1.0, 1.0, 0.0);
             let [dx, dy] = self.condition.offset.map(|v| v as Real);
@@ -285,8 +279,7 @@ impl Scene {
             .robot_colliders(bodies)
             .map(|(c, pose)| {
                 let aabb = c.shape().compute_aabb(&pose);
-                self.top_under(model, aabb.mins, aabb.maxs) + INFERRED_SPAWN_CLEARANCE
-                    - aabb.mins.z
+                self.top_under(model, aabb.mins, aabb.maxs) + INFERRED_SPAWN_CLEARANCE - aabb.mins.z
             })
             .fold(0.0, Real::max);
         if lift > 0.0 {

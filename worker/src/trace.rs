@@ -111,20 +111,27 @@ pub fn record(
         frames: Vec::with_capacity(frames),
         fitness: 0.0,
     };
-    let outcome = episode::simulate(model, gait, settings, &Default::default(), None, |step, time, world| {
-        if samples.next_if_eq(&step).is_some() {
-            trace.times.push(time);
-            for (j, (motor, target)) in model.motors.iter().zip(world.targets()).enumerate() {
-                trace.target_deg[j].push(target.to_degrees());
-                trace.actual_deg[j].push(world.joint_angle(motor).to_degrees());
+    let outcome = episode::simulate(
+        model,
+        gait,
+        settings,
+        &Default::default(),
+        None,
+        |step, time, world| {
+            if samples.next_if_eq(&step).is_some() {
+                trace.times.push(time);
+                for (j, (motor, target)) in model.motors.iter().zip(world.targets()).enumerate() {
+                    trace.target_deg[j].push(target.to_degrees());
+                    trace.actual_deg[j].push(world.joint_angle(motor).to_degrees());
+                }
             }
-        }
-        if shots.next_if_eq(&step).is_some() {
-            trace
-                .frames
-                .push(side_view(model, world, time, &directions));
-        }
-    })?;
+            if shots.next_if_eq(&step).is_some() {
+                trace
+                    .frames
+                    .push(side_view(model, world, time, &directions));
+            }
+        },
+    )?;
     trace.fitness = outcome.fitness;
     Ok(trace)
 }

@@ -42,6 +42,7 @@ impl From<EpisodeSettings> for proto::EpisodeSettings {
             duration: s.duration,
             settle: s.settle,
             step_hz: s.step_hz,
+            terrain: None,
         }
     }
 }

@@ -6,10 +6,10 @@
 mod common;
 
 use common::*;
+use trot_worker::episode::run_episode_in;
 use trot_worker::robust::run_conditions;
 use trot_worker::terrain::{Condition, Scene, Terrain};
 use trot_worker::{EpisodeOutcome, EpisodeSettings, Gait, RobotModel, run_episode};
-use trot_worker::episode::run_episode_in;
 
 const ROUGH: Terrain = Terrain::Rough {
     roughness: 0.03,
@@ -48,9 +48,15 @@ fn a_heightfield_episode_is_bit_identical_twice_and_another_seed_walks_otherwise
     let model = trotbot();
     let gait = example_gait(&trotbot_dir());
     let once = walk(&model, &gait, ROUGH, seed(3));
-    assert_eq!(physics_of(&once), physics_of(&walk(&model, &gait, ROUGH, seed(3))));
+    assert_eq!(
+        physics_of(&once),
+        physics_of(&walk(&model, &gait, ROUGH, seed(3)))
+    );
     let other = walk(&model, &gait, ROUGH, seed(4));
-    assert_ne!(once.fitness, other.fitness, "the heightfield made no difference");
+    assert_ne!(
+        once.fitness, other.fitness,
+        "the heightfield made no difference"
+    );
     let flat = walk(&model, &gait, Terrain::Flat, seed(3));
     assert_ne!(once.fitness, flat.fitness);
 }
@@ -72,7 +78,12 @@ fn the_robot_walks_without_falling_on_a_slope_and_on_rough_ground() {
     let model = trotbot();
     let gait = example_gait(&trotbot_dir());
     let flat = walk(&model, &gait, Terrain::Flat, Condition::default());
-    let uphill = walk(&model, &gait, Terrain::Slope { degrees: 5.0 }, Condition::default());
+    let uphill = walk(
+        &model,
+        &gait,
+        Terrain::Slope { degrees: 5.0 },
+        Condition::default(),
+    );
     let rough = walk(&model, &gait, ROUGH, seed(1));
     for outcome in [&uphill, &rough] {
         assert!(!outcome.fell, "{outcome:?}");

@@ -938,6 +938,26 @@ pub struct RobustnessArgs {
     pub start_offset: f64,
 }
 
+impl Default for TerrainArgs {
+    /// The flat plane, as without the option.
+    fn default() -> Self {
+        TerrainArgs {
+            terrain: Terrain::Flat,
+        }
+    }
+}
+
+impl Default for RobustnessArgs {
+    /// One condition, the usual start: no robustness.
+    fn default() -> Self {
+        RobustnessArgs {
+            conditions: 1,
+            start_yaw: 0.0,
+            start_offset: 0.0,
+        }
+    }
+}
+
 impl RobustnessArgs {
     /// The spec's robustness: none when every option is at its default (one condition, the
     /// usual start), so such a run is exactly as without the options.

@@ -37,7 +37,11 @@ pub fn of_round(spec: &RunSpec, round: u32) -> Vec<proto::Condition> {
             let terrain_seed: u64 = rng.random();
             let mut within = |max: f64| {
                 let u: f64 = rng.random();
-                if max == 0.0 { 0.0 } else { (2.0 * u - 1.0) * max }
+                if max == 0.0 {
+                    0.0
+                } else {
+                    (2.0 * u - 1.0) * max
+                }
             };
             proto::Condition {
                 terrain_seed,
@@ -70,7 +74,11 @@ mod tests {
         let spec = robust(5);
         let round = of_round(&spec, 4);
         assert_eq!(round.len(), 3);
-        assert_eq!(round, of_round(&spec.clone(), 4), "the same for every candidate");
+        assert_eq!(
+            round,
+            of_round(&spec.clone(), 4),
+            "the same for every candidate"
+        );
         assert_ne!(round, of_round(&spec, 5), "new conditions each round");
         assert_ne!(round, of_round(&robust(6), 4), "another seed, others");
         for c in &round {

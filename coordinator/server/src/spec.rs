@@ -323,7 +323,6 @@ pub fn check(spec: &RunSpec) -> Result<Search, SpecError> {
     if let Some(setting) = settings.out_of_range() {
         return Err(SpecError::Setting(setting));
     }
-    check_robustness(spec)?;
     if spec.replicas > MAX_REPLICAS {
         return Err(SpecError::Replicas(spec.replicas));
     }
@@ -331,6 +330,7 @@ pub fn check(spec: &RunSpec) -> Result<Search, SpecError> {
         Fingerprint::parse(&spec.worker_fingerprint).map_err(SpecError::WorkerFingerprint)?;
     }
     Capabilities::parse(&spec.requires).map_err(SpecError::Requires)?;
+    check_robustness(spec)?;
     check_trials(spec, &requirements(spec))?;
     let strategy = strategy(spec)?;
     let reevaluations = spec.champion_reevaluations;
@@ -807,7 +807,10 @@ mod tests {
             s.robustness = Some(trot_proto::Robustness::default());
         }));
         assert_eq!(robust.robustness.unwrap().conditions, 1);
-        assert_eq!(robust.settings.unwrap().terrain.unwrap().cell_m, DEFAULT_CELL);
+        assert_eq!(
+            robust.settings.unwrap().terrain.unwrap().cell_m,
+            DEFAULT_CELL
+        );
         assert!(check(&robust).is_ok());
         let too_rough = good_but(|s| s.settings.as_mut().unwrap().terrain = Some(rough(0.5)));
         let m = refused(too_rough);
@@ -834,11 +837,17 @@ mod tests {
                 change(s);
             })
         };
-        assert!(check(&bullet(|_| {})).is_ok(), "a flat pybullet run is as before");
+        assert!(
+            check(&bullet(|_| {})).is_ok(),
+            "a flat pybullet run is as before"
+        );
         let m = refused(bullet(|s| {
             s.settings.as_mut().unwrap().terrain = Some(rough(0.03));
         }));
-        assert!(m.starts_with("settings.terrain: only trot's rapier worker"), "{m}");
+        assert!(
+            m.starts_with("settings.terrain: only trot's rapier worker"),
+            "{m}"
+        );
         assert!(m.contains("simulator=pybullet"), "{m}");
         let m = refused(bullet(|s| {
             s.robustness = Some(trot_proto::Robustness {
@@ -846,6 +855,9 @@ mod tests {
                 ..Default::default()
             });
         }));
-        assert!(m.starts_with("robustness: only trot's rapier worker"), "{m}");
+        assert!(
+            m.starts_with("robustness: only trot's rapier worker"),
+            "{m}"
+        );
     }
 }

@@ -264,6 +264,7 @@ mod tests {
                     duration: 1.0,
                     settle: 0.5,
                     step_hz: 240.0,
+                    terrain: None,
                 }),
                 ..Default::default()
             }),

@@ -68,6 +68,8 @@ pub(super) fn spec(
         strategy: StrategyArgs::default(),
         initial_gait: None,
         episode,
+        terrain: Default::default(),
+        robustness: Default::default(),
         verification: VerificationArgs { replicas: 1 },
         serving: ServingArgs::default(),
     }

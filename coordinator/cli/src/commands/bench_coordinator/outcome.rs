@@ -57,6 +57,7 @@ mod tests {
             duration: 0.01,
             settle: 0.0,
             step_hz: 240.0,
+            terrain: None,
         };
         let task = |candidate| proto::Task {
             run_id: "run".into(),

@@ -26,15 +26,14 @@ pub async fn conduct(
     if let Some(out) = &args.out.out {
         refuse_existing(out, args.out.force)?;
     }
-    let (base, bundle) =
-        client::base_spec(
-            &args.robot,
-            &args.mutation,
-            &args.episode,
-            &args.terrain,
-            &args.robustness,
-            &args.serving,
-        )?;
+    let (base, bundle) = client::base_spec(
+        &args.robot,
+        &args.mutation,
+        &args.episode,
+        &args.terrain,
+        &args.robustness,
+        &args.serving,
+    )?;
     let base = proto::RunSpec {
         replicas: args.verification.replicas,
         ..client::strategy_spec(base_strategy, base)
