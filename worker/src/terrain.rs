@@ -366,7 +366,7 @@ impl Heightfield {
     /// The collider: parry's heightfield is Y-up, so it is turned a quarter about x to make
     /// its heights world z.
     fn collider(self) -> ColliderBuilder {
-        let quarter = Rotation::from_axis_angle(Vector::X, std::f32::consts::FRAC_PI_2 as Real);
+        let quarter = Rotation::from_axis_angle(Vector::X, std::f64::consts::FRAC_PI_2 as Real);
         ColliderBuilder::heightfield(
             Array2::new(self.side, self.side, self.heights),
             Vector::new(self.size, 1.0, self.size),
