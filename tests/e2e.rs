@@ -7,7 +7,8 @@
 //! Layout, one module per concern:
 //! - [`support`]: the `trot` binary under test, clusters of it, raw protocol clients, bounded
 //!   waits, the Python venvs and the services (Slurm, Compose) tests drive;
-//! - runs and the cluster: [`cluster`], [`study`], [`strategies`], [`continuing`],
+//! - runs and the cluster: [`cluster`], [`study`], [`open_questions`] (the plateau and the
+//!   Pareto duration), [`strategies`], [`continuing`],
 //!   [`fingerprint`], [`verified`], [`untrusted`], [`bundles`], [`capabilities`], [`envelope`]
 //!   (the safety envelope of a physical robot), [`noisy`] (noisy fitness: the champion
 //!   re-evaluated), [`export`], [`evaluators`] (the Python SDK's workers), [`physical`] (a real
@@ -41,6 +42,7 @@ mod listings;
 mod logs;
 mod netns;
 mod noisy;
+mod open_questions;
 mod physical;
 mod prometheus;
 mod reflection;

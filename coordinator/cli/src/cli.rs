@@ -409,6 +409,11 @@ pub enum StudyCommand {
         /// Candidates per round in every configuration.
         #[arg(long, default_value_t = 1)]
         candidates: u32,
+        /// After training, each run's best gait is assessed on a window of this many measured
+        /// seconds, and the report draws the Pareto front of that long-window speed against
+        /// training compute; 0: no assessment (docs/study.md, "The Pareto duration").
+        #[arg(long, default_value_t = 60.0)]
+        assess_duration: f64,
         #[command(flatten)]
         study: StudyArgs,
     },
@@ -549,6 +554,21 @@ pub struct ReportOut {
     /// Replace --out if it exists.
     #[arg(long)]
     pub force: bool,
+    /// Iterations studies: a run has plateaued where its fitted improvement per 1,000
+    /// evaluations falls below this fraction of its final distance, in (0, 1]
+    /// (docs/study.md, "The plateau").
+    #[arg(long, default_value_t = trot_report::plateau::DEFAULT_THRESHOLD, value_parser = fraction)]
+    pub plateau_threshold: f64,
+}
+
+/// A fraction in (0, 1].
+fn fraction(text: &str) -> Result<f64, String> {
+    let value: f64 = text.parse().map_err(|e| format!("{e}"))?;
+    if value > 0.0 && value <= 1.0 {
+        Ok(value)
+    } else {
+        Err(format!("{value}: must be in (0, 1]"))
+    }
 }
 
 #[derive(Debug, Clone, Args)]

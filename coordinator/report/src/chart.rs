@@ -149,6 +149,28 @@ pub fn range_of(values: impl IntoIterator<Item = f64>) -> Range<f64> {
     lo - pad..hi + pad
 }
 
+/// A step curve (a best-so-far, constant between improvements) drawn exactly with few points:
+/// the first and last points and, at each change, the corner before it and the new value; a
+/// run of 10,000 rounds with a hundred improvements is drawn with some two hundred points.
+pub fn steps(points: impl IntoIterator<Item = (f64, f64)>) -> Vec<(f64, f64)> {
+    let mut kept: Vec<(f64, f64)> = Vec::new();
+    let mut last = None;
+    for (x, y) in points {
+        match kept.last() {
+            Some(&(_, previous)) if previous == y => {}
+            Some(&(_, previous)) => kept.extend([(x, previous), (x, y)]),
+            None => kept.push((x, y)),
+        }
+        last = Some((x, y));
+    }
+    if let Some(end) = last
+        && kept.last() != Some(&end)
+    {
+        kept.push(end);
+    }
+    kept
+}
+
 /// `range` with room above its values for a legend in an upper corner.
 pub fn headroom(range: Range<f64>) -> Range<f64> {
     range.start..range.end + (range.end - range.start) * 0.25

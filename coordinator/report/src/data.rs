@@ -30,6 +30,13 @@ pub struct StudyData {
     /// workers offering what its runs require.
     pub worker_slots: u32,
     pub configs: Vec<ConfigData>,
+    /// The long window each run's best gait was assessed on (s), for a duration study with an
+    /// assessment (StudySpec.assessment); none otherwise.
+    pub assessment_s: Option<f64>,
+    /// The report's plateau threshold: improvement per 1,000 evaluations, as a fraction of a
+    /// seed's final distance, below which an iterations study's runs count as plateaued
+    /// ([`crate::plateau`]).
+    pub plateau_threshold: f64,
 }
 
 #[derive(Debug, Clone)]
@@ -56,6 +63,8 @@ pub struct RunData {
     /// Sum of every episode's simulation time (s): what one worker would have taken.
     pub episode_s: f64,
     pub rounds: Vec<RoundData>,
+    /// Forward distance of the best gait on the study's long window (m), once assessed.
+    pub assessed_fitness: Option<f64>,
 }
 
 #[derive(Debug, Clone)]

@@ -8,13 +8,16 @@
 //! - [`tables`]: runs.csv and rounds.csv.
 //! - [`chart`], [`plots`]: drawing on SVG and PNG, and the study's plots.
 //! - [`paper`], [`compare`]: the paper's figures and the computed comparison with them.
-//! - [`text`], [`headline`], [`markdown`]: tables of text and report.md.
+//! - [`plateau`], [`pareto`]: the paper's two open questions, where iterations stop paying
+//!   and which episode durations are efficient against their compute.
+//! - [`text`], [`headline`], [`markdown`], [`answers`]: tables of text and report.md.
 //! - [`filmstrip`], [`joints`]: drawings of one episode's trace, for `trot render` and for
 //!   a study's best gait.
 //! - [`folder`]: writing the output folder whole or not at all.
 //! - [`scaling`]: `trot bench coordinator`'s CSV rows and its plot of the coordinator's CPU
 //!   per evaluation and memory against worker sessions.
 
+pub mod answers;
 pub mod chart;
 pub mod compare;
 pub mod data;
@@ -25,6 +28,8 @@ pub mod headline;
 pub mod joints;
 pub mod markdown;
 pub mod paper;
+pub mod pareto;
+pub mod plateau;
 pub mod plots;
 pub mod scaling;
 pub mod stats;

@@ -1,6 +1,8 @@
 //! report.md: the headline table, the phase times, the plots that were drawn (PNG embedded,
-//! SVG linked), the best run's filmstrip if given, and the comparison with the paper.
+//! SVG linked), the best run's filmstrip if given, the answers to the paper's open questions
+//! ([`super::answers`]: the plateau, the Pareto duration) and the comparison with the paper.
 
+use super::answers;
 use super::chart::Plot;
 use super::compare::compare;
 use super::data::{PHASES, StudyKind};
@@ -37,6 +39,9 @@ pub fn report(summary: &StudySummary, plots: &[Plot], film: &[Plot]) -> String {
     md += &headline::cluster_line(summary);
     md += "\n";
     md += &failures(summary);
+    md += "\n";
+    md += &answers::plateau(summary);
+    md += &answers::pareto(summary);
 
     md += "\n## Time per round by phase\n\n";
     let mut phases = Table::new(&[

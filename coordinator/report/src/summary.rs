@@ -10,6 +10,8 @@
 
 use super::data::{ConfigData, RoundData, RunData, StudyData, StudyKind};
 use super::error::ReportError;
+use super::pareto::{self, Pareto};
+use super::plateau::{self, Plateau};
 use super::stats::{Spread, mean};
 use serde::Serialize;
 
@@ -23,6 +25,9 @@ pub struct StudySummary {
     pub worker_slots: u32,
     pub configs: Vec<ConfigSummary>,
     pub cluster: ClusterUse,
+    /// A duration study with an assessment: long-window speed against training CPU seconds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pareto: Option<Pareto>,
 }
 
 /// What the study as a whole took on the cluster.
@@ -54,6 +59,10 @@ pub struct ConfigSummary {
     /// over the seeds where both succeeded.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub paired_vs_first: Option<Spread>,
+    /// Iterations studies: where its seeds' improvement per 1,000 evaluations falls below the
+    /// threshold.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plateau: Option<Plateau>,
     pub seeds: Vec<SeedValue>,
     pub mean_wall_s: Option<f64>,
     /// Mean of the summed episode times: the wall time of one worker doing it all.
@@ -72,6 +81,9 @@ pub struct SeedValue {
     pub state: String,
     /// None for a failed run.
     pub final_fitness: Option<f64>,
+    /// The best gait's distance on the study's long window (m), if assessed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub assessed_fitness: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, Serialize)]
@@ -115,10 +127,18 @@ pub fn summarise(study: &StudyData) -> Result<StudySummary, ReportError> {
                     StudyKind::Strategies => paired(&study.configs[0], config),
                     _ => None,
                 },
+                plateau: match study.kind {
+                    StudyKind::Iterations => plateau::of(config, study.plateau_threshold),
+                    _ => None,
+                },
                 ..summarise_config(config)
             })
             .collect(),
         cluster: cluster_use(study),
+        pareto: match (study.kind, study.assessment_s) {
+            (StudyKind::Duration, Some(window)) => pareto::of(&study.configs, window),
+            _ => None,
+        },
     })
 }
 
@@ -183,6 +203,7 @@ fn summarise_config(config: &ConfigData) -> ConfigSummary {
         final_fitness: Spread::of(&fitness),
         speed_m_per_s: Spread::of(&speeds).filter(|_| config.duration_s > 0.0),
         paired_vs_first: None,
+        plateau: None,
         seeds: config
             .runs
             .iter()
@@ -192,6 +213,7 @@ fn summarise_config(config: &ConfigData) -> ConfigSummary {
                 run_id: r.run_id.clone(),
                 state: r.state.clone(),
                 final_fitness: r.succeeded().then_some(r.final_fitness),
+                assessed_fitness: r.assessed_fitness,
             })
             .collect(),
         mean_wall_s,

@@ -16,6 +16,8 @@ struct RunRow<'a> {
     state: &'a str,
     failed: bool,
     final_fitness_m: Option<f64>,
+    /// The best gait's distance on the study's long window, if assessed.
+    assessed_fitness_m: Option<f64>,
     evaluations: u64,
     candidates: u32,
     duration_s: f64,
@@ -61,6 +63,7 @@ fn run_row<'a>(config: &'a ConfigData, run: &'a RunData) -> RunRow<'a> {
         state: &run.state,
         failed: !run.succeeded(),
         final_fitness_m: run.succeeded().then_some(run.final_fitness),
+        assessed_fitness_m: run.assessed_fitness,
         evaluations: config.evaluations,
         candidates: config.candidates,
         duration_s: config.duration_s,

@@ -50,6 +50,8 @@ fn study(kind: StudyKind) -> StudyData {
         requires: vec!["simulator=rapier".into()],
         worker_slots: 4,
         configs,
+        assessment_s: None,
+        plateau_threshold: plateau::DEFAULT_THRESHOLD,
     }
 }
 
@@ -77,6 +79,7 @@ fn run(config: usize, seed: u32, iterations: u32, candidates: u32) -> RunData {
         wall_s: 30.0 + config as f64,
         episode_s: 100.0,
         rounds,
+        assessed_fitness: None,
     }
 }
 
@@ -485,4 +488,112 @@ fn a_strategies_report_names_each_strategy_with_its_paired_difference() {
         report.contains("shorter, the interval excludes 0"),
         "{report}"
     );
+}
+
+/// An iterations study of one 10,000-evaluation configuration whose three seeds climb along
+/// `a - 1.5 exp(-n / tau)` with tau 1000, 1200 and 1400 evaluations: each seed's gain per 1,000
+/// evaluations falls to 5% of its final distance at tau ln(1500 / (tau 0.05 a)).
+fn saturating_study() -> (StudyData, Vec<f64>) {
+    let mut study = study(StudyKind::Iterations);
+    study.configs.truncate(1);
+    let config = &mut study.configs[0];
+    config.label = "10000 evaluations".into();
+    config.evaluations = 10_000;
+    let mut expected = Vec::new();
+    for (seed, run) in config.runs.iter_mut().enumerate() {
+        let tau = 1000.0 + 200.0 * seed as f64;
+        let a = 2.0 + 0.1 * seed as f64;
+        let f = |n: f64| a - 1.5 * (-n / tau).exp();
+        let template = run.rounds[0].clone();
+        run.rounds = (0..=10_000u32)
+            .map(|r| RoundData {
+                round: r,
+                evaluations: 1 + u64::from(r),
+                best_so_far: f(1.0 + f64::from(r)),
+                ..template.clone()
+            })
+            .collect();
+        run.final_fitness = f(10_001.0);
+        run.state = "done".into();
+        expected.push(tau * (1000.0 * 1.5 / tau / (0.05 * run.final_fitness)).ln());
+    }
+    (study, expected)
+}
+
+#[test]
+fn an_iterations_report_states_the_plateau_where_the_curves_flatten() {
+    let (data, expected) = saturating_study();
+    let summary = summary::summarise(&data).unwrap();
+    let plateau = summary.configs[0].plateau.as_ref().expect("a plateau");
+    assert_eq!(plateau.reached(), (3, 3));
+    for (seed, at) in plateau.seeds.iter().zip(&expected) {
+        let found = seed.plateau_evaluations.unwrap();
+        assert!((found - at).abs() < 5.0, "{found} vs {at}");
+    }
+    let mean = expected.iter().sum::<f64>() / 3.0;
+    let stated = plateau.evaluations.as_ref().unwrap();
+    assert!((stated.mean - mean).abs() < 5.0, "{} vs {mean}", stated.mean);
+    assert!(stated.ci95_half.unwrap() > 0.0);
+
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("report");
+    let started = std::time::Instant::now();
+    write(&data, &out, false, None).unwrap();
+    assert!(started.elapsed().as_secs() < 20, "a 10,000-round report is slow");
+    let report = read(&out.join("report.md"));
+    let (lo, hi) = stated.ci95();
+    let sentence = format!(
+        "falls below 5.0% of the final distance at {:.0} [{lo:.0}, {hi:.0}] evaluations",
+        stated.mean
+    );
+    assert!(report.contains("## The plateau"), "{report}");
+    assert!(report.contains(&sentence), "{sentence} not in {report}");
+    assert_png(&out.join("plots/plateau.png"));
+    // Steps through their changes only: the smooth curves keep every round, but a 10,000-round
+    // SVG stays a few megabytes at most.
+    let svg = std::fs::metadata(out.join("plots/best-so-far.svg")).unwrap().len();
+    assert!(svg < 4_000_000, "best-so-far.svg is {svg} bytes");
+
+    // A stricter threshold is not reached within the budget.
+    let strict = StudyData {
+        plateau_threshold: 0.0001,
+        ..data
+    };
+    let summary = summary::summarise(&strict).unwrap();
+    let plateau = summary.configs[0].plateau.as_ref().unwrap();
+    assert_eq!(plateau.reached(), (0, 3));
+    assert!(answers::plateau(&summary).contains("No plateau within 10001 evaluations"));
+}
+
+#[test]
+fn an_assessed_duration_report_names_the_efficient_durations() {
+    let mut data = study(StudyKind::Duration);
+    data.assessment_s = Some(60.0);
+    // Long-window distance per configuration (10, 5, 2.5, 1.25 s) and training CPU seconds:
+    // 5 s walks as fast as 10 s for less compute; 1.25 s is cheapest; 2.5 s is dominated by
+    // 5 s, which is both cheaper and faster here.
+    let long = [6.5, 6.0, 2.0, 3.0];
+    let cpu = [400.0, 200.0, 250.0, 100.0];
+    for (i, config) in data.configs.iter_mut().enumerate() {
+        for run in &mut config.runs {
+            run.assessed_fitness = Some(long[i] + 0.01 * run.seed_index as f64);
+            run.episode_s = cpu[i] + run.seed_index as f64;
+        }
+    }
+    let summary = summary::summarise(&data).unwrap();
+    let pareto = summary.pareto.as_ref().expect("a front");
+    let efficient: Vec<&str> = pareto.front().iter().map(|p| p.label.as_str()).collect();
+    assert_eq!(efficient, ["1.25 s", "5 s", "10 s"]);
+
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("report");
+    write(&data, &out, false, None).unwrap();
+    let report = read(&out.join("report.md"));
+    assert!(
+        report.contains("**Efficient durations**: 1.25 s, 5 s, 10 s (cheapest first)"),
+        "{report}"
+    );
+    assert!(report.contains("around 20 s or more (differs"), "{report}");
+    assert_png(&out.join("plots/pareto.png"));
+    assert!(read(&out.join("runs.csv")).contains("assessed_fitness_m"));
 }

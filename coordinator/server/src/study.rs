@@ -16,6 +16,7 @@ use crate::run::{Runs, has_ended, is_finished};
 use crate::spec::{self, SpecError};
 use std::collections::BTreeSet;
 use trot_proto::{self as proto, RunSpec, RunState, Strategy, StudyKind};
+use trot_worker::episode::DURATION_RANGE;
 
 /// Most configurations in one study.
 pub const MAX_CONFIGS: usize = 64;
@@ -62,6 +63,10 @@ pub enum StudyError {
     },
     #[error("configs[{index}] ({label}): a duplicate of an earlier configuration")]
     Duplicate { index: usize, label: String },
+    #[error("assessment: only a duration study has one")]
+    AssessmentKind,
+    #[error("assessment.duration = {0}: must be in [{min}, {max}] s", min = DURATION_RANGE[0], max = DURATION_RANGE[1])]
+    AssessmentDuration(f64),
 }
 
 /// Checks `spec` field by field and completes it: the base spec's unset fields take their
@@ -88,6 +93,7 @@ pub fn plan(mut spec: proto::StudySpec) -> Result<(proto::StudySpec, Vec<RunPlan
     if spec.first_seed.checked_add(u64::from(spec.seeds)).is_none() {
         return Err(StudyError::SeedOverflow(spec.first_seed));
     }
+    check_assessment(&spec)?;
     let base = spec::resolve(spec.base.clone().unwrap_or_default());
     spec.base = Some(base.clone());
     let kind = spec.kind();
@@ -151,6 +157,21 @@ pub fn plan(mut spec: proto::StudySpec) -> Result<(proto::StudySpec, Vec<RunPlan
         }
     }
     Ok((spec, plans))
+}
+
+/// A study's assessment: a duration study's only, its window within an episode's range.
+fn check_assessment(spec: &proto::StudySpec) -> Result<(), StudyError> {
+    let Some(assessment) = &spec.assessment else {
+        return Ok(());
+    };
+    if spec.kind() != StudyKind::Duration {
+        return Err(StudyError::AssessmentKind);
+    }
+    let [min, max] = DURATION_RANGE;
+    if !(min..=max).contains(&assessment.duration) {
+        return Err(StudyError::AssessmentDuration(assessment.duration));
+    }
+    Ok(())
 }
 
 /// One run a study asks for.
@@ -375,6 +396,26 @@ mod tests {
             refusal.starts_with("configs[0] (cma-es): candidates = 1"),
             "{refusal}"
         );
+    }
+
+    #[test]
+    fn only_a_duration_study_is_assessed_and_within_an_episode_s_range() {
+        let assessed = |kind: StudyKind, duration: f64| {
+            let mut spec = split(&[1]);
+            spec.set_kind(kind);
+            spec.assessment = Some(proto::Assessment { duration });
+            plan(spec).err().map(|e| e.to_string())
+        };
+        assert_eq!(assessed(StudyKind::Duration, 60.0), None);
+        assert_eq!(
+            assessed(StudyKind::Split, 60.0).as_deref(),
+            Some("assessment: only a duration study has one")
+        );
+        assert_eq!(
+            assessed(StudyKind::Duration, 0.0).as_deref(),
+            Some("assessment.duration = 0: must be in [0.01, 600] s")
+        );
+        assert!(assessed(StudyKind::Duration, f64::NAN).is_some());
     }
 
     #[test]

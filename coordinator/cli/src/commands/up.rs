@@ -23,6 +23,7 @@ pub async fn run(args: &UpArgs) -> anyhow::Result<()> {
     conduct(
         StudyKind::Split,
         configs,
+        None,
         &args.study,
         &args.study.strategy,
         seeds,

@@ -29,6 +29,9 @@ pub struct StudyView {
     waiting_for_workers: bool,
     seeds: u32,
     first_seed: u64,
+    /// The long window (s) each run's best gait is assessed on; absent without an assessment.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    assessment_duration: Option<f64>,
     configs: Vec<ConfigView>,
     runs: Vec<StudyRunView>,
 }
@@ -67,6 +70,7 @@ impl From<&proto::Study> for StudyView {
             waiting_for_workers: study.waiting_for_workers,
             seeds: spec.seeds,
             first_seed: spec.first_seed,
+            assessment_duration: spec.assessment.map(|a| a.duration),
             configs: spec
                 .configs
                 .iter()

@@ -3,7 +3,9 @@
 
 mod distance;
 mod duration;
+mod pareto;
 mod phases;
+mod plateau;
 mod progress;
 mod wall;
 
@@ -27,6 +29,12 @@ pub fn draw(
     ];
     if study.kind == StudyKind::Duration {
         plots.push(save(&duration::Duration(summary), dir)?);
+    }
+    if let Some(pareto) = &summary.pareto {
+        plots.push(save(&pareto::Front { study, pareto }, dir)?);
+    }
+    if let Some(plateau) = plateau::Plateau::of(study, summary) {
+        plots.push(save(&plateau, dir)?);
     }
     Ok(plots)
 }

@@ -1,5 +1,6 @@
 //! Plot 2: best distance so far against evaluations done, one line per configuration (the
-//! mean over its successful seeds), each seed's own line faint behind it.
+//! mean over its successful seeds), each seed's own line faint behind it. Curves are drawn as
+//! steps through their changes only ([`chart::steps`]), so runs of 10,000 rounds stay light.
 
 use crate::chart::{self, Area, Backend, Draw, Figure};
 use crate::data::{ConfigData, RunData, StudyData};
@@ -10,23 +11,18 @@ pub struct Progress<'a>(pub &'a StudyData);
 
 /// The mean best-so-far over the successful seeds at each round that any of them reached,
 /// placed at the evaluations of that round.
-fn mean_curve(config: &ConfigData) -> Vec<(f64, f64)> {
+pub fn mean_curve(config: &ConfigData) -> Vec<(f64, f64)> {
     let ok: Vec<&RunData> = config.runs.iter().filter(|r| r.succeeded()).collect();
     let longest = ok.iter().map(|r| r.rounds.len()).max().unwrap_or(0);
-    (0..longest)
-        .filter_map(|k| {
-            let reached = ok.iter().filter_map(|r| r.rounds.get(k));
-            let x = reached.clone().next()?.evaluations as f64;
-            Some((x, mean(reached.map(|r| r.best_so_far))?))
-        })
-        .collect()
+    chart::steps((0..longest).filter_map(|k| {
+        let reached = ok.iter().filter_map(|r| r.rounds.get(k));
+        let x = reached.clone().next()?.evaluations as f64;
+        Some((x, mean(reached.map(|r| r.best_so_far))?))
+    }))
 }
 
-fn curve(run: &RunData) -> impl Iterator<Item = (f64, f64)> + Clone + '_ {
-    run.rounds
-        .iter()
-        .map(|r| (r.evaluations as f64, r.best_so_far))
-        .filter(|(_, y)| y.is_finite())
+pub fn curve(run: &RunData) -> Vec<(f64, f64)> {
+    chart::steps(crate::plateau::curve(run))
 }
 
 impl Figure for Progress<'_> {
@@ -36,8 +32,9 @@ impl Figure for Progress<'_> {
     fn draw<DB: Backend>(&self, root: &Area<DB>) -> Draw {
         let configs = &self.0.configs;
         let runs = || configs.iter().flat_map(|c| &c.runs);
-        let x = chart::from_zero(runs().flat_map(curve).map(|(x, _)| x));
-        let y = chart::headroom(chart::range_of(runs().flat_map(curve).map(|(_, y)| y)));
+        let curves: Vec<Vec<(f64, f64)>> = runs().map(curve).collect();
+        let x = chart::from_zero(curves.iter().flatten().map(|(x, _)| *x));
+        let y = chart::headroom(chart::range_of(curves.iter().flatten().map(|(_, y)| *y)));
         let mut chart = chart::titled(root, Self::TITLE).build_cartesian_2d(x, y)?;
         chart::axes(&mut chart, "evaluations", "best distance so far (m)").draw()?;
         for (i, config) in configs.iter().enumerate() {

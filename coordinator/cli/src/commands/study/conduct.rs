@@ -14,11 +14,12 @@ use trot_proto::{self as proto, RunState, StudyConfig, StudyKind};
 /// Runs per configuration when `--seeds` is not given.
 pub const DEFAULT_SEEDS: u32 = 5;
 
-/// Creates the study, its base spec's strategy `base_strategy`, follows it to the end and
-/// writes its report.
+/// Creates the study (assessed on a long window if `assessment`), its base spec's strategy
+/// `base_strategy`, follows it to the end and writes its report.
 pub async fn conduct(
     kind: StudyKind,
     configs: Vec<StudyConfig>,
+    assessment: Option<proto::Assessment>,
     args: &StudyArgs,
     base_strategy: &StrategyArgs,
     default_seeds: u32,
@@ -38,6 +39,7 @@ pub async fn conduct(
         configs,
         seeds: args.seeds.unwrap_or(default_seeds),
         first_seed: args.first_seed,
+        assessment,
         ..Default::default()
     };
     spec.set_kind(kind);
@@ -116,7 +118,7 @@ async fn complete(
         return Err(ended());
     }
     let folder = report_folder(&args.out, &study)?;
-    let text = report::write(client, &study, &folder, args.out.force, &args.robot).await?;
+    let text = report::write(client, &study, &folder, &args.out, &args.robot).await?;
     crate::commands::print(&text)?;
     // A failed run is shown apart in the report; the command still says the study failed.
     match study.state() {

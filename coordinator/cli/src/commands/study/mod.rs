@@ -3,6 +3,7 @@
 //! commands inspect, follow, cancel and report studies. Following and cancelling are
 //! `commands::tracked`'s, printing `views::study`'s.
 
+mod assess;
 mod conduct;
 mod report;
 
@@ -28,6 +29,7 @@ pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
             conduct(
                 StudyKind::Split,
                 configs,
+                None,
                 study,
                 &study.strategy,
                 DEFAULT_SEEDS,
@@ -47,6 +49,7 @@ pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
             conduct(
                 StudyKind::Iterations,
                 configs.collect(),
+                None,
                 study,
                 &study.strategy,
                 DEFAULT_SEEDS,
@@ -63,6 +66,7 @@ pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
             conduct(
                 StudyKind::Strategies,
                 configs,
+                None,
                 study,
                 &StrategyArgs::default(),
                 DEFAULT_SEEDS,
@@ -73,6 +77,7 @@ pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
             durations,
             evaluations,
             candidates,
+            assess_duration,
             study,
         } => {
             let configs = durations.iter().map(|&duration| StudyConfig {
@@ -81,9 +86,13 @@ pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
                 duration,
                 ..Default::default()
             });
+            let assessment = (*assess_duration > 0.0).then_some(proto::Assessment {
+                duration: *assess_duration,
+            });
             conduct(
                 StudyKind::Duration,
                 configs.collect(),
+                assessment,
                 study,
                 &study.strategy,
                 DEFAULT_SEEDS,
@@ -138,7 +147,7 @@ pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
                 .into());
             }
             let folder = report::report_folder(out, &study)?;
-            let text = report::write(&mut client, &study, &folder, out.force, robot).await?;
+            let text = report::write(&mut client, &study, &folder, out, robot).await?;
             super::print(&text)
         }
     }

@@ -1,7 +1,9 @@
 //! A finished study's report: whether the study can have one, where it goes, and writing it:
-//! every run's status fetched from the coordinator, turned into the report's data, with the
-//! filmstrip of the study's best gait when the robot at hand is the study's own.
+//! every run's status fetched from the coordinator (and, for an assessed duration study, its
+//! best gait's long-window distance, [`super::assess`]), turned into the report's data, with
+//! the filmstrip of the study's best gait when the robot at hand is the study's own.
 
+use super::assess::assess;
 use crate::cli::{ReportOut, RobotArg};
 use crate::commands::client::Client;
 use crate::exit::InvalidInput;
@@ -54,16 +56,18 @@ pub fn report_folder(out: &ReportOut, study: &proto::Study) -> Result<PathBuf, I
 pub async fn write(
     client: &mut Client,
     study: &proto::Study,
-    out: &Path,
-    force: bool,
+    folder: &Path,
+    out: &ReportOut,
     robot: &RobotArg,
 ) -> anyhow::Result<String> {
-    let (data, best) = gather(client, study).await?;
+    let (mut data, best) = gather(client, study).await?;
+    data.plateau_threshold = out.plateau_threshold;
     let film = match best {
         Some(best) => film(study, &best, robot)?,
         None => None,
     };
-    let summary = trot_report::write(&data, out, force, film.as_ref()).map_err(|e| match e {
+    let written = trot_report::write(&data, folder, out.force, film.as_ref());
+    let summary = written.map_err(|e| match e {
         trot_report::ReportError::Exists(_) => anyhow::Error::new(InvalidInput(e.to_string())),
         other => other.into(),
     })?;
@@ -100,6 +104,7 @@ async fn gather(
         })
         .collect();
     let mut best: Option<Best> = None;
+    let mut runs = Vec::new();
     for member in &study.runs {
         let run = client
             .get_run(proto::GetRunRequest {
@@ -107,10 +112,16 @@ async fn gather(
             })
             .await?
             .into_inner();
+        runs.push(run);
+    }
+    let assessed = assess(client, study, &runs).await?;
+    for (member, run) in study.runs.iter().zip(runs) {
         let config = configs
             .get_mut(member.config as usize)
             .ok_or_else(|| anyhow::anyhow!("run {} has no configuration", run.id))?;
-        config.runs.push(run_data(&run, member.seed_index));
+        let mut data = run_data(&run, member.seed_index);
+        data.assessed_fitness = assessed.get(&run.id).copied();
+        config.runs.push(data);
         let better = best
             .as_ref()
             .is_none_or(|b: &Best| run.best_fitness > b.fitness);
@@ -150,6 +161,8 @@ async fn gather(
         robot: spec.base.map(|b| b.robot).unwrap_or_default(),
         worker_slots,
         configs,
+        assessment_s: spec.assessment.map(|a| a.duration),
+        plateau_threshold: trot_report::plateau::DEFAULT_THRESHOLD,
     };
     Ok((data, best))
 }
@@ -217,5 +230,6 @@ fn run_data(run: &proto::Run, seed_index: u32) -> RunData {
         wall_s: times.clone().map(|t| t.wall).sum(),
         episode_s: times.map(|t| t.episodes).sum(),
         rounds,
+        assessed_fitness: None,
     }
 }
