@@ -41,8 +41,7 @@ fn an_iterations_study_s_report_states_the_plateau() {
 }
 
 #[test]
-fn a_duration_study_assesses_each_best_gait_on_the_long_window_and_names_the_efficient_durations()
-{
+fn a_duration_study_assesses_each_best_gait_on_the_long_window_and_names_the_efficient_durations() {
     let cluster = Cluster::start(2);
     let out = temp_dir();
     let report = out.path().join("report");

@@ -62,7 +62,9 @@ pub fn plateau(summary: &StudySummary) -> String {
                 .as_ref()
                 .map_or("not within the budget".into(), |s| interval(s, 0)),
             format!("{reached} of {fitted}"),
-            p.asymptote_m.as_ref().map_or("n/a".into(), |s| interval(s, 3)),
+            p.asymptote_m
+                .as_ref()
+                .map_or("n/a".into(), |s| interval(s, 3)),
             p.last_thousand_gain_m
                 .as_ref()
                 .map_or("budget under 1000".into(), |s| interval(s, 3)),

@@ -112,7 +112,11 @@ fn linear_for(points: &[(f64, f64)], tau: f64) -> ((f64, f64), f64) {
         sxx += (x - mean_x).powi(2);
         sxy += (x - mean_x) * (y - mean_y);
     }
-    let gain = if sxx > 0.0 { (-sxy / sxx).max(0.0) } else { 0.0 };
+    let gain = if sxx > 0.0 {
+        (-sxy / sxx).max(0.0)
+    } else {
+        0.0
+    };
     let asymptote = mean_y + gain * mean_x;
     let sse = xs()
         .zip(points)

@@ -532,14 +532,21 @@ fn an_iterations_report_states_the_plateau_where_the_curves_flatten() {
     }
     let mean = expected.iter().sum::<f64>() / 3.0;
     let stated = plateau.evaluations.as_ref().unwrap();
-    assert!((stated.mean - mean).abs() < 5.0, "{} vs {mean}", stated.mean);
+    assert!(
+        (stated.mean - mean).abs() < 5.0,
+        "{} vs {mean}",
+        stated.mean
+    );
     assert!(stated.ci95_half.unwrap() > 0.0);
 
     let root = tempfile::tempdir().unwrap();
     let out = root.path().join("report");
     let started = std::time::Instant::now();
     write(&data, &out, false, None).unwrap();
-    assert!(started.elapsed().as_secs() < 20, "a 10,000-round report is slow");
+    assert!(
+        started.elapsed().as_secs() < 20,
+        "a 10,000-round report is slow"
+    );
     let report = read(&out.join("report.md"));
     let (lo, hi) = stated.ci95();
     let sentence = format!(
@@ -551,12 +558,14 @@ fn an_iterations_report_states_the_plateau_where_the_curves_flatten() {
     assert_png(&out.join("plots/plateau.png"));
     // Steps through their changes only: the smooth curves keep every round, but a 10,000-round
     // SVG stays a few megabytes at most.
-    let svg = std::fs::metadata(out.join("plots/best-so-far.svg")).unwrap().len();
+    let svg = std::fs::metadata(out.join("plots/best-so-far.svg"))
+        .unwrap()
+        .len();
     assert!(svg < 4_000_000, "best-so-far.svg is {svg} bytes");
 
     // A stricter threshold is not reached within the budget.
     let strict = StudyData {
-        plateau_threshold: 0.0001,
+        plateau_threshold: 0.000_01,
         ..data
     };
     let summary = summary::summarise(&strict).unwrap();

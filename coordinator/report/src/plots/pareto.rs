@@ -31,9 +31,7 @@ impl Figure for Front<'_> {
             [lo, hi]
         });
         let x = chart::from_zero(seeds.iter().map(|s| s.0));
-        let y = chart::headroom(chart::range_of(
-            seeds.iter().map(|s| s.1).chain(intervals),
-        ));
+        let y = chart::headroom(chart::range_of(seeds.iter().map(|s| s.1).chain(intervals)));
         let mut chart = chart::titled(root, Self::TITLE).build_cartesian_2d(x, y)?;
         chart::axes(
             &mut chart,

@@ -31,7 +31,8 @@ impl<'a> Plateau<'a> {
 
 impl Figure for Plateau<'_> {
     const NAME: &'static str = "plateau";
-    const TITLE: &'static str = "The plateau: best-so-far, its fit, and where gains fall below the threshold";
+    const TITLE: &'static str =
+        "The plateau: best-so-far, its fit, and where gains fall below the threshold";
 
     fn draw<DB: Backend>(&self, root: &Area<DB>) -> Draw {
         let Some(plateau) = &self.summary.plateau else {
