@@ -5,29 +5,27 @@
 //! efficient durations beside the paper's estimate, and reporting it again reuses those runs.
 
 use crate::support::{Cluster, json_of, study_id, temp_dir};
+use std::path::Path;
+use std::process::Output;
+
+/// `trot study ARGS --out REPORT` on `cluster`, asserted to succeed.
+fn conducted(cluster: &Cluster, args: &str, report: &Path) -> Output {
+    let mut all = vec!["study"];
+    all.extend(args.split_whitespace());
+    all.extend(["--out", report.to_str().expect("a UTF-8 path")]);
+    let output = cluster.client(&all);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    output
+}
 
 #[test]
 fn an_iterations_study_s_report_states_the_plateau() {
     let cluster = Cluster::start(2);
     let out = temp_dir();
     let report = out.path().join("report");
-    let output = cluster.client(&[
-        "study",
-        "iterations",
-        "--evaluations",
-        "12,24",
-        "--seeds",
-        "2",
-        "--duration",
-        "0.5",
-        "--out",
-        report.to_str().unwrap(),
-    ]);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let args = "iterations --evaluations 12,24 --seeds 2 --duration 0.5";
+    conducted(&cluster, args, &report);
     let markdown = std::fs::read_to_string(report.join("report.md")).unwrap();
     assert!(markdown.contains("## The plateau"), "{markdown}");
     assert!(
@@ -45,22 +43,8 @@ fn a_duration_study_assesses_each_best_gait_on_the_long_window_and_names_the_eff
     let cluster = Cluster::start(2);
     let out = temp_dir();
     let report = out.path().join("report");
-    let output = cluster.client(&[
-        "study",
-        "duration",
-        "--durations",
-        "0.5,1",
-        "--evaluations",
-        "4",
-        "--seeds",
-        "2",
-        "--assess-duration",
-        "3",
-        "--out",
-        report.to_str().unwrap(),
-    ]);
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(output.status.success(), "{stderr}");
+    let args = "duration --durations 0.5,1 --evaluations 4 --seeds 2 --assess-duration 3";
+    let output = conducted(&cluster, args, &report);
     let id = study_id(&output.stderr);
     let study = json_of(&cluster.client(&["study", "get", &id, "--json"]));
     assert_eq!(study["assessment_duration"], 3.0, "{study}");
@@ -109,12 +93,7 @@ fn a_duration_study_assesses_each_best_gait_on_the_long_window_and_names_the_eff
 
     // Reporting it again waits for the same assessment runs instead of creating others.
     let again = out.path().join("again");
-    let output = cluster.client(&["study", "report", &id, "--out", again.to_str().unwrap()]);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    conducted(&cluster, &format!("report {id}"), &again);
     let listed = json_of(&cluster.client(&["run", "list", "--json"]));
     assert_eq!(
         listed.as_array().unwrap().len(),
