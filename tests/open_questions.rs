@@ -1,8 +1,9 @@
 //! The paper's two open questions end to end, on real processes with tiny budgets (the fit and
 //! the front are checked on synthetic curves in the report crate's own tests): an iterations
 //! study's report states the plateau; a duration study assesses each run's best gait on a long
-//! window with one assessment run per distinct gait, a warm start from it, its report names the
-//! efficient durations beside the paper's estimate, and reporting it again reuses those runs.
+//! window from perturbed starts with one assessment run per distinct gait, a warm start from it,
+//! its report names the efficient durations beside the paper's estimate, and reporting it again
+//! reuses those runs.
 
 use crate::support::{Cluster, json_of, study_id, temp_dir};
 use std::path::Path;
@@ -39,11 +40,13 @@ fn an_iterations_study_s_report_states_the_plateau() {
 }
 
 #[test]
-fn a_duration_study_assesses_each_best_gait_on_the_long_window_and_names_the_efficient_durations() {
+fn a_duration_study_assesses_each_best_gait_on_the_long_window_from_perturbed_starts_and_names_the_efficient_durations()
+ {
     let cluster = Cluster::start(2);
     let out = temp_dir();
     let report = out.path().join("report");
-    let args = "duration --durations 0.5,1 --evaluations 4 --seeds 2 --assess-duration 3";
+    let args = "duration --durations 0.5,1 --evaluations 4 --seeds 2 --assess-duration 3 \
+                --assess-starts 2 --assess-yaw 20 --assess-offset 0.1";
     let output = conducted(&cluster, args, &report);
     let id = study_id(&output.stderr);
     let study = json_of(&cluster.client(&["study", "get", &id, "--json"]));
@@ -79,6 +82,10 @@ fn a_duration_study_assesses_each_best_gait_on_the_long_window_and_names_the_eff
         assert_eq!(assessment["spec"]["settings"]["duration"], 3.0);
         assert_eq!(assessment["spec"]["evaluations"], 1);
         assert_eq!(assessment["spec"]["seed"], trained["spec"]["seed"]);
+        let starts = &assessment["spec"]["robustness"];
+        assert_eq!(starts["conditions"], 2, "perturbed starts: {assessment}");
+        assert_eq!(starts["yaw_deg"], 20.0, "{assessment}");
+        assert_eq!(starts["offset_m"], 0.1, "{assessment}");
     }
     let markdown = std::fs::read_to_string(report.join("report.md")).unwrap();
     for needle in [

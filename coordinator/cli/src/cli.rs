@@ -415,6 +415,17 @@ pub enum StudyCommand {
         /// training compute; 0: no assessment (docs/study.md, "The Pareto duration").
         #[arg(long, default_value_t = 60.0)]
         assess_duration: f64,
+        /// Each best gait is also assessed from this many perturbed starts (its distance the
+        /// mean over them; 1: the usual start only), each turned by up to --assess-yaw and
+        /// moved by up to --assess-offset (as --conditions, --start-yaw and --start-offset).
+        #[arg(long, value_name = "K", default_value_t = 3)]
+        assess_starts: u32,
+        /// Largest yaw (degrees) of an assessment's perturbed start.
+        #[arg(long, value_name = "DEG", default_value_t = 10.0)]
+        assess_yaw: f64,
+        /// Largest position offset (m) of an assessment's perturbed start.
+        #[arg(long, value_name = "M", default_value_t = 0.05)]
+        assess_offset: f64,
         #[command(flatten)]
         study: StudyArgs,
     },

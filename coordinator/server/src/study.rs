@@ -67,6 +67,9 @@ pub enum StudyError {
     AssessmentKind,
     #[error("assessment.duration = {0}: must be in [{min}, {max}] s", min = DURATION_RANGE[0], max = DURATION_RANGE[1])]
     AssessmentDuration(f64),
+    /// Perturbed starts the assessment runs would be refused with.
+    #[error("assessment.starts: {0}")]
+    AssessmentStarts(SpecError),
 }
 
 /// Checks `spec` field by field and completes it: the base spec's unset fields take their
@@ -93,8 +96,8 @@ pub fn plan(mut spec: proto::StudySpec) -> Result<(proto::StudySpec, Vec<RunPlan
     if spec.first_seed.checked_add(u64::from(spec.seeds)).is_none() {
         return Err(StudyError::SeedOverflow(spec.first_seed));
     }
-    check_assessment(&spec)?;
     let base = spec::resolve(spec.base.clone().unwrap_or_default());
+    check_assessment(&spec, &base)?;
     spec.base = Some(base.clone());
     let kind = spec.kind();
     let mut seen = BTreeSet::new();
@@ -159,8 +162,9 @@ pub fn plan(mut spec: proto::StudySpec) -> Result<(proto::StudySpec, Vec<RunPlan
     Ok((spec, plans))
 }
 
-/// A study's assessment: a duration study's only, its window within an episode's range.
-fn check_assessment(spec: &proto::StudySpec) -> Result<(), StudyError> {
+/// A study's assessment: a duration study's only, its window within an episode's range, and
+/// its perturbed starts ones the base spec's runs could be given.
+fn check_assessment(spec: &proto::StudySpec, base: &RunSpec) -> Result<(), StudyError> {
     let Some(assessment) = &spec.assessment else {
         return Ok(());
     };
@@ -170,6 +174,13 @@ fn check_assessment(spec: &proto::StudySpec) -> Result<(), StudyError> {
     let [min, max] = DURATION_RANGE;
     if !(min..=max).contains(&assessment.duration) {
         return Err(StudyError::AssessmentDuration(assessment.duration));
+    }
+    if let Some(starts) = assessment.starts {
+        let assessed = RunSpec {
+            robustness: Some(starts),
+            ..base.clone()
+        };
+        spec::check(&spec::resolve(assessed)).map_err(StudyError::AssessmentStarts)?;
     }
     Ok(())
 }
@@ -401,12 +412,13 @@ mod tests {
 
     #[test]
     fn only_a_duration_study_is_assessed_and_within_an_episode_s_range() {
-        let assessed = |kind: StudyKind, duration: f64| {
+        let assessed_from = |kind: StudyKind, duration: f64, starts| {
             let mut spec = split(&[1]);
             spec.set_kind(kind);
-            spec.assessment = Some(proto::Assessment { duration });
+            spec.assessment = Some(proto::Assessment { duration, starts });
             plan(spec).err().map(|e| e.to_string())
         };
+        let assessed = |kind: StudyKind, duration: f64| assessed_from(kind, duration, None);
         assert_eq!(assessed(StudyKind::Duration, 60.0), None);
         assert_eq!(
             assessed(StudyKind::Split, 60.0).as_deref(),
@@ -417,6 +429,19 @@ mod tests {
             Some("assessment.duration = 0: must be in [0.01, 600] s")
         );
         assert!(assessed(StudyKind::Duration, f64::NAN).is_some());
+        let starts = |conditions: u32| {
+            Some(proto::Robustness {
+                conditions,
+                yaw_deg: 10.0,
+                offset_m: 0.05,
+            })
+        };
+        assert_eq!(assessed_from(StudyKind::Duration, 60.0, starts(4)), None);
+        let refusal = assessed_from(StudyKind::Duration, 60.0, starts(17)).unwrap_or_default();
+        assert!(
+            refusal.starts_with("assessment.starts: robustness.conditions = 17: must be in 1..=16"),
+            "{refusal}"
+        );
     }
 
     #[test]

@@ -7,7 +7,7 @@
 //! the long window and the smallest budget (one candidate), whose round 0 fitness is the gait's
 //! long-window distance. They are the coordinator's runs, so they survive its restarts and
 //! resume like any other; and an assessment run is recognised by its spec (the study's robot,
-//! the gait, the window, the seed, the budget), so a second `trot study report` after an
+//! the gait, the window, the starts, the seed, the budget), so a second `trot study report` after an
 //! interrupted one waits for the runs already there instead of creating them again.
 
 use crate::commands::client::Client;
@@ -30,7 +30,12 @@ pub async fn assess(
     let planned: Vec<(&str, proto::RunSpec)> = runs
         .iter()
         .filter(|run| run.state() == RunState::Succeeded)
-        .filter_map(|run| Some((run.id.as_str(), assessment_spec(run, window.duration)?)))
+        .filter_map(|run| {
+            Some((
+                run.id.as_str(),
+                assessment_spec(run, window.duration, window.starts)?,
+            ))
+        })
         .collect();
     // Two runs with the same best gait (a seed's initial gait, kept by every configuration)
     // share one assessment: round 0's fitness depends on the gait and the window alone.
@@ -88,9 +93,14 @@ pub async fn assess(
 }
 
 /// The assessment run of `run`'s best gait: its spec with that gait as the warm start, the
-/// long window, one candidate of budget and the hill-climber (any strategy evaluates round 0
-/// alike, but CMA-ES refuses one candidate); none for a run without a best gait.
-fn assessment_spec(run: &proto::Run, window: f64) -> Option<proto::RunSpec> {
+/// long window, the assessment's perturbed starts (if any; else the run's own robustness), one
+/// candidate of budget and the hill-climber (any strategy evaluates round 0 alike, but CMA-ES
+/// refuses one candidate); none for a run without a best gait.
+fn assessment_spec(
+    run: &proto::Run,
+    window: f64,
+    starts: Option<proto::Robustness>,
+) -> Option<proto::RunSpec> {
     let mut spec = run.spec.clone()?;
     spec.initial_gait = Some(run.best_gait.clone()?);
     spec.evaluations = 1;
@@ -98,6 +108,9 @@ fn assessment_spec(run: &proto::Run, window: f64) -> Option<proto::RunSpec> {
     spec.set_strategy(Strategy::HillClimber);
     spec.restart_after = 0;
     spec.champion_reevaluations = 0;
+    if starts.is_some() {
+        spec.robustness = starts;
+    }
     let mut settings = spec.settings.unwrap_or_default();
     settings.duration = window;
     spec.settings = Some(settings);
@@ -105,10 +118,11 @@ fn assessment_spec(run: &proto::Run, window: f64) -> Option<proto::RunSpec> {
 }
 
 /// Whether `existing` (as the coordinator completed it) is the assessment `planned` asks for:
-/// the same gait, episode, seed, budget and workers.
+/// the same gait, episode, starts, seed, budget and workers.
 fn same_assessment(existing: &proto::RunSpec, planned: &proto::RunSpec) -> bool {
     existing.initial_gait == planned.initial_gait
         && existing.settings == planned.settings
+        && existing.robustness == planned.robustness
         && existing.seed == planned.seed
         && existing.evaluations == planned.evaluations
         && existing.candidates == planned.candidates

@@ -78,6 +78,9 @@ pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
             evaluations,
             candidates,
             assess_duration,
+            assess_starts,
+            assess_yaw,
+            assess_offset,
             study,
         } => {
             let configs = durations.iter().map(|&duration| StudyConfig {
@@ -86,8 +89,14 @@ pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
                 duration,
                 ..Default::default()
             });
+            let starts = (*assess_starts != 1).then_some(proto::Robustness {
+                conditions: *assess_starts,
+                yaw_deg: *assess_yaw,
+                offset_m: *assess_offset,
+            });
             let assessment = (*assess_duration > 0.0).then_some(proto::Assessment {
                 duration: *assess_duration,
+                starts,
             });
             conduct(
                 StudyKind::Duration,
