@@ -126,6 +126,9 @@ fn a_report_has_every_file_and_its_plots_draw() {
         if kind == StudyKind::Duration {
             names.push("duration");
         }
+        if kind == StudyKind::Iterations {
+            names.push("plateau");
+        }
         let report = read(&out.join("report.md"));
         for name in &names {
             assert_png(&out.join(format!("plots/{name}.png")));
@@ -203,11 +206,11 @@ fn tables_and_summary_hold_every_run() {
     let mut lines = runs.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "config,seed_index,seed,run_id,state,failed,final_fitness_m,evaluations,candidates,\
-         duration_s,rounds,wall_s,sequential_s,mutation_s,evaluation_s,selection_s,waiting_s"
+        "config,seed_index,seed,run_id,state,failed,final_fitness_m,assessed_fitness_m,\
+         evaluations,candidates,duration_s,rounds,wall_s,sequential_s,mutation_s,evaluation_s,selection_s,waiting_s"
     );
     assert_eq!(lines.count(), 12);
-    assert!(runs.contains("500x2,0,100,r-1-0,failed,true,,1000,2,"));
+    assert!(runs.contains("500x2,0,100,r-1-0,failed,true,,,1000,2,"));
     let rounds = read(&out.join("rounds.csv"));
     assert!(rounds.starts_with("config,seed_index,run_id,round,evaluations,best_so_far_m,"));
     assert_eq!(rounds.lines().count(), 1 + 12 * 50);
