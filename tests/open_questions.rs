@@ -93,6 +93,7 @@ fn a_duration_study_assesses_each_best_gait_on_the_long_window_from_perturbed_st
         "**Efficient durations**: ",
         "Paper's estimate: around 20 s or more",
         "3 s-window speed (m/s)",
+        "on a 3 s window from 2 perturbed starts (each turned by up to 20 degrees",
     ] {
         assert!(markdown.contains(needle), "no {needle} in {markdown}");
     }

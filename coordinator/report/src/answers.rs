@@ -105,11 +105,19 @@ pub fn pareto(summary: &StudySummary) -> String {
     let Some(pareto) = &summary.pareto else {
         return String::new();
     };
+    let starts = match pareto.starts {
+        Some(s) => format!(
+            " from {} perturbed starts (each turned by up to {} degrees and moved by up to {} m \
+             along x and y; its distance is their mean)",
+            s.count, s.yaw_deg, s.offset_m
+        ),
+        None => String::new(),
+    };
     let mut md = format!(
         "## The Pareto duration\n\n\
          The paper estimates the Pareto-efficient duration at \"around 20s or more\" and says \
-         more testing is needed. Each run's best gait was assessed on a {} s window after \
-         training; each configuration is set by its long-window speed (higher is better) \
+         more testing is needed. Each run's best gait was assessed on a {} s window{starts} \
+         after training; each configuration is set by its long-window speed (higher is better) \
          against its training compute, the CPU seconds its episodes took (lower is better), \
          both means over its seeds with the 95% Student t interval. A configuration is \
          efficient when no other is at least as fast for at most its compute.\n\n",

@@ -33,6 +33,8 @@ pub struct StudyData {
     /// The long window each run's best gait was assessed on (s), for a duration study with an
     /// assessment (StudySpec.assessment); none otherwise.
     pub assessment_s: Option<f64>,
+    /// The perturbed starts of that assessment (Assessment.starts); none: the usual start.
+    pub assessment_starts: Option<AssessmentStarts>,
     /// The report's plateau threshold: improvement per 1,000 evaluations, as a fraction of a
     /// seed's final distance, below which an iterations study's runs count as plateaued
     /// ([`crate::plateau`]).
@@ -101,3 +103,12 @@ impl RoundData {
 
 /// The names of [`RoundData::phases`], in the same order.
 pub const PHASES: [&str; 4] = ["mutation", "evaluation", "selection", "waiting"];
+
+/// The perturbed starts a duration study's best gaits were assessed from: `count` starts,
+/// each turned by a yaw of at most `yaw_deg` and moved by at most `offset_m` along x and y.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct AssessmentStarts {
+    pub count: u32,
+    pub yaw_deg: f64,
+    pub offset_m: f64,
+}

@@ -38,7 +38,7 @@ pub mod tables;
 pub mod text;
 
 pub use chart::Plot;
-pub use data::{ConfigData, RoundData, RunData, StudyData, StudyKind};
+pub use data::{AssessmentStarts, ConfigData, RoundData, RunData, StudyData, StudyKind};
 pub use error::ReportError;
 pub use trot_worker::trace::Trace;
 

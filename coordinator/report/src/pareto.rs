@@ -9,7 +9,7 @@
 //! as the workers measured them; lower is better). A configuration is Pareto efficient when no
 //! other has a mean speed at least as high for a mean cost at most as low, one of them strictly.
 
-use super::data::{ConfigData, RunData};
+use super::data::{AssessmentStarts, ConfigData, RunData};
 use super::stats::Spread;
 use serde::Serialize;
 
@@ -29,6 +29,8 @@ pub struct ParetoPoint {
 #[derive(Debug, Clone, Serialize)]
 pub struct Pareto {
     pub assessment_s: f64,
+    /// The perturbed starts of the assessment; none: the usual start only.
+    pub starts: Option<AssessmentStarts>,
     pub points: Vec<ParetoPoint>,
 }
 
@@ -89,6 +91,7 @@ pub fn of(configs: &[ConfigData], assessment_s: f64) -> Option<Pareto> {
     }
     Some(Pareto {
         assessment_s,
+        starts: None,
         points,
     })
 }

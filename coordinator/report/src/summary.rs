@@ -136,7 +136,12 @@ pub fn summarise(study: &StudyData) -> Result<StudySummary, ReportError> {
             .collect(),
         cluster: cluster_use(study),
         pareto: match (study.kind, study.assessment_s) {
-            (StudyKind::Duration, Some(window)) => pareto::of(&study.configs, window),
+            (StudyKind::Duration, Some(window)) => {
+                pareto::of(&study.configs, window).map(|front| pareto::Pareto {
+                    starts: study.assessment_starts,
+                    ..front
+                })
+            }
             _ => None,
         },
     })

@@ -51,6 +51,7 @@ fn study(kind: StudyKind) -> StudyData {
         worker_slots: 4,
         configs,
         assessment_s: None,
+        assessment_starts: None,
         plateau_threshold: plateau::DEFAULT_THRESHOLD,
     }
 }
@@ -578,9 +579,14 @@ fn an_iterations_report_states_the_plateau_where_the_curves_flatten() {
 }
 
 #[test]
-fn an_assessed_duration_report_names_the_efficient_durations() {
+fn an_assessed_duration_report_names_the_efficient_durations_and_the_starts() {
     let mut data = study(StudyKind::Duration);
     data.assessment_s = Some(60.0);
+    data.assessment_starts = Some(AssessmentStarts {
+        count: 3,
+        yaw_deg: 10.0,
+        offset_m: 0.05,
+    });
     // Long-window distance per configuration (10, 5, 2.5, 1.25 s) and training CPU seconds:
     // 5 s walks as fast as 10 s for less compute; 1.25 s is cheapest; 2.5 s is dominated by
     // 5 s, which is both cheaper and faster here.
@@ -606,6 +612,10 @@ fn an_assessed_duration_report_names_the_efficient_durations() {
         "{report}"
     );
     assert!(report.contains("around 20 s or more (differs"), "{report}");
+    assert!(
+        report.contains("on a 60 s window from 3 perturbed starts (each turned by up to 10"),
+        "{report}"
+    );
     assert_png(&out.join("plots/pareto.png"));
     assert!(read(&out.join("runs.csv")).contains("assessed_fitness_m"));
 }

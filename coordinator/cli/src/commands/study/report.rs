@@ -162,6 +162,13 @@ async fn gather(
         worker_slots,
         configs,
         assessment_s: spec.assessment.map(|a| a.duration),
+        assessment_starts: spec.assessment.and_then(|a| a.starts).map(|s| {
+            trot_report::AssessmentStarts {
+                count: s.conditions.max(1),
+                yaw_deg: s.yaw_deg,
+                offset_m: s.offset_m,
+            }
+        }),
         plateau_threshold: trot_report::plateau::DEFAULT_THRESHOLD,
     };
     Ok((data, best))
