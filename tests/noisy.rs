@@ -7,9 +7,7 @@
 //! deterministic, so here a champion's mean is its one fitness: the test holds the plumbing
 //! and the resume, not the statistics (the selection rule's unit tests do).
 
-use crate::support::{
-    Cluster, PATIENCE, assert_refused, results_of, stored_in, undisturbed, wait_until,
-};
+use crate::support::{Cluster, assert_refused, results_of, stored_in, undisturbed};
 use serde_json::Value;
 
 /// Twelve rounds of two candidates, the champion evaluated twice more each round.
@@ -60,17 +58,7 @@ fn a_run_re_evaluating_its_champion_records_its_mean_and_resumes_bit_identical()
         "the re-evaluations counted apart"
     );
 
-    let mut cluster = Cluster::start(2);
-    let id = cluster.create_run(NOISY);
-    wait_until("the run to reach round 3", PATIENCE, || {
-        cluster.run_status(&id)["round"].as_u64().unwrap() >= 3
-    });
-    cluster.restart_coordinator();
-    let reloaded = cluster.run_status(&id);
-    assert_eq!(reloaded["state"], "running", "did not resume: {reloaded}");
-    assert!(reloaded["round"].as_u64().unwrap() < 12, "{reloaded}");
-    let run = cluster.wait_for_end(&id, PATIENCE);
-    assert_eq!(run["state"], "succeeded", "{run}");
+    let (cluster, id, run) = Cluster::run_across_a_restart(2, NOISY, 3, 12);
     assert_eq!(results_of(&run), results_of(&twin), "differs from its twin");
     assert_eq!(champions(&run), champions(&twin), "champions differ");
     assert_eq!(

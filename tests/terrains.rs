@@ -7,9 +7,7 @@
 //! conditions and robust runs on another simulator are refused naming the field (docs/physics.md, "Terrains and
 //! robust fitness").
 
-use crate::support::{
-    Cluster, PATIENCE, assert_refused, results_of, stored_in, undisturbed, wait_until,
-};
+use crate::support::{Cluster, assert_refused, results_of, stored_in, undisturbed};
 
 /// Six rounds of two candidates, each evaluated on three heightfields from perturbed starts.
 const ROUGH: &str = "--evaluations 12 --candidates 2 --seed 6 --duration 1 --terrain rough:0.03 \
@@ -37,17 +35,7 @@ fn a_rough_terrain_run_of_three_conditions_resumes_bit_identical_to_its_twin() {
         "the terrain changed nothing"
     );
 
-    let mut cluster = Cluster::start(2);
-    let id = cluster.create_run(ROUGH);
-    wait_until("the run to reach round 2", PATIENCE, || {
-        cluster.run_status(&id)["round"].as_u64().unwrap() >= 2
-    });
-    cluster.restart_coordinator();
-    let reloaded = cluster.run_status(&id);
-    assert_eq!(reloaded["state"], "running", "did not resume: {reloaded}");
-    assert!(reloaded["round"].as_u64().unwrap() < 6, "{reloaded}");
-    let run = cluster.wait_for_end(&id, PATIENCE);
-    assert_eq!(run["state"], "succeeded", "{run}");
+    let (cluster, id, run) = Cluster::run_across_a_restart(2, ROUGH, 2, 6);
     assert_eq!(results_of(&run), results_of(twin), "differs from its twin");
     assert_eq!(
         stored_in(cluster.data_folder(), &id),

@@ -27,6 +27,28 @@ pub struct Cluster {
 }
 
 impl Cluster {
+    /// A run of `spec` on a new cluster of `workers` whose coordinator is restarted once the
+    /// run has finished `round` rounds: asserted to come back running before its last round
+    /// (`rounds`) and to end succeeded. Returns the cluster (for its store), the run's id and
+    /// its final status, for a test to compare with the run's undisturbed twin.
+    pub fn run_across_a_restart(
+        workers: usize,
+        spec: &str,
+        round: u64,
+        rounds: u64,
+    ) -> (Cluster, String, serde_json::Value) {
+        let mut cluster = Cluster::start(workers);
+        let id = cluster.create_run(spec);
+        cluster.wait_for_round(&id, round);
+        cluster.restart_coordinator();
+        let reloaded = cluster.run_status(&id);
+        assert_eq!(reloaded["state"], "running", "did not resume: {reloaded}");
+        assert!(reloaded["round"].as_u64().unwrap() < rounds, "{reloaded}");
+        let run = cluster.wait_for_end(&id, PATIENCE);
+        assert_eq!(run["state"], "succeeded", "{run}");
+        (cluster, id, run)
+    }
+
     /// Starts a coordinator and `workers` workers of one slot each.
     pub fn start(workers: usize) -> Cluster {
         Cluster::start_with(workers, &[])
