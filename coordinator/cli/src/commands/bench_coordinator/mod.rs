@@ -7,7 +7,7 @@
 //! For each `--sessions` count ([`load`]): sessions connected and the time until all are
 //! welcomed and all have work, evaluations stored per second, the coordinator's CPU seconds
 //! per evaluation and its resident memory; then ([`overhead`]) the round overhead at M = 32 on
-//! 32 slots, median and 99th percentile. Each figure is printed beside its target (issue 13);
+//! 32 slots (4 sessions of 8, then 32 of 1), median and 99th percentile. Each figure is printed beside its target (issue 13);
 //! `--csv` writes the loads' figures, `--plot` draws CPU per evaluation and memory against
 //! sessions from them (`trot_report::scaling`).
 //!
@@ -87,28 +87,31 @@ pub async fn run(args: &BenchCoordinatorArgs) -> anyhow::Result<()> {
         }
     }
     if !args.skip_overhead {
-        let o = overhead::measure(&binary, &fingerprint, delay).await?;
-        writeln!(
-            out,
-            "round overhead: M = {} on {} sessions of 1 slot, {} rounds (round wall time minus its slowest answer)",
-            overhead::CANDIDATES,
-            overhead::CANDIDATES,
-            o.rounds
-        )?;
-        writeln!(
-            out,
-            "  median {:.2} ms   target <= {:.0} ms: {}",
-            o.median * 1e3,
-            OVERHEAD_MEDIAN_TARGET_S * 1e3,
-            verdict(o.median <= OVERHEAD_MEDIAN_TARGET_S)
-        )?;
-        writeln!(
-            out,
-            "  99th percentile {:.2} ms   target <= {:.0} ms: {}",
-            o.p99 * 1e3,
-            OVERHEAD_P99_TARGET_S * 1e3,
-            verdict(o.p99 <= OVERHEAD_P99_TARGET_S)
-        )?;
+        for shape in overhead::SHAPES {
+            let o = overhead::measure(&binary, &fingerprint, delay, shape).await?;
+            writeln!(
+                out,
+                "round overhead: M = {} on {} sessions of {} slot(s), {} rounds (round wall time minus its slowest answer)",
+                overhead::CANDIDATES,
+                shape.0,
+                shape.1,
+                o.rounds
+            )?;
+            writeln!(
+                out,
+                "  median {:.2} ms   target <= {:.0} ms: {}",
+                o.median * 1e3,
+                OVERHEAD_MEDIAN_TARGET_S * 1e3,
+                verdict(o.median <= OVERHEAD_MEDIAN_TARGET_S)
+            )?;
+            writeln!(
+                out,
+                "  99th percentile {:.2} ms   target <= {:.0} ms: {}",
+                o.p99 * 1e3,
+                OVERHEAD_P99_TARGET_S * 1e3,
+                verdict(o.p99 <= OVERHEAD_P99_TARGET_S)
+            )?;
+        }
     }
     super::print(&out)
 }

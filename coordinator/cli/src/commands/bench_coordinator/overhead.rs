@@ -1,6 +1,10 @@
-//! Round overhead: one run of M = 32 candidates on 32 simulated sessions of one slot, whose
-//! answers take no time, so that a round's wall time beyond its slowest answer is what the
-//! coordinator spends issuing, collecting, selecting and committing it.
+//! Round overhead: one run of M = 32 candidates on 32 simulated slots, whose answers take no
+//! time, so that a round's wall time beyond its slowest answer is what the coordinator spends
+//! issuing, collecting, selecting and committing it. The slots are measured in two shapes
+//! ([`SHAPES`]): 4 sessions of 8 slots, the shape of `trot bench cluster`'s 4 workers x 8
+//! slots in which issue 13 measured its baseline, where a session's tasks and answers travel
+//! together; and 32 sessions of one slot, the worst case, where every task and every answer is
+//! a message of its own on a connection of its own.
 
 use super::session::{Tally, Worker};
 use crate::cli::CoordinatorUrl;
@@ -15,6 +19,8 @@ use trot_harness::{Cluster, CoordinatorConfig, Log};
 use trot_proto::{self as proto, RunState};
 
 pub const CANDIDATES: u32 = 32;
+/// The 32 slots as (sessions, slots per session).
+pub const SHAPES: [(u32, u32); 2] = [(4, 8), (32, 1)];
 /// Rounds measured (after the initial gait's round 0).
 const ROUNDS: u64 = 2000;
 
@@ -29,17 +35,18 @@ pub async fn measure(
     binary: &Path,
     fingerprint: &str,
     delay: Duration,
+    (count, slots): (u32, u32),
 ) -> anyhow::Result<Overhead> {
     let cluster = Cluster::start(CoordinatorConfig::new(binary).log(Log::Captured)).await?;
     let url = cluster.url().to_string();
     let tally = Arc::new(Tally::new());
-    let dialling = Arc::new(Semaphore::new(CANDIDATES as usize));
+    let dialling = Arc::new(Semaphore::new(count as usize));
     let mut sessions = JoinSet::new();
-    for i in 0..CANDIDATES {
+    for i in 0..count {
         let worker = Worker {
             url: url.clone(),
             name: format!("overhead-{i}"),
-            slots: 1,
+            slots,
             fingerprint: fingerprint.to_string(),
             delay,
         };
