@@ -324,6 +324,28 @@ fn bench_coordinator_loads_a_real_coordinator_with_simulated_sessions_and_stores
 }
 
 #[test]
+fn bench_coordinator_measures_the_round_overhead_on_4_sessions_of_8_slots_and_on_32_of_1() {
+    let output = trot(&["bench", "coordinator", "--sessions", "1", "--seconds", "1"]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    for shape in ["on 4 sessions of 8 slot(s)", "on 32 sessions of 1 slot(s)"] {
+        let at = stdout
+            .find(&format!("round overhead: M = 32 {shape}, 2000 rounds"))
+            .unwrap_or_else(|| panic!("no overhead {shape}: {stdout}"));
+        let lines: Vec<&str> = stdout[at..].lines().take(3).collect();
+        assert!(lines[1].trim_start().starts_with("median "), "{lines:?}");
+        assert!(
+            lines[2].trim_start().starts_with("99th percentile "),
+            "{lines:?}"
+        );
+    }
+}
+
+#[test]
 fn bench_worker_measures_a_real_worker_for_each_slot_count() {
     let output = trot(&[
         "bench",

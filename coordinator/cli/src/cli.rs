@@ -1117,7 +1117,7 @@ pub struct BenchCoordinatorArgs {
     /// Seconds each load is measured for, once every session has work.
     #[arg(long, default_value_t = 10.0)]
     pub seconds: f64,
-    /// Skip the round overhead measurement (M = 32 on 32 sessions).
+    /// Skip the round overhead measurement (M = 32 on 32 slots: 4 sessions of 8, 32 of 1).
     #[arg(long)]
     pub skip_overhead: bool,
     /// Write each load's figures to this CSV file.
