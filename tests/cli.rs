@@ -324,8 +324,18 @@ fn bench_coordinator_loads_a_real_coordinator_with_simulated_sessions_and_stores
 }
 
 #[test]
-fn bench_coordinator_measures_the_round_overhead_on_4_sessions_of_8_slots_and_on_32_of_1() {
-    let output = trot(&["bench", "coordinator", "--sessions", "1", "--seconds", "1"]);
+fn bench_coordinator_measures_the_round_overhead_on_4_sessions_of_8_slots_and_on_32_of_1_and_refuses_0_rounds()
+ {
+    let output = trot(&[
+        "bench",
+        "coordinator",
+        "--sessions",
+        "1",
+        "--seconds",
+        "1",
+        "--overhead-rounds",
+        "100",
+    ]);
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(
         output.status.success(),
@@ -334,7 +344,7 @@ fn bench_coordinator_measures_the_round_overhead_on_4_sessions_of_8_slots_and_on
     );
     for shape in ["on 4 sessions of 8 slot(s)", "on 32 sessions of 1 slot(s)"] {
         let at = stdout
-            .find(&format!("round overhead: M = 32 {shape}, 2000 rounds"))
+            .find(&format!("round overhead: M = 32 {shape}, 100 rounds"))
             .unwrap_or_else(|| panic!("no overhead {shape}: {stdout}"));
         let lines: Vec<&str> = stdout[at..].lines().take(3).collect();
         assert!(lines[1].trim_start().starts_with("median "), "{lines:?}");
@@ -343,6 +353,11 @@ fn bench_coordinator_measures_the_round_overhead_on_4_sessions_of_8_slots_and_on
             "{lines:?}"
         );
     }
+    // An overhead run beyond a run spec's bound is refused before anything starts.
+    assert_refused(
+        &trot(&["bench", "coordinator", "--overhead-rounds", "0"]),
+        &["--overhead-rounds"],
+    );
 }
 
 #[test]

@@ -1120,6 +1120,9 @@ pub struct BenchCoordinatorArgs {
     /// Skip the round overhead measurement (M = 32 on 32 slots: 4 sessions of 8, 32 of 1).
     #[arg(long)]
     pub skip_overhead: bool,
+    /// Rounds the overhead run measures in each shape (after its round 0).
+    #[arg(long, default_value_t = 2000)]
+    pub overhead_rounds: u32,
     /// Write each load's figures to this CSV file.
     #[arg(long)]
     pub csv: Option<PathBuf>,

@@ -88,7 +88,8 @@ pub async fn run(args: &BenchCoordinatorArgs) -> anyhow::Result<()> {
     }
     if !args.skip_overhead {
         for shape in overhead::SHAPES {
-            let o = overhead::measure(&binary, &fingerprint, delay, shape).await?;
+            let o = overhead::measure(&binary, &fingerprint, delay, shape, args.overhead_rounds)
+                .await?;
             writeln!(
                 out,
                 "round overhead: M = {} on {} sessions of {} slot(s), {} rounds (round wall time minus its slowest answer)",
@@ -144,6 +145,14 @@ fn check(args: &BenchCoordinatorArgs) -> Result<(), InvalidInput> {
         return Err(InvalidInput(format!(
             "--seconds {}: must be in [0.1, 3600]",
             args.seconds
+        )));
+    }
+    // The overhead run's evaluations (32 a round) stay within a run spec's bound.
+    let max_rounds = trot_coordinator::spec::MAX_EVALUATIONS / u64::from(overhead::CANDIDATES);
+    if !(1..=max_rounds).contains(&u64::from(args.overhead_rounds)) {
+        return Err(InvalidInput(format!(
+            "--overhead-rounds {}: must be in 1..={max_rounds}",
+            args.overhead_rounds
         )));
     }
     Ok(())

@@ -21,8 +21,6 @@ use trot_proto::{self as proto, RunState};
 pub const CANDIDATES: u32 = 32;
 /// The 32 slots as (sessions, slots per session).
 pub const SHAPES: [(u32, u32); 2] = [(4, 8), (32, 1)];
-/// Rounds measured (after the initial gait's round 0).
-const ROUNDS: u64 = 2000;
 
 /// Round overheads (s) at their median and 99th percentile, and the rounds measured.
 pub struct Overhead {
@@ -36,6 +34,7 @@ pub async fn measure(
     fingerprint: &str,
     delay: Duration,
     (count, slots): (u32, u32),
+    rounds: u32,
 ) -> anyhow::Result<Overhead> {
     let cluster = Cluster::start(CoordinatorConfig::new(binary).log(Log::Captured)).await?;
     let url = cluster.url().to_string();
@@ -52,7 +51,12 @@ pub async fn measure(
         };
         sessions.spawn(worker.serve(dialling.clone(), tally.clone()));
     }
-    let request = run_spec(ROUNDS * u64::from(CANDIDATES), CANDIDATES, 0.01, 0.0)?;
+    let request = run_spec(
+        u64::from(rounds) * u64::from(CANDIDATES),
+        CANDIDATES,
+        0.01,
+        0.0,
+    )?;
     let coordinator = CoordinatorUrl::local(&url);
     let id = connect(&coordinator)
         .await?
