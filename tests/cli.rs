@@ -4,7 +4,7 @@
 //! coordinator, `trot bench coordinator` loading a real coordinator with simulated sessions,
 //! and `trot bench worker` measuring real worker processes of several slot counts.
 
-use crate::support::{Cluster, assert_refused, json_of, paper_robot, trot};
+use crate::support::{Cluster, assert_refused, json_of, paper_robot, stdout_of, trot};
 use serde_json::Value;
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
@@ -71,9 +71,14 @@ fn a_gait_file_round_trips_through_eval() {
 
 #[test]
 fn text_output_names_the_fitness_and_metrics() {
-    let output = trot(&["eval", "--random-gait", "--seed", "3", "--duration", "1"]);
-    assert!(output.status.success());
-    let text = String::from_utf8(output.stdout).unwrap();
+    let text = stdout_of(&trot(&[
+        "eval",
+        "--random-gait",
+        "--seed",
+        "3",
+        "--duration",
+        "1",
+    ]));
     for field in [
         "fitness",
         "lateral drift",
@@ -171,13 +176,7 @@ fn render_draws_a_gait_and_refuses_an_existing_folder() {
         args.extend_from_slice(extra);
         trot(&args)
     };
-    let output = render(&[]);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let text = String::from_utf8(output.stdout).unwrap();
+    let text = stdout_of(&render(&[]));
     assert!(
         text.contains("trotbot walked") && text.contains("filmstrip.svg"),
         "{text}"
@@ -296,12 +295,7 @@ fn bench_coordinator_loads_a_real_coordinator_with_simulated_sessions_and_stores
         "--plot",
         folder.path().to_str().unwrap(),
     ]);
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(
-        output.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let stdout = stdout_of(&output);
     assert!(stdout.contains("6 sessions x 2 slot(s)"), "{stdout}");
     let rows: Vec<Vec<String>> = std::fs::read_to_string(&csv)
         .unwrap()
@@ -324,8 +318,7 @@ fn bench_coordinator_loads_a_real_coordinator_with_simulated_sessions_and_stores
 }
 
 #[test]
-fn bench_coordinator_measures_the_round_overhead_on_4_sessions_of_8_slots_and_on_32_of_1_and_refuses_0_rounds()
- {
+fn bench_coordinator_measures_the_round_overhead_in_both_shapes_and_refuses_0_rounds() {
     let output = trot(&[
         "bench",
         "coordinator",
@@ -336,12 +329,7 @@ fn bench_coordinator_measures_the_round_overhead_on_4_sessions_of_8_slots_and_on
         "--overhead-rounds",
         "100",
     ]);
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(
-        output.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let stdout = stdout_of(&output);
     for shape in ["on 4 sessions of 8 slot(s)", "on 32 sessions of 1 slot(s)"] {
         let at = stdout
             .find(&format!("round overhead: M = 32 {shape}, 100 rounds"))
@@ -374,12 +362,7 @@ fn bench_worker_measures_a_real_worker_for_each_slot_count() {
         "--settle",
         "0",
     ]);
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(
-        output.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let stdout = stdout_of(&output);
     for slots in ["1 slot(s): 8 episodes", "2 slot(s): 8 episodes"] {
         let line = stdout
             .lines()

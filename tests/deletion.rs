@@ -6,7 +6,7 @@
 
 use crate::support::{
     Cluster, PATIENCE, TINY_RUN, assert_refused, coordinator, finish_within, json_of, repo_root,
-    restore_backup, stored_in, temp_dir, trot_binary, wait_for,
+    restore_backup, stdout_of, stored_in, temp_dir, trot_binary, wait_for,
 };
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
@@ -19,16 +19,6 @@ fn assert_refused_now(output: &Output, needles: &[&str]) {
     for needle in needles {
         assert!(stderr.contains(needle), "no '{needle}' in: {stderr}");
     }
-}
-
-/// Stdout of a command that succeeded, or a panic that shows its stderr.
-fn stdout_of(output: &Output) -> String {
-    assert!(
-        output.status.success(),
-        "trot failed: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    String::from_utf8(output.stdout.clone()).unwrap()
 }
 
 /// The ids of the runs `trot run list --json` lists.

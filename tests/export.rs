@@ -5,7 +5,7 @@
 //! limits is clamped to them, and said to be; the CSV, the JSON and the C array (compiled by
 //! the system's C compiler when there is one) parse and agree.
 
-use crate::support::{assert_refused, temp_dir, trot};
+use crate::support::{assert_refused, stdout_of, temp_dir, trot};
 use std::f64::consts::TAU;
 use std::path::Path;
 use std::process::Output;
@@ -35,15 +35,6 @@ fn export(folder: &Path, gait: &Gait, extra: &[&str]) -> Output {
     }
     args.extend(extra);
     trot(&args)
-}
-
-fn stdout_of(output: &Output) -> String {
-    assert!(
-        output.status.success(),
-        "trot export failed: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    String::from_utf8(output.stdout.clone()).unwrap()
 }
 
 #[test]

@@ -1,11 +1,10 @@
-//! Terrains and robust fitness end to end, with real `trot` workers: a run on rough ground
-//! with three conditions a candidate (`--terrain rough:0.03 --conditions 3 --start-yaw 10
-//! --start-offset 0.2`) completes with one evaluation counted per candidate, walks otherwise
-//! than the same run on the flat plane, and, its coordinator killed (SIGKILL) mid-run and
-//! started again on the same data folder, ends bit for bit as its uninterrupted twin (the
-//! conditions derive from the seed and the round alone). A terrain out of range, too many
-//! conditions and robust runs on another simulator are refused naming the field (docs/physics.md, "Terrains and
-//! robust fitness").
+//! Terrains and robust fitness end to end, with real `trot` workers: a run on rough ground with
+//! three conditions a candidate (`--terrain rough:0.03 --conditions 3 --start-yaw 10 --start-offset
+//! 0.2`) completes with one evaluation counted per candidate, walks otherwise than the same run on
+//! the flat plane, and, its coordinator killed (SIGKILL) mid-run and started again on the same data
+//! folder, ends bit for bit as its uninterrupted twin (the conditions derive from the seed and the
+//! round alone). A terrain out of range, too many conditions and robust runs on another simulator
+//! are refused naming the field (docs/physics.md, "Terrains and robust fitness").
 
 use crate::support::{Cluster, assert_refused, results_of, stored_in, undisturbed};
 

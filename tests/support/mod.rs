@@ -77,6 +77,19 @@ pub fn strategy_states(run: &serde_json::Value) -> Vec<serde_json::Value> {
         .collect()
 }
 
+/// Stdout of a `trot` command that succeeded; a panic showing its stdout and stderr if it
+/// did not.
+pub fn stdout_of(output: &Output) -> String {
+    let stdout = String::from_utf8_lossy(&output.stdout).into_owned();
+    assert!(
+        output.status.success(),
+        "trot failed ({}): {stdout}{}",
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
+    stdout
+}
+
 /// Asserts that a `trot` command was refused: exit code 3 (invalid input), a message
 /// containing every `needle`, and no panic.
 pub fn assert_refused(output: &Output, needles: &[&str]) {

@@ -7,7 +7,7 @@
 //! commanded, at every step, the target angle for the end of that step, and the tracking error
 //! compares that target with the angle reached. A non-finite or runaway state is an error,
 //! never a fitness; so is, on a worker, an episode past its wall-clock cap
-//! ([`run_episode_within`]), which the worker reports as its own fault.
+//! ([`run_episode_in`]'s limit), which the worker reports as its own fault.
 //!
 //! A robot whose `[safety]` sets a ramp-in or ramp-out ([`crate::envelope::Ramp`]) starts
 //! from its pose at rest instead: it is posed and settles there, and the window's targets are
@@ -196,26 +196,9 @@ pub fn run_episode(
     simulate(model, gait, settings, &Scene::default(), None, |_, _, _| {})
 }
 
-/// Simulates `gait` on `model` as [`run_episode`] does, but gives up with
-/// [`EpisodeError::WallClock`] once the simulation has taken longer than `limit` of wall
-/// time. Within the limit the outcome is [`run_episode`]'s, bit for bit.
-pub fn run_episode_within(
-    model: &RobotModel,
-    gait: &Gait,
-    settings: &EpisodeSettings,
-    limit: std::time::Duration,
-) -> Result<EpisodeOutcome, EpisodeError> {
-    simulate(
-        model,
-        gait,
-        settings,
-        &Scene::default(),
-        Some(limit),
-        |_, _, _| {},
-    )
-}
-
-/// Simulates `gait` on `model` in `scene`, within a wall-clock `limit` if one is given.
+/// Simulates `gait` on `model` in `scene`; with a `limit`, gives up with
+/// [`EpisodeError::WallClock`] once the simulation has taken longer than that of wall time.
+/// Within the limit, and in the plain scene, the outcome is [`run_episode`]'s, bit for bit.
 pub fn run_episode_in(
     model: &RobotModel,
     gait: &Gait,

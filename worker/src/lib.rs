@@ -75,7 +75,7 @@ pub mod wire;
 pub use bundle::RobotBundle;
 pub use bundle_error::BundleError;
 pub use envelope::Envelope;
-pub use episode::{EpisodeError, EpisodeOutcome, EpisodeSettings, run_episode, run_episode_within};
+pub use episode::{EpisodeError, EpisodeOutcome, EpisodeSettings, run_episode, run_episode_in};
 pub use fingerprint::Fingerprint;
 pub use gait::{Gait, GaitBounds, GaitError};
 pub use manifest::{Manifest, ManifestError};

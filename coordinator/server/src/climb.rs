@@ -7,15 +7,15 @@
 //! candidates depend on nothing but the seed, the round, the index and the best gait, never
 //! on which worker evaluates what or when.
 //!
-//! Stream spaces: the low 32 bits of a stream split in two. Below [`STRATEGY_STREAMS`]
-//! (2^31) they are a candidate's index, which never reaches it (a round has at most
-//! [`crate::spec::MAX_CANDIDATES`]); from it up they are a strategy's own draws: a restart in
-//! round `r` draws its fresh gait from stream `(r << 32) | 2^31` ([`Climber::fresh`]), and a
-//! robust run's round `r` draws its conditions (terrain seeds, start yaws and offsets,
-//! [`crate::conditions`]) from stream `(r << 32) | (2^31 + 1)` ([`conditions_stream`]). So no
-//! strategy's draw can take a candidate's numbers, nor another's. Strategies that move the scale draw their
-//! candidates through [`Climber::candidate_at`], from the same candidate streams; CMA-ES draws
-//! candidate k's normal vector from stream `(r << 32) | k` too ([`rng`]).
+//! Stream spaces: the low 32 bits of a stream split in two. Below [`STRATEGY_STREAMS`] (2^31) they
+//! are a candidate's index, which never reaches it (a round has at most
+//! [`crate::spec::MAX_CANDIDATES`]); from it up they are a strategy's own draws: a restart in round
+//! `r` draws its fresh gait from stream `(r << 32) | 2^31` ([`Climber::fresh`]), and a robust run's
+//! round `r` draws its conditions (terrain seeds, start yaws and offsets, [`crate::conditions`])
+//! from stream `(r << 32) | (2^31 + 1)` ([`conditions_stream`]). So no strategy's draw can take a
+//! candidate's numbers, nor another's. Strategies that move the scale draw their candidates through
+//! [`Climber::candidate_at`], from the same candidate streams; CMA-ES draws candidate k's normal
+//! vector from stream `(r << 32) | k` too ([`rng`]).
 //!
 //! Mutation rules (see the proto's `MutationRule`):
 //! - paper (default): every parameter `x` moves by `U(-scale*|x|, +scale*|x|)`;

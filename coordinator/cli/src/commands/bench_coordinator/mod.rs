@@ -4,12 +4,12 @@
 //! delay with an outcome derived from the task ([`outcome`]); the coordinator is a real
 //! `trot coordinator` process with its SQLite store, started by the cluster harness.
 //!
-//! For each `--sessions` count ([`load`]): sessions connected and the time until all are
-//! welcomed and all have work, evaluations stored per second, the coordinator's CPU seconds
-//! per evaluation and its resident memory; then ([`overhead`]) the round overhead at M = 32 on
-//! 32 slots (4 sessions of 8, then 32 of 1), median and 99th percentile. Each figure is printed beside its target (issue 13);
-//! `--csv` writes the loads' figures, `--plot` draws CPU per evaluation and memory against
-//! sessions from them (`trot_report::scaling`).
+//! For each `--sessions` count ([`load`]): sessions connected and the time until all are welcomed
+//! and all have work, evaluations stored per second, the coordinator's CPU seconds per evaluation
+//! and its resident memory; then ([`overhead`]) the round overhead at M = 32 on 32 slots (4
+//! sessions of 8, then 32 of 1), median and 99th percentile. Each figure is printed beside its
+//! target (issue 13); `--csv` writes the loads' figures, `--plot` draws CPU per evaluation and
+//! memory against sessions from them (`trot_report::scaling`).
 //!
 //! Both this process and the coordinator need a socket per session: the bench raises its own
 //! open-file limit to its hard limit ([`crate::fd_limit`]) before it starts the coordinator,

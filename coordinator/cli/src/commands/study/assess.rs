@@ -2,13 +2,13 @@
 //! duration"): each succeeded run's best gait evaluated again on the study's long window, so
 //! that a training duration is judged by how its gait really walks.
 //!
-//! The client that conducts or reports the study runs it, on the study's coordinator, as
-//! ordinary runs: one assessment run per gait, a warm start from it (RunSpec.initial_gait) with
-//! the long window and the smallest budget (one candidate), whose round 0 fitness is the gait's
-//! long-window distance. They are the coordinator's runs, so they survive its restarts and
-//! resume like any other; and an assessment run is recognised by its spec (the study's robot,
-//! the gait, the window, the starts, the seed, the budget), so a second `trot study report` after an
-//! interrupted one waits for the runs already there instead of creating them again.
+//! The client that conducts or reports the study runs it, on the study's coordinator, as ordinary
+//! runs: one assessment run per gait, a warm start from it (RunSpec.initial_gait) with the long
+//! window and the smallest budget (one candidate), whose round 0 fitness is the gait's long-window
+//! distance. They are the coordinator's runs, so they survive its restarts and resume like any
+//! other; and an assessment run is recognised by its spec (the study's robot, the gait, the window,
+//! the starts, the seed, the budget), so a second `trot study report` after an interrupted one
+//! waits for the runs already there instead of creating them again.
 
 use crate::commands::client::Client;
 use crate::commands::follow::follow;
