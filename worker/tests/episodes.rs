@@ -6,9 +6,11 @@ mod common;
 use common::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use std::time::Duration;
+use trot_worker::terrain::Scene;
 use trot_worker::{
     EpisodeError, EpisodeOutcome, EpisodeSettings, Gait, GaitError, RobotBundle, RobotModel,
-    run_episode,
+    run_episode, run_episode_in,
 };
 
 fn random_gait(model: &RobotModel, seed: u64) -> Gait {
@@ -144,6 +146,31 @@ fn the_same_gait_gives_the_same_outcome_bit_for_bit() {
         assert_eq!(physics_of(&first), physics_of(&again));
         assert_eq!(first.fitness.to_bits(), again.fitness.to_bits());
     }
+}
+
+#[test]
+fn an_episode_past_its_wall_clock_limit_is_an_error_and_one_within_it_has_the_same_bits() {
+    let model = trotbot();
+    let settings = EpisodeSettings {
+        duration: 1.0,
+        ..Default::default()
+    };
+    let gait = random_gait(&model, 0);
+    let plain = Scene::default();
+    let past = run_episode_in(&model, &gait, &settings, &plain, Some(Duration::ZERO));
+    assert!(
+        matches!(past, Err(EpisodeError::WallClock { .. })),
+        "{past:?}"
+    );
+    let within = run_episode_in(
+        &model,
+        &gait,
+        &settings,
+        &plain,
+        Some(Duration::from_secs(3600)),
+    );
+    let unlimited = run_episode(&model, &gait, &settings).unwrap();
+    assert_eq!(physics_of(&within.unwrap()), physics_of(&unlimited));
 }
 
 #[test]
