@@ -5,7 +5,7 @@
 //! `protoc`. [`codec`] the gRPC codec (prost's, with small per-stream buffers), [`auth`] holds the bearer tokens both sides present and check, [`dial`] how
 //! workers and clients connect, [`health`] how probes ask a coordinator whether it serves,
 //! [`limits`] the message and bundle sizes every side allows, [`capabilities`] what workers
-//! offer and runs require.
+//! offer and runs require, [`states`] whether a run has ended and what each state is called.
 
 #[allow(clippy::all, missing_docs)] // generated code
 mod generated {
@@ -25,6 +25,7 @@ pub mod codec;
 pub mod dial;
 pub mod health;
 pub mod limits;
+pub mod states;
 
 /// The encoded file descriptor set, for gRPC server reflection.
 pub const FILE_DESCRIPTOR_SET: &[u8] = tonic::include_file_descriptor_set!("trot_descriptor");

@@ -131,13 +131,14 @@ pub enum WorkersCommand {
 }
 
 /// `trot coordinator --bundle-cache-mib`'s default: the coordinator library's default cap.
-pub const DEFAULT_BUNDLE_CACHE_MIB: usize = trot_coordinator::bundles::DEFAULT_CACHE_BYTES >> 20;
+pub const DEFAULT_BUNDLE_CACHE_MIB: usize =
+    trot_coordinator::storage::bundles::DEFAULT_CACHE_BYTES >> 20;
 
 /// The default address a coordinator listens on and clients dial.
 pub const DEFAULT_LISTEN: &str = "127.0.0.1:50051";
 // A run's defaults are the coordinator's (its spec module owns them), so that `trot run
 // create` without a flag and an API client that leaves the field unset get the same run.
-pub use trot_coordinator::spec::{
+pub use trot_coordinator::spec::limits::{
     DEFAULT_CANDIDATES, DEFAULT_EVALUATIONS, DEFAULT_MUTATION_RATE, DEFAULT_MUTATION_SCALE,
     DEFAULT_SEED,
 };

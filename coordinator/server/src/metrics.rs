@@ -1,6 +1,6 @@
 //! The coordinator's Prometheus metrics: one registry (names prefixed `trot_`, OpenMetrics
 //! text) and every family in it, held by the [`crate::coordinator::Coordinator`] and served at
-//! `/metrics` by [`crate::http::metrics`]. docs/operations.md lists them with their meaning.
+//! `/metrics` by [`crate::api::http::metrics`]. docs/operations.md lists them with their meaning.
 //!
 //! Two kinds. What happens (evaluations committed, tasks re-issued, leases expired, results
 //! rejected, rounds committed, and the duration histograms) is counted where it happens, by
@@ -11,7 +11,6 @@
 //! bounded: the only label with open values is `run`, and only unfinished runs carry it, so a
 //! run's series go with the first scrape after it ends.
 
-use crate::scheduler::Load;
 use prometheus_client::collector::Collector;
 use prometheus_client::encoding::{DescriptorEncoder, EncodeMetric};
 use prometheus_client::metrics::MetricType;
@@ -43,7 +42,7 @@ pub struct Metrics {
     pub tasks_reissued: Counter,
     /// Leases of workers silent past the lease timeout.
     pub leases_expired: Counter,
-    /// Results refused as implausible ([`crate::outcome_check`]).
+    /// Results refused as implausible ([`crate::dispatch::outcome_check`]).
     pub rejected_implausible: Counter,
     /// Results for tasks the worker did not hold (or no longer: done elsewhere, cancelled).
     pub rejected_unheld: Counter,
@@ -178,6 +177,19 @@ impl AsRef<Registry> for Metrics {
     fn as_ref(&self) -> &Registry {
         &self.registry
     }
+}
+
+/// How much work is queued and leased, and the workers' slots, as metrics report them (the
+/// scheduler counts it, [`crate::dispatch::scheduler::Scheduler::load`]).
+#[derive(Debug, Default, Clone, PartialEq)]
+pub struct Load {
+    pub tasks_queued: u64,
+    pub tasks_in_flight: u64,
+    pub workers: u64,
+    pub workers_silent: u64,
+    pub workers_fenced: u64,
+    pub slots: u64,
+    pub slots_busy: u64,
 }
 
 /// What the coordinator is doing, read at a scrape.

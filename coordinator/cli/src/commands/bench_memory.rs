@@ -25,9 +25,9 @@ use crate::exit::InvalidInput;
 use anyhow::Context;
 use std::fmt::Write;
 use std::time::{Duration, Instant};
-use trot_coordinator::bundles::DEFAULT_CACHE_BYTES;
-use trot_coordinator::run::has_ended;
+use trot_coordinator::storage::bundles::DEFAULT_CACHE_BYTES;
 use trot_harness::{Cluster, CoordinatorConfig, WorkerConfig};
+use trot_proto::states::has_ended;
 use trot_proto::{self as proto, RunState};
 use trot_worker::bundle::MANIFEST_FILE;
 

@@ -7,7 +7,7 @@ use crate::cli::{
 use crate::exit::InvalidInput;
 use tonic::service::interceptor::InterceptedService;
 use tonic::transport::Channel;
-use trot_coordinator::strategy::restarts::DEFAULT_RESTART_AFTER;
+use trot_coordinator::spec::limits::DEFAULT_RESTART_AFTER;
 use trot_proto::auth::{CLIENT_TOKEN_ENV, PresentToken, read_token};
 use trot_proto::dial::{DialError, dial};
 use trot_proto::limits::MAX_MESSAGE_BYTES;
@@ -97,7 +97,7 @@ fn trials_spec(args: &TrialArgs) -> Option<proto::Trials> {
         operator_fitness: args.operator_fitness,
         max_attempts: args
             .max_attempts
-            .unwrap_or(trot_coordinator::spec::DEFAULT_MAX_ATTEMPTS),
+            .unwrap_or(trot_coordinator::spec::limits::DEFAULT_MAX_ATTEMPTS),
     })
 }
 

@@ -4,8 +4,8 @@ use crate::cli::CoordinatorArgs;
 use crate::exit::InvalidInput;
 use crate::logs::say;
 use anyhow::Context;
+use trot_coordinator::api::server::{Listeners, Security, Tokens};
 use trot_coordinator::coordinator::Coordinator;
-use trot_coordinator::server::{Listeners, Security, Tokens};
 use trot_proto::auth::{CLIENT_TOKEN_ENV, WORKER_TOKEN_ENV, read_token};
 
 pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
@@ -30,7 +30,7 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
     };
     let tls = match (&args.certificate.tls_cert, &args.certificate.tls_key) {
         (Some(cert), Some(key)) => Some(
-            trot_coordinator::server::tls_config(cert, key, args.tls_client_ca.as_deref())
+            trot_coordinator::api::server::tls_config(cert, key, args.tls_client_ca.as_deref())
                 .map_err(|e| InvalidInput(e.to_string()))?,
         ),
         _ => None,
@@ -42,7 +42,7 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
     }
     let http_tls = match (&args.certificate.tls_cert, &args.certificate.tls_key) {
         (Some(cert), Some(key)) => Some(
-            trot_coordinator::http::tls_config(cert, key)
+            trot_coordinator::api::http::tls_config(cert, key)
                 .await
                 .map_err(|e| InvalidInput(e.to_string()))?,
         ),
@@ -93,7 +93,7 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
         probe,
         http,
     };
-    trot_coordinator::server::serve(
+    trot_coordinator::api::server::serve(
         listeners,
         coordinator,
         Security {

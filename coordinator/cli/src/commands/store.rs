@@ -1,12 +1,12 @@
 //! `trot store backup` and `trot store restore`: a data folder copied to another folder and
-//! back (trot_coordinator::store::backup), for batch jobs whose live store sits on a node's
+//! back (trot_coordinator::storage::store::backup), for batch jobs whose live store sits on a node's
 //! local disk and whose copy waits on shared storage for the next job (deploy/slurm).
 
 use crate::cli::StoreCommand;
 use crate::exit::InvalidInput;
 use std::path::Path;
 use std::time::Instant;
-use trot_coordinator::store::backup::{self, BackupError, Copied};
+use trot_coordinator::storage::store::backup::{self, BackupError, Copied};
 
 pub fn run(command: &StoreCommand) -> anyhow::Result<()> {
     let started = Instant::now();

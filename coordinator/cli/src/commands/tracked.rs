@@ -6,9 +6,10 @@
 use super::client::{Client, connect};
 use super::follow::{Progress, follow};
 use crate::cli::CoordinatorUrl;
-use crate::views::run::{state_name, waiting_note};
+use crate::views::run::waiting_note;
 use tonic::{Status, Streaming};
-use trot_coordinator::run::has_ended;
+use trot_proto::states::has_ended;
+use trot_proto::states::state_name;
 use trot_proto::{self as proto, RunState};
 
 /// A run or a study.

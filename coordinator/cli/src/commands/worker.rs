@@ -95,8 +95,8 @@ pub async fn run(args: &WorkerArgs) -> anyhow::Result<()> {
             .with_context(|| format!("writing the metrics listen file {}", path.display()))?,
         None => say(false, &format!("metrics on http://{address}/metrics")),
     }
-    let app = trot_coordinator::http::metrics::router(metrics);
-    let serving = trot_coordinator::http::serve_http(
+    let app = trot_coordinator::api::http::metrics::router(metrics);
+    let serving = trot_coordinator::api::http::serve_http(
         listener,
         app,
         None,

@@ -10,20 +10,9 @@
 
 use serde::Serialize;
 use std::fmt::Write;
-use trot_proto::{self as proto, RunState};
+use trot_proto as proto;
+use trot_proto::states::state_name;
 use trot_worker::Gait;
-
-/// A state as every command names it.
-pub fn state_name(state: RunState) -> &'static str {
-    match state {
-        RunState::Unspecified => "unknown",
-        RunState::Queued => "queued",
-        RunState::Running => "running",
-        RunState::Succeeded => "succeeded",
-        RunState::Failed => "failed",
-        RunState::Cancelled => "cancelled",
-    }
-}
 
 /// A run's status, with the best gait in the form `trot eval --gait` reads, and its rounds.
 #[derive(Debug, Serialize)]

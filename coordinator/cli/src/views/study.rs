@@ -1,9 +1,9 @@
 //! A study as `trot study get --json` shows it, and as `trot study get`, `trot study list`
 //! and the study commands' closing message print it.
 
-use super::run::state_name;
 use serde::Serialize;
 use std::fmt::Write;
+use trot_proto::states::state_name;
 use trot_proto::{self as proto, StudyKind};
 
 /// A kind as the commands (and the default study name) call it.

@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 use std::fmt::Write;
-use trot_coordinator::trials::state_name;
+use trot_coordinator::physical::trials::state_name;
 use trot_proto as proto;
 use trot_worker::Gait;
 

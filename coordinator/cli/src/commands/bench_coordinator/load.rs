@@ -55,7 +55,7 @@ impl Load<'_> {
         let cluster = Cluster::start(config).await?;
         let pid = cluster.coordinator_pid().context("the coordinator's pid")?;
         let mut client = connect(&CoordinatorUrl::local(cluster.url())).await?;
-        let rounds = trot_coordinator::spec::MAX_EVALUATIONS / u64::from(self.candidates);
+        let rounds = trot_coordinator::spec::limits::MAX_EVALUATIONS / u64::from(self.candidates);
         let mut ids = Vec::new();
         for _ in 0..runs {
             let request = run_spec(

@@ -121,7 +121,7 @@ fn check(args: &BenchCoordinatorArgs) -> Result<(), InvalidInput> {
     if args.sessions.is_empty() || args.sessions.contains(&0) {
         return Err(InvalidInput("--sessions: give counts of at least 1".into()));
     }
-    let max_candidates = trot_coordinator::spec::MAX_CANDIDATES;
+    let max_candidates = trot_coordinator::spec::limits::MAX_CANDIDATES;
     if !(1..=max_candidates).contains(&args.candidates) {
         return Err(InvalidInput(format!(
             "--candidates {}: must be in 1..={max_candidates}",
@@ -148,7 +148,8 @@ fn check(args: &BenchCoordinatorArgs) -> Result<(), InvalidInput> {
         )));
     }
     // The overhead run's evaluations (32 a round) stay within a run spec's bound.
-    let max_rounds = trot_coordinator::spec::MAX_EVALUATIONS / u64::from(overhead::CANDIDATES);
+    let max_rounds =
+        trot_coordinator::spec::limits::MAX_EVALUATIONS / u64::from(overhead::CANDIDATES);
     if !(1..=max_rounds).contains(&u64::from(args.overhead_rounds)) {
         return Err(InvalidInput(format!(
             "--overhead-rounds {}: must be in 1..={max_rounds}",

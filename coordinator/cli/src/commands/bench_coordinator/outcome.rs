@@ -49,7 +49,7 @@ fn fnv1a(parts: &[&[u8]]) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use trot_coordinator::outcome_check;
+    use trot_coordinator::dispatch::outcome_check;
 
     #[test]
     fn every_outcome_passes_the_coordinators_check_and_depends_on_the_task_alone() {

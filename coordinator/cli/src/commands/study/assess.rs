@@ -13,8 +13,8 @@
 use crate::commands::client::Client;
 use crate::commands::follow::follow;
 use crate::commands::run::list_all;
-use crate::views::run::state_name;
 use std::collections::HashMap;
+use trot_proto::states::state_name;
 use trot_proto::{self as proto, RunState, Strategy, robot_ref};
 
 /// The long-window distance (m) of each assessed run's best gait, by the run's id; empty for a

@@ -6,9 +6,9 @@ use crate::cli::{CoordinatorUrl, StrategyArgs, StudyArgs};
 use crate::commands::client::{self, Client, connect};
 use crate::commands::follow::follow;
 use crate::commands::local_cluster::LocalCluster;
-use crate::views::run::state_name;
 use crate::views::study::{describe, kind_name};
 use std::path::Path;
+use trot_proto::states::state_name;
 use trot_proto::{self as proto, RunState, StudyConfig, StudyKind};
 
 /// Runs per configuration when `--seeds` is not given.

@@ -13,9 +13,9 @@ use super::client::{Client, connect, wire_strategy};
 use super::tracked::{cancel, watch};
 use crate::cli::{StrategyArg, StrategyArgs, StudyArgs, StudyCommand};
 use crate::exit::InvalidInput;
-use crate::views::run::state_name;
 use crate::views::study::{StudyView, describe, table};
 use clap::ValueEnum;
+use trot_proto::states::state_name;
 use trot_proto::{self as proto, StudyConfig, StudyKind};
 
 pub async fn run(command: &StudyCommand) -> anyhow::Result<()> {
