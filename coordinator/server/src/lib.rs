@@ -2,7 +2,7 @@
 //! the workers connected to it.
 //!
 //! Layout, by concept, each folder's `//!` saying what lives in it. Dependencies point down this
-//! list (a folder uses only those below it; `tools/import-cycles` checks it in CI):
+//! list (a folder uses only those below it; `.ci/import-cycles` checks it in CI):
 //! - [`api`]: the edges: gRPC services, the server that runs them (health, reflection, the
 //!   probe port), the HTTP port (metrics, dashboard) and TLS; domain errors become statuses here.
 //! - [`coordinator`]: [`coordinator::Coordinator`], everything below on a data folder: opened,
