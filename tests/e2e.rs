@@ -14,7 +14,8 @@
 //!   re-evaluated), [`terrains`] (rough ground and robust fitness), [`export`], [`evaluators`]
 //!   (the Python SDK's workers), [`physical`] (a real robot's trials, with a stand-in for
 //!   hardware);
-//! - faults and stops: [`faults`], [`stopping`], [`netns`], [`soak`], [`store`], [`deletion`];
+//! - faults and stops: [`faults`], [`stopping`], [`netns`], [`soak`], [`store`], [`deletion`],
+//!   [`seams`] (two features meeting in a chosen order: extend and delete, cancel and commit);
 //! - the API's edges: [`api`], [`reflection`], [`limits`], [`listings`], [`wire`],
 //!   [`security`], [`cli`], [`golden`];
 //! - operations: [`logs`], [`prometheus`], [`dashboard`];
@@ -47,6 +48,7 @@ mod open_questions;
 mod physical;
 mod prometheus;
 mod reflection;
+mod seams;
 mod security;
 mod slurm;
 mod soak;

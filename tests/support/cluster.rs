@@ -277,6 +277,20 @@ impl Cluster {
         trot(&all)
     }
 
+    /// Starts a `trot` client command against this cluster, as [`Cluster::client`] runs one,
+    /// without waiting for it: its output is piped, for [`super::finish_within`].
+    pub fn spawn_client(&self, args: &[&str]) -> std::process::Child {
+        std::process::Command::new(trot_binary())
+            .args(args)
+            .args(["--coordinator", &self.url])
+            .args(&self.client_args)
+            .current_dir(super::repo_root())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("starting a trot client")
+    }
+
     /// Runs `trot run create` with `spec`, its options written as on a command line
     /// (separated by spaces), and returns what it did, refused or not.
     pub fn try_create_run(&self, spec: &str) -> Output {

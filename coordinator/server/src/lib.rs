@@ -20,11 +20,14 @@
 //!   created.
 //! - [`metrics`]: the Prometheus metrics, counted where things happen (scheduler, runners) and
 //!   read from the coordinator at each scrape.
+//! - [`pause_points`]: test-only places where an end-to-end test holds the coordinator to play a
+//!   race in a chosen order; off unless a test's environment turns them on.
 
 pub mod api;
 pub mod coordinator;
 pub mod dispatch;
 pub mod metrics;
+pub mod pause_points;
 pub mod physical;
 pub mod runs;
 pub mod search;

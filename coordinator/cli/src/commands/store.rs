@@ -18,7 +18,15 @@ pub fn run(command: &StoreCommand) -> anyhow::Result<()> {
     };
     let copied = copied.map_err(refusal)?;
     for name in &copied.damaged {
-        eprintln!("warning: left out the damaged bundle {name}: its runs fail when resumed");
+        eprintln!(
+            "warning: left out the missing or damaged bundle {name}: its runs fail when resumed"
+        );
+    }
+    for run in &copied.dropped {
+        eprintln!(
+            "note: left out run {run}: deleted from {} while it was copied",
+            from.display()
+        );
     }
     crate::commands::print(&summary(verb, from, to, &copied, started))
 }

@@ -10,6 +10,7 @@
 //! replayed and re-evaluated.
 
 use crate::coordinator::Coordinator;
+use crate::pause_points;
 use crate::runs::handle::RunHandle;
 use crate::storage::bundles::Removal;
 use crate::storage::store::{BundleUsers, StoreError};
@@ -78,6 +79,7 @@ fn ended(run: &RunHandle) -> Result<String, &'static str> {
 /// Deletes the finished run `id`, which belongs to no study.
 pub async fn delete_run(coordinator: &Coordinator, id: &str) -> Result<Deleted, DeleteError> {
     let removal = coordinator.bundles.removal().await;
+    pause_points::point(pause_points::DELETE_LOCKED).await;
     let run = coordinator
         .runs
         .get(id)

@@ -12,6 +12,7 @@
 //! coordinator restarted after an extension resumes it with its new budget.
 
 use crate::coordinator::Coordinator;
+use crate::pause_points;
 use crate::runs::capacity::AtCapacity;
 use crate::spec::{self, SpecError};
 use crate::storage::bundles::Accepted;
@@ -61,6 +62,10 @@ pub async fn extend(
     id: &str,
     more: u64,
 ) -> Result<proto::Run, ExtendError> {
+    // Held until the run is launched again: a deletion (which takes the bundles' removal guard,
+    // the other side of this lock) waits for it, and finds the run unfinished, or goes first,
+    // and this finds no run. Either way no deleted run comes back, and its bundle stays.
+    let _claim = coordinator.bundles.claim().await;
     let run = coordinator
         .runs
         .get(id)
@@ -90,6 +95,7 @@ pub async fn extend(
     }
     extended.evaluations = extended.evaluations.saturating_add(more);
     let search = spec::check(&extended).map_err(ExtendError::Spec)?;
+    pause_points::point(pause_points::EXTEND_CHECKED).await;
     let reservation = coordinator.reserve(1)?;
     let accepted = reopen(coordinator, &status.bundle_hash).await?;
     let rounds = coordinator.store.load_rounds(id, 0)?;

@@ -49,6 +49,7 @@
 use crate::dispatch::scheduler::{Evaluated, Scheduler};
 use crate::dispatch::worker_kinds::Needs;
 use crate::metrics::Metrics;
+use crate::pause_points;
 use crate::physical::trials::{self, Gate};
 use crate::runs::handle::RunHandle;
 use crate::search::champion::Champion;
@@ -201,7 +202,10 @@ impl Runner {
     pub async fn drive(self) {
         self.run.update(|r| r.set_state(RunState::Running));
         let (state, error) = match self.climb().await {
-            Ok(()) => (RunState::Succeeded, String::new()),
+            Ok(()) => {
+                pause_points::point(pause_points::LAST_ROUND_COMMITTED).await;
+                (RunState::Succeeded, String::new())
+            }
             Err(Stop::Cancelled) => (RunState::Cancelled, String::new()),
             Err(Stop::Failed(failure)) => (RunState::Failed, failure.to_string()),
         };

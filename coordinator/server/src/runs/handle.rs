@@ -79,7 +79,9 @@ impl RunHandle {
 
     /// Takes a succeeded run back to queued with `extended` (its longer spec, its total
     /// rounds and every round so far), if it is still succeeded; answers whether it was.
-    /// Atomic, so that of two extensions at once only one goes ahead.
+    /// Atomic, so that of two extensions at once only one goes ahead. A cancel that came as the
+    /// run's last round committed (too late to stop it) is forgotten: it was for the run that
+    /// ended, not for its extension.
     pub fn reopen(&self, extended: impl FnOnce(&mut Run)) -> bool {
         let mut reopened = false;
         self.status.send_if_modified(|run| {
@@ -91,6 +93,9 @@ impl RunHandle {
             reopened = true;
             true
         });
+        if reopened {
+            self.cancel.send_replace(false);
+        }
         reopened
     }
 
@@ -189,3 +194,40 @@ pub fn changes(runs: Vec<Arc<RunHandle>>) -> mpsc::Receiver<()> {
 
 /// Every run of this coordinator, by id, listed in creation order.
 pub type Runs = Registry<RunHandle>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn running() -> Arc<RunHandle> {
+        let mut run = Run {
+            id: "r".into(),
+            ..Run::default()
+        };
+        run.set_state(RunState::Running);
+        RunHandle::new(run)
+    }
+
+    #[test]
+    fn a_cancel_that_came_as_the_last_round_committed_does_not_cancel_the_extension() {
+        let run = running();
+        assert!(run.cancel(), "a running run takes a cancel");
+        run.end(RunState::Succeeded, String::new());
+        assert!(run.reopen(|_| {}));
+        assert!(
+            !*run.cancelled().borrow(),
+            "the reopened run starts uncancelled"
+        );
+        assert!(run.cancel(), "and a cancel after it reopened still counts");
+        assert!(*run.cancelled().borrow());
+    }
+
+    #[test]
+    fn only_a_succeeded_run_reopens() {
+        let run = running();
+        assert!(!run.reopen(|_| {}));
+        run.end(RunState::Cancelled, String::new());
+        assert!(!run.reopen(|_| {}));
+        assert_eq!(run.peek(|r| r.state()), RunState::Cancelled);
+    }
+}

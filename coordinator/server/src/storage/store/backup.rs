@@ -8,8 +8,14 @@
 //! The snapshot is written beside its destination in rollback-journal mode (one self-contained
 //! file, no `-wal` or `-shm`, fit for a network file system), checked, flushed to disk and
 //! renamed into place whole: a copy interrupted at any moment leaves the previous one intact.
-//! Bundles are copied first, re-hashed and written whole by [`PackedBundle::unpack`], so that a
-//! copied store never names a bundle the copy lacks.
+//! The store's snapshot comes first; then the bundles it names (its runs', studies' and uploads')
+//! are copied, re-hashed and written whole by [`PackedBundle::unpack`], so that a copied store
+//! never names a bundle the copy lacks. A run created after the snapshot is not in the copy. A
+//! run the source deletes after the snapshot, its bundle pruned before the copy reaches it, is
+//! dropped from the copy ([`Copied::dropped`]), as it is gone from the source: the copy is
+//! checked against the source store, not against the coordinator's removal guard, which a copy
+//! taken from another process (`trot store backup`) cannot hold. Only a bundle the source still
+//! names but lacks, or holds damaged, is left out with its runs kept ([`Copied::damaged`]).
 //!
 //! A copy's folder is itself a data folder. Both directions claim (lock) the folder written
 //! to, so that no coordinator uses it meanwhile and two copies never write it at once; the
@@ -25,15 +31,18 @@ use std::time::{Duration, Instant};
 use trot_worker::{BundleError, PackedBundle};
 
 /// What a copy carried.
-#[derive(Debug, PartialEq)]
+#[derive(Debug, Default, PartialEq)]
 pub struct Copied {
     /// Runs in the copied store.
     pub runs: u64,
     /// Bundles copied or found already there, intact.
     pub bundles: usize,
-    /// Bundle folders of the source that do not hash as their name says, left out: their runs
-    /// fail when a coordinator reopens them, here as there.
+    /// Bundles the copied store names that are missing from the source or do not hash as
+    /// their name says, left out: their runs fail when a coordinator reopens them, here as there.
     pub damaged: Vec<String>,
+    /// Runs in the store's snapshot that the source deleted (and whose bundle it pruned) before
+    /// their bundle was copied: dropped from the copy, as they are gone from the source.
+    pub dropped: Vec<String>,
 }
 
 /// Why a copy was refused or failed. Nothing in the destination was replaced.
@@ -97,12 +106,22 @@ pub fn restore(from: &Path, data: &Path) -> Result<Copied, BackupError> {
 
 /// Copies `from`, a data folder or a store file alone (as `trot backup` writes it), into `to`.
 fn copy(from: &Path, to: &DataFolder) -> Result<Copied, BackupError> {
+    copy_around(from, to, || {})
+}
+
+/// [`copy`], calling `between` after the store's snapshot and before its bundles are copied:
+/// where a create or a deletion in the source falls relative to the copy (the tests put them
+/// there).
+fn copy_around(
+    from: &Path,
+    to: &DataFolder,
+    between: impl FnOnce(),
+) -> Result<Copied, BackupError> {
     if from.is_file() {
         let runs = copy_store(from, &to.store())?;
         return Ok(Copied {
             runs,
-            bundles: 0,
-            damaged: Vec::new(),
+            ..Copied::default()
         });
     }
     let store = store_in(from);
@@ -111,46 +130,31 @@ fn copy(from: &Path, to: &DataFolder) -> Result<Copied, BackupError> {
             folder: from.to_path_buf(),
         });
     }
-    let (bundles, damaged) = copy_bundles(&bundles_in(from), &to.bundles())?;
-    let runs = copy_store(&store, &to.store())?;
-    Ok(Copied {
-        runs,
-        bundles,
-        damaged,
-    })
-}
-
-/// Copies every intact bundle folder of `from` into `to`; returns how many, and the names of
-/// those left out as damaged. Hidden entries (a copy or an unpacking in progress) are skipped.
-fn copy_bundles(from: &Path, to: &Path) -> Result<(usize, Vec<String>), BackupError> {
-    let entries = match std::fs::read_dir(from) {
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((0, Vec::new())),
-        listed => listed.map_err(io(from))?,
-    };
-    std::fs::create_dir_all(to).map_err(io(to))?;
-    let mut names: Vec<String> = Vec::new();
-    for entry in entries {
-        let name = entry.map_err(io(from))?.file_name();
-        let name = name.to_string_lossy();
-        if !name.starts_with('.') {
-            names.push(name.into_owned());
+    let staged = Staged::snapshot(&store, &to.store())?;
+    between();
+    let mut copied = Copied::default();
+    let (source, target) = (bundles_in(from), to.bundles());
+    std::fs::create_dir_all(&target).map_err(io(&target))?;
+    for hash in staged.named_bundles()? {
+        if !source.join(&hash).exists() && !staged.source_names(&hash)? {
+            // Deleted in the source since the snapshot, and its bundle pruned: gone from the
+            // copy too, as it is from the source.
+            copied.dropped.extend(staged.drop_users_of(&hash)?);
+            continue;
         }
-    }
-    names.sort();
-    let (mut copied, mut damaged) = (0, Vec::new());
-    for name in names {
-        match PackedBundle::read_unpacked(from, &name) {
+        match PackedBundle::read_unpacked(&source, &hash) {
             Ok(packed) => {
-                packed.unpack(to)?;
-                copied += 1;
+                packed.unpack(&target)?;
+                copied.bundles += 1;
             }
             Err(error) => {
                 tracing::warn!("left out of the copy: {error}");
-                damaged.push(name);
+                copied.damaged.push(hash);
             }
         }
     }
-    Ok((copied, damaged))
+    copied.runs = staged.finish()?;
+    Ok(copied)
 }
 
 /// How long a copy waits for a store its coordinator holds locked (only while SQLite recovers
@@ -162,39 +166,107 @@ const BUSY_PAUSE: Duration = Duration::from_millis(20);
 /// API, through a checked file beside `to` renamed into place; returns the copy's count of
 /// runs. `trot backup` sends such a copy ([`crate::storage::snapshot`]).
 pub fn copy_store(from: &Path, to: &Path) -> Result<u64, BackupError> {
-    let sqlite = sqlite(from, to);
-    let staging = to.with_file_name("trot.sqlite.partial");
-    remove_if_present(&staging)?;
-    remove_sidecars(&staging)?;
-    // Opened for writing, never created: a missing file is an error, not an empty store.
-    let source = Connection::open_with_flags(
-        from,
-        OpenFlags::SQLITE_OPEN_READ_WRITE | OpenFlags::SQLITE_OPEN_NO_MUTEX,
-    )
-    .map_err(sqlite)?;
-    source.busy_timeout(BUSY_PATIENCE).map_err(sqlite)?;
-    let copied = write_checked(&source, &staging, from, to);
-    if copied.is_err() {
-        remove_if_present(&staging).ok();
-    }
-    let runs = copied?;
-    std::fs::File::open(&staging)
-        .and_then(|file| file.sync_all())
-        .map_err(io(&staging))?;
-    // A journal or log left beside the file replaced would be applied to the new one.
-    remove_sidecars(to)?;
-    std::fs::rename(&staging, to).map_err(io(to))?;
-    Ok(runs)
+    Staged::snapshot(from, to)?.finish()
 }
 
-/// Writes the snapshot of `source` (the store `from`) into the new file `staging`, checked;
-/// returns its count of runs.
+/// A snapshot of a store, written and checked beside its destination but not yet in place:
+/// the bundles it names are copied, and what the source deleted since is dropped from it, before
+/// [`Staged::finish`] puts it there.
+struct Staged {
+    source: Connection,
+    copy: Connection,
+    staging: PathBuf,
+    from: PathBuf,
+    to: PathBuf,
+}
+
+impl Staged {
+    fn snapshot(from: &Path, to: &Path) -> Result<Staged, BackupError> {
+        let sqlite = sqlite(from, to);
+        let staging = to.with_file_name("trot.sqlite.partial");
+        remove_if_present(&staging)?;
+        remove_sidecars(&staging)?;
+        // Opened for writing, never created: a missing file is an error, not an empty store.
+        let source = Connection::open_with_flags(
+            from,
+            OpenFlags::SQLITE_OPEN_READ_WRITE | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+        )
+        .map_err(sqlite)?;
+        source.busy_timeout(BUSY_PATIENCE).map_err(sqlite)?;
+        let copy = write_checked(&source, &staging, from, to);
+        if copy.is_err() {
+            remove_if_present(&staging).ok();
+        }
+        Ok(Staged {
+            source,
+            copy: copy?,
+            staging,
+            from: from.to_path_buf(),
+            to: to.to_path_buf(),
+        })
+    }
+
+    /// Every bundle the copy's runs, studies and uploads name, in order.
+    fn named_bundles(&self) -> Result<Vec<String>, BackupError> {
+        let mut query = self
+            .copy
+            .prepare(NAMED_BUNDLES)
+            .map_err(sqlite(&self.from, &self.to))?;
+        let hashes = query
+            .query_map([], |r| r.get(0))
+            .and_then(|rows| rows.collect::<Result<Vec<String>, _>>())
+            .map_err(sqlite(&self.from, &self.to))?;
+        Ok(hashes.into_iter().filter(|h| !h.is_empty()).collect())
+    }
+
+    /// Whether the source store names bundle `hash` now.
+    fn source_names(&self, hash: &str) -> Result<bool, BackupError> {
+        let query = format!("SELECT EXISTS ({NAMED_BUNDLES_WHERE})");
+        self.source
+            .query_row(&query, [hash], |r| r.get(0))
+            .map_err(sqlite(&self.from, &self.to))
+    }
+
+    /// Drops from the copy every run, study and upload that names bundle `hash`; returns the
+    /// runs dropped.
+    fn drop_users_of(&self, hash: &str) -> Result<Vec<String>, BackupError> {
+        super::removal::drop_users_of(&self.copy, hash).map_err(sqlite(&self.from, &self.to))
+    }
+
+    /// Counts the copy's runs, closes it, flushes it to disk and renames it into place.
+    fn finish(self) -> Result<u64, BackupError> {
+        let sqlite = sqlite(&self.from, &self.to);
+        let runs = self
+            .copy
+            .query_row("SELECT COUNT(*) FROM runs", [], |r| r.get::<_, i64>(0))
+            .map_err(sqlite)? as u64;
+        self.copy.close().map_err(|(_, e)| sqlite(e))?;
+        std::fs::File::open(&self.staging)
+            .and_then(|file| file.sync_all())
+            .map_err(io(&self.staging))?;
+        // A journal or log left beside the file replaced would be applied to the new one.
+        remove_sidecars(&self.to)?;
+        std::fs::rename(&self.staging, &self.to).map_err(io(&self.to))?;
+        Ok(runs)
+    }
+}
+
+/// The bundles a store names: its runs', its studies' and the uploaded ones.
+const NAMED_BUNDLES: &str = "SELECT bundle_hash FROM runs UNION SELECT bundle_hash FROM studies
+     UNION SELECT hash FROM uploaded_bundles ORDER BY 1";
+/// Whether a store names bundle `?1`.
+const NAMED_BUNDLES_WHERE: &str = "SELECT 1 FROM runs WHERE bundle_hash = ?1
+     UNION ALL SELECT 1 FROM studies WHERE bundle_hash = ?1
+     UNION ALL SELECT 1 FROM uploaded_bundles WHERE hash = ?1";
+
+/// Writes the snapshot of `source` (the store `from`) into the new file `staging` and checks
+/// it; returns the open copy.
 fn write_checked(
     source: &Connection,
     staging: &Path,
     from: &Path,
     to: &Path,
-) -> Result<u64, BackupError> {
+) -> Result<Connection, BackupError> {
     let sqlite = sqlite(from, to);
     let mut copy = Connection::open(staging).map_err(sqlite)?;
     snapshot(source, &mut copy, from).map_err(|e| match e {
@@ -203,15 +275,14 @@ fn write_checked(
         },
         Snapshot::Sqlite(e) => sqlite(e),
     })?;
-    let runs = check(&copy).map_err(|e| match e {
+    check(&copy).map_err(|e| match e {
         Checked::Refused(problem) => BackupError::NotAStore {
             path: from.to_path_buf(),
             problem,
         },
         Checked::Sqlite(e) => sqlite(e),
     })?;
-    copy.close().map_err(|(_, e)| sqlite(e))?;
-    Ok(runs)
+    Ok(copy)
 }
 
 enum Snapshot {
@@ -249,9 +320,8 @@ impl From<rusqlite::Error> for Checked {
     }
 }
 
-/// Puts the fresh copy in rollback-journal mode, checks that it is an intact trot store and
-/// returns its count of runs.
-fn check(copy: &Connection) -> Result<u64, Checked> {
+/// Puts the fresh copy in rollback-journal mode and checks that it is an intact trot store.
+fn check(copy: &Connection) -> Result<(), Checked> {
     let mode: String = copy.query_row("PRAGMA journal_mode = DELETE", [], |r| r.get(0))?;
     if !mode.eq_ignore_ascii_case("delete") {
         return Err(Checked::Refused(format!(
@@ -275,7 +345,7 @@ fn check(copy: &Connection) -> Result<u64, Checked> {
             "no runs table at schema version {version}: not written by a trot coordinator"
         )));
     }
-    Ok(copy.query_row("SELECT COUNT(*) FROM runs", [], |r| r.get::<_, i64>(0))? as u64)
+    Ok(())
 }
 
 /// Removes the files SQLite keeps beside the database `path` (its rollback journal, its
@@ -470,31 +540,118 @@ mod tests {
         drop(held);
     }
 
+    /// The built-in robot's bundle, made distinct by `tag` (an extra file), unpacked into the
+    /// data folder `data`.
+    fn bundle_in(data: &Path, tag: &str) -> PackedBundle {
+        let mut packed = PackedBundle::pack(&RobotBundle::builtin().unwrap()).unwrap();
+        packed
+            .files
+            .push((format!("{tag}.txt"), tag.as_bytes().to_vec()));
+        packed.files.sort();
+        std::fs::create_dir_all(bundles_in(data)).unwrap();
+        packed.unpack(&bundles_in(data)).unwrap();
+        packed
+    }
+
+    /// Records a finished run `id` of the bundle `hash` in `store`.
+    fn finished_run(store: &Store, id: &str, hash: &str) {
+        store
+            .insert_run(&proto::Run {
+                id: id.into(),
+                bundle_hash: hash.into(),
+                state: RunState::Succeeded as i32,
+                total_rounds: 1,
+                ..Default::default()
+            })
+            .unwrap();
+    }
+
+    /// The runs of the store in the data folder `data`, and whether each one's bundle is there.
+    fn runs_with_bundles(data: &Path) -> Vec<(String, bool)> {
+        let connection = Connection::open(store_in(data)).unwrap();
+        let mut query = connection
+            .prepare("SELECT id, bundle_hash FROM runs ORDER BY id")
+            .unwrap();
+        query
+            .query_map([], |r| Ok((r.get::<_, String>(0)?, r.get::<_, String>(1)?)))
+            .unwrap()
+            .map(|row| {
+                let (id, hash) = row.unwrap();
+                let present = !hash.is_empty() && bundles_in(data).join(&hash).is_dir();
+                (id, present)
+            })
+            .collect()
+    }
+
     #[test]
-    fn intact_bundles_are_copied_as_they_were_and_damaged_ones_left_out() {
+    fn the_bundles_the_store_names_are_copied_as_they_were_and_damaged_ones_left_out() {
         let (data, to) = (folder(), folder());
         let store = store_with_a_run(data.path());
         commit(&store, 0);
-        let packed = PackedBundle::pack(&RobotBundle::builtin().unwrap()).unwrap();
-        std::fs::create_dir(bundles_in(data.path())).unwrap();
-        packed.unpack(&bundles_in(data.path())).unwrap();
+        let packed = bundle_in(data.path(), "intact");
+        finished_run(&store, "r2", &packed.hash());
         let damaged = "0".repeat(64);
         let damaged_folder = bundles_in(data.path()).join(&damaged);
         std::fs::create_dir(&damaged_folder).unwrap();
         std::fs::write(damaged_folder.join("robot.toml"), "not this bundle").unwrap();
+        finished_run(&store, "r3", &damaged);
+        let unnamed = bundle_in(data.path(), "unnamed");
 
         let copied = back_up(data.path(), to.path()).unwrap();
         assert_eq!(
             copied,
             Copied {
-                runs: 1,
+                runs: 3,
                 bundles: 1,
                 damaged: vec![damaged.clone()],
+                dropped: Vec::new(),
             }
         );
         let hash = packed.hash();
         let read = PackedBundle::read_unpacked(&bundles_in(to.path()), &hash).unwrap();
         assert_eq!(read.hash(), hash);
         assert!(!bundles_in(to.path()).join(&damaged).exists());
+        assert!(
+            !bundles_in(to.path()).join(unnamed.hash()).exists(),
+            "a bundle no run names is not copied"
+        );
+    }
+
+    #[test]
+    fn a_run_created_while_a_copy_is_taken_is_in_it_with_its_bundle_or_not_at_all() {
+        let (data, to) = (folder(), folder());
+        let store = store_with_a_run(data.path());
+        let first = bundle_in(data.path(), "first");
+        finished_run(&store, "r2", &first.hash());
+        let target = DataFolder::claim(to.path()).unwrap();
+        let copied = copy_around(data.path(), &target, || {
+            let second = bundle_in(data.path(), "second");
+            finished_run(&store, "r3", &second.hash());
+        })
+        .unwrap();
+        assert_eq!(copied.runs, 2, "the snapshot came first: {copied:?}");
+        let runs = runs_with_bundles(to.path());
+        assert_eq!(runs, [("r1".into(), false), ("r2".into(), true)]);
+    }
+
+    #[test]
+    fn a_run_deleted_and_its_bundle_pruned_while_a_copy_is_taken_is_dropped_from_it() {
+        let (data, to) = (folder(), folder());
+        let store = store_with_a_run(data.path());
+        let kept = bundle_in(data.path(), "kept");
+        let pruned = bundle_in(data.path(), "pruned");
+        finished_run(&store, "r2", &kept.hash());
+        finished_run(&store, "r3", &pruned.hash());
+        let target = DataFolder::claim(to.path()).unwrap();
+        let copied = copy_around(data.path(), &target, || {
+            assert!(store.delete_run("r3").unwrap());
+            std::fs::remove_dir_all(bundles_in(data.path()).join(pruned.hash())).unwrap();
+        })
+        .unwrap();
+        assert_eq!(copied.dropped, ["r3"]);
+        assert_eq!(copied.runs, 2);
+        assert_eq!(copied.bundles, 1);
+        let runs = runs_with_bundles(to.path());
+        assert_eq!(runs, [("r1".into(), false), ("r2".into(), true)]);
     }
 }

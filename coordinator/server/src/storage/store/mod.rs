@@ -56,6 +56,9 @@ pub enum StoreError {
     Json(#[from] serde_json::Error),
     #[error("starting the store's checkpoint thread: {0}")]
     Thread(std::io::Error),
+    /// A change to a run the store does not hold (deleted meanwhile).
+    #[error("the store holds no run {0}")]
+    NoSuchRun(String),
 }
 
 /// One evaluation as committed with its round, borrowed from the round's results.
@@ -232,7 +235,7 @@ impl Store {
         spec: &proto::RunSpec,
         total_rounds: u32,
     ) -> Result<(), StoreError> {
-        self.lock().execute(
+        let changed = self.lock().execute(
             "UPDATE runs SET spec = ?2, evaluations = ?3, total_rounds = ?4, state = ?5,
              error = '' WHERE id = ?1",
             params![
@@ -243,6 +246,9 @@ impl Store {
                 state_on_disk(RunState::Queued),
             ],
         )?;
+        if changed == 0 {
+            return Err(StoreError::NoSuchRun(id.to_string()));
+        }
         Ok(())
     }
 

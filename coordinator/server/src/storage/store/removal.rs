@@ -3,7 +3,7 @@
 //! no copy or reader ever sees half a deleted run.
 
 use super::{Store, StoreError};
-use rusqlite::{Transaction, params};
+use rusqlite::{Connection, Transaction, params};
 use std::collections::BTreeSet;
 
 /// Deletes run `id` and everything stored of it, within `tx`; false if no such run was stored.
@@ -13,6 +13,27 @@ fn delete_run(tx: &Transaction<'_>, id: &str) -> rusqlite::Result<bool> {
             .execute([id])?;
     }
     Ok(tx.execute("DELETE FROM runs WHERE id = ?1", [id])? > 0)
+}
+
+/// Drops every run, study and upload that names bundle `hash` from the store `connection`
+/// (a backup's copy, [`super::backup`]) in one transaction; returns the runs dropped.
+pub(super) fn drop_users_of(connection: &Connection, hash: &str) -> rusqlite::Result<Vec<String>> {
+    let tx = connection.unchecked_transaction()?;
+    let runs: Vec<String> = tx
+        .prepare("SELECT id FROM runs WHERE bundle_hash = ?1 ORDER BY id")?
+        .query_map([hash], |r| r.get(0))?
+        .collect::<Result<_, _>>()?;
+    for run in &runs {
+        delete_run(&tx, run)?;
+    }
+    tx.execute(
+        "DELETE FROM study_runs WHERE study_id IN (SELECT id FROM studies WHERE bundle_hash = ?1)",
+        [hash],
+    )?;
+    tx.execute("DELETE FROM studies WHERE bundle_hash = ?1", [hash])?;
+    tx.execute("DELETE FROM uploaded_bundles WHERE hash = ?1", [hash])?;
+    tx.commit()?;
+    Ok(runs)
 }
 
 impl Store {
