@@ -9,7 +9,7 @@ use std::path::Path;
 use std::process::{Child, Output};
 use std::time::Duration;
 use trot_coordinator::pause_points::{
-    DELETE_LOCKED, DIR_ENV, EXTEND_CHECKED, LAST_ROUND_COMMITTED, PAUSE_ENV,
+    CANCEL_REQUESTED, DELETE_LOCKED, DIR_ENV, EXTEND_CHECKED, LAST_ROUND_COMMITTED, PAUSE_ENV,
 };
 
 /// How long an operation that must wait for another is given to show that it does not: on a
@@ -131,9 +131,12 @@ fn a_cancel_as_the_last_round_commits_leaves_the_run_succeeded_and_extendable() 
     let cluster = paused_at(LAST_ROUND_COMMITTED, pauses.path());
     let id = cluster.create_run(TINY_RUN);
     wait_to_reach(pauses.path(), LAST_ROUND_COMMITTED);
-    let cancel = cluster.client(&["run", "cancel", &id]);
-    assert!(cancel.status.success(), "{}", stderr(&cancel));
+    // A cancel answers once its run has ended: it is released after the run took it.
+    let cancel = cluster.spawn_client(&["run", "cancel", &id]);
+    wait_to_reach(pauses.path(), CANCEL_REQUESTED);
     release(pauses.path(), LAST_ROUND_COMMITTED);
+    let cancel = finish_within(cancel, "run cancel", PATIENCE);
+    assert!(cancel.status.success(), "{}", stderr(&cancel));
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(
         run["state"], "succeeded",

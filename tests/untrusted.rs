@@ -2,7 +2,8 @@
 //! protocol that fails every task it is given, and one that lies about its results (an
 //! infinite or NaN fitness, one no robot could walk, a wrong step count, a metric out of
 //! range). Each is the lowest-numbered worker, the one dispatch prefers, and each run must
-//! still end exactly as its twin on a cluster of healthy workers.
+//! still end exactly as its twin on a cluster of healthy workers; so must a run that a broken
+//! worker alone serves at first, until a healthy one joins.
 
 use crate::support::{
     Answer, Cluster, PATIENCE, RawWorker, plausible_outcome, results_of, undisturbed, wait_until,
@@ -24,6 +25,42 @@ fn a_worker_failing_every_task_cannot_fail_a_run_a_healthy_worker_can_finish() {
         answered >= 3,
         "the broken worker answered only {answered} tasks"
     );
+}
+
+#[test]
+fn a_broken_worker_alone_when_a_run_starts_cannot_fail_it_a_healthy_worker_joining_later_finishes_it()
+ {
+    let broken = |task: &proto::Task| proto::TaskResult {
+        task_id: task.task_id,
+        result: Some(task_result::Result::Error("this worker is broken".into())),
+        worker_fault: true,
+    };
+    let twin = undisturbed(&[SPEC]).remove(0);
+    let mut cluster = Cluster::start(0);
+    let raw = RawWorker::start(&cluster.url, "raw-worker", Box::new(broken));
+    wait_until("the broken worker to join", PATIENCE, || {
+        cluster.workers().len() == 1
+    });
+    let id = cluster.create_run(SPEC);
+    wait_until(
+        "the run to wait for a worker that has not failed it",
+        PATIENCE,
+        || {
+            let run = cluster.run_status(&id);
+            assert_ne!(
+                run["state"], "failed",
+                "one broken worker failed the run: {run}"
+            );
+            run["waiting_reason"]
+                .as_str()
+                .is_some_and(|r| r.contains("failed on every connected worker"))
+        },
+    );
+    cluster.add_worker();
+    let run = cluster.wait_for_end(&id, PATIENCE);
+    assert_eq!(run["state"], "succeeded", "{run}");
+    assert_eq!(results_of(&run), results_of(&twin));
+    assert!(raw.answered() >= 1, "the broken worker was never tried");
 }
 
 #[test]

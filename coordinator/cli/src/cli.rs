@@ -138,6 +138,7 @@ pub const DEFAULT_BUNDLE_CACHE_MIB: usize =
 pub const DEFAULT_LISTEN: &str = "127.0.0.1:50051";
 // A run's defaults are the coordinator's (its spec module owns them), so that `trot run
 // create` without a flag and an API client that leaves the field unset get the same run.
+use trot_coordinator::dispatch::scheduler::DEFAULT_FAULT_WAIT;
 pub use trot_coordinator::spec::limits::{
     DEFAULT_CANDIDATES, DEFAULT_EVALUATIONS, DEFAULT_MUTATION_RATE, DEFAULT_MUTATION_SCALE,
     DEFAULT_SEED,
@@ -236,6 +237,10 @@ pub struct CoordinatorArgs {
     /// Seconds a worker may stay silent (no heartbeat) before its tasks are issued again.
     #[arg(long, default_value_t = 10.0)]
     pub lease_timeout: f64,
+    /// Seconds a task that every connected worker has failed waits for a worker that has not,
+    /// before its run fails (it fails at once when 3 different workers have failed it).
+    #[arg(long, default_value_t = DEFAULT_FAULT_WAIT.as_secs_f64())]
+    pub fault_wait: f64,
     /// File holding the token workers must present (default: the TROT_WORKER_TOKEN variable).
     #[arg(long)]
     pub worker_token_file: Option<PathBuf>,

@@ -20,6 +20,8 @@ pub const EXTEND_CHECKED: &str = "extend-checked";
 pub const DELETE_LOCKED: &str = "delete-locked";
 /// A runner, its run's last round committed, before it ends the run.
 pub const LAST_ROUND_COMMITTED: &str = "last-round-committed";
+/// A run asked to stop (reported only: a cancel does not wait here).
+pub const CANCEL_REQUESTED: &str = "cancel-requested";
 
 struct Switch {
     dir: PathBuf,
@@ -38,14 +40,21 @@ fn switch() -> Option<&'static Switch> {
         .as_ref()
 }
 
+/// Reports that `point` was reached, without waiting there.
+pub fn reached(name: &str) {
+    if let Some(switch) = switch()
+        && let Err(error) = std::fs::write(switch.dir.join(format!("{name}.reached")), b"")
+    {
+        tracing::warn!(point = name, %error, "test pause point could not report");
+    }
+}
+
 /// Reports that `point` was reached, and waits there if the test asked it to.
 pub async fn point(name: &str) {
     let Some(switch) = switch() else {
         return;
     };
-    if let Err(error) = std::fs::write(switch.dir.join(format!("{name}.reached")), b"") {
-        tracing::warn!(point = name, %error, "test pause point could not report");
-    }
+    reached(name);
     if !switch.waiting.iter().any(|w| w == name) {
         return;
     }

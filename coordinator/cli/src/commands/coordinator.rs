@@ -21,6 +21,7 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
     let probe = super::bind_optional(args.probe_listen.as_deref(), "--probe-listen").await?;
     let http = super::bind_optional(args.http_listen.as_deref(), "--http-listen").await?;
     let lease_timeout = super::seconds("--lease-timeout", args.lease_timeout, 0.1..=3600.0)?;
+    let fault_wait = super::seconds("--fault-wait", args.fault_wait, 0.0..=86_400.0)?;
     let grace = super::seconds("--grace", args.grace, 0.0..=3600.0)?;
     let tokens = Tokens {
         worker: read_token(args.worker_token_file.as_deref(), WORKER_TOKEN_ENV)
@@ -54,7 +55,13 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
             args.bundle_cache_mib
         ))
     })?;
-    let coordinator = Coordinator::open(&args.data, lease_timeout, args.max_runs, bundle_cache)?;
+    let coordinator = Coordinator::open(
+        &args.data,
+        lease_timeout,
+        fault_wait,
+        args.max_runs,
+        bundle_cache,
+    )?;
     if let Some(probe) = &probe {
         say(
             false,

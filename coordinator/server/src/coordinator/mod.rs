@@ -129,10 +129,12 @@ impl Coordinator {
     /// (`trot.sqlite`) and the bundles it received (`bundles/`, at most `bundle_cache_bytes`
     /// of them held in memory). Every run is loaded; unfinished ones resume from their last
     /// committed round, or fail if their bundle is missing or damaged. Workers silent for
-    /// `lease_timeout` lose their leases. Call within a tokio runtime.
+    /// `lease_timeout` lose their leases; a task every connected worker has failed waits
+    /// `fault_wait` for another. Call within a tokio runtime.
     pub fn open(
         data: &Path,
         lease_timeout: std::time::Duration,
+        fault_wait: std::time::Duration,
         max_runs: usize,
         bundle_cache_bytes: usize,
     ) -> Result<Arc<Coordinator>, OpenError> {
@@ -148,7 +150,9 @@ impl Coordinator {
             Coordinator {
                 runs: Runs::default(),
                 studies: Studies::default(),
-                scheduler: Arc::new(Scheduler::new(lease_timeout, metrics.clone())),
+                scheduler: Arc::new(
+                    Scheduler::new(lease_timeout, metrics.clone()).with_fault_wait(fault_wait),
+                ),
                 bundles: BundleStore::new(folder.bundles(), bundle_cache_bytes),
                 store: Arc::new(store),
                 capacity: RunCapacity::new(max_runs),

@@ -7,6 +7,7 @@
 //! [`changes`] wakes one reader when any of several runs changes (a study's watch, the
 //! dashboard's streams).
 
+use crate::pause_points;
 use crate::runs::registry::Registry;
 use std::sync::Arc;
 use tokio::sync::mpsc::error::TrySendError;
@@ -109,6 +110,7 @@ impl RunHandle {
             return false;
         }
         self.cancel.send_replace(true);
+        pause_points::reached(pause_points::CANCEL_REQUESTED);
         true
     }
 

@@ -86,6 +86,12 @@ use unserved::{lacking, offers};
 
 /// Worker faults, on any workers, after which a task is given up.
 pub const MAX_WORKER_FAULTS: usize = 5;
+/// Different workers (by name and fingerprint) whose failures on one task give it up: one bad
+/// worker alone, the first up under scale-from-zero say, cannot fail a run.
+pub const GIVE_UP_AFTER_WORKERS: usize = 3;
+/// How long a task that every connected worker has failed waits, by default, for a worker that
+/// has not, before it is given up (`trot coordinator --fault-wait`).
+pub const DEFAULT_FAULT_WAIT: Duration = Duration::from_secs(300);
 
 /// What the scheduler sends down a worker's stream. Boxed: the channel holds its messages in
 /// blocks of 32 slots, and a slot of the unboxed message (about 180 bytes) made each idle
@@ -124,12 +130,20 @@ impl Scheduler {
         let state = State {
             next_task: rand::random(),
             metrics,
+            fault_wait: DEFAULT_FAULT_WAIT,
             ..State::default()
         };
         Scheduler {
             state: Mutex::new(state),
             lease_timeout,
         }
+    }
+
+    /// The same, with tasks every connected worker has failed waiting `fault_wait` for another
+    /// worker.
+    pub fn with_fault_wait(self, fault_wait: Duration) -> Scheduler {
+        self.lock().fault_wait = fault_wait;
+        self
     }
 
     /// How often workers should send heartbeats: several per lease timeout.
@@ -367,10 +381,12 @@ impl Scheduler {
     }
 
     /// Ends, for workers silent past the lease timeout, the only leases of their tasks; the
-    /// workers get no more work until they speak. Call it periodically.
+    /// workers get no more work until they speak. And gives up the tasks that every connected
+    /// worker has failed and that have waited the fault wait for another. Call it periodically.
     pub fn expire_silent(&self) {
         let mut state = self.lock();
         let now = Instant::now();
+        state.give_up_stranded(now);
         let mut silent = Vec::new();
         while let Some(&(seen, key)) = state.heard.first() {
             if now.duration_since(seen) <= self.lease_timeout {
@@ -446,6 +462,12 @@ impl Scheduler {
             }
         } else if fenced == serving.len() {
             Unserved::Fenced { fenced }
+        } else if !first.faults.is_empty() {
+            Unserved::FailedOnEvery {
+                failed: first.faulting_workers(),
+                give_up: GIVE_UP_AFTER_WORKERS,
+                wait_s: state.fault_wait.as_secs(),
+            }
         } else {
             Unserved::Answered {
                 replicas: first.ballot.replicas(),

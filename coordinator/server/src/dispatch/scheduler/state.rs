@@ -1,7 +1,6 @@
 //! The scheduler's state behind its one lock: tasks, per-run queues and turns, sessions, kinds
 //! and fences, and the moves between them (grant, complete, fault, requeue, dispatch).
 
-use super::MAX_WORKER_FAULTS;
 use super::session::Session;
 use super::task::{Fault, Lease, Outstanding, Settled, deliver};
 use super::unserved::given_up_message;
@@ -12,7 +11,7 @@ use crate::dispatch::worker_kinds::{Kinds, Needs};
 use crate::metrics::Metrics;
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet, VecDeque};
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 use trot_proto::{self as proto, coordinator_message, task_result};
 
 #[derive(Default)]
@@ -43,6 +42,8 @@ pub(super) struct State {
     pub(super) fences: Fences,
     /// The coordinator is stopping: nothing more is issued.
     pub(super) stopping: bool,
+    /// How long a task every connected worker has failed waits for another worker.
+    pub(super) fault_wait: Duration,
     /// Counts faults, re-issues, expired leases and refused results as they happen.
     pub(super) metrics: Arc<Metrics>,
 }
@@ -108,25 +109,49 @@ impl State {
         tracing::warn!(worker = %name, task = id, "worker failed a task: {error}");
         self.metrics.worker_faults.inc();
         let dispatched = self.end_lease(id, worker).unwrap_or_else(Instant::now);
+        let who = self.workers.get(&worker).map(|s| s.fence.clone());
         let task = self.tasks.get_mut(&id).expect("held task");
         task.faults.push(Fault {
             worker,
+            who: who.unwrap_or_else(|| FenceKey::of(&name, "")),
             message: format!("{name}: {error}"),
+            at: Instant::now(),
         });
-        if task.faults.len() < MAX_WORKER_FAULTS && task.has_untried_worker(&self.workers) {
-            self.requeue_if_short(id);
-            self.dispatch();
+        if task.past_its_faults(&self.workers, self.fault_wait, Instant::now()) {
+            self.give_up(id, name, dispatched);
             return;
         }
+        self.requeue_if_short(id);
+        self.dispatch();
+    }
+
+    /// Ends task `id` for its run as failed, with every worker's message.
+    fn give_up(&mut self, id: u64, worker: String, dispatched: Instant) {
         let task = self.remove_task(id).expect("held task");
         let settled = Settled {
             result: Err(given_up_message(&task.faults)),
-            worker: name,
+            worker,
             confirmed_by: Vec::new(),
             given_up: true,
             dispatched,
         };
         deliver(task, settled);
+    }
+
+    /// Gives up the tasks that have waited [`State::fault_wait`] for a worker that has not
+    /// failed them.
+    pub(super) fn give_up_stranded(&mut self, now: Instant) {
+        let stranded: Vec<u64> = self
+            .tasks
+            .iter()
+            .filter(|(_, t)| t.past_its_faults(&self.workers, self.fault_wait, now))
+            .map(|(id, _)| *id)
+            .collect();
+        for id in stranded {
+            let last = self.tasks[&id].faults.last();
+            let (worker, at) = last.map(|f| (f.who.name.clone(), f.at)).expect("a fault");
+            self.give_up(id, worker, at);
+        }
     }
 
     /// `worker`'s answer to task `id`: counted on the task's ballot; once enough agree, the

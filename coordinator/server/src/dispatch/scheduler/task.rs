@@ -1,13 +1,14 @@
 //! A task from submission to its result: its leases, the workers' faults on it, its ballot
 //! of answers, and how it ends for its run.
 
-use super::Evaluated;
 use super::session::Session;
+use super::{Evaluated, GIVE_UP_AFTER_WORKERS, MAX_WORKER_FAULTS};
+use crate::dispatch::fences::FenceKey;
 use crate::dispatch::verification::{Answer, Ballot, Verdict};
 use crate::dispatch::worker_kinds::Needs;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 use tokio::sync::mpsc;
 use trot_proto as proto;
 
@@ -35,14 +36,44 @@ pub(super) struct Outstanding {
 
 /// A worker's own failure on a task.
 pub(super) struct Fault {
+    /// The session that failed it.
     pub(super) worker: u64,
+    /// The worker behind the session (its name and fingerprint): a worker that reconnects is a
+    /// new session but the same worker.
+    pub(super) who: FenceKey,
     /// The worker's name and what it said.
     pub(super) message: String,
+    pub(super) at: Instant,
 }
 
 impl Outstanding {
     pub(super) fn faulted_on(&self, worker: u64) -> bool {
         self.faults.iter().any(|f| f.worker == worker)
+    }
+
+    /// How many different workers have failed it.
+    pub(super) fn faulting_workers(&self) -> usize {
+        let who: BTreeSet<&FenceKey> = self.faults.iter().map(|f| &f.who).collect();
+        who.len()
+    }
+
+    /// Whether it must be given up now: failed [`MAX_WORKER_FAULTS`] times in all, or by
+    /// [`GIVE_UP_AFTER_WORKERS`] different workers, or it has waited `fault_wait` since its
+    /// first failure with no worker that has not failed it.
+    pub(super) fn past_its_faults(
+        &self,
+        workers: &BTreeMap<u64, Session>,
+        fault_wait: Duration,
+        now: Instant,
+    ) -> bool {
+        let Some(first) = self.faults.first() else {
+            return false;
+        };
+        self.faults.len() >= MAX_WORKER_FAULTS
+            || self.faulting_workers() >= GIVE_UP_AFTER_WORKERS
+            || (now.duration_since(first.at) >= fault_wait
+                && self.leases.is_empty()
+                && !self.has_untried_worker(workers))
     }
 
     /// Whether the worker `key` could add an answer this task lacks: neither it nor another
@@ -73,13 +104,14 @@ impl Outstanding {
         })
     }
 
-    /// Whether worker `key` may be given this task: it serves the task's run and could answer
-    /// it, and it has not failed it, or no other can take it.
+    /// Whether worker `key` may be given this task: it serves the task's run, could answer
+    /// it, and has not failed it. A task every connected worker has failed waits for another
+    /// ([`Outstanding::past_its_faults`] says for how long).
     pub(super) fn may_go_to(&self, key: u64, workers: &BTreeMap<u64, Session>) -> bool {
         workers.get(&key).is_some_and(|session| {
             session.serves(&self.needs)
                 && self.may_answer(key, session, workers)
-                && (!self.faulted_on(key) || !self.has_untried_worker(workers))
+                && !self.faulted_on(key)
         })
     }
 

@@ -147,9 +147,10 @@ fn a_task_is_given_up_after_a_bounded_number_of_faults_in_all() {
     let (_idle, _idle_inbox) = worker(&scheduler, "never-free", 0);
     scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0)], &reply);
     for attempt in 0..MAX_WORKER_FAULTS {
-        // A new session each time (a worker that reconnects), so never every worker failed.
+        // A new session each time (two workers reconnecting in turn): never every connected
+        // worker failed it, and fewer than GIVE_UP_AFTER_WORKERS different workers did.
         assert!(results.try_recv().is_err(), "given up after {attempt}");
-        let (key, mut inbox) = worker(&scheduler, &format!("w{attempt}"), 1);
+        let (key, mut inbox) = worker(&scheduler, &format!("w{}", attempt % 2), 1);
         let issued = dispatched(&mut inbox);
         scheduler.complete(key, fault(issued[0].task_id));
         scheduler.leave(key);
@@ -752,18 +753,92 @@ fn a_pinned_run_goes_only_to_workers_of_its_fingerprint() {
 }
 
 #[test]
-fn a_task_failed_by_every_worker_of_its_fingerprint_is_given_up_beside_foreign_ones() {
+fn a_task_failed_by_its_only_worker_waits_saying_so_and_a_healthy_worker_joining_finishes_it() {
     let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
     let (reply, mut results) = mpsc::unbounded_channel();
     let (_, _foreign_inbox) = worker_of(&scheduler, "foreign", "other-build", 1);
+    let (liar, mut liar_inbox) = worker(&scheduler, "liar", 1);
+    scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0)], &reply);
+    let issued = dispatched(&mut liar_inbox);
+    scheduler.complete(liar, fault(issued[0].task_id));
+    scheduler.expire_silent();
+    assert!(
+        results.try_recv().is_err(),
+        "one bad worker alone failed the run"
+    );
+    assert_eq!(
+        scheduler.unserved("run"),
+        Some(Unserved::FailedOnEvery {
+            failed: 1,
+            give_up: GIVE_UP_AFTER_WORKERS,
+            wait_s: DEFAULT_FAULT_WAIT.as_secs(),
+        })
+    );
+    assert!(
+        dispatched(&mut liar_inbox).is_empty(),
+        "given again to the worker that failed it"
+    );
+    let (healthy, mut healthy_inbox) = worker(&scheduler, "healthy", 1);
+    let issued = dispatched(&mut healthy_inbox);
+    assert_eq!(issued.len(), 1);
+    scheduler.complete(healthy, result(issued[0].task_id));
+    let evaluated = results.try_recv().unwrap();
+    assert!(evaluated.result.is_ok() && !evaluated.given_up);
+    assert_eq!(evaluated.worker, "healthy");
+}
+
+#[test]
+fn a_task_every_connected_worker_failed_is_given_up_after_the_fault_wait() {
+    let scheduler =
+        Scheduler::new(Duration::from_secs(10), Arc::default()).with_fault_wait(Duration::ZERO);
+    let (reply, mut results) = mpsc::unbounded_channel();
     let (own, mut own_inbox) = worker(&scheduler, "own", 1);
     scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0)], &reply);
     let issued = dispatched(&mut own_inbox);
     scheduler.complete(own, fault(issued[0].task_id));
     let evaluated = results.try_recv().unwrap();
+    assert!(evaluated.given_up);
     assert!(
-        evaluated.given_up,
-        "waiting for a worker that may never take it"
+        evaluated
+            .result
+            .unwrap_err()
+            .starts_with("failed 1 times on 1 workers"),
+        "its message names its failures"
+    );
+}
+
+#[test]
+fn a_task_waiting_for_another_worker_is_given_up_once_the_sweep_finds_it_past_its_wait() {
+    let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default())
+        .with_fault_wait(Duration::from_millis(1));
+    let (reply, mut results) = mpsc::unbounded_channel();
+    let (own, mut own_inbox) = worker(&scheduler, "own", 1);
+    scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0)], &reply);
+    let issued = dispatched(&mut own_inbox);
+    scheduler.complete(own, fault(issued[0].task_id));
+    let waited = std::time::Instant::now();
+    while waited.elapsed() < Duration::from_millis(2) {
+        std::hint::spin_loop();
+    }
+    scheduler.expire_silent();
+    let evaluated = results.try_recv().expect("given up by the sweep");
+    assert!(evaluated.given_up);
+}
+
+#[test]
+fn a_worker_that_reconnects_counts_once_among_the_different_workers_that_failed_a_task() {
+    let scheduler = Scheduler::new(Duration::from_secs(10), Arc::default());
+    let (reply, mut results) = mpsc::unbounded_channel();
+    scheduler.submit("run", &inside(OWN), 1, vec![task("run", 0)], &reply);
+    for _ in 0..GIVE_UP_AFTER_WORKERS {
+        let (key, mut inbox) = worker(&scheduler, "same", 1);
+        let issued = dispatched(&mut inbox);
+        scheduler.complete(key, fault(issued[0].task_id));
+        scheduler.leave(key);
+    }
+    assert!(
+        results.try_recv().is_err(),
+        "one worker reconnecting counted as {GIVE_UP_AFTER_WORKERS} workers"
     );
 }
 

@@ -30,6 +30,16 @@ pub enum Unserved {
     )]
     Fenced { fenced: usize },
     #[error(
+        "a task failed on every connected worker that may take it ({failed} of them): it waits \
+         for another worker, and fails once {give_up} different workers have failed it or \
+         {wait_s} s after its first failure"
+    )]
+    FailedOnEvery {
+        failed: usize,
+        give_up: usize,
+        wait_s: u64,
+    },
+    #[error(
         "a task needs another worker ({replicas} different ones must answer each candidate): of \
          the {serving} connected workers of the run's fingerprint, {fenced} are fenced and the \
          others already answered it or hold it"
