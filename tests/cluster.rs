@@ -231,6 +231,44 @@ fn a_worker_without_a_well_formed_fingerprint_is_refused_naming_the_field() {
 }
 
 #[test]
+fn a_worker_whose_name_or_version_is_too_long_is_refused_naming_the_field() {
+    use trot_proto::limits::{MAX_WORKER_NAME_BYTES, MAX_WORKER_VERSION_BYTES};
+    let cluster = Cluster::start(0);
+    let fingerprint = trot_worker::Fingerprint::of_this_build().unwrap();
+    let hello = |name: String, version: String| trot_proto::Hello {
+        name,
+        slots: 1,
+        protocol_version: trot_proto::PROTOCOL_VERSION,
+        version,
+        fingerprint: fingerprint.to_string(),
+        capabilities: vec![trot_proto::capabilities::RAPIER.into()],
+    };
+    let long_name = hello("n".repeat(MAX_WORKER_NAME_BYTES + 1), "0.1.0".into());
+    let long_version = hello("w".into(), "v".repeat(MAX_WORKER_VERSION_BYTES + 1));
+    for (hello, needle) in [
+        (
+            long_name,
+            format!(
+                "hello.name: {} bytes, at most {MAX_WORKER_NAME_BYTES}",
+                MAX_WORKER_NAME_BYTES + 1
+            ),
+        ),
+        (
+            long_version,
+            format!(
+                "hello.version: {} bytes, at most {MAX_WORKER_VERSION_BYTES}",
+                MAX_WORKER_VERSION_BYTES + 1
+            ),
+        ),
+    ] {
+        let status = refusal_of(&cluster, hello);
+        assert_eq!(status.code(), tonic::Code::InvalidArgument, "{status:?}");
+        assert!(status.message().contains(&needle), "{}", status.message());
+    }
+    assert_eq!(cluster.workers(), Vec::<serde_json::Value>::new());
+}
+
+#[test]
 fn a_worker_offering_no_capability_or_a_malformed_one_is_refused_naming_it() {
     let cluster = Cluster::start(0);
     let fingerprint = trot_worker::Fingerprint::of_this_build().unwrap();

@@ -9,7 +9,9 @@
 //! The manifest tests need the venv deploy/kubernetes/ci-setup.sh makes (CI runs it first);
 //! without it they say so and skip, except under CI, where they fail.
 
-use crate::support::{Cluster, PATIENCE, Venv, coordinator, free_port, repo_root, temp_dir, trot};
+use crate::support::{
+    Cluster, PATIENCE, Venv, coordinator, free_port, repo_root, temp_dir, trot, wait_until,
+};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -491,6 +493,42 @@ async fn unfinished(
         }
     }
     (outstanding, mid_run)
+}
+
+#[test]
+fn the_probe_port_holds_a_bounded_number_of_activity_streams_and_frees_a_closed_one() {
+    use trot_coordinator::api::service::scaler::MAX_ACTIVITY_STREAMS;
+    let (_cluster, probe) = cluster_with_probe_port();
+    let runtime = Runtime::new().expect("a runtime");
+    let mut scaler = ExternalScalerClient::new(runtime.block_on(channel(&probe)));
+    let mut open: Vec<_> = (0..MAX_ACTIVITY_STREAMS)
+        .map(|i| {
+            runtime
+                .block_on(scaler.stream_is_active(scaled_object(Some("2"))))
+                .unwrap_or_else(|e| panic!("stream {i}: {e}"))
+                .into_inner()
+        })
+        .collect();
+    let refused = runtime
+        .block_on(scaler.stream_is_active(scaled_object(Some("2"))))
+        .expect_err("one stream past the cap");
+    assert_eq!(
+        refused.code(),
+        tonic::Code::ResourceExhausted,
+        "{refused:?}"
+    );
+    assert!(
+        refused.message().contains("StreamIsActive"),
+        "{}",
+        refused.message()
+    );
+    drop(open.pop());
+    wait_until("a closed stream to free its place", PATIENCE, || {
+        runtime
+            .block_on(scaler.stream_is_active(scaled_object(Some("2"))))
+            .map(|stream| open.push(stream.into_inner()))
+            .is_ok()
+    });
 }
 
 #[test]

@@ -94,6 +94,16 @@ fn a_coordinator_does_not_listen_beyond_loopback_unless_told() {
         Duration::from_secs(20),
     );
     refused_with(&output, 3, "refusing to listen on 0.0.0.0:");
+    // So does the probe port (health and the external scaler, plain text, no token).
+    let output = output_within(
+        std::process::Command::new(trot_binary())
+            .args(["coordinator", "--listen", "127.0.0.1:0"])
+            .args(["--probe-listen", "0.0.0.0:0", "--data"])
+            .arg(data.path()),
+        "the coordinator to refuse a probe port on 0.0.0.0",
+        Duration::from_secs(20),
+    );
+    refused_with(&output, 3, "refusing to listen on 0.0.0.0:");
 }
 
 #[test]

@@ -41,3 +41,9 @@ pub const MAX_CAPABILITIES: usize = 32;
 
 /// Longest capability or requirement, `key=value`, in bytes.
 pub const MAX_CAPABILITY_BYTES: usize = 128;
+
+/// The longest worker name a Hello may carry (bytes): names are logged, listed and stored with
+/// every evaluation.
+pub const MAX_WORKER_NAME_BYTES: usize = 128;
+/// The longest build version a Hello may carry (bytes).
+pub const MAX_WORKER_VERSION_BYTES: usize = 64;

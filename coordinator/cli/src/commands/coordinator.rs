@@ -38,8 +38,8 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
     };
     let protected = tls.is_some() && tokens.worker.is_some() && tokens.client.is_some();
     check_exposure(address, protected, args.insecure)?;
-    if let Some(http) = &http {
-        check_exposure(http.local_addr()?, protected, args.insecure)?;
+    for listener in [&http, &probe].into_iter().flatten() {
+        check_exposure(listener.local_addr()?, protected, args.insecure)?;
     }
     let http_tls = match (&args.certificate.tls_cert, &args.certificate.tls_key) {
         (Some(cert), Some(key)) => Some(

@@ -144,10 +144,7 @@ pub async fn serve(
     let probe = async {
         match listeners.probe {
             Some(listener) => {
-                let scaler = Scaler {
-                    coordinator: coordinator.clone(),
-                    stopping: stopped.clone(),
-                };
+                let scaler = Scaler::new(coordinator.clone(), stopped.clone());
                 serve_probes(listener, health_service, scaler).await
             }
             None => Ok(()),

@@ -252,19 +252,23 @@ impl Coordinator {
     }
 
     /// Checks, unpacks and loads a robot bundle, claimed until the run that will name it is
-    /// recorded.
+    /// recorded. Its checks (paths, sizes, the file count) and its loading run on a blocking
+    /// thread: a bundle of many files cannot hold up the runtime's threads meanwhile.
     async fn accept_bundle(
         self: &Arc<Self>,
         packed: PackedBundle,
     ) -> Result<ClaimedBundle, BundleRefused> {
-        packed.check(None).map_err(BundleRefused::Malformed)?;
         let claim = self.bundles.claim().await;
         let coordinator = self.clone();
-        let (hash, accepted) =
-            tokio::task::spawn_blocking(move || coordinator.bundles.accept(packed))
-                .await
-                .map_err(BundleRefused::Interrupted)?
-                .map_err(BundleRefused::NotARobot)?;
+        let (hash, accepted) = tokio::task::spawn_blocking(move || {
+            packed.check(None).map_err(BundleRefused::Malformed)?;
+            coordinator
+                .bundles
+                .accept(packed)
+                .map_err(BundleRefused::NotARobot)
+        })
+        .await
+        .map_err(BundleRefused::Interrupted)??;
         Ok(ClaimedBundle {
             hash,
             accepted,

@@ -11,7 +11,7 @@ use crate::coordinator::Coordinator;
 use crate::runs::demand::{self, Demand};
 use std::sync::Arc;
 use std::time::Duration;
-use tokio::sync::{mpsc, watch};
+use tokio::sync::{Semaphore, mpsc, watch};
 use tokio_stream::wrappers::ReceiverStream;
 use tonic::{Request, Response, Status};
 use trot_proto::externalscaler::external_scaler_server::ExternalScaler;
@@ -24,14 +24,28 @@ use trot_proto::externalscaler::{
 /// waits before it is pushed.
 pub const ACTIVITY_CHECK: Duration = Duration::from_secs(1);
 
+/// Most StreamIsActive streams open at once: KEDA holds one per ScaledObject, and the probe port
+/// takes no token, so that anyone reaching it could otherwise open streams without end.
+pub const MAX_ACTIVITY_STREAMS: usize = 64;
+
 pub struct Scaler {
-    pub coordinator: Arc<Coordinator>,
+    coordinator: Arc<Coordinator>,
     /// Turns true when the coordinator stops: StreamIsActive streams then end, so that they do
     /// not hold the server open for its whole grace.
-    pub stopping: watch::Receiver<bool>,
+    stopping: watch::Receiver<bool>,
+    /// A permit per open StreamIsActive stream.
+    streams: Arc<Semaphore>,
 }
 
 impl Scaler {
+    pub fn new(coordinator: Arc<Coordinator>, stopping: watch::Receiver<bool>) -> Scaler {
+        Scaler {
+            coordinator,
+            stopping,
+            streams: Arc::new(Semaphore::new(MAX_ACTIVITY_STREAMS)),
+        }
+    }
+
     fn demand(&self) -> Demand {
         Demand::of(&self.coordinator.runs)
     }
@@ -56,10 +70,17 @@ impl ExternalScaler for Scaler {
         &self,
         _request: Request<ScaledObjectRef>,
     ) -> Result<Response<Self::StreamIsActiveStream>, Status> {
+        let permit = self.streams.clone().try_acquire_owned().map_err(|_| {
+            Status::resource_exhausted(format!(
+                "{MAX_ACTIVITY_STREAMS} StreamIsActive streams are open, the most at once: \
+                 close one, or ask IsActive"
+            ))
+        })?;
         let (answers, stream) = mpsc::channel(1);
         let coordinator = self.coordinator.clone();
         let mut stopping = self.stopping.clone();
         tokio::spawn(async move {
+            let _permit = permit;
             let mut told = None;
             loop {
                 let active = Demand::of(&coordinator.runs).is_active();

@@ -24,6 +24,7 @@ use tokio_stream::{Stream, StreamExt};
 use tonic::{Request, Response, Status, Streaming};
 use trot_proto::capabilities::{Capabilities, RAPIER};
 use trot_proto::limits::{HELLO_TIMEOUT, MAX_SLOTS};
+use trot_proto::limits::{MAX_WORKER_NAME_BYTES, MAX_WORKER_VERSION_BYTES};
 use trot_proto::worker_service_server::WorkerService;
 use trot_proto::{self as proto, coordinator_message, worker_message};
 use trot_worker::Fingerprint;
@@ -58,6 +59,17 @@ impl WorkerService for Workers {
             Some(Err(status)) => return Err(status),
             _ => return Err(Status::invalid_argument("the first message must be Hello")),
         };
+        for (field, value, most) in [
+            ("hello.name", &hello.name, MAX_WORKER_NAME_BYTES),
+            ("hello.version", &hello.version, MAX_WORKER_VERSION_BYTES),
+        ] {
+            if value.len() > most {
+                return Err(Status::invalid_argument(format!(
+                    "{field}: {} bytes, at most {most}",
+                    value.len()
+                )));
+            }
+        }
         if hello.protocol_version != trot_proto::PROTOCOL_VERSION {
             return Err(Status::failed_precondition(format!(
                 "worker '{}' speaks protocol version {}, this coordinator speaks version {}",
