@@ -11,8 +11,8 @@
 //! installs them): without them they say so and skip, except in CI (`CI` set), where they fail.
 
 use crate::support::{
-    Cluster, PATIENCE, TINY_RUN, coordinator, finish_within, free_port, study_id, temp_dir,
-    wait_for,
+    Cluster, PATIENCE, TINY_RUN, coordinator, finish_within, free_port, skip_unless, study_id,
+    temp_dir, wait_for,
 };
 use fantoccini::{Client, ClientBuilder, Locator};
 use hyper_util::client::legacy::connect::HttpConnector;
@@ -413,8 +413,8 @@ struct Browser {
 }
 
 impl Browser {
-    /// The browser, or None (having said why) where chromium or chromedriver is missing,
-    /// which fails the test in CI.
+    /// The browser, or None once the test skips where chromium or chromedriver is missing
+    /// ([`skip_unless`]: under CI that fails the test).
     fn start() -> Option<Browser> {
         let missing: Vec<&str> = ["chromium", "chromedriver"]
             .into_iter()
@@ -425,16 +425,11 @@ impl Browser {
                     .is_ok_and(|o| o.status.success())
             })
             .collect();
-        if !missing.is_empty() {
-            let why = format!(
-                "needs {} (Debian's chromium and chromium-driver; deploy/dashboard/ci-setup.sh installs them)",
-                missing.join(" and ")
-            );
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "in CI the dashboard test {why}"
-            );
-            eprintln!("skipped: {why}");
+        let needs = format!(
+            "{} (Debian's chromium and chromium-driver; deploy/dashboard/ci-setup.sh installs them)",
+            missing.join(" and ")
+        );
+        if !skip_unless(missing.is_empty(), needs) {
             return None;
         }
         let turn = BROWSER.lock().unwrap_or_else(|e| e.into_inner());

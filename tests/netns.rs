@@ -6,10 +6,10 @@
 //! and another loses its link (carrier down). The run must end exactly as an undisturbed one,
 //! with every round and evaluation stored once; once the network is back, both workers must be
 //! at work again by themselves. Needs root and `ip netns` (iproute2): without them it says so
-//! and is skipped.
+//! and skips (under CI it fails).
 
 use crate::support::{
-    Cluster, PATIENCE, coordinator, counts_of, results_of, temp_dir, undisturbed, worker_name,
+    Cluster, PATIENCE, coordinator, counts_of, results_of, skip, temp_dir, undisturbed, worker_name,
 };
 use serde_json::Value;
 use std::process::Command;
@@ -49,11 +49,11 @@ struct Network {
 }
 
 impl Network {
-    /// The network, or `None` after saying why this process may not make one (not root, no
-    /// `ip`, a sandbox that forbids namespaces).
+    /// The network, or `None` once the test skips, saying why this process may not make one
+    /// (not root, no `ip`, a sandbox that forbids namespaces); under CI that fails the test.
     fn create(workers: usize) -> Option<Network> {
         Network::try_create(workers)
-            .inspect_err(|why| eprintln!("skipped: needs network namespaces: {why}"))
+            .inspect_err(|why| skip(format_args!("network namespaces (root, iproute2): {why}")))
             .ok()
     }
 

@@ -9,7 +9,7 @@
 //! that is a failure.
 
 use crate::support::{
-    Cluster, PATIENCE, coordinator, repo_root, temp_dir, trot, wait_for, wait_until,
+    Cluster, PATIENCE, coordinator, repo_root, skip_unless, temp_dir, trot, wait_for, wait_until,
 };
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -18,7 +18,8 @@ use trot_harness::{ClientTls, WorkerConfig};
 
 const TOKEN: &str = "metrics-test-client-token";
 
-/// Whether `tool` runs here; without it the test is skipped, saying so, or fails in CI.
+/// Whether `tool` runs here; without it the test skips, saying so, or fails in CI
+/// ([`skip_unless`]).
 fn have(tool: &str, installs: &str) -> bool {
     let found = Command::new(tool)
         .arg("--version")
@@ -26,14 +27,7 @@ fn have(tool: &str, installs: &str) -> bool {
         .stderr(Stdio::null())
         .status()
         .is_ok_and(|s| s.success());
-    if !found {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "{tool} is missing in CI: {installs} should have installed it"
-        );
-        eprintln!("skipped: needs {tool} ({installs} installs it)");
-    }
-    found
+    skip_unless(found, format_args!("{tool} ({installs} installs it)"))
 }
 
 /// GETs `url` with curl, with `token` as a bearer header and `ca` trusted if given; returns

@@ -4,9 +4,10 @@
 //! (Corrupt, foreign and newer stores are refused in the store's unit tests.)
 //!
 //! Permissions do not bind root, so when the tests run as root the refused coordinator runs
-//! as the unprivileged user `nobody` through `setpriv` (util-linux).
+//! as the unprivileged user `nobody` through `setpriv` (util-linux); without it the test
+//! skips, saying so (under CI it fails).
 
-use crate::support::{Cluster, output_within, trot_binary};
+use crate::support::{Cluster, output_within, skip_unless, trot_binary};
 use std::os::unix::fs::PermissionsExt;
 use std::path::Path;
 use std::process::{Command, Output};
@@ -54,10 +55,12 @@ fn assert_refused(output: &Output, needle: &str) {
 
 #[test]
 fn a_data_folder_or_store_it_cannot_write_is_refused_and_left_intact() {
-    let Some(_) = unprivileged_trot() else {
-        eprintln!("skipped: running as root without a way (setpriv) to run trot as nobody");
+    if !skip_unless(
+        unprivileged_trot().is_some(),
+        "a user whom permissions bind: running as root, setpriv (util-linux) to run trot as nobody",
+    ) {
         return;
-    };
+    }
     let mut cluster = Cluster::start(0);
     let id = cluster.create_run("--evaluations 2 --candidates 2");
     assert_eq!(cluster.terminate_coordinator(), Some(0));

@@ -2,9 +2,9 @@
 //! unknown or misspelt key is only a warning to systemd, so any output fails here), every
 //! flag their ExecStart passes is one `trot` has, stopping drains (SIGTERM, a stop timeout
 //! longer than the drain's grace) and the hardening options are there. Without
-//! systemd-analyze only the keys are checked (CI has it).
+//! systemd-analyze the verify test skips, saying so (under CI, which has it, it fails).
 
-use crate::support::{repo_root, temp_dir, trot, trot_binary};
+use crate::support::{repo_root, skip_unless, temp_dir, trot, trot_binary};
 use std::collections::HashMap;
 use std::process::Command;
 
@@ -35,11 +35,13 @@ fn keys(text: &str) -> Vec<(String, String)> {
 
 #[test]
 fn systemd_accepts_the_units_without_a_warning() {
-    let Ok(probe) = Command::new("systemd-analyze").arg("--version").output() else {
-        eprintln!("skipped: needs systemd-analyze (CI has it)");
+    let probe = Command::new("systemd-analyze").arg("--version").output();
+    if !skip_unless(
+        probe.is_ok_and(|p| p.status.success()),
+        "systemd-analyze (systemd's package)",
+    ) {
         return;
-    };
-    assert!(probe.status.success());
+    }
     let folder = temp_dir();
     let mut paths = Vec::new();
     for unit in UNITS {

@@ -20,8 +20,8 @@ pub struct Compose {
 }
 
 impl Compose {
-    /// Docker's engine and docker-compose, if this machine has them; otherwise says the test
-    /// is skipped. CI has them.
+    /// Docker's engine and docker-compose, if this machine has them; otherwise the test
+    /// skips ([`super::skip_unless`]: under CI, which has them, it fails).
     pub fn available() -> bool {
         let works = |program: &str, args: &[&str]| {
             Command::new(program)
@@ -30,10 +30,7 @@ impl Compose {
                 .is_ok_and(|o| o.status.success())
         };
         let available = works("docker", &["info"]) && works("docker-compose", &["version"]);
-        if !available {
-            eprintln!("skipped: needs a running Docker engine and docker-compose");
-        }
-        available
+        super::skip_unless(available, "a running Docker engine and docker-compose")
     }
 
     /// Builds the image and makes the secrets; nothing runs yet ([`Compose::up`]).

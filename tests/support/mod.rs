@@ -1,5 +1,6 @@
 //! Support for the end-to-end tests: the real `trot` binary and what it prints, where the
-//! robots are, and (in the submodules) clusters of it and bounded waits.
+//! robots are, and (in the submodules) clusters of it, bounded waits and the one rule for a
+//! test that needs what a machine may lack ([`skip_unless`]: skipped here, a failure under CI).
 //!
 //! The tests are the `trot` package's integration tests (its Cargo.toml points here), so
 //! cargo builds the very `trot` binary under test, in the tests' profile, and says where it
@@ -9,6 +10,7 @@ mod cluster;
 mod compose;
 mod raw_worker;
 mod sdk_worker;
+mod skip;
 mod slurm;
 mod venv;
 mod wait;
@@ -21,9 +23,10 @@ pub use raw_worker::{Answer, RawWorker, plausible_outcome};
 pub use sdk_worker::{
     PYBULLET_EVALUATOR, SdkFleet, SdkWorker, TOY_EVALUATOR, sdk_fingerprint, sdk_venv,
 };
+pub use skip::{skip, skip_unless};
 pub use slurm::{Ended, JobFolder, requeue, restore_backup, signal_batch_shell, slurm_available};
 pub use venv::Venv;
-pub use wait::{finish_within, output_within, wait_for, wait_until};
+pub use wait::{finish_within, output_within, wait_for, wait_until, within};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -56,15 +59,15 @@ pub fn repo_root() -> PathBuf {
 }
 
 /// `robots/urdf-assembly` (relative to the repository root) if the paper's robot is present
-/// in `../shared` beside the repository; otherwise says the test is skipped. CI has it.
+/// in `../shared` beside the repository; otherwise the test skips ([`skip_unless`]: under CI,
+/// which has it, it fails).
 pub fn paper_robot() -> Option<&'static str> {
     let urdf = repo_root().join("../shared/robots/urdf-assembly/urdf-assembly.urdf");
-    if urdf.exists() {
-        Some("robots/urdf-assembly")
-    } else {
-        eprintln!("skipped: needs the paper's robot in ../shared beside the repository");
-        None
-    }
+    skip_unless(
+        urdf.exists(),
+        "the paper's robot in ../shared beside the repository",
+    )
+    .then_some("robots/urdf-assembly")
 }
 
 /// Every round's strategy state, as `trot run get --json` shows it.

@@ -7,17 +7,18 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::Duration;
 
-/// Whether this machine has Slurm's commands; otherwise says the test is skipped. CI runs
-/// deploy/slurm/ci-setup.sh first, so it has them and a cluster that answers.
+/// Whether this machine has Slurm's commands; otherwise the test skips
+/// ([`super::skip_unless`]). CI runs deploy/slurm/ci-setup.sh first, so it has them and a
+/// cluster that answers, and there a missing Slurm fails the test.
 pub fn slurm_available() -> bool {
     let available = Command::new("sbatch")
         .arg("--version")
         .output()
         .is_ok_and(|o| o.status.success());
-    if !available {
-        eprintln!("skipped: needs Slurm (sbatch); deploy/slurm/ci-setup.sh installs and starts it");
-    }
-    available
+    super::skip_unless(
+        available,
+        "Slurm (sbatch); deploy/slurm/ci-setup.sh installs and starts it",
+    )
 }
 
 /// A job folder (FOLDER of trot.sbatch) and the jobs submitted on it.

@@ -1,7 +1,7 @@
 //! The Python venvs that the `deploy/*/ci-setup.sh` scripts make for the tests that drive
 //! Python tools (the Kubernetes manifests' validator, the example gRPC client, the evaluator
-//! SDK's workers): where each is, and the one rule for a missing one: skipped with a message
-//! on a developer's machine, a failure under CI, which runs the setup scripts first.
+//! SDK's workers): where each is; a missing one skips the test ([`super::skip_unless`]: a
+//! failure under CI, which runs the setup scripts first).
 
 use std::path::{Path, PathBuf};
 
@@ -29,8 +29,8 @@ impl Venv {
         }
     }
 
-    /// The venv's folder if `ready` says it holds what the test needs, or `None` after saying
-    /// the test is skipped; under CI a missing venv fails the test instead.
+    /// The venv's folder if `ready` says it holds what the test needs, or `None` once the test
+    /// skips ([`super::skip_unless`]; under CI a missing venv fails the test instead).
     pub fn find(&self, ready: impl Fn(&Path) -> bool) -> Option<PathBuf> {
         let venv = std::env::var_os(self.variable)
             .map(PathBuf::from)
@@ -40,22 +40,15 @@ impl Venv {
                     .join("trot")
                     .join(self.folder)
             });
-        if ready(&venv) {
-            return Some(venv);
-        }
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "no {} in the venv {}: CI runs {} before the tests",
-            self.holding,
-            venv.display(),
-            self.setup
+        let found = super::skip_unless(
+            ready(&venv),
+            format_args!(
+                "a venv with {} in {} ({} makes it)",
+                self.holding,
+                venv.display(),
+                self.setup
+            ),
         );
-        eprintln!(
-            "skipped: no venv with {} in {} (run {})",
-            self.holding,
-            venv.display(),
-            self.setup
-        );
-        None
+        found.then_some(venv)
     }
 }

@@ -1,5 +1,6 @@
-//! Bounded waits for the tests: a condition polled until it holds, a child process until it
-//! exits; each fails the test, saying what it waited for, once its deadline has passed.
+//! Bounded waits for the tests: a condition polled until it holds, a future (a stream's next
+//! message) until it is ready, a child process until it exits; each fails the test, saying
+//! what it waited for, once its deadline has passed.
 
 use std::io::Read;
 use std::process::{Child, Command, Output, Stdio};
@@ -27,6 +28,13 @@ pub fn wait_for<T>(what: &str, timeout: Duration, mut found: impl FnMut() -> Opt
 /// Polls `condition` until it holds; fails the test, naming `what`, once `timeout` has passed.
 pub fn wait_until(what: &str, timeout: Duration, mut condition: impl FnMut() -> bool) {
     wait_for(what, timeout, || condition().then_some(()))
+}
+
+/// Awaits `future`; fails the test, naming `what` it was waiting for, once `timeout` has passed.
+pub async fn within<T>(what: &str, timeout: Duration, future: impl Future<Output = T>) -> T {
+    tokio::time::timeout(timeout, future)
+        .await
+        .unwrap_or_else(|_| panic!("gave up after {timeout:?} waiting for {what}"))
 }
 
 /// Waits for `child` to exit and returns what it printed (its stdout and stderr, when piped).

@@ -1,7 +1,12 @@
 //! Helpers shared by the worker's integration tests: robots written into temporary folders,
-//! and the project's robot with its example gait.
+//! the project's robot with its example gait, and the paper's robot where it is present
+//! (skipped elsewhere, a failure under CI: the e2e tests' own rule, whose file is included).
 
 #![allow(dead_code)] // each test file uses its own subset
+
+/// The e2e tests' skip rule (tests/support/skip.rs), the very file, so both crates share it.
+#[path = "../../../tests/support/skip.rs"]
+mod skip;
 
 use std::path::{Path, PathBuf};
 use trot_worker::{Gait, RobotBundle, RobotModel};
@@ -109,16 +114,15 @@ pub fn obj_cube(size: f64) -> String {
 }
 
 /// The paper's robot bundle in the repository, if `../shared` (outside the repository) is
-/// there; otherwise says that the test is skipped. CI has it.
+/// there; otherwise the test skips, saying so (under CI, which has it, it fails).
 pub fn paper_robot() -> Option<PathBuf> {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
     let shared = repo.join("../shared/robots/urdf-assembly/urdf-assembly.urdf");
-    if shared.exists() {
-        Some(repo.join("robots/urdf-assembly"))
-    } else {
-        eprintln!("skipped: needs the paper's robot in ../shared beside the repository");
-        None
-    }
+    skip::skip_unless(
+        shared.exists(),
+        "the paper's robot in ../shared beside the repository",
+    )
+    .then(|| repo.join("robots/urdf-assembly"))
 }
 
 /// The project's own robot bundle folder.
