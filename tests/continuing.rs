@@ -9,11 +9,22 @@ use crate::support::{
     Cluster, PATIENCE, assert_refused, results_of, strategy_states, temp_dir, undisturbed,
 };
 use serde_json::Value;
+use trot_harness::Signal;
 
 const BASE: &str = "--candidates 4 --seed 5 --duration 1";
 
 fn spec(strategy: &str, evaluations: u64) -> String {
     format!("{BASE} --strategy {strategy} --evaluations {evaluations}")
+}
+
+/// Asserts that `run` is queued or running, short of the last of its 4 rounds.
+fn assert_unfinished_of_4_rounds(run: &Value) {
+    assert!(
+        matches!(run["state"].as_str(), Some("queued" | "running")),
+        "not unfinished: {run}"
+    );
+    assert_eq!(run["total_rounds"], 4, "{run}");
+    assert!(run["round"].as_u64().unwrap() < 4, "{run}");
 }
 
 #[test]
@@ -30,13 +41,27 @@ fn an_extended_run_ends_bit_identical_to_one_run_of_the_total_budget() {
         let first = cluster.wait_for_end(id, PATIENCE);
         assert_eq!(first["state"], "succeeded", "{first}");
         assert_eq!(first["total_rounds"], 2);
+    }
+    // The workers paused, so that the extended runs cannot end before the restart.
+    for worker in 0..2 {
+        cluster.signal_worker(worker, Signal::Stop);
+    }
+    for id in &ids {
         let output = cluster.client(&["run", "extend", id, "--evaluations", "8"]);
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert!(output.status.success(), "run extend failed: {stderr}");
         assert_eq!(String::from_utf8_lossy(&output.stdout).trim(), id);
+        assert_unfinished_of_4_rounds(&cluster.run_status(id));
     }
-    // Stored: a coordinator killed after the extensions resumes them with their new budgets.
+    // Stored: a coordinator killed while the extended runs are running resumes them with their
+    // new budgets.
     cluster.restart_coordinator();
+    for id in &ids {
+        assert_unfinished_of_4_rounds(&cluster.run_status(id));
+    }
+    for worker in 0..2 {
+        cluster.signal_worker(worker, Signal::Cont);
+    }
     for (id, twin) in ids.iter().zip(&twins) {
         let run = cluster.wait_for_end(id, PATIENCE);
         assert_eq!(run["state"], "succeeded", "{run}");

@@ -5,7 +5,7 @@
 //! an error naming the limit, and none changes what the coordinator holds.
 
 use crate::support::{
-    Cluster, PATIENCE, assert_invalid_argument, assert_refused, runtime, temp_dir, trot,
+    Cluster, PATIENCE, assert_invalid_argument, assert_refused, runtime, temp_dir, trot, within,
 };
 use std::time::Instant;
 use tokio_stream::StreamExt;
@@ -69,8 +69,12 @@ async fn say_hello(
     };
     // The stream stays open after Hello, as a worker's does.
     let messages = tokio_stream::iter([hello]).chain(tokio_stream::pending());
-    let mut answers = client.attach(messages).await?.into_inner();
-    Ok(answers.message().await?.expect("an answer to Hello"))
+    let answer = async {
+        let mut answers = client.attach(messages).await?.into_inner();
+        answers.message().await
+    };
+    let answer = within("the coordinator's answer to Hello", PATIENCE, answer).await?;
+    Ok(answer.expect("an answer to Hello"))
 }
 
 #[test]

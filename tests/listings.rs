@@ -4,7 +4,9 @@
 //! run whole once, then only what changed, each round once; and `trot run watch`, which builds
 //! the run from those updates, shows it as `trot run get` does.
 
-use crate::support::{Cluster, PATIENCE, assert_invalid_argument, grpc_client as client, runtime};
+use crate::support::{
+    Cluster, PATIENCE, assert_invalid_argument, grpc_client as client, runtime, within,
+};
 use prost::Message;
 use trot_proto::limits::{DEFAULT_PAGE_SIZE, MAX_PAGE_SIZE};
 use trot_proto::{self as proto, RunState};
@@ -174,7 +176,8 @@ fn a_watch_sends_the_run_whole_then_each_round_once_and_nothing_unchanged() {
         let mut updates: Vec<proto::RunUpdate> = Vec::new();
         // No worker yet: the run says it waits, and then keeps waiting, which is no change.
         loop {
-            let update = stream.message().await.unwrap().expect("an update");
+            let next = within("the watch's next update", PATIENCE, stream.message()).await;
+            let update = next.unwrap().expect("an update");
             let waiting = update.run.as_ref().is_some_and(|r| r.waiting_for_workers);
             updates.push(update);
             if waiting {
@@ -182,7 +185,8 @@ fn a_watch_sends_the_run_whole_then_each_round_once_and_nothing_unchanged() {
             }
         }
         cluster.add_worker();
-        while let Some(update) = stream.message().await.unwrap() {
+        let what = "the watch's next update or its end";
+        while let Some(update) = within(what, PATIENCE, stream.message()).await.unwrap() {
             updates.push(update);
         }
         (updates, client.get_run(request).await.unwrap().into_inner())

@@ -1,9 +1,10 @@
 //! The paper's two open questions end to end, on real processes with tiny budgets (the fit and
 //! the front are checked on synthetic curves in the report crate's own tests): an iterations
-//! study's report states the plateau; a duration study assesses each run's best gait on a long
-//! window from perturbed starts with one assessment run per distinct gait, a warm start from it,
-//! its report names the efficient durations beside the paper's estimate, and reporting it again
-//! reuses those runs.
+//! study's report states a plateau where its setup leaves the curves flat, and none where they
+//! rise and the threshold is vanishingly small; a duration study assesses each run's best gait
+//! on a long window from perturbed starts with one assessment run per distinct gait, a warm
+//! start from it, its report names the efficient durations beside the paper's estimate, and
+//! reporting it again reuses those runs.
 
 use crate::support::{Cluster, json_of, study_id, temp_dir};
 use std::path::Path;
@@ -20,23 +21,69 @@ fn conducted(cluster: &Cluster, args: &str, report: &Path) -> Output {
     output
 }
 
-#[test]
-fn an_iterations_study_s_report_states_the_plateau() {
+/// An iterations study of budgets 12 and 24 (two seeds, 0.5 s episodes) with `extra` options,
+/// on two workers: its report.md and every run's status.
+fn iterations_study(extra: &str) -> (String, Vec<serde_json::Value>) {
     let cluster = Cluster::start(2);
     let out = temp_dir();
     let report = out.path().join("report");
-    let args = "iterations --evaluations 12,24 --seeds 2 --duration 0.5";
-    conducted(&cluster, args, &report);
+    let args = format!("iterations --evaluations 12,24 --seeds 2 --duration 0.5 {extra}");
+    let output = conducted(&cluster, &args, &report);
+    let study = json_of(&cluster.client(&["study", "get", &study_id(&output.stderr), "--json"]));
+    let runs = study["runs"]
+        .as_array()
+        .expect("the study's runs")
+        .iter()
+        .map(|r| cluster.run_status(r["id"].as_str().expect("a run id")))
+        .collect();
     let markdown = std::fs::read_to_string(report.join("report.md")).unwrap();
     assert!(markdown.contains("## The plateau"), "{markdown}");
-    assert!(
-        markdown.contains("**Plateau** (24 evaluations")
-            || markdown.contains("**No plateau within 25 evaluations** (24 evaluations)"),
-        "{markdown}"
-    );
     assert!(report.join("plots/plateau.png").is_file());
     let summary = std::fs::read_to_string(report.join("summary.json")).unwrap();
     assert!(summary.contains("\"plateau\""), "{summary}");
+    (markdown, runs)
+}
+
+/// A run's best-so-far distance after each round, round 0 first.
+fn best_so_far(run: &serde_json::Value) -> Vec<f64> {
+    run["rounds"]
+        .as_array()
+        .expect("rounds")
+        .iter()
+        .map(|r| r["best_fitness"].as_f64().expect("a best fitness"))
+        .collect()
+}
+
+#[test]
+fn an_iterations_study_whose_gaits_never_change_reports_a_plateau() {
+    // The seed code's rule mutates each parameter with this probability: in effect never, so
+    // every candidate is its parent and every best-so-far curve is flat, below any threshold.
+    let (markdown, runs) = iterations_study("--mutation-rule seed-code --mutation-rate 1e-300");
+    for run in &runs {
+        let curve = best_so_far(run);
+        assert!(curve.iter().all(|d| *d == curve[0]), "not flat: {curve:?}");
+        assert_ne!(curve[0], 0.0, "a robot that did not move has no threshold");
+    }
+    assert!(
+        markdown.contains("**Plateau** (24 evaluations, the largest budget)"),
+        "{markdown}"
+    );
+}
+
+#[test]
+fn an_iterations_study_whose_runs_improve_reports_no_plateau_at_a_vanishing_threshold() {
+    // A threshold of 1e-300 of the final distance per 1,000 evaluations: a fitted curve that
+    // rises at all (its gain above 0) falls that low only after ~650 of its time constants,
+    // which are at least 1/200 of the 24-evaluation span: far past the budget.
+    let (markdown, runs) = iterations_study("--plateau-threshold 1e-300");
+    for run in &runs {
+        let curve = best_so_far(run);
+        assert!(curve.last() > curve.first(), "never improved: {curve:?}");
+    }
+    assert!(
+        markdown.contains("**No plateau within 25 evaluations** (24 evaluations)"),
+        "{markdown}"
+    );
 }
 
 #[test]

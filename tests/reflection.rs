@@ -6,7 +6,7 @@
 //! grpcio-reflection among them) speak only reflection v1alpha: a v1alpha client lists the
 //! services and resolves trot.v1's file by symbol and by name.
 
-use crate::support::Cluster;
+use crate::support::{Cluster, PATIENCE, within};
 use prost::Message;
 use prost_reflect::prost_types::FileDescriptorProto;
 use prost_reflect::{DescriptorPool, DynamicMessage, MessageDescriptor, Value};
@@ -166,7 +166,9 @@ async fn reflect_v1alpha(url: &str) {
         .into_inner();
     let mut next = async || -> MessageResponse {
         let response: Option<ServerReflectionResponse> =
-            responses.message().await.expect("a reflection response");
+            within("a reflection response", PATIENCE, responses.message())
+                .await
+                .expect("a reflection response");
         response
             .and_then(|response| response.message_response)
             .expect("the stream answers every request")
@@ -211,8 +213,7 @@ async fn reflect_v1alpha(url: &str) {
 }
 
 async fn next_response(responses: &mut Streaming<ServerReflectionResponse>) -> MessageResponse {
-    responses
-        .message()
+    within("a reflection response", PATIENCE, responses.message())
         .await
         .expect("a reflection response")
         .and_then(|response| response.message_response)
