@@ -1,15 +1,18 @@
-//! trot on Kubernetes (deploy/kubernetes/). The manifests validate strictly against the
+//! trot on Kubernetes (deploy/kubernetes/). The manifests, as `kubectl kustomize` renders
+//! them (the image named once, in kustomization.yaml), validate strictly against the
 //! Kubernetes schemas of two versions (kubernetes-validate --strict) and the ScaledObject
 //! against its own schema (KEDA's CRD, which kubernetes-validate lacks), and they agree with
-//! each other on ports, slots, graces and security. The KEDA external scaler the ScaledObject
-//! points at answers a real gRPC client, generated from the same externalscaler.proto, as runs
-//! are created, progress and finish, on a real coordinator's plaintext probe port, which
-//! serves nothing but health and the scaler.
+//! each other on ports, slots, graces, metrics and security. The KEDA external scaler the
+//! ScaledObject points at answers a real gRPC client, generated from the same
+//! externalscaler.proto, as runs are created, progress and finish, on a real coordinator's
+//! plaintext probe port, which serves nothing but health and the scaler.
 //!
-//! The manifest tests need the venv deploy/kubernetes/ci-setup.sh makes (CI runs it first);
-//! without it they say so and skip, except under CI, where they fail.
+//! The manifest tests need kubectl and the venv deploy/kubernetes/ci-setup.sh installs (CI
+//! runs it first); without them they say so and skip, except under CI, where they fail.
 
-use crate::support::{Cluster, PATIENCE, Venv, coordinator, free_port, repo_root, temp_dir, trot};
+use crate::support::{
+    Cluster, PATIENCE, Venv, coordinator, free_port, repo_root, skip_unless, temp_dir, trot,
+};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -40,18 +43,41 @@ fn manifests() -> PathBuf {
     repo_root().join("deploy/kubernetes")
 }
 
-/// The manifests `kubectl apply -f deploy/kubernetes/` applies, and the example Secrets.
-fn kubernetes_files() -> Vec<PathBuf> {
-    [
-        "namespace.yaml",
-        "coordinator.yaml",
-        "workers.yaml",
-        "network-policy.yaml",
+/// What `kubectl apply -k deploy/kubernetes/` applies, rendered by `kubectl kustomize` into
+/// `folder`, and the example Secrets.
+fn kubernetes_files(folder: &Path) -> Vec<PathBuf> {
+    vec![
+        rendered(&manifests(), folder),
+        manifests().join("examples/secrets.yaml"),
     ]
-    .iter()
-    .map(|f| manifests().join(f))
-    .chain([manifests().join("examples/secrets.yaml")])
-    .collect()
+}
+
+/// `kubectl kustomize` of the kustomization in `manifests`, written to a file in `folder`.
+fn rendered(manifests: &Path, folder: &Path) -> PathBuf {
+    let output = run(Command::new("kubectl").arg("kustomize").arg(manifests));
+    assert!(
+        output.status.success(),
+        "kubectl kustomize: {}",
+        text(&output)
+    );
+    let file = folder.join("rendered.yaml");
+    std::fs::write(&file, &output.stdout).expect("writing the rendered manifests");
+    file
+}
+
+/// What the manifest tests need: kubectl (for kustomize) and the venv.
+fn tools() -> Option<PathBuf> {
+    let kubectl = Command::new("kubectl")
+        .args(["version", "--client"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !skip_unless(
+        kubectl,
+        "kubectl (deploy/kubernetes/ci-setup.sh installs it)",
+    ) {
+        return None;
+    }
+    venv()
 }
 
 fn scaled_object_file() -> PathBuf {
@@ -107,9 +133,11 @@ fn altered(file: &Path, from: &str, to: &str, folder: &Path) -> PathBuf {
 
 #[test]
 fn the_manifests_validate_strictly_against_kubernetes_1_30_and_1_37() {
-    let Some(venv) = venv() else { return };
+    let Some(venv) = tools() else { return };
+    let folder = temp_dir();
+    let files = kubernetes_files(folder.path());
     for version in KUBERNETES_VERSIONS {
-        let output = kubernetes_validate(&venv, version, &kubernetes_files());
+        let output = kubernetes_validate(&venv, version, &files);
         let said = text(&output);
         assert!(output.status.success(), "against {version}: {said}");
         // A kind it has no schema for is only a warning: there must be none.
@@ -124,6 +152,7 @@ fn the_manifests_validate_strictly_against_kubernetes_1_30_and_1_37() {
             "networkpolicy/trot-worker",
             "secret/trot-coordinator",
             "secret/trot-worker",
+            "secret/trot-client",
         ] {
             assert!(
                 said.contains(&format!("passed for resource {resource} ")),
@@ -244,9 +273,10 @@ fn number(value: &Value) -> f64 {
 }
 
 #[test]
-fn the_manifests_agree_on_ports_slots_graces_and_security() {
-    let Some(venv) = venv() else { return };
-    let mut files = kubernetes_files();
+fn the_manifests_agree_on_ports_slots_graces_metrics_and_security() {
+    let Some(venv) = tools() else { return };
+    let folder = temp_dir();
+    let mut files = kubernetes_files(folder.path());
     files.push(scaled_object_file());
     let docs = documents(&venv, &files);
     let service = find(&docs, "Service", "trot-coordinator");
@@ -290,6 +320,7 @@ fn the_manifests_agree_on_ports_slots_graces_and_security() {
     // Probes: Kubernetes' gRPC probes on the plaintext probe port the coordinator opens.
     let grpc_port = port_of(flag(container, "--listen"));
     let probe_port = port_of(flag(container, "--probe-listen"));
+    let http_port = port_of(flag(container, "--http-listen"));
     for probe in ["startupProbe", "livenessProbe", "readinessProbe"] {
         assert_eq!(container[probe]["grpc"]["port"], probe_port, "{probe}");
     }
@@ -299,7 +330,14 @@ fn the_manifests_agree_on_ports_slots_graces_and_security() {
         .iter()
         .map(|p| p["port"].as_u64().unwrap())
         .collect();
-    assert_eq!(service_ports, [grpc_port, probe_port]);
+    assert_eq!(service_ports, [grpc_port, probe_port, http_port]);
+    // Metrics: scraped where the pod's annotations say, over TLS (the coordinator has it).
+    assert!(flag(container, "--tls-cert").starts_with("/etc/trot/"));
+    let annotations = &spec["template"]["metadata"]["annotations"];
+    assert_eq!(annotations["prometheus.io/scrape"], "true");
+    assert_eq!(annotations["prometheus.io/scheme"], "https");
+    assert_eq!(number(&annotations["prometheus.io/port"]) as u64, http_port);
+    assert_eq!(annotations["prometheus.io/path"], "/metrics");
     let grace = |pod: &Value, container: &Value| {
         (
             pod["terminationGracePeriodSeconds"].as_f64().unwrap(),
@@ -349,7 +387,9 @@ fn the_manifests_agree_on_ports_slots_graces_and_security() {
     );
     assert_eq!(number(&trigger["metadata"]["slotsPerWorker"]), slots);
 
-    // Security: every pod non-root under seccomp, every container read-only and unprivileged.
+    // Security: every pod non-root under seccomp, every container read-only and unprivileged,
+    // of the image the kustomization names.
+    let image = kustomized_image(&venv, &manifests());
     for owner in [coordinator, workers] {
         let pod = &owner["spec"]["template"]["spec"];
         assert_eq!(pod["securityContext"]["runAsNonRoot"], true);
@@ -365,7 +405,7 @@ fn the_manifests_agree_on_ports_slots_graces_and_security() {
             assert_eq!(context["readOnlyRootFilesystem"], true);
             assert_eq!(context["allowPrivilegeEscalation"], false);
             assert_eq!(context["capabilities"]["drop"], serde_json::json!(["ALL"]));
-            assert_eq!(container["image"], "trot:latest");
+            assert_eq!(container["image"], image);
             assert_eq!(container["imagePullPolicy"], "IfNotPresent");
         }
     }
@@ -385,6 +425,7 @@ fn the_manifests_agree_on_ports_slots_graces_and_security() {
     );
     assert_eq!(admitted["ports"][0]["port"], grpc_port);
     assert_eq!(policy["spec"]["ingress"][1]["ports"][0]["port"], probe_port);
+    assert_eq!(policy["spec"]["ingress"][2]["ports"][0]["port"], http_port);
     let policy = find(&docs, "NetworkPolicy", "trot-worker");
     assert_eq!(
         policy["spec"]["podSelector"]["matchLabels"],
@@ -396,6 +437,59 @@ fn the_manifests_agree_on_ports_slots_graces_and_security() {
     );
     let budget = find(&docs, "PodDisruptionBudget", "trot-worker");
     assert_eq!(budget["spec"]["selector"]["matchLabels"], labels(workers));
+}
+
+/// The image the kustomization in `manifests` names: `newName:newTag` of its `trot` entry.
+fn kustomized_image(venv: &Path, manifests: &Path) -> String {
+    let kustomization = documents(venv, &[manifests.join("kustomization.yaml")]);
+    let images = kustomization[0]["images"].as_array().expect("images");
+    assert_eq!(images.len(), 1, "{images:?}");
+    assert_eq!(images[0]["name"], "trot", "{images:?}");
+    format!(
+        "{}:{}",
+        images[0]["newName"].as_str().expect("newName"),
+        images[0]["newTag"].as_str().expect("newTag")
+    )
+}
+
+#[test]
+fn the_image_is_named_once_in_the_kustomization_and_every_container_takes_it() {
+    let Some(venv) = tools() else { return };
+    let folder = temp_dir();
+    let copy = folder.path().join("kubernetes");
+    std::fs::create_dir(&copy).unwrap();
+    for entry in std::fs::read_dir(manifests()).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "yaml") {
+            std::fs::copy(&path, copy.join(path.file_name().unwrap())).unwrap();
+        }
+    }
+    let kustomization = copy.join("kustomization.yaml");
+    let text = std::fs::read_to_string(&kustomization).unwrap();
+    let renamed = text
+        .replace(
+            "    newName: trot\n",
+            "    newName: registry.example.com/trot\n",
+        )
+        .replace("    newTag: latest\n", "    newTag: \"0.1.0\"\n");
+    assert_ne!(renamed, text, "no newName and newTag to set in {text}");
+    std::fs::write(&kustomization, renamed).unwrap();
+
+    let docs = documents(&venv, &[rendered(&copy, folder.path())]);
+    let images: Vec<&Value> = docs
+        .iter()
+        .filter_map(|d| d["spec"]["template"]["spec"]["containers"].as_array())
+        .flatten()
+        .map(|c| &c["image"])
+        .collect();
+    assert_eq!(
+        images.len(),
+        2,
+        "the coordinator's and the workers' containers"
+    );
+    for image in images {
+        assert_eq!(image, "registry.example.com/trot:0.1.0");
+    }
 }
 
 // --- The external scaler ---------------------------------------------------------------------

@@ -6,6 +6,9 @@
 # Port 50052 (--probe-listen): plain text, no token, for what can do neither: the kubelet's
 # gRPC probes and KEDA. It serves grpc.health.v1 and KEDA's external scaler only, never runs
 # or workers (docs/cluster.md, "Probes and autoscaling").
+# Port 9090 (--http-listen): Prometheus metrics (/metrics) and the dashboard, TLS with the
+# same certificate, the client token on everything but the dashboard's page
+# (docs/operations.md); the pod's prometheus.io annotations say where to scrape.
 apiVersion: v1
 kind: Service
 metadata:
@@ -29,6 +32,10 @@ spec:
       port: 50052
       targetPort: probe
       appProtocol: grpc
+    - name: http
+      port: 9090
+      targetPort: http
+      appProtocol: https
 ---
 apiVersion: apps/v1
 kind: StatefulSet
@@ -51,6 +58,13 @@ spec:
       labels:
         app.kubernetes.io/name: trot
         app.kubernetes.io/component: coordinator
+      # For a Prometheus that discovers pods by these annotations (its scrape job supplies
+      # the CA and the client token: deploy/kubernetes/README.md, "Metrics").
+      annotations:
+        prometheus.io/scrape: "true"
+        prometheus.io/scheme: https
+        prometheus.io/port: "9090"
+        prometheus.io/path: /metrics
     spec:
       # It calls no Kubernetes API.
       automountServiceAccountToken: false
@@ -70,14 +84,15 @@ spec:
       containers:
         - name: coordinator
           # Built by deploy/container/build.sh and loaded into the cluster's nodes (or pushed
-          # to your registry under a name of yours): IfNotPresent, since `latest` would
-          # otherwise always be pulled.
+          # to your registry: name it once, in kustomization.yaml's images). IfNotPresent,
+          # since `latest` would otherwise always be pulled.
           image: trot:latest
           imagePullPolicy: IfNotPresent
           args:
             - coordinator
             - --listen=0.0.0.0:50051
             - --probe-listen=0.0.0.0:50052
+            - --http-listen=0.0.0.0:9090
             - --data=/data
             - --tls-cert=/etc/trot/server.pem
             - --tls-key=/etc/trot/server-key.pem
@@ -89,6 +104,8 @@ spec:
               containerPort: 50051
             - name: probe
               containerPort: 50052
+            - name: http
+              containerPort: 9090
           # Kubernetes' own gRPC probes (grpc.health.v1, plain text) on the probe port. Until
           # the store is open and the runs resumed nothing answers; the startup probe allows
           # two minutes for that before liveness counts.

@@ -39,6 +39,7 @@ spec:
           type: RuntimeDefault
       containers:
         - name: worker
+          # Named once for every container in kustomization.yaml's images.
           image: trot:latest
           imagePullPolicy: IfNotPresent
           args:

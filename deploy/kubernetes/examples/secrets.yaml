@@ -4,6 +4,7 @@
 #
 # trot-coordinator: its certificate and key, and both tokens (it checks them).
 # trot-worker: the CA that signed the coordinator's certificate, and the worker token.
+# trot-client: for a client inside the cluster, the CA and the client token.
 apiVersion: v1
 kind: Secret
 metadata:
@@ -25,3 +26,13 @@ type: Opaque
 stringData:
   ca.pem: "-----BEGIN CERTIFICATE----- (ca.pem from trot certs) -----END CERTIFICATE-----"
   worker-token: "(worker-token from trot certs)"
+---
+apiVersion: v1
+kind: Secret
+metadata:
+  name: trot-client
+  namespace: trot
+type: Opaque
+stringData:
+  ca.pem: "-----BEGIN CERTIFICATE----- (ca.pem from trot certs) -----END CERTIFICATE-----"
+  client-token: "(client-token from trot certs)"
