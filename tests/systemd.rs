@@ -1,7 +1,9 @@
 //! deploy/systemd/'s units: `systemd-analyze verify` accepts them without a warning (an
 //! unknown or misspelt key is only a warning to systemd, so any output fails here), every
-//! flag their ExecStart passes is one `trot` has, stopping drains (SIGTERM, a stop timeout
-//! longer than the drain's grace) and the hardening options are there. Without
+//! flag their ExecStart passes is one `trot` has, each loads only the secrets its service
+//! needs and reads an environment file, the coordinator serves its HTTP port, stopping drains
+//! (SIGTERM, a stop timeout longer than the drain's grace) and the hardening options are
+//! there. Without
 //! systemd-analyze the verify test skips, saying so (under CI, which has it, it fails).
 
 use crate::support::{repo_root, skip_unless, temp_dir, trot, trot_binary};
@@ -101,4 +103,54 @@ fn the_units_drain_on_stop_and_are_hardened() {
             assert!(text.lines().any(|l| l == option), "{unit}: no {option}");
         }
     }
+}
+
+#[test]
+fn each_unit_loads_only_its_secrets_reads_an_environment_file_and_the_coordinator_serves_http() {
+    for (unit, secrets, environment) in [
+        (
+            "trot-coordinator.service",
+            &[
+                "server.pem",
+                "server-key.pem",
+                "worker-token",
+                "client-token",
+            ][..],
+            "-/etc/trot/coordinator.env",
+        ),
+        (
+            "trot-worker@.service",
+            &["ca.pem", "worker-token"][..],
+            "/etc/trot/worker.env",
+        ),
+    ] {
+        let keys = keys(&unit_text(unit));
+        let loaded: Vec<String> = keys
+            .iter()
+            .filter(|(k, _)| k == "LoadCredential")
+            .map(|(_, v)| v.clone())
+            .collect();
+        let expected: Vec<String> = secrets
+            .iter()
+            .map(|name| format!("{name}:/etc/trot/{name}"))
+            .collect();
+        assert_eq!(loaded, expected, "{unit}");
+        let files: Vec<&str> = keys
+            .iter()
+            .filter(|(k, _)| k == "EnvironmentFile")
+            .map(|(_, v)| v.as_str())
+            .collect();
+        assert_eq!(files, [environment], "{unit}");
+    }
+    let keys: HashMap<String, String> = keys(&unit_text(UNITS[0])).into_iter().collect();
+    let exec = &keys["ExecStart"];
+    assert!(
+        exec.contains("--http-listen ${TROT_HTTP_LISTEN}") && exec.contains("--tls-cert "),
+        "{exec}"
+    );
+    assert!(
+        keys["Environment"].contains("TROT_HTTP_LISTEN=0.0.0.0:9090"),
+        "{}",
+        keys["Environment"]
+    );
 }
