@@ -1,7 +1,8 @@
 //! Studies end to end on real processes: `trot study split` on a coordinator with workers
 //! writes a complete report, a tiny `trot study strategies` completes with paired seeds and a
 //! report naming each strategy, its configurations start from the same initial gait per seed
-//! index, the study outlives a coordinator restart, and one SIGKILLed mid-study finishes as if
+//! index, the study outlives a coordinator restart (its report, written again after a worker
+//! left, counts the workers that evaluated it), and one SIGKILLed mid-study finishes as if
 //! undisturbed, its follower carrying on; a local-cluster study; and bad studies
 //! (duplicates, budgets that do not divide, an existing output folder, an unknown id) are
 //! refused with nothing created or overwritten. Budgets are tiny: the report's contents are
@@ -14,6 +15,7 @@ use crate::support::{
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
+use trot_harness::Signal;
 
 /// How long a study may take to show in `trot study list` or to say it waits.
 const PROMPTLY: Duration = Duration::from_secs(20);
@@ -115,7 +117,7 @@ fn a_tiny_strategies_study_completes_and_its_report_names_each_strategy() {
 }
 
 #[test]
-fn a_split_study_runs_on_the_cluster_writes_its_report_and_outlives_a_restart() {
+fn a_split_study_runs_on_the_cluster_writes_its_report_outlives_a_restart_and_counts_its_workers() {
     let mut cluster = Cluster::start(2);
     let out = temp_dir();
     let report = out.path().join("report");
@@ -176,6 +178,27 @@ fn a_split_study_runs_on_the_cluster_writes_its_report_and_outlives_a_restart() 
     cluster.restart_coordinator();
     let after = json_of(&cluster.client(&["study", "get", &id, "--json"]));
     assert_eq!(after, study);
+    // The report counts the workers that evaluated the study (the store's), not those still
+    // connected: one of the two is gone before it is written again.
+    let served: std::collections::BTreeSet<String> = study["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|r| {
+            let status = cluster.run_status(r["id"].as_str().unwrap());
+            let names = status["workers"].as_array().unwrap().clone();
+            names.into_iter().map(|n| n.as_str().unwrap().to_string())
+        })
+        .collect();
+    assert_eq!(
+        served.len(),
+        2,
+        "both workers evaluated the study: {served:?}"
+    );
+    cluster.signal_worker(1, Signal::Kill);
+    wait_for("the killed worker to leave", PATIENCE, || {
+        (cluster.workers().len() == 1).then_some(())
+    });
     let forced = cluster.client(&[
         "study",
         "report",
@@ -188,6 +211,15 @@ fn a_split_study_runs_on_the_cluster_writes_its_report_and_outlives_a_restart() 
         forced.status.success(),
         "{}",
         String::from_utf8_lossy(&forced.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(report.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["workers"], 2, "{summary}");
+    let markdown = std::fs::read_to_string(report.join("report.md")).unwrap();
+    assert!(
+        markdown.contains("2 workers evaluated its candidates"),
+        "{markdown}"
     );
 }
 

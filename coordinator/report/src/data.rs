@@ -26,9 +26,6 @@ pub struct StudyData {
     pub robot: String,
     /// What its runs require of their workers (RunSpec.requires, e.g. `simulator=pybullet`).
     pub requires: Vec<String>,
-    /// Episodes the cluster could simulate at once while the study ran: the slots of the
-    /// workers offering what its runs require.
-    pub worker_slots: u32,
     pub configs: Vec<ConfigData>,
     /// The long window each run's best gait was assessed on (s), for a duration study with an
     /// assessment (StudySpec.assessment); none otherwise.
@@ -67,6 +64,9 @@ pub struct RunData {
     pub rounds: Vec<RoundData>,
     /// Forward distance of the best gait on the study's long window (m), once assessed.
     pub assessed_fitness: Option<f64>,
+    /// The names of the workers that evaluated its candidates, as the store records them
+    /// (Run.workers); their slots are not recorded.
+    pub workers: Vec<String>,
 }
 
 #[derive(Debug, Clone)]

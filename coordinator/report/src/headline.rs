@@ -43,24 +43,26 @@ fn row(config: &ConfigSummary) -> Vec<String> {
     ]
 }
 
-/// The study's speed-up in a sentence. The slots are those connected when the report was
-/// written; 0 (none connected any more) leaves the bound out.
+/// The study's speed-up in a sentence, and the workers that served it. It has no stated
+/// bound: that would be the slots that served the study, which the store does not record.
 pub fn cluster_line(summary: &StudySummary) -> String {
     let cluster = &summary.cluster;
-    let slots = match summary.worker_slots {
-        0 => String::new(),
-        n => format!("'s {n} worker slots"),
-    };
-    let bound = match summary.worker_slots {
-        0 => String::new(),
-        n => format!(" (at most {n}x)"),
-    };
     format!(
-        "All {} runs: {:.1} s on the cluster{slots} for {:.1} s of episodes, a speed-up of {} \
-         over one worker{bound}.",
+        "All {} runs: {:.1} s on the cluster ({}) for {:.1} s of episodes, a speed-up of {} \
+         over one worker slot.",
         summary.configs.iter().map(|c| c.runs).sum::<usize>(),
         cluster.wall_s,
+        served_by(summary.workers),
         cluster.sequential_s,
         times(cluster.speedup),
     )
+}
+
+/// Which workers served the study, in words.
+pub fn served_by(workers: usize) -> String {
+    match workers {
+        0 => "no worker evaluated a candidate".to_string(),
+        1 => "1 worker evaluated its candidates".to_string(),
+        n => format!("{n} workers evaluated its candidates"),
+    }
 }

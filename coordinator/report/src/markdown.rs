@@ -24,10 +24,7 @@ pub fn report(summary: &StudySummary, plots: &[Plot], film: &[Plot]) -> String {
         kind_name(summary.kind),
         summary.robot,
         summary.configs.len(),
-        match summary.worker_slots {
-            0 => "no worker able to serve it connected when the report was written".to_string(),
-            n => format!("{n} worker slots able to serve it connected when the report was written"),
-        },
+        headline::served_by(summary.workers),
     );
     md += "## Results\n\n";
     md += &headline::table(summary).markdown();

@@ -6,7 +6,9 @@
 //!
 //! The speed-up is the study's, not a configuration's: the runs of a study share the cluster's
 //! slots side by side, so one run's wall time includes its turns behind the others and says
-//! nothing about parallelism on its own.
+//! nothing about parallelism on its own. The workers are those that served the study, as the
+//! store records them per evaluation (not those connected when the report is written); it
+//! records no worker's slots, so the speed-up has no stated bound.
 
 use super::data::{ConfigData, RoundData, RunData, StudyData, StudyKind};
 use super::error::ReportError;
@@ -22,7 +24,8 @@ pub struct StudySummary {
     pub kind: StudyKind,
     pub robot: String,
     pub requires: Vec<String>,
-    pub worker_slots: u32,
+    /// Distinct workers that evaluated the study's candidates (by name, over every run).
+    pub workers: usize,
     pub configs: Vec<ConfigSummary>,
     pub cluster: ClusterUse,
     /// A duration study with an assessment: long-window speed against training CPU seconds.
@@ -37,7 +40,8 @@ pub struct ClusterUse {
     pub wall_s: f64,
     /// Every episode's simulation time, summed (s): one worker doing it all.
     pub sequential_s: f64,
-    /// sequential_s / wall_s: at most the number of worker slots.
+    /// sequential_s / wall_s: at most the slots that served the study, which the store does
+    /// not record.
     pub speedup: Option<f64>,
 }
 
@@ -118,7 +122,7 @@ pub fn summarise(study: &StudyData) -> Result<StudySummary, ReportError> {
         kind: study.kind,
         robot: study.robot.clone(),
         requires: study.requires.clone(),
-        worker_slots: study.worker_slots,
+        workers: workers_of(study),
         configs: study
             .configs
             .iter()
@@ -156,6 +160,17 @@ fn cluster_use(study: &StudyData) -> ClusterUse {
         sequential_s,
         speedup: (wall_s > 0.0).then(|| sequential_s / wall_s),
     }
+}
+
+/// How many distinct workers evaluated the study's candidates, over all its runs.
+fn workers_of(study: &StudyData) -> usize {
+    study
+        .configs
+        .iter()
+        .flat_map(|c| &c.runs)
+        .flat_map(|r| &r.workers)
+        .collect::<std::collections::BTreeSet<_>>()
+        .len()
 }
 
 /// `config`'s final distance minus `first`'s, seed index by seed index where both succeeded;

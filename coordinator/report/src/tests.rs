@@ -48,7 +48,6 @@ fn study(kind: StudyKind) -> StudyData {
         kind,
         robot: "trotbot".into(),
         requires: vec!["simulator=rapier".into()],
-        worker_slots: 4,
         configs,
         assessment_s: None,
         assessment_starts: None,
@@ -81,6 +80,10 @@ fn run(config: usize, seed: u32, iterations: u32, candidates: u32) -> RunData {
         episode_s: 100.0,
         rounds,
         assessed_fitness: None,
+        workers: vec![
+            format!("worker-{}", seed % 2),
+            format!("worker-{}", 2 + config % 2),
+        ],
     }
 }
 
@@ -233,6 +236,38 @@ fn tables_and_summary_hold_every_run() {
     assert!((cluster["speedup"].as_f64().unwrap() - sequential / wall).abs() < 1e-12);
     assert!(summary.table.starts_with("config"));
     assert!(summary.table.contains("2.100 ± 0.248"), "{}", summary.table);
+}
+
+#[test]
+fn the_workers_counted_are_those_that_evaluated_its_runs_and_the_speed_up_has_no_bound() {
+    // Twelve runs named by four workers between them, each run by two (tests.rs's `run`):
+    // whoever is connected when the report is written plays no part.
+    let mut study = study(StudyKind::Split);
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("report");
+    write(&study, &out, false, None).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&read(&out.join("summary.json"))).unwrap();
+    assert_eq!(json["workers"], 4, "{json}");
+    assert!(json.get("worker_slots").is_none(), "{json}");
+    let markdown = read(&out.join("report.md"));
+    assert!(
+        markdown.contains("4 workers evaluated its candidates"),
+        "{markdown}"
+    );
+    assert!(markdown.contains("over one worker slot."), "{markdown}");
+    assert!(!markdown.contains("(at most"), "{markdown}");
+
+    // One worker serving every run is one, however many runs name it.
+    for run in study.configs.iter_mut().flat_map(|c| &mut c.runs) {
+        run.workers = vec!["only".into()];
+    }
+    let again = root.path().join("again");
+    write(&study, &again, false, None).unwrap();
+    let markdown = read(&again.join("report.md"));
+    assert!(
+        markdown.contains("1 worker evaluated its candidates"),
+        "{markdown}"
+    );
 }
 
 #[test]

@@ -136,18 +136,7 @@ async fn gather(
             });
         }
     }
-    // Only the slots of workers that offer what the study's runs require serve it (a mixed
-    // cluster's other kinds do not).
     let requires = spec.base.as_ref().map_or(&[][..], |b| &b.requires[..]);
-    let worker_slots = client
-        .list_workers(proto::ListWorkersRequest {})
-        .await?
-        .into_inner()
-        .workers
-        .iter()
-        .filter(|w| requires.iter().all(|r| w.capabilities.contains(r)))
-        .map(|w| w.slots)
-        .sum();
     let data = StudyData {
         id: study.id.clone(),
         name: spec.name.clone(),
@@ -159,7 +148,6 @@ async fn gather(
         },
         requires: requires.to_vec(),
         robot: spec.base.map(|b| b.robot).unwrap_or_default(),
-        worker_slots,
         configs,
         assessment_s: spec.assessment.map(|a| a.duration),
         assessment_starts: spec.assessment.and_then(|a| a.starts).map(|s| {
@@ -238,5 +226,7 @@ fn run_data(run: &proto::Run, seed_index: u32) -> RunData {
         episode_s: times.map(|t| t.episodes).sum(),
         rounds,
         assessed_fitness: None,
+        // From the store: the workers of its evaluations, whoever is connected now.
+        workers: run.workers.clone(),
     }
 }
