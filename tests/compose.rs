@@ -3,11 +3,14 @@
 //! killed, the coordinator restarted and another worker cut off the network and put back:
 //! every run ends equal to its twin on an undisturbed local cluster, each evaluation stored
 //! once. Then `docker-compose down` keeps the store's volume, and `up` again resumes a run
-//! left unfinished. Needs Docker and docker-compose (skips without them; CI has them).
+//! left unfinished. The containers hold only their share of the secrets, and the
+//! coordinator's HTTP port answers the host over TLS with metrics behind the client token.
+//! Needs Docker and docker-compose, and curl for the HTTP port (each test skips, saying so,
+//! without them; under CI, which has them, it fails).
 
 use crate::support::{
-    Compose, PATIENCE, assert_equal_to_twins, finish_within, json_of, temp_dir, trot_binary,
-    undisturbed, wait_for,
+    Compose, PATIENCE, assert_equal_to_twins, curl_get, finish_within, have, json_of, temp_dir,
+    trot_binary, undisturbed, wait_for,
 };
 use std::process::{Command, Stdio};
 use std::time::Instant;
@@ -137,4 +140,35 @@ fn a_study_on_compose_outlives_a_killed_worker_a_restarted_coordinator_and_a_cut
     finished.push(resumed);
     compose.compose(&["stop"]);
     assert_equal_to_twins(&finished, &twins, &data);
+}
+
+#[test]
+fn the_containers_get_only_their_secrets_and_the_http_port_serves_metrics_behind_the_token() {
+    if !Compose::available() || !have("curl", "Debian's curl package") {
+        return;
+    }
+    let compose = Compose::new();
+    // Neither the CA's key nor the client certificate's key is handed to the containers.
+    assert_eq!(
+        compose.installed_secrets(),
+        [
+            "ca.pem",
+            "client-token",
+            "server-key.pem",
+            "server.pem",
+            "worker-token"
+        ]
+    );
+    compose.up(1);
+    let metrics = format!("{}/metrics", compose.http_url());
+    let ca = compose.secret("ca.pem");
+    let (code, body) = curl_get(&metrics, None, Some(&ca));
+    assert_eq!(code, 401, "metrics without the token: {body}");
+    let token = std::fs::read_to_string(compose.secret("client-token")).unwrap();
+    let (code, body) = curl_get(&metrics, Some(token.trim()), Some(&ca));
+    assert_eq!(code, 200, "{body}");
+    assert!(
+        body.contains("# TYPE trot_workers_connected gauge") && body.ends_with("# EOF\n"),
+        "{body}"
+    );
 }

@@ -9,7 +9,8 @@
 //! that is a failure.
 
 use crate::support::{
-    Cluster, PATIENCE, coordinator, repo_root, skip_unless, temp_dir, trot, wait_for, wait_until,
+    Cluster, PATIENCE, coordinator, curl_get as get, have, repo_root, temp_dir, trot, wait_for,
+    wait_until,
 };
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -17,36 +18,6 @@ use std::process::{Child, Command, Stdio};
 use trot_harness::{ClientTls, WorkerConfig};
 
 const TOKEN: &str = "metrics-test-client-token";
-
-/// Whether `tool` runs here; without it the test skips, saying so, or fails in CI
-/// ([`skip_unless`]).
-fn have(tool: &str, installs: &str) -> bool {
-    let found = Command::new(tool)
-        .arg("--version")
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
-    skip_unless(found, format_args!("{tool} ({installs} installs it)"))
-}
-
-/// GETs `url` with curl, with `token` as a bearer header and `ca` trusted if given; returns
-/// the status code and the body.
-fn get(url: &str, token: Option<&str>, ca: Option<&str>) -> (u16, String) {
-    let mut curl = Command::new("curl");
-    curl.args(["-sS", "--max-time", "10", "-w", "\n%{http_code}"]);
-    if let Some(token) = token {
-        curl.args(["-H", &format!("Authorization: Bearer {token}")]);
-    }
-    if let Some(ca) = ca {
-        curl.args(["--cacert", ca]);
-    }
-    let output = curl.arg(url).output().expect("running curl");
-    assert!(output.status.success(), "curl {url}: {output:?}");
-    let text = String::from_utf8(output.stdout).expect("UTF-8");
-    let (body, code) = text.rsplit_once('\n').expect("a status code");
-    (code.parse().expect("a numeric status"), body.to_string())
-}
 
 /// A coordinator requiring the client token, with its HTTP port; client commands carry the
 /// token. `tls`: serving the certificates `trot certs` made in that folder.

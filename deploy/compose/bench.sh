@@ -1,7 +1,8 @@
 #!/bin/sh
 # Measures the Compose recipe on this machine: the time from `docker-compose up` to the first
 # evaluation stored, and a split study's wall time on 1 and on 2 workers (one slot each).
-# Needs the image (deploy/container/build.sh) and the `trot` binary on PATH or in TROT.
+# Needs the image (deploy/container/build.sh), the `trot` binary on PATH or in TROT, and root
+# (install-secrets.sh gives the secrets to the image's user).
 #
 #   deploy/compose/bench.sh [STUDY OPTIONS]    (default: --evaluations 80 --seeds 2)
 set -eu
@@ -10,19 +11,20 @@ trot=${TROT:-trot}
 study=${*:---evaluations 80 --seeds 2}
 work=$(mktemp -d)
 project=trot-bench-$$
-export TROT_SECRETS="$work/secrets" TROT_PORT=${TROT_PORT:-50951}
+certs="$work/certs"
+export TROT_SECRETS="$work/secrets" TROT_PORT=${TROT_PORT:-50951} TROT_HTTP_PORT=${TROT_HTTP_PORT:-9951}
 compose() { docker-compose -p "$project" -f "$here/compose.yaml" "$@" >/dev/null 2>&1; }
 trap 'compose down --volumes --timeout 1; rm -rf "$work"' EXIT
-"$trot" certs --out "$TROT_SECRETS" --server-name localhost --server-name 127.0.0.1 \
+"$trot" certs --out "$certs" --server-name localhost --server-name 127.0.0.1 \
     --server-name coordinator >/dev/null
-chown 10001 "$TROT_SECRETS"/* && chmod 0640 "$TROT_SECRETS"/*
-client="--coordinator https://127.0.0.1:$TROT_PORT --tls-ca $TROT_SECRETS/ca.pem --token-file $TROT_SECRETS/client-token"
+"$here/install-secrets.sh" "$certs" "$TROT_SECRETS" >/dev/null
+client="--coordinator https://127.0.0.1:$TROT_PORT --tls-ca $certs/ca.pem --token-file $certs/client-token"
 now() { date +%s.%N; }
 seconds() { awk "BEGIN { printf \"%.1f\", $1 - $2 }"; }
 
 start=$(now)
 compose up -d --scale worker=1
-until "$trot" health --coordinator "https://127.0.0.1:$TROT_PORT" --tls-ca "$TROT_SECRETS/ca.pem" \
+until "$trot" health --coordinator "https://127.0.0.1:$TROT_PORT" --tls-ca "$certs/ca.pem" \
     --timeout 1 >/dev/null 2>&1; do sleep 0.05; done
 healthy=$(now)
 # shellcheck disable=SC2086

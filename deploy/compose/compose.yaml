@@ -1,14 +1,18 @@
 # trot on Docker Compose: one coordinator (its store on a named volume, a health check that
-# is `trot health`) and workers that wait for it to be healthy. TLS and both tokens come from
-# Compose secrets made by `trot certs` (deploy/README.md, "Docker Compose"): the coordinator
-# listens on its network beyond loopback, so it must have them.
+# is `trot health`, its HTTP port serving Prometheus metrics and the dashboard) and workers
+# that wait for it to be healthy. TLS and both tokens come from Compose secrets
+# (deploy/README.md, "Docker Compose"): the coordinator listens on its network beyond
+# loopback, so it must have them. Each service is given only the files it needs.
 #
-#   deploy/container/build.sh
+#   deploy/container/build.sh      # runs cargo build --release first, unless TROT_BINARY=PATH
+#   trot certs --out certs --server-name coordinator --server-name localhost --server-name 127.0.0.1
+#   sudo deploy/compose/install-secrets.sh certs     # what the containers need, into ./secrets
 #   docker-compose -p trot -f deploy/compose/compose.yaml up -d --scale worker=3
 #
-# Settings from the environment: TROT_IMAGE (trot:latest), TROT_PORT (the host port, on the
-# host's loopback only: 50051), TROT_SECRETS (the folder `trot certs` wrote: ./secrets),
-# TROT_WORKER_SLOTS (1), TROT_LEASE_TIMEOUT (10 s).
+# Settings from the environment: TROT_IMAGE (trot:latest), TROT_PORT (the gRPC port on the
+# host's loopback only: 50051), TROT_HTTP_PORT (the HTTP port, metrics and dashboard, on the
+# host's loopback only: 9090), TROT_SECRETS (the folder install-secrets.sh filled: ./secrets
+# beside this file), TROT_WORKER_SLOTS (1), TROT_LEASE_TIMEOUT (10 s).
 version: "3.8"
 
 x-trot: &trot
@@ -24,6 +28,9 @@ services:
     command:
       - coordinator
       - --listen=0.0.0.0:50051
+      # Metrics (/metrics) and the dashboard: TLS with the same certificate, and the client
+      # token on everything but the dashboard's page (docs/operations.md).
+      - --http-listen=0.0.0.0:9090
       - --data=/data
       - --tls-cert=/run/secrets/server.pem
       - --tls-key=/run/secrets/server-key.pem
@@ -35,6 +42,9 @@ services:
       - trot-data:/data
     ports:
       - "127.0.0.1:${TROT_PORT:-50051}:50051"
+      - "127.0.0.1:${TROT_HTTP_PORT:-9090}:9090"
+    # Its certificate and key, both tokens (it checks them) and the CA (its health check
+    # dials itself through it); never the CA's key or the client certificate's.
     secrets: [ca.pem, server.pem, server-key.pem, worker-token, client-token]
     healthcheck:
       test: ["CMD", "/trot", "health", "--coordinator=https://localhost:50051", "--tls-ca=/run/secrets/ca.pem", "--timeout=2"]
@@ -57,6 +67,7 @@ services:
     # need no shared disk, and a worker that starts again fetches its bundles again.
     tmpfs:
       - /data:uid=10001,gid=10001,mode=0700
+    # The CA that signed the coordinator's certificate, and the worker token: nothing else.
     secrets: [ca.pem, worker-token]
     depends_on:
       coordinator:

@@ -1,20 +1,26 @@
 //! A trot cluster on Docker Compose, as deploy/compose/ ships it: the image built by
-//! deploy/container/build.sh from the binary under test, secrets made by `trot certs`, a
-//! project of its own (its own network and volume), and `trot` client commands run from the
-//! host against it. Everything is removed when dropped.
+//! deploy/container/build.sh from the binary under test, certificates made by `trot certs` and
+//! the containers' share of them installed by deploy/compose/install-secrets.sh, a project of
+//! its own (its own network and volume), and `trot` client commands run from the host against
+//! it. Everything is removed when dropped.
 
 use super::{PATIENCE, free_port, trot_binary, wait_until};
 use std::path::PathBuf;
 use std::process::{Command, Output};
+use std::sync::OnceLock;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The tag the tests build the image under.
 const IMAGE: &str = "trot:test";
-/// The image's user, who must be able to read the secrets.
-const IMAGE_USER: u32 = 10001;
 
 pub struct Compose {
     project: String,
     port: u16,
+    http_port: u16,
+    /// What `trot certs` wrote: the operator's copy, whose CA and client token the host's
+    /// clients use.
+    certs: tempfile::TempDir,
+    /// What install-secrets.sh gave the containers (compose.yaml's TROT_SECRETS).
     secrets: tempfile::TempDir,
     pub lease_timeout: &'static str,
 }
@@ -33,19 +39,15 @@ impl Compose {
         super::skip_unless(available, "a running Docker engine and docker-compose")
     }
 
-    /// Builds the image and makes the secrets; nothing runs yet ([`Compose::up`]).
+    /// Builds the image (once per test process) and makes the secrets as deploy/README.md
+    /// says; nothing runs yet ([`Compose::up`]).
     pub fn new() -> Compose {
-        let built = Command::new(super::repo_root().join("deploy/container/build.sh"))
-            .arg(IMAGE)
-            .env("TROT_BINARY", trot_binary())
-            .output()
-            .expect("running deploy/container/build.sh");
-        assert!(built.status.success(), "building the image: {built:?}");
-        let secrets = super::temp_dir();
-        let certs = super::trot(&[
+        build_image();
+        let certs = super::temp_dir();
+        let made = super::trot(&[
             "certs",
             "--out",
-            secrets.path().to_str().unwrap(),
+            certs.path().to_str().unwrap(),
             "--server-name",
             "localhost",
             "--server-name",
@@ -53,21 +55,35 @@ impl Compose {
             "--server-name",
             "coordinator",
         ]);
-        assert!(certs.status.success(), "trot certs: {certs:?}");
-        // Compose's file secrets are bind mounts with the host's owner and mode: the image's
-        // user owns them, this (root) process still reads them.
-        for entry in std::fs::read_dir(secrets.path()).unwrap() {
-            let path = entry.unwrap().path();
-            std::os::unix::fs::chown(&path, Some(IMAGE_USER), None).unwrap();
-            use std::os::unix::fs::PermissionsExt;
-            std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o640)).unwrap();
-        }
+        assert!(made.status.success(), "trot certs: {made:?}");
+        let secrets = super::temp_dir();
+        let installed = Command::new(super::repo_root().join("deploy/compose/install-secrets.sh"))
+            .arg(certs.path())
+            .arg(secrets.path())
+            .output()
+            .expect("running deploy/compose/install-secrets.sh");
+        assert!(
+            installed.status.success(),
+            "install-secrets.sh: {installed:?}"
+        );
         Compose {
-            project: format!("trot-test-{}", std::process::id()),
+            project: format!("trot-test-{}-{}", std::process::id(), next_project()),
             port: free_port(),
+            http_port: free_port(),
+            certs,
             secrets,
             lease_timeout: "2",
         }
+    }
+
+    /// The files install-secrets.sh gave the containers, sorted.
+    pub fn installed_secrets(&self) -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(self.secrets.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
     }
 
     /// `docker-compose` on the project with `args`; fails the test if it fails.
@@ -92,6 +108,7 @@ impl Compose {
             .args(args)
             .env("TROT_IMAGE", IMAGE)
             .env("TROT_PORT", self.port.to_string())
+            .env("TROT_HTTP_PORT", self.http_port.to_string())
             .env("TROT_SECRETS", self.secrets.path())
             .env("TROT_LEASE_TIMEOUT", self.lease_timeout);
         command
@@ -132,6 +149,11 @@ impl Compose {
         format!("https://127.0.0.1:{}", self.port)
     }
 
+    /// The coordinator's HTTP port (metrics, dashboard) from the host.
+    pub fn http_url(&self) -> String {
+        format!("https://127.0.0.1:{}", self.http_port)
+    }
+
     /// `args` followed by the options that reach the coordinator from the host: its URL, the
     /// CA, and (with `token`) the client token.
     pub fn with_coordinator(&self, args: &[&str], token: bool) -> Vec<String> {
@@ -149,12 +171,9 @@ impl Compose {
         super::trot(&self.with_coordinator(args, true))
     }
 
-    fn secret(&self, name: &str) -> String {
-        self.secrets
-            .path()
-            .join(name)
-            .to_string_lossy()
-            .into_owned()
+    /// The path of `name` in the folder `trot certs` wrote (the host's copy).
+    pub fn secret(&self, name: &str) -> String {
+        self.certs.path().join(name).to_string_lossy().into_owned()
     }
 
     /// Where the coordinator's named volume keeps its files on this host.
@@ -171,4 +190,24 @@ impl Drop for Compose {
             .docker_compose(&["down", "--volumes", "--timeout", "1"])
             .output();
     }
+}
+
+/// A number for each project this test process starts, so that their names differ.
+fn next_project() -> usize {
+    static NEXT: AtomicUsize = AtomicUsize::new(0);
+    NEXT.fetch_add(1, Ordering::Relaxed)
+}
+
+/// Builds the image from the binary under test with deploy/container/build.sh, once per test
+/// process (the tests that use it may run at once).
+fn build_image() {
+    static BUILT: OnceLock<()> = OnceLock::new();
+    BUILT.get_or_init(|| {
+        let built = Command::new(super::repo_root().join("deploy/container/build.sh"))
+            .arg(IMAGE)
+            .env("TROT_BINARY", trot_binary())
+            .output()
+            .expect("running deploy/container/build.sh");
+        assert!(built.status.success(), "building the image: {built:?}");
+    });
 }

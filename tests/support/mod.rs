@@ -8,6 +8,7 @@
 
 mod cluster;
 mod compose;
+mod curl;
 mod raw_worker;
 mod sdk_worker;
 mod skip;
@@ -19,6 +20,7 @@ pub use cluster::{
     Cluster, assert_equal_to_twins, coordinator, counts_of, stored_in, undisturbed, worker_name,
 };
 pub use compose::Compose;
+pub use curl::curl_get;
 pub use raw_worker::{Answer, RawWorker, plausible_outcome};
 pub use sdk_worker::{
     PYBULLET_EVALUATOR, SdkFleet, SdkWorker, TOY_EVALUATOR, sdk_fingerprint, sdk_venv,
@@ -68,6 +70,18 @@ pub fn paper_robot() -> Option<&'static str> {
         "the paper's robot in ../shared beside the repository",
     )
     .then_some("robots/urdf-assembly")
+}
+
+/// Whether `tool` runs here (`tool --version` succeeds); without it the test skips, saying
+/// that `installs` installs it ([`skip_unless`]: under CI it fails).
+pub fn have(tool: &str, installs: &str) -> bool {
+    let found = Command::new(tool)
+        .arg("--version")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    skip_unless(found, format_args!("{tool} ({installs} installs it)"))
 }
 
 /// Every round's strategy state, as `trot run get --json` shows it.
