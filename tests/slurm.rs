@@ -1,18 +1,19 @@
 //! deploy/slurm/ for real: trot.sbatch submitted to a Slurm cluster on this machine (slurmctld
 //! and slurmd on one node, started by deploy/slurm/ci-setup.sh), running the `trot` under test.
-//! A submitted study finishes, its report written, its worker's slots the job's
-//! --cpus-per-task, and submitting it again finds it done. A job sent USR1 mid-study (as
+//! A submitted study finishes, its report written, and submitting it again finds it done; a
+//! job's worker has the job's --cpus-per-task as its slots, and its coordinator's HTTP port
+//! serves metrics with the job's CA and client token (read with curl). A job sent USR1 mid-study (as
 //! `--signal=B:USR1@...` does before a time limit) drains its workers, copies its store to the
-//! job folder and exits 75; submitted again it resumes from that copy and its runs end equal
-//! to their twins on an undisturbed local cluster, each evaluation stored once; so do those of
-//! a job requeued mid-study (SIGTERM to all its processes, then a restart). Skips without
-//! Slurm (CI has it). Without Slurm too: `trot store` copies a running coordinator's folder and
-//! refuses what it cannot copy.
+//! job folder and exits 75 (FAILED, to Slurm); submitted again it resumes from that copy and
+//! its runs end equal to their twins on an undisturbed local cluster, each evaluation stored
+//! once; so do those of a job requeued mid-study (SIGTERM to all its processes, then a
+//! restart). Skips, saying so, without Slurm (under CI, which has it, fails). Without Slurm
+//! too: `trot store` copies a running coordinator's folder and refuses what it cannot copy.
 
 use crate::support::{
     Cluster, Ended, JobFolder, PATIENCE, assert_equal_to_twins, assert_refused, coordinator,
-    json_of, requeue, restore_backup, signal_batch_shell, slurm_available, temp_dir, trot,
-    undisturbed, wait_for,
+    curl_get, have, json_of, requeue, restore_backup, signal_batch_shell, slurm_available,
+    temp_dir, trot, undisturbed, wait_for,
 };
 use std::path::Path;
 use std::time::Instant;
@@ -58,10 +59,7 @@ fn a_study_submitted_with_sbatch_finishes_writes_its_report_and_is_not_run_again
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(job.report().join("summary.json")).unwrap())
             .unwrap();
-    assert_eq!(
-        summary["worker_slots"], 2,
-        "the worker's slots are not --cpus-per-task: {summary}"
-    );
+    assert_eq!(summary["workers"], 1, "one worker on one node: {summary}");
     assert_eq!(
         runs_column(&job.backup(), "state"),
         ["RUN_STATE_SUCCEEDED"; 2],
@@ -91,11 +89,12 @@ fn runs_column(data: &Path, column: &str) -> Vec<String> {
 }
 
 /// A job of LONGER on a new job folder (in a scratch folder), once its coordinator has 10 of
-/// its study's evaluations and the study still runs: the scratch folder, the job folder, the
-/// job's id and the study's.
+/// its study's evaluations and the study still runs, its worker's slots asserted to be the
+/// job's --cpus-per-task: the scratch folder, the job folder, the job's id and the study's.
 fn a_job_mid_study() -> (TempDir, JobFolder, String, String) {
     let scratch = temp_dir();
     let job = JobFolder::new(scratch.path().join("job"));
+    // One CPU per task, where a worker left to its default would take the machine's cores.
     let id = job.submit(LONGER, 1);
     let url = job.coordinator_url(&id, JOB_PATIENCE);
     let study = wait_for("the study on the job's coordinator", PATIENCE, || {
@@ -108,6 +107,22 @@ fn a_job_mid_study() -> (TempDir, JobFolder, String, String) {
         (status["evaluations_done"].as_u64()? >= 10).then_some(status)
     });
     assert_eq!(status["state"], "running", "interrupted too late: {status}");
+    let workers = job
+        .answer(&url, &["workers", "--json"])
+        .expect("the job's workers");
+    assert_eq!(
+        workers[0]["slots"], 1,
+        "the worker's slots are not --cpus-per-task: {workers}"
+    );
+    let http = std::fs::read_to_string(job.path.join("http")).expect("the job's HTTP URL");
+    let token = std::fs::read_to_string(job.cert("client-token")).unwrap();
+    let metrics = format!("{}/metrics", http.trim());
+    let (code, body) = curl_get(&metrics, Some(token.trim()), Some(&job.cert("ca.pem")));
+    assert_eq!(code, 200, "{metrics}: {body}");
+    assert!(
+        body.contains("# TYPE trot_workers_connected gauge"),
+        "{body}"
+    );
     (scratch, job, id, study)
 }
 
@@ -155,7 +170,7 @@ fn assert_resumed_to_the_end(job: &JobFolder, id: &str, study: &str) -> Ended {
 
 #[test]
 fn a_job_sent_usr1_mid_study_drains_and_its_resubmission_ends_equal_to_its_twins() {
-    if !slurm_available() {
+    if !slurm_available() || !have("curl", "Debian's curl package") {
         return;
     }
     let (scratch, job, first, study) = a_job_mid_study();
@@ -164,7 +179,13 @@ fn a_job_sent_usr1_mid_study_drains_and_its_resubmission_ends_equal_to_its_twins
     signal_batch_shell(&first, "USR1");
     let ended = job.wait_for_end(&first, JOB_PATIENCE);
     let to_end = signalled.elapsed();
-    assert_eq!(ended.exit_code, "75:0", "not drained: {}", ended.output);
+    // Drained, which Slurm can only call FAILED (deploy/slurm/README.md says so).
+    assert_eq!(
+        (ended.state.as_str(), ended.exit_code.as_str()),
+        ("FAILED", "75:0"),
+        "not drained: {}",
+        ended.output
+    );
     let drained = ended
         .output
         .lines()
@@ -199,7 +220,7 @@ fn a_job_sent_usr1_mid_study_drains_and_its_resubmission_ends_equal_to_its_twins
 
 #[test]
 fn a_job_requeued_mid_study_resumes_from_its_copy_and_ends_equal_to_its_twins() {
-    if !slurm_available() {
+    if !slurm_available() || !have("curl", "Debian's curl package") {
         return;
     }
     let (scratch, job, id, study) = a_job_mid_study();

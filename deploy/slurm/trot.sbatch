@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # trot on Slurm: a study on one allocation, resumable across jobs (deploy/slurm/README.md).
 #
-#   sbatch --nodes=4 --cpus-per-task=8 --time=2:00:00 deploy/slurm/trot.sbatch FOLDER \
-#       split --evaluations 1000 --candidates 1,2,4,8 --seeds 5
+#   mkdir -p FOLDER    # if --output points into it: Slurm opens that file before this runs
+#   sbatch --nodes=4 --cpus-per-task=8 --time=2:00:00 --output=FOLDER/slurm-%j.out \
+#       deploy/slurm/trot.sbatch FOLDER split --evaluations 1000 --candidates 1,2,4,8 --seeds 5
 #
 # FOLDER (on shared storage) holds the job's certificates, the copy of its store and, at the
 # end, the study's report; the rest of the arguments are `trot study`'s, for the study the
@@ -14,14 +15,16 @@
 # health check. Before the time limit, Slurm sends USR1 to this script alone (--signal=B:...):
 # it forwards it to the workers, which finish their episodes and exit, then stops the
 # coordinator and copies the store to FOLDER with SQLite's online backup. SIGTERM (scancel,
-# preemption, a requeue) does the same. A drained job exits 75: resubmit it, or let Slurm
+# preemption, a requeue) does the same. A drained job exits 75, which Slurm shows as FAILED
+# with ExitCode=75:0 (the study is not lost: its store is copied): resubmit it, or let Slurm
 # requeue it, to carry on.
 #
 # Settings from the environment: TROT (the trot binary: trot on PATH), TROT_LOCAL (a folder on
 # the first node's local disk, for the live store in TROT_LOCAL/trot-$SLURM_JOB_ID: $TMPDIR,
 # or /tmp), TROT_HOST (the name workers
 # dial the coordinator by, one the certificate names: this node's host name), TROT_PORT (0:
-# any free one, written to FOLDER/coordinator), TROT_GRACE (seconds a worker may take to
+# any free one, written to FOLDER/coordinator), TROT_HTTP_PORT (the HTTP port, metrics and
+# dashboard: 0, any free one, its URL written to FOLDER/http), TROT_GRACE (seconds a worker may take to
 # finish its episodes on USR1: 30), TROT_READY_TIMEOUT (seconds for the coordinator to answer:
 # 120).
 #
@@ -60,6 +63,7 @@ shift
 trot=$(command -v "${TROT:-trot}") || die "no trot binary (${TROT:-trot}): set TROT or PATH"
 host=${TROT_HOST:-$(hostname)}
 port=${TROT_PORT:-0}
+http_port=${TROT_HTTP_PORT:-0}
 grace=${TROT_GRACE:-30}
 ready_timeout=${TROT_READY_TIMEOUT:-120}
 slots=${SLURM_CPUS_PER_TASK:-1}
@@ -145,6 +149,7 @@ fi
 
 
 "$trot" coordinator --listen "0.0.0.0:$port" --listen-file "$local_folder/listen" \
+    --http-listen "0.0.0.0:$http_port" --http-listen-file "$local_folder/http" \
     --data "$data" --tls-cert "$certs/server.pem" --tls-key "$certs/server-key.pem" \
     --worker-token-file "$certs/worker-token" --client-token-file "$certs/client-token" &
 coordinator=$!
@@ -167,7 +172,10 @@ until [ -n "$url" ] && "$trot" health --coordinator "$url" --tls-ca "$certs/ca.p
     sleep 0.2
 done
 echo "$url" >"$folder/coordinator.partial" && mv "$folder/coordinator.partial" "$folder/coordinator"
-log "coordinator ready at $url (trot study list --coordinator $url ${client[*]})"
+http_address=$(cat "$local_folder/http")
+http_url="https://$host:${http_address##*:}"
+echo "$http_url" >"$folder/http.partial" && mv "$folder/http.partial" "$folder/http"
+log "coordinator ready at $url (trot study list --coordinator $url ${client[*]}); metrics and dashboard at $http_url/"
 
 srun --nodes="$nodes" --ntasks="$nodes" --ntasks-per-node=1 --cpus-per-task="$slots" \
     "$trot" worker --coordinator "$url" --tls-ca "$certs/ca.pem" \

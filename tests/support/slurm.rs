@@ -143,7 +143,8 @@ impl JobFolder {
         self.path.join("report")
     }
 
-    fn cert(&self, name: &str) -> String {
+    /// The path of `name` in the job folder's `certs/`.
+    pub fn cert(&self, name: &str) -> String {
         self.path
             .join("certs")
             .join(name)
