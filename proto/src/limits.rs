@@ -1,7 +1,8 @@
 //! The wire's limits, defined once for every side: the coordinator's server, the `trot`
 //! client and the worker's client all configure their gRPC codecs with
 //! [`MAX_MESSAGE_BYTES`], and the coordinator and the worker check bundles against
-//! [`MAX_BUNDLE_BYTES`], so that a bundle one side accepts the others can send and receive.
+//! [`MAX_BUNDLE_BYTES`] and [`MAX_BUNDLE_FILES`], so that a bundle one side accepts the others
+//! can send and receive.
 //! A worker's stream must say Hello within [`HELLO_TIMEOUT`] and announce at most
 //! [`MAX_SLOTS`] slots, which `trot worker --slots` checks too. ListRuns answers pages of
 //! [`DEFAULT_PAGE_SIZE`] runs unless asked for another size, of at most [`MAX_PAGE_SIZE`].
@@ -12,6 +13,11 @@ use std::time::Duration;
 
 /// Largest packed robot bundle accepted (bytes), so that a bad request cannot exhaust memory.
 pub const MAX_BUNDLE_BYTES: usize = 64 << 20;
+
+/// Most files in a packed robot bundle: far more than a robot's URDF and meshes, few enough
+/// that checking a bundle's paths (sorted, each against its neighbour) stays a matter of
+/// milliseconds. Checked before any path is.
+pub const MAX_BUNDLE_FILES: usize = 10_000;
 
 /// Largest gRPC message accepted or sent (bytes): a bundle of [`MAX_BUNDLE_BYTES`] and its
 /// envelope (the request's spec, the file paths and protobuf framing).

@@ -15,8 +15,9 @@ use crate::manifest::Manifest;
 use sha2::{Digest, Sha256};
 use std::path::{Component, Path, PathBuf};
 
-/// Largest packed bundle accepted (bytes): the wire's limit, defined in trot-proto.
-use trot_proto::limits::MAX_BUNDLE_BYTES;
+/// Largest packed bundle accepted (bytes) and most files in it: the wire's limits, defined in
+/// trot-proto.
+use trot_proto::limits::{MAX_BUNDLE_BYTES, MAX_BUNDLE_FILES};
 
 /// A bundle's files, sorted by path.
 #[derive(Debug, Clone, PartialEq)]
@@ -77,25 +78,24 @@ impl PackedBundle {
         self.files.iter().map(|(p, c)| p.len() + c.len()).sum()
     }
 
-    /// Checks a received bundle: its size, its paths (relative, inside the folder, each once),
-    /// when `expected` is given its hash, and its manifest (naming a URDF among its files).
+    /// Checks a received bundle: its file count and size, its paths (relative, inside the
+    /// folder, each once), when `expected` is given its hash, and its manifest (naming a URDF
+    /// among its files). Its cost grows as n log n in its n files, at most
+    /// [`MAX_BUNDLE_FILES`]: the count is checked first.
     pub fn check(&self, expected: Option<&str>) -> Result<(), BundleError> {
+        if self.files.len() > MAX_BUNDLE_FILES {
+            return refuse(format!(
+                "{} files, more than the {MAX_BUNDLE_FILES} allowed",
+                self.files.len()
+            ));
+        }
         if self.size() > MAX_BUNDLE_BYTES {
             return refuse(format!(
                 "{} bytes, more than the {MAX_BUNDLE_BYTES} allowed",
                 self.size()
             ));
         }
-        for (i, (path, _)) in self.files.iter().enumerate() {
-            if !is_plain_relative(path) {
-                return refuse(format!(
-                    "file path '{path}' is not relative to the bundle folder"
-                ));
-            }
-            if self.files[..i].iter().any(|(earlier, _)| earlier == path) {
-                return refuse(format!("file path '{path}' appears twice"));
-            }
-        }
+        self.check_paths()?;
         if let Some(expected) = expected {
             let actual = self.hash();
             if actual != expected {
@@ -103,6 +103,22 @@ impl PackedBundle {
             }
         }
         self.check_manifest()
+    }
+
+    /// Every path plain and relative ([`is_plain_relative`]), and none twice: the paths
+    /// sorted, each compared with the next.
+    fn check_paths(&self) -> Result<(), BundleError> {
+        if let Some((path, _)) = self.files.iter().find(|(path, _)| !is_plain_relative(path)) {
+            return refuse(format!(
+                "file path '{path}' is not relative to the bundle folder"
+            ));
+        }
+        let mut paths: Vec<&str> = self.files.iter().map(|(path, _)| path.as_str()).collect();
+        paths.sort_unstable();
+        match paths.windows(2).find(|pair| pair[0] == pair[1]) {
+            Some(pair) => refuse(format!("file path '{}' appears twice", pair[0])),
+            None => Ok(()),
+        }
     }
 
     /// A received manifest must parse and name its URDF inside the bundle, among its files:
@@ -235,6 +251,38 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(error.contains("is not among the bundle's files"), "{error}");
+    }
+
+    #[test]
+    fn a_million_files_are_refused_by_their_count_before_any_path_is_checked() {
+        // Every path is empty, which a path check would refuse: the count must speak first.
+        let files = vec![(String::new(), Vec::new()); 1_000_000];
+        let error = PackedBundle { files }.check(None).unwrap_err().to_string();
+        assert!(
+            error.contains("1000000 files, more than the 10000 allowed"),
+            "{error}"
+        );
+    }
+
+    /// trotbot with empty files added, `padding/0` on, up to `count` files in all.
+    fn trotbot_of(count: usize) -> PackedBundle {
+        let mut packed = PackedBundle::pack(&RobotBundle::builtin().unwrap()).unwrap();
+        let padding = (0..count - packed.files.len()).map(|k| (format!("padding/{k}"), vec![]));
+        packed.files.extend(padding);
+        packed
+    }
+
+    #[test]
+    fn a_bundle_of_as_many_files_as_allowed_passes_and_one_more_is_refused() {
+        trotbot_of(MAX_BUNDLE_FILES).check(None).unwrap();
+        let error = trotbot_of(MAX_BUNDLE_FILES + 1)
+            .check(None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("10001 files, more than the 10000 allowed"),
+            "{error}"
+        );
     }
 
     #[test]
