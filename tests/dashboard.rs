@@ -135,6 +135,32 @@ fn the_replay_goes_gzip_compressed_to_a_client_that_accepts_it_and_plain_to_one_
 }
 
 #[test]
+fn a_rough_or_sloped_run_from_a_turned_start_is_replayed_walking_its_scored_distance() {
+    let mut cluster = Cluster::start_from(coordinator().http(), 0);
+    cluster.add_worker();
+    for terrain in ["rough:0.03", "slope:8"] {
+        let id = cluster.create_run(&format!(
+            "{TINY_RUN} --seed 3 --terrain {terrain} --start-yaw 20 --start-offset 0.2"
+        ));
+        let run = cluster.wait_for_end(&id, PATIENCE);
+        assert_eq!(run["state"], "succeeded", "{run}");
+        let (status, body) = request(
+            &cluster.http_url(),
+            "GET",
+            &format!("/api/runs/{id}/replay"),
+            None,
+        );
+        assert_eq!(status, 200, "{body}");
+        let replay: Value = serde_json::from_str(&body).expect("the replay as JSON");
+        assert_eq!(replay["available"], true, "{replay}");
+        assert_eq!(
+            replay["trace"]["fitness"], run["best_fitness"],
+            "{terrain}: the replay walked otherwise than the run scored"
+        );
+    }
+}
+
+#[test]
 fn a_progressing_run_shows_live_in_the_browser_with_its_chart_and_replay_and_cancels_with_the_token()
  {
     let Some(browser) = Browser::start() else {

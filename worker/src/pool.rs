@@ -17,7 +17,8 @@ use crate::gait::Gait;
 use crate::metrics::WorkerMetrics;
 use crate::model::RobotModel;
 use crate::robust::{MAX_CONDITIONS, run_conditions};
-use crate::terrain::{Condition, Terrain};
+use crate::terrain::Condition;
+use crate::wire::settings_and_terrain;
 use std::collections::HashSet;
 use std::sync::{Arc, Mutex, mpsc};
 use std::time::Duration;
@@ -163,9 +164,8 @@ fn simulate(job: &Job, episode_timeout: Duration) -> proto::TaskResult {
         Ok(model) => model,
     };
     let gait: Gait = task.gait.clone().unwrap_or_default().into();
-    let settings = task.settings.unwrap_or_default();
-    let terrain = match Terrain::from_proto(settings.terrain.as_ref()) {
-        Ok(terrain) => terrain,
+    let (settings, terrain) = match settings_and_terrain(&task.settings.unwrap_or_default()) {
+        Ok(both) => both,
         Err(error) => return failure(task.task_id, error.to_string(), false),
     };
     if task.conditions.len() > MAX_CONDITIONS {
@@ -177,7 +177,7 @@ fn simulate(job: &Job, episode_timeout: Duration) -> proto::TaskResult {
     }
     let conditions: Vec<Condition> = task.conditions.iter().map(Condition::from).collect();
     let limit = Some(episode_timeout);
-    match run_conditions(model, &gait, &settings.into(), terrain, &conditions, limit) {
+    match run_conditions(model, &gait, &settings, terrain, &conditions, limit) {
         Ok(outcome) if outcome.fitness.is_finite() => proto::TaskResult {
             task_id: task.task_id,
             result: Some(proto::task_result::Result::Outcome(outcome.into())),

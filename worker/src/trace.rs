@@ -2,10 +2,14 @@
 //! the paper's figure 2) and every driven joint's commanded and measured angle against time.
 //!
 //! A fitness says how far a gait walked, not how; these pictures show how. [`record`] runs
-//! the episode [`run_episode`](crate::episode::run_episode) runs, through the same loop,
-//! watching it without touching it, so its fitness is run_episode's bit for bit.
+//! the episode [`run_episode_in`](crate::episode::run_episode_in) runs in the same scene,
+//! through the same loop, watching it without touching it, so its fitness is that episode's bit
+//! for bit. Given a run's terrain and one of its conditions (its terrain seed, start yaw and
+//! offset), it is the episode a worker scores for that condition: a task of that condition alone
+//! scores exactly the trace's fitness, and a task of K conditions their mean.
 //!
-//! Side views lie in the plane of the robot's forward axis (from its manifest) and world up.
+//! Side views lie in the plane of the robot's heading (its manifest's forward axis, turned by the
+//! start's yaw: the axis its fitness is measured along) and world up.
 //! A collider's outline is the 2-D convex hull of its shape projected onto that plane: the
 //! projection of a convex hull's vertices, or, for the other (convex) shapes such as balls,
 //! capsules and cylinders, of their support points in [`OUTLINE_DIRECTIONS`] directions of
@@ -14,6 +18,7 @@
 use crate::episode::{self, EpisodeError, EpisodeSettings, World};
 use crate::gait::Gait;
 use crate::model::RobotModel;
+use crate::terrain::Scene;
 use rapier3d::math::{Pose, Vector};
 use rapier3d::prelude::Shape;
 use serde::{Deserialize, Serialize};
@@ -37,11 +42,12 @@ pub struct Trace {
     pub actual_deg: Vec<Vec<f64>>,
     /// Side views at evenly spaced moments of the window.
     pub frames: Vec<Frame>,
-    /// The fitness [`run_episode`](crate::episode::run_episode) returns for the same inputs.
+    /// The fitness [`run_episode_in`](crate::episode::run_episode_in) returns for the same
+    /// inputs.
     pub fitness: f64,
 }
 
-/// The robot seen from the side: points are (forward, up) in metres, world frame.
+/// The robot seen from the side: points are (along the heading, up) in metres, world frame.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Frame {
     /// Seconds since the window started.
@@ -52,14 +58,15 @@ pub struct Frame {
     pub base: [f64; 2],
 }
 
-/// Runs `gait` on `model` as [`run_episode`](crate::episode::run_episode) does, recording
-/// `frames` side views evenly spaced over the measured window, its start and end included
-/// (one frame: the start alone), and joint angles about `samples_per_second` times a second,
-/// start and end included, at most once per physics step.
+/// Runs `gait` on `model` in `scene` as [`run_episode_in`](crate::episode::run_episode_in)
+/// does, recording `frames` side views evenly spaced over the measured window, its start and
+/// end included (one frame: the start alone), and joint angles about `samples_per_second` times
+/// a second, start and end included, at most once per physics step.
 pub fn record(
     model: &RobotModel,
     gait: &Gait,
     settings: &EpisodeSettings,
+    scene: &Scene,
     frames: usize,
     samples_per_second: f64,
 ) -> Result<Trace, EpisodeError> {
@@ -100,7 +107,8 @@ pub fn record(
         .into_iter()
         .peekable();
 
-    let directions = plane_directions(model.forward);
+    let (forward, _) = scene.heading(model);
+    let directions = plane_directions(forward);
     let joints = model.motors.len();
     let mut trace = Trace {
         robot: model.name.clone(),
@@ -111,27 +119,20 @@ pub fn record(
         frames: Vec::with_capacity(frames),
         fitness: 0.0,
     };
-    let outcome = episode::simulate(
-        model,
-        gait,
-        settings,
-        &Default::default(),
-        None,
-        |step, time, world| {
-            if samples.next_if_eq(&step).is_some() {
-                trace.times.push(time);
-                for (j, (motor, target)) in model.motors.iter().zip(world.targets()).enumerate() {
-                    trace.target_deg[j].push(target.to_degrees());
-                    trace.actual_deg[j].push(world.joint_angle(motor).to_degrees());
-                }
+    let outcome = episode::simulate(model, gait, settings, scene, None, |step, time, world| {
+        if samples.next_if_eq(&step).is_some() {
+            trace.times.push(time);
+            for (j, (motor, target)) in model.motors.iter().zip(world.targets()).enumerate() {
+                trace.target_deg[j].push(target.to_degrees());
+                trace.actual_deg[j].push(world.joint_angle(motor).to_degrees());
             }
-            if shots.next_if_eq(&step).is_some() {
-                trace
-                    .frames
-                    .push(side_view(model, world, time, &directions));
-            }
-        },
-    )?;
+        }
+        if shots.next_if_eq(&step).is_some() {
+            trace
+                .frames
+                .push(side_view(model, world, time, forward, &directions));
+        }
+    })?;
     trace.fitness = outcome.fitness;
     Ok(trace)
 }
@@ -149,8 +150,16 @@ fn evenly_spaced(last: u64, count: u64) -> Vec<u64> {
     steps
 }
 
-fn side_view(model: &RobotModel, world: &World, time: f64, directions: &[Vector]) -> Frame {
-    let project = |p: Vector| [p.dot(model.forward) as f64, p.z as f64];
+/// The robot's colliders and base in `world` seen from the side: projected onto the plane of
+/// `forward` and world up.
+fn side_view(
+    model: &RobotModel,
+    world: &World,
+    time: f64,
+    forward: Vector,
+    directions: &[Vector],
+) -> Frame {
+    let project = |p: Vector| [p.dot(forward) as f64, p.z as f64];
     let outlines = model
         .robot_colliders(world.bodies())
         .map(|(collider, pose)| {

@@ -1,7 +1,12 @@
-//! Conversions between the wire messages (`trot_proto`) and the simulator's own types.
+//! Conversions between the wire messages (`trot_proto`) and the simulator's own types. The
+//! wire's episode settings carry the terrain too, so they convert to settings and terrain
+//! together ([`settings_and_terrain`]): a conversion that kept the settings alone would replay a
+//! rough or sloped episode on the flat plane. Checks that read the window alone say so
+//! ([`window`]).
 
 use crate::episode::{EpisodeOutcome, EpisodeSettings};
 use crate::gait::Gait;
+use crate::terrain::{Terrain, TerrainError};
 use trot_proto as proto;
 
 impl From<proto::Gait> for Gait {
@@ -26,16 +31,27 @@ impl From<Gait> for proto::Gait {
     }
 }
 
-impl From<proto::EpisodeSettings> for EpisodeSettings {
-    fn from(s: proto::EpisodeSettings) -> EpisodeSettings {
-        EpisodeSettings {
-            duration: s.duration,
-            settle: s.settle,
-            step_hz: s.step_hz,
-        }
+/// The episode settings and the terrain of the wire's `EpisodeSettings`, which carries both: an
+/// episode played from them walks the ground it was scored on. Its terrain checked as a
+/// worker checks it ([`Terrain::from_proto`]).
+pub fn settings_and_terrain(
+    wire: &proto::EpisodeSettings,
+) -> Result<(EpisodeSettings, Terrain), TerrainError> {
+    Ok((window(wire), Terrain::from_proto(wire.terrain.as_ref())?))
+}
+
+/// The window of the wire's `EpisodeSettings` (its length, settling and step rate) without its
+/// terrain: what a check of a spec's window or of an outcome's step count reads. An episode
+/// needs its ground too: [`settings_and_terrain`].
+pub fn window(wire: &proto::EpisodeSettings) -> EpisodeSettings {
+    EpisodeSettings {
+        duration: wire.duration,
+        settle: wire.settle,
+        step_hz: wire.step_hz,
     }
 }
 
+/// Settings on the flat plane (no terrain), as a spec without a terrain reads.
 impl From<EpisodeSettings> for proto::EpisodeSettings {
     fn from(s: EpisodeSettings) -> proto::EpisodeSettings {
         proto::EpisodeSettings {

@@ -5,6 +5,8 @@ mod common;
 use common::{example_gait, trotbot, trotbot_dir};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use trot_worker::robust::run_conditions;
+use trot_worker::terrain::{Condition, Scene, Terrain};
 use trot_worker::trace::{Trace, record};
 use trot_worker::{EpisodeError, EpisodeSettings, Gait, RobotModel, run_episode};
 
@@ -19,7 +21,15 @@ fn two_seconds() -> EpisodeSettings {
 fn walk(frames: usize, samples_per_second: f64) -> (RobotModel, Gait, Trace) {
     let model = trotbot();
     let gait = example_gait(&trotbot_dir());
-    let trace = record(&model, &gait, &two_seconds(), frames, samples_per_second).unwrap();
+    let trace = record(
+        &model,
+        &gait,
+        &two_seconds(),
+        &Scene::default(),
+        frames,
+        samples_per_second,
+    )
+    .unwrap();
     (model, gait, trace)
 }
 
@@ -37,8 +47,46 @@ fn the_fitness_is_run_episodes_bit_for_bit() {
     let random = (0..2).map(|seed| model.bounds.sample(&mut ChaCha8Rng::seed_from_u64(seed)));
     for gait in random.chain([example_gait(&trotbot_dir())]) {
         let episode = run_episode(&model, &gait, &settings).unwrap();
-        let trace = record(&model, &gait, &settings, 5, 60.0).unwrap();
+        let trace = record(&model, &gait, &settings, &Scene::default(), 5, 60.0).unwrap();
         assert_eq!(trace.fitness.to_bits(), episode.fitness.to_bits());
+    }
+}
+
+#[test]
+fn on_rough_or_sloped_ground_from_a_turned_start_the_trace_walks_the_scored_distance() {
+    let model = trotbot();
+    let gait = example_gait(&trotbot_dir());
+    let settings = two_seconds();
+    let condition = Condition {
+        terrain_seed: 5,
+        yaw_deg: 12.0,
+        offset: [0.2, -0.1],
+    };
+    let rough = Terrain::Rough {
+        roughness: 0.03,
+        cell: 0.1,
+    };
+    let flat = run_episode(&model, &gait, &settings).unwrap();
+    for terrain in [rough, Terrain::Slope { degrees: 8.0 }] {
+        // A task of one condition is scored exactly so (docs/physics.md, "Terrains and robust
+        // fitness").
+        let scored = run_conditions(&model, &gait, &settings, terrain, &[condition], None).unwrap();
+        assert_ne!(
+            scored.fitness, flat.fitness,
+            "{terrain:?} made no difference"
+        );
+        let scene = Scene { terrain, condition };
+        let trace = record(&model, &gait, &settings, &scene, 5, 60.0).unwrap();
+        assert_eq!(
+            trace.fitness.to_bits(),
+            scored.fitness.to_bits(),
+            "{terrain:?}: the trace walked {} m, the episode scored {} m",
+            trace.fitness,
+            scored.fitness
+        );
+        // The side views look along the turned heading, the fitness's axis.
+        let walked = trace.frames[4].base[0] - trace.frames[0].base[0];
+        assert_near(walked, trace.fitness, 1e-5);
     }
 }
 
@@ -127,17 +175,18 @@ fn bad_arguments_are_refused() {
     let model = trotbot();
     let gait = example_gait(&trotbot_dir());
     let settings = two_seconds();
-    let refused = |frames, rate| match record(&model, &gait, &settings, frames, rate) {
-        Err(EpisodeError::TraceArgument { field, .. }) => field,
-        other => panic!("{frames} frames at {rate} Hz gave {other:?}"),
-    };
+    let refused =
+        |frames, rate| match record(&model, &gait, &settings, &Scene::default(), frames, rate) {
+            Err(EpisodeError::TraceArgument { field, .. }) => field,
+            other => panic!("{frames} frames at {rate} Hz gave {other:?}"),
+        };
     assert_eq!(refused(0, 10.0), "frames");
     // 2 s at 240 Hz: 481 moments between steps.
     assert_eq!(refused(482, 10.0), "frames");
     for rate in [0.0, -1.0, f64::NAN, f64::INFINITY] {
         assert_eq!(refused(2, rate), "samples_per_second");
     }
-    let message = record(&model, &gait, &settings, 0, 1.0)
+    let message = record(&model, &gait, &settings, &Scene::default(), 0, 1.0)
         .unwrap_err()
         .to_string();
     assert!(message.contains("frames = 0"), "{message}");
@@ -146,7 +195,7 @@ fn bad_arguments_are_refused() {
         duration: 1e9,
         ..settings
     };
-    let error = record(&model, &gait, &too_long, 2, 10.0).unwrap_err();
+    let error = record(&model, &gait, &too_long, &Scene::default(), 2, 10.0).unwrap_err();
     assert!(matches!(
         error,
         EpisodeError::Setting {
@@ -156,9 +205,9 @@ fn bad_arguments_are_refused() {
     ));
     let mut short = gait.clone();
     short.offset.pop();
-    let error = record(&model, &short, &settings, 2, 10.0).unwrap_err();
+    let error = record(&model, &short, &settings, &Scene::default(), 2, 10.0).unwrap_err();
     assert!(matches!(error, EpisodeError::Gait(_)));
-    assert!(record(&model, &gait, &settings, 481, 1e9).is_ok());
+    assert!(record(&model, &gait, &settings, &Scene::default(), 481, 1e9).is_ok());
 }
 
 /// trotbot with a `[safety]` section of ramps only: 0.5 s in, 0.5 s out.
@@ -181,7 +230,7 @@ fn a_robot_with_ramps_starts_and_ends_its_window_at_rest_and_walks_the_gait_betw
     let model = trotbot_with_ramps();
     let gait = example_gait(&trotbot_dir());
     let settings = two_seconds();
-    let trace = record(&model, &gait, &settings, 2, 60.0).unwrap();
+    let trace = record(&model, &gait, &settings, &Scene::default(), 2, 60.0).unwrap();
     let rest = model.envelope.as_ref().unwrap().rest();
     for (j, targets) in trace.target_deg.iter().enumerate() {
         assert_eq!(

@@ -1,8 +1,9 @@
 //! What a study report is made from: the study, its configurations, their runs (one per seed)
-//! and each run's rounds. The study commands fill these from the coordinator; the report only
-//! reads them.
+//! and each run's rounds, and the replay of its best gait ([`Film`]). The study commands fill
+//! these from the coordinator; the report only reads them.
 
 use serde::Serialize;
+use trot_worker::trace::Trace;
 
 /// Which of the paper's questions a study asks, and so which plots its report draws.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -111,4 +112,20 @@ pub struct AssessmentStarts {
     pub count: u32,
     pub yaw_deg: f64,
     pub offset_m: f64,
+}
+
+/// The best run's gait replayed for the report's filmstrip and joint plots: a replay in rapier
+/// on the machine writing the report, on the run's terrain from its first condition, which is
+/// the walk that was scored only if rapier scored it.
+#[derive(Debug, Clone)]
+pub struct Film {
+    /// The replay.
+    pub trace: Trace,
+    /// The run whose best gait it is.
+    pub run_id: String,
+    /// The distance the run scored for that gait (m).
+    pub scored_fitness: f64,
+    /// Whether the run was scored by trot's rapier worker, the simulator of the replay; if not,
+    /// by what the study's runs require (another simulator, a physical robot).
+    pub scored_in_rapier: bool,
 }

@@ -38,7 +38,7 @@ pub mod tables;
 pub mod text;
 
 pub use chart::Plot;
-pub use data::{AssessmentStarts, ConfigData, RoundData, RunData, StudyData, StudyKind};
+pub use data::{AssessmentStarts, ConfigData, Film, RoundData, RunData, StudyData, StudyKind};
 pub use error::ReportError;
 pub use trot_worker::trace::Trace;
 
@@ -56,12 +56,13 @@ pub struct Summary {
 
 /// Writes `study`'s report into the folder `out` (refused if it exists, unless `force`).
 /// Nothing is left half-written: the folder appears complete or not at all. With `film` (the
-/// trace of the best run's gait), its filmstrip and joint angles are drawn and shown too.
+/// replay of the best run's gait), its filmstrip and joint angles are drawn and shown too,
+/// saying what the replay is.
 pub fn write(
     study: &StudyData,
     out: &Path,
     force: bool,
-    film: Option<&Trace>,
+    film: Option<&Film>,
 ) -> Result<Summary, ReportError> {
     let summary = summary::summarise(study)?;
     let staging = folder::Staging::new(out, force)?;
@@ -73,11 +74,12 @@ pub fn write(
     std::fs::create_dir(&plots_dir).map_err(io(&plots_dir))?;
     let plots = plots::draw(study, &summary, &plots_dir)?;
     let film = match film {
-        Some(trace) => draw_trace(trace, &plots_dir)?,
-        None => Vec::new(),
+        Some(film) => Some((film, draw_trace(&film.trace, &plots_dir)?)),
+        None => None,
     };
     let report = dir.join("report.md");
-    std::fs::write(&report, markdown::report(&summary, &plots, &film)).map_err(io(&report))?;
+    let text = markdown::report(&summary, &plots, film.as_ref().map(|(f, p)| (*f, &p[..])));
+    std::fs::write(&report, text).map_err(io(&report))?;
     let out = staging.finish()?;
     Ok(Summary {
         report: out.join("report.md"),

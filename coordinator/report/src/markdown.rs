@@ -1,17 +1,20 @@
 //! report.md: the headline table, the phase times, the plots that were drawn (PNG embedded,
-//! SVG linked), the best run's filmstrip if given, the answers to the paper's open questions
-//! ([`super::answers`]: the plateau, the Pareto duration) and the comparison with the paper.
+//! SVG linked), the best run's filmstrip if given (saying what it is: a rapier replay, the
+//! scored walk itself only where rapier scored it and this machine reproduces it), the answers
+//! to the paper's open questions ([`super::answers`]: the plateau, the Pareto duration) and the
+//! comparison with the paper.
 
 use super::answers;
 use super::chart::Plot;
 use super::compare::compare;
-use super::data::{PHASES, StudyKind};
+use super::data::{Film, PHASES, StudyKind};
 use super::headline;
 use super::summary::StudySummary;
 use super::text::{Table, num};
 use std::fmt::Write;
 
-pub fn report(summary: &StudySummary, plots: &[Plot], film: &[Plot]) -> String {
+/// report.md of `summary`, with its `plots` and, if given, the best gait's film and its plots.
+pub fn report(summary: &StudySummary, plots: &[Plot], film: Option<(&Film, &[Plot])>) -> String {
     let mut md = String::new();
     let runs: usize = summary.configs.iter().map(|c| c.runs).sum();
     // Writing to a String cannot fail.
@@ -75,9 +78,10 @@ pub fn report(summary: &StudySummary, plots: &[Plot], film: &[Plot]) -> String {
         }
     );
     embed(&mut md, plots);
-    if !film.is_empty() {
+    if let Some((film, drawn)) = film {
         md += "## The best run's gait\n\n";
-        embed(&mut md, film);
+        md += &film_caption(summary, film);
+        embed(&mut md, drawn);
     }
 
     md += &match summary.kind {
@@ -107,19 +111,58 @@ pub fn report(summary: &StudySummary, plots: &[Plot], film: &[Plot]) -> String {
 /// The robot the paper's figures were measured on, by its robot.toml's name.
 const PAPER_ROBOT: &str = "urdf-assembly";
 
+/// The simulator the study's runs require, if they name one.
+fn simulator(summary: &StudySummary) -> Option<&str> {
+    summary
+        .requires
+        .iter()
+        .find_map(|r| r.strip_prefix("simulator="))
+}
+
+/// Where the study's runs were evaluated, as a phrase: "in PyBullet", "in rapier", "on workers
+/// offering ...".
+fn evaluated(summary: &StudySummary) -> String {
+    match simulator(summary) {
+        Some("pybullet") => "in PyBullet".to_string(),
+        Some(other) => format!("in {other}"),
+        None if summary.requires.is_empty() => "in rapier".to_string(),
+        None => format!("on workers offering {}", summary.requires.join(", ")),
+    }
+}
+
+/// What the best gait's pictures are: always a rapier replay on the machine writing the report,
+/// which is the walk that was scored only where rapier scored it and this machine reproduces it
+/// bit for bit.
+fn film_caption(summary: &StudySummary, film: &Film) -> String {
+    let (run, here, scored) = (&film.run_id, film.trace.fitness, film.scored_fitness);
+    if !film.scored_in_rapier {
+        return format!(
+            "Run `{run}`'s best gait, replayed on the machine that wrote this report: a rapier \
+             replay of a gait scored {}, so its distance differs ({here:.3} m here, {scored:.3} m \
+             scored) and the pictures show how rapier's physics plays the gait, not the walk \
+             that was scored.\n\n",
+            evaluated(summary)
+        );
+    }
+    if here.to_bits() == scored.to_bits() {
+        format!(
+            "Run `{run}`'s best gait, replayed in rapier exactly as it was scored: it walks \
+             {here:.3} m, bit for bit the distance it scored.\n\n"
+        )
+    } else {
+        format!(
+            "Run `{run}`'s best gait, replayed in rapier on the machine that wrote this report, \
+             walks {here:.3} m, not the {scored:.3} m it scored: this machine's build does not \
+             reproduce the workers' episodes bit for bit, so the pictures show a walk close to \
+             the scored one, not that walk.\n\n"
+        )
+    }
+}
+
 /// Where the study ran beside where the paper's figures were measured, and so what the
 /// comparison can say.
 fn setting(summary: &StudySummary) -> String {
-    let simulator = summary
-        .requires
-        .iter()
-        .find_map(|r| r.strip_prefix("simulator="));
-    let evaluator = match simulator {
-        Some("pybullet") => "PyBullet".to_string(),
-        Some(other) => other.to_string(),
-        None if summary.requires.is_empty() => "rapier".to_string(),
-        None => format!("workers offering {}", summary.requires.join(", ")),
-    };
+    let simulator = simulator(summary);
     let paper_robot = summary.robot == PAPER_ROBOT;
     let robot = if paper_robot {
         "the paper's robot".to_string()
@@ -135,8 +178,9 @@ fn setting(summary: &StudySummary) -> String {
     };
     format!(
         "The paper's figures were measured in PyBullet on its own robot, with candidates \
-         evaluated one after another; this study ran in {evaluator} on {robot}, with \
-         candidates in parallel. {caveat}"
+         evaluated one after another; this study ran {} on {robot}, with candidates in \
+         parallel. {caveat}",
+        evaluated(summary)
     )
 }
 

@@ -455,15 +455,65 @@ fn a_trace_without_frames_draws_only_the_joints() {
     assert_eq!(drawn[0].name, "joints");
 }
 
-#[test]
-fn a_report_shows_the_best_gait_when_given_its_trace() {
+/// The replay of run `r-0-2`'s best gait, which scored `scored_fitness` m (in rapier or not).
+fn film(scored_fitness: f64, scored_in_rapier: bool) -> Film {
+    Film {
+        trace: trace(),
+        run_id: "r-0-2".into(),
+        scored_fitness,
+        scored_in_rapier,
+    }
+}
+
+/// report.md of `study` written with `film`.
+fn report_with(study: &StudyData, film: &Film) -> String {
     let root = tempfile::tempdir().unwrap();
     let out = root.path().join("report");
-    let summary = write(&study(StudyKind::Split), &out, false, Some(&trace())).unwrap();
-    let report = read(&summary.report);
+    let summary = write(study, &out, false, Some(film)).unwrap();
+    assert_png(&out.join("plots/filmstrip.png"));
+    read(&summary.report)
+}
+
+#[test]
+fn a_report_shows_the_best_gait_when_given_its_trace() {
+    let report = report_with(&study(StudyKind::Split), &film(0.5, true));
     assert!(report.contains("## The best run's gait"));
     assert!(report.contains("(plots/filmstrip.png)") && report.contains("(plots/joints.png)"));
-    assert_png(&out.join("plots/filmstrip.png"));
+    assert!(
+        report.contains(
+            "Run `r-0-2`'s best gait, replayed in rapier exactly as it was scored: it walks \
+             0.500 m, bit for bit the distance it scored."
+        ),
+        "{report}"
+    );
+}
+
+#[test]
+fn a_replay_that_walks_otherwise_than_rapier_scored_says_so() {
+    let report = report_with(&study(StudyKind::Split), &film(0.75, true));
+    assert!(
+        report.contains("walks 0.500 m, not the 0.750 m it scored")
+            && report.contains("does not reproduce the workers' episodes bit for bit"),
+        "{report}"
+    );
+    assert!(!report.contains("exactly as it was scored"), "{report}");
+}
+
+#[test]
+fn the_best_gait_of_a_study_another_simulator_scored_is_shown_as_a_rapier_replay() {
+    let bullet = StudyData {
+        requires: vec!["simulator=pybullet".into()],
+        ..study(StudyKind::Split)
+    };
+    let report = report_with(&bullet, &film(1.965, false));
+    assert!(
+        report.contains(
+            "a rapier replay of a gait scored in PyBullet, so its distance differs (0.500 m \
+             here, 1.965 m scored)"
+        ),
+        "{report}"
+    );
+    assert!(!report.contains("exactly as it was scored"), "{report}");
 }
 
 #[test]

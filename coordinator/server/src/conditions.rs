@@ -12,10 +12,17 @@
 //! A run with neither robustness nor a rough terrain issues no conditions: its tasks are the
 //! one episode from the usual start, as before. A rough terrain without robustness is one
 //! condition a round (a new heightfield each round, the usual start).
+//!
+//! A replay of a run's best gait (the dashboard's, a study report's filmstrip) plays it in
+//! [`scene_of_best`]: on the run's terrain, under the first condition of the round that found
+//! it, which is the episode that scored it.
 
 use crate::climb;
 use rand::RngExt;
 use trot_proto::{self as proto, RunSpec, TerrainKind};
+use trot_worker::EpisodeSettings;
+use trot_worker::terrain::{Condition, Scene, TerrainError};
+use trot_worker::wire::settings_and_terrain;
 
 /// The conditions of round `round` of a run of (checked, resolved) `spec`.
 pub fn of_round(spec: &RunSpec, round: u32) -> Vec<proto::Condition> {
@@ -53,6 +60,20 @@ pub fn of_round(spec: &RunSpec, round: u32) -> Vec<proto::Condition> {
         .collect()
 }
 
+/// The settings and the scene of the first episode that scored `run`'s best gait: the run's
+/// terrain and condition 0 of the last round that improved (the round that found the gait;
+/// round 0 if none did). `run` is whole, its rounds included (GetRun's, not a summary's). A
+/// replay there walks that episode's distance bit for bit, which is the run's best fitness for
+/// a run of one condition a round whose champion is not re-evaluated (else a mean of several).
+pub fn scene_of_best(run: &proto::Run) -> Result<(EpisodeSettings, Scene), TerrainError> {
+    let spec = run.spec.clone().unwrap_or_default();
+    let (settings, terrain) = settings_and_terrain(&spec.settings.unwrap_or_default())?;
+    let found = run.rounds.iter().rev().find(|r| r.improved);
+    let conditions = of_round(&spec, found.map_or(0, |r| r.round));
+    let condition = conditions.first().map(Condition::from).unwrap_or_default();
+    Ok((settings, Scene { terrain, condition }))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -87,6 +108,45 @@ mod tests {
         }
         let seeds: std::collections::BTreeSet<_> = round.iter().map(|c| c.terrain_seed).collect();
         assert_eq!(seeds.len(), 3, "each condition its own heightfield");
+    }
+
+    #[test]
+    fn the_best_gait_is_replayed_under_the_first_condition_of_the_round_that_found_it() {
+        let spec = RunSpec {
+            settings: Some(proto::EpisodeSettings {
+                duration: 2.0,
+                terrain: Some(proto::Terrain {
+                    kind: TerrainKind::Slope.into(),
+                    slope_deg: 5.0,
+                    ..Default::default()
+                }),
+                ..Default::default()
+            }),
+            ..robust(5)
+        };
+        let round = |round, improved| proto::RoundRecord {
+            round,
+            improved,
+            ..Default::default()
+        };
+        let run = proto::Run {
+            spec: Some(spec.clone()),
+            rounds: vec![
+                round(0, true),
+                round(1, false),
+                round(2, true),
+                round(3, false),
+            ],
+            ..Default::default()
+        };
+        let (settings, scene) = scene_of_best(&run).unwrap();
+        assert_eq!(settings.duration, 2.0);
+        assert_eq!(
+            scene.terrain,
+            trot_worker::terrain::Terrain::Slope { degrees: 5.0 }
+        );
+        assert_eq!(scene.condition, Condition::from(&of_round(&spec, 2)[0]));
+        assert_ne!(of_round(&spec, 2)[0], of_round(&spec, 3)[0]);
     }
 
     #[test]

@@ -36,7 +36,7 @@ pub fn vetted(result: proto::TaskResult, task: &proto::Task) -> proto::TaskResul
     let Some(task_result::Result::Outcome(outcome)) = &result.result else {
         return result;
     };
-    let settings: EpisodeSettings = task.settings.unwrap_or_default().into();
+    let settings = trot_worker::wire::window(&task.settings.unwrap_or_default());
     let episodes = task.conditions.len().max(1) as u64;
     match check(outcome, &settings, episodes) {
         Ok(()) => result,

@@ -319,7 +319,7 @@ pub fn check(spec: &RunSpec) -> Result<Search, SpecError> {
             Mutation::SeedCode { rate }
         }
     };
-    let settings: EpisodeSettings = spec.settings.ok_or(SpecError::MissingSettings)?.into();
+    let settings = trot_worker::wire::window(&spec.settings.ok_or(SpecError::MissingSettings)?);
     if let Some(setting) = settings.out_of_range() {
         return Err(SpecError::Setting(setting));
     }

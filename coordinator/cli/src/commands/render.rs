@@ -15,6 +15,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         &model,
         &gait,
         &args.episode.settings(),
+        &Default::default(),
         args.frames,
         args.samples_per_second,
     )?;

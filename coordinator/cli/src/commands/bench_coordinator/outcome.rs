@@ -5,12 +5,13 @@
 
 use std::time::Duration;
 use trot_proto as proto;
-use trot_worker::EpisodeSettings;
 use trot_worker::episode::TOP_SPEED;
+use trot_worker::wire::window;
 
 /// The outcome of `task`, as evaluated in `took`.
 pub fn of(task: &proto::Task, took: Duration) -> proto::Outcome {
-    let settings: EpisodeSettings = task.settings.unwrap_or_default().into();
+    // A simulated worker walks on no ground: only the window counts.
+    let settings = window(&task.settings.unwrap_or_default());
     proto::Outcome {
         fitness: fitness(&task.run_id, task.round, task.candidate, settings.duration),
         lateral_drift: 0.0,
@@ -68,7 +69,7 @@ mod tests {
         };
         for k in 0..100 {
             let outcome = of(&task(k), Duration::from_millis(1));
-            outcome_check::check(&outcome, &settings.into(), 1).unwrap();
+            outcome_check::check(&outcome, &window(&settings), 1).unwrap();
             assert_eq!(outcome, of(&task(k), Duration::from_millis(1)));
         }
         assert_ne!(of(&task(0), Duration::ZERO), of(&task(1), Duration::ZERO));

@@ -1,7 +1,9 @@
 //! A finished study's report: whether the study can have one, where it goes, and writing it:
 //! every run's status fetched from the coordinator (and, for an assessed duration study, its
 //! best gait's long-window distance, [`super::assess`]), turned into the report's data, with
-//! the filmstrip of the study's best gait when the robot at hand is the study's own.
+//! the filmstrip of the study's best gait when the robot at hand is the study's own: a rapier
+//! replay on the run's terrain under the condition that scored it, which report.md describes
+//! (the scored walk itself, or a replay of a gait another simulator scored).
 
 use super::assess::assess;
 use crate::cli::{ReportOut, RobotArg};
@@ -10,10 +12,12 @@ use crate::exit::InvalidInput;
 use crate::views::run::state_name;
 use crate::views::study::kind_name;
 use std::path::{Path, PathBuf};
+use trot_coordinator::conditions::scene_of_best;
 use trot_coordinator::run::has_ended;
+use trot_coordinator::spec::bit_identical;
 use trot_proto::{self as proto, RunState, StudyKind};
-use trot_report::{ConfigData, RoundData, RunData, StudyData};
-use trot_worker::trace::Trace;
+use trot_report::{ConfigData, Film, RoundData, RunData, StudyData};
+use trot_worker::terrain::Scene;
 use trot_worker::{EpisodeSettings, Gait, PackedBundle, RobotBundle, RobotModel};
 
 /// Where local clusters keep their store, and reports go by default.
@@ -78,12 +82,15 @@ pub async fn write(
     ))
 }
 
-/// The study's best run: its id, fitness, best gait and episode settings.
+/// The study's best run: its id, fitness and best gait, the episode settings and the scene that
+/// scored it, and whether rapier scored it.
 struct Best {
     run_id: String,
     fitness: f64,
     gait: Gait,
     settings: EpisodeSettings,
+    scene: Scene,
+    scored_in_rapier: bool,
 }
 
 /// The report's data from every run of `study`, and its best run.
@@ -128,11 +135,14 @@ async fn gather(
         if let (true, Some(gait), Some(spec)) = (better, &run.best_gait, &run.spec)
             && run.best_fitness.is_finite()
         {
+            let (settings, scene) = scene_of_best(&run)?;
             best = Some(Best {
                 run_id: run.id.clone(),
                 fitness: run.best_fitness,
                 gait: gait.clone().into(),
-                settings: spec.settings.unwrap_or_default().into(),
+                settings,
+                scene,
+                scored_in_rapier: bit_identical(spec),
             });
         }
     }
@@ -178,9 +188,9 @@ async fn gather(
 const FRAMES: usize = 8;
 const SAMPLES_PER_SECOND: f64 = 60.0;
 
-/// The trace of the best run's gait, replayed on `robot` if it is the study's own robot
-/// (same bundle hash); else None, and a note saying why.
-fn film(study: &proto::Study, best: &Best, robot: &RobotArg) -> anyhow::Result<Option<Trace>> {
+/// The best run's gait replayed on `robot` if it is the study's own robot (same bundle hash);
+/// else None, and a note saying why.
+fn film(study: &proto::Study, best: &Best, robot: &RobotArg) -> anyhow::Result<Option<Film>> {
     let bundle = RobotBundle::load(&robot.robot)?;
     if PackedBundle::pack(&bundle)?.hash() != study.bundle_hash {
         eprintln!(
@@ -195,17 +205,23 @@ fn film(study: &proto::Study, best: &Best, robot: &RobotArg) -> anyhow::Result<O
         &model,
         &best.gait,
         &best.settings,
+        &best.scene,
         FRAMES,
         SAMPLES_PER_SECOND,
     )?;
-    if trace.fitness != best.fitness {
+    if best.scored_in_rapier && trace.fitness != best.fitness {
         eprintln!(
             "warning: run {}'s best gait replays to {} m here, not the {} m it scored: this \
-             machine does not reproduce the workers' simulation",
+             machine does not reproduce the workers' simulation (report.md says so)",
             best.run_id, trace.fitness, best.fitness
         );
     }
-    Ok(Some(trace))
+    Ok(Some(Film {
+        trace,
+        run_id: best.run_id.clone(),
+        scored_fitness: best.fitness,
+        scored_in_rapier: best.scored_in_rapier,
+    }))
 }
 
 fn run_data(run: &proto::Run, seed_index: u32) -> RunData {

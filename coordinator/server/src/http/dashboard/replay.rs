@@ -22,6 +22,7 @@ use std::collections::VecDeque;
 use std::sync::{Arc, Mutex};
 use tokio::sync::Semaphore;
 use trot_proto as proto;
+use trot_worker::terrain::TerrainError;
 use trot_worker::trace::{Trace, record};
 use trot_worker::{EpisodeError, EpisodeSettings, Gait};
 
@@ -66,6 +67,8 @@ pub enum ReplayError {
     Robot(#[from] Unavailable),
     #[error("recording the best gait's episode: {0}")]
     Episode(#[from] EpisodeError),
+    #[error("the run's terrain: {0}")]
+    Terrain(#[from] TerrainError),
     #[error("the recording was interrupted: {0}")]
     Interrupted(#[from] tokio::task::JoinError),
 }
@@ -115,7 +118,9 @@ impl Default for Replays {
 }
 
 impl Replays {
-    /// The replay of `run`'s best gait as JSON: from the cache, or recorded now.
+    /// The replay of `run`'s best gait as JSON: from the cache, or recorded now, on the run's
+    /// terrain under the first condition that scored it ([`crate::conditions::scene_of_best`]:
+    /// `run` whole, with its rounds).
     pub async fn of(
         &self,
         coordinator: &Arc<Coordinator>,
@@ -156,7 +161,7 @@ impl Replays {
             ));
         };
         let gait = Gait::from(gait);
-        let settings = EpisodeSettings::from(spec.settings.unwrap_or_default());
+        let (settings, scene) = crate::conditions::scene_of_best(run)?;
         let key = Key::of(&run.id, &gait, &settings);
         if let Some(json) = self.cached(&key) {
             return Ok(json);
@@ -173,7 +178,7 @@ impl Replays {
             let frames = ((settings.duration * FRAMES_PER_SECOND).ceil() as usize + 1)
                 .min(MAX_FRAMES)
                 .min(window_steps as usize + 1);
-            let trace = record(&model, &gait, &settings, frames, SAMPLES_PER_SECOND)?;
+            let trace = record(&model, &gait, &settings, &scene, frames, SAMPLES_PER_SECOND)?;
             Ok(rounded(trace))
         })
         .await??;
