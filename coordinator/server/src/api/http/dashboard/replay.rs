@@ -119,7 +119,7 @@ impl Default for Replays {
 
 impl Replays {
     /// The replay of `run`'s best gait as JSON: from the cache, or recorded now, on the run's
-    /// terrain under the first condition that scored it ([`crate::conditions::scene_of_best`]:
+    /// terrain under the first condition that scored it ([`crate::search::conditions::scene_of_best`]:
     /// `run` whole, with its rounds).
     pub async fn of(
         &self,
@@ -161,7 +161,7 @@ impl Replays {
             ));
         };
         let gait = Gait::from(gait);
-        let (settings, scene) = crate::conditions::scene_of_best(run)?;
+        let (settings, scene) = crate::search::conditions::scene_of_best(run)?;
         let key = Key::of(&run.id, &gait, &settings);
         if let Some(json) = self.cached(&key) {
             return Ok(json);
