@@ -157,6 +157,70 @@ fn bad_input_is_refused_with_a_clear_message() {
 }
 
 #[test]
+fn eval_refuses_a_robot_fixed_to_the_world_naming_the_joint() {
+    let dir = crate::support::temp_dir();
+    let arm = dir.path().join("arm.urdf");
+    let inertial = "<inertial><mass value='1'/><inertia ixx='0.01' iyy='0.01' izz='0.01' \
+                    ixy='0' ixz='0' iyz='0'/></inertial>";
+    let box_ = "<collision><geometry><box size='0.1 0.1 0.1'/></geometry></collision>";
+    std::fs::write(
+        &arm,
+        format!(
+            "<robot name='arm'><link name='world'/>\
+             <joint name='world_to_base' type='fixed'><parent link='world'/>\
+             <child link='base'/></joint>\
+             <link name='base'>{inertial}{box_}</link>\
+             <joint name='shoulder' type='revolute'><parent link='base'/><child link='upper'/>\
+             <axis xyz='0 1 0'/><limit lower='-1' upper='1' effort='1' velocity='1'/></joint>\
+             <link name='upper'>{inertial}{box_}</link></robot>"
+        ),
+    )
+    .unwrap();
+    let arm = arm.to_str().unwrap();
+    assert_refused(
+        &trot(&["eval", "--robot", arm, "--random-gait"]),
+        &[
+            "arm.urdf",
+            "fixed to the world",
+            "'world_to_base'",
+            "cannot walk",
+        ],
+    );
+}
+
+#[test]
+fn the_paper_robot_without_its_urdf_is_refused_saying_where_to_put_it() {
+    // A copy of robots/urdf-assembly, as a fresh clone has it: the manifest and README only.
+    // Its URDF path, relative to the copy, reaches no file.
+    let dir = crate::support::temp_dir();
+    let copy = dir.path().join("robots/urdf-assembly");
+    std::fs::create_dir_all(&copy).unwrap();
+    for file in ["robot.toml", "README.md"] {
+        std::fs::copy(
+            crate::support::repo_root()
+                .join("robots/urdf-assembly")
+                .join(file),
+            copy.join(file),
+        )
+        .unwrap();
+    }
+    let robot = copy.to_str().unwrap();
+    let needles = [
+        "robot.toml: the URDF it names is missing",
+        "shared/robots/urdf-assembly/urdf-assembly.urdf",
+        "README.md says where to get them",
+    ];
+    assert_refused(
+        &trot(&["eval", "--robot", robot, "--random-gait"]),
+        &needles,
+    );
+    assert_refused(
+        &trot(&["bench", "worker", "--robot", robot, "--slots", "1"]),
+        &needles,
+    );
+}
+
+#[test]
 fn render_draws_a_gait_and_refuses_an_existing_folder() {
     let root = tempfile::tempdir().unwrap();
     let out = root.path().join("render");

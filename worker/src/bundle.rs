@@ -15,6 +15,9 @@ use std::path::{Path, PathBuf};
 
 /// The manifest's file name inside a bundle folder.
 pub const MANIFEST_FILE: &str = "robot.toml";
+/// A bundle folder's notes for people, named when its URDF is missing (it may say where to
+/// get it, as robots/urdf-assembly's does).
+const README_FILE: &str = "README.md";
 
 const BUILTIN_MANIFEST: &str = include_str!("../../robots/trotbot/robot.toml");
 pub(crate) const BUILTIN_URDF: &str = include_str!("../../robots/trotbot/trotbot.urdf");
@@ -94,7 +97,7 @@ impl RobotBundle {
             problem,
         })?;
         let folder = canonical(manifest_path.parent().unwrap_or(Path::new(".")))?;
-        let urdf_path = canonical(&folder.join(&manifest.urdf))?;
+        let urdf_path = urdf_of(manifest_path, &folder, &manifest)?;
         // A manifest may name a URDF elsewhere (the paper's robot is read in place); its
         // meshes are then bounded by the URDF's own folder.
         let root = if urdf_path.starts_with(&folder) {
@@ -205,6 +208,27 @@ fn check_driven_joints(manifest: &Manifest, urdf: &CheckedUrdf) -> Result<(), Bu
         }
     }
     Ok(())
+}
+
+/// The canonical path of the URDF that the manifest at `manifest_path` (in `folder`) names;
+/// [`BundleError::MissingUrdf`], saying where it belongs, if it is not there.
+fn urdf_of(
+    manifest_path: &Path,
+    folder: &Path,
+    manifest: &Manifest,
+) -> Result<PathBuf, BundleError> {
+    let named = folder.join(&manifest.urdf);
+    if !named.exists() {
+        let readme = folder.join(README_FILE);
+        return Err(BundleError::MissingUrdf {
+            manifest: manifest_path.to_path_buf(),
+            urdf: urdf::folded(&named),
+            readme: readme
+                .is_file()
+                .then(|| manifest_path.with_file_name(README_FILE)),
+        });
+    }
+    canonical(&named)
 }
 
 fn single_urdf_in(folder: &Path) -> Result<PathBuf, BundleError> {

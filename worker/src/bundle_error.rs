@@ -24,6 +24,21 @@ pub enum BundleError {
     },
     #[error("{}: {message}", path.display())]
     Urdf { path: PathBuf, message: String },
+    /// The URDF a manifest names is not there: a bundle copied without it, or the paper's
+    /// robot on a clone without `../shared` beside it.
+    #[error(
+        "{}: the URDF it names is missing: put the URDF (and the meshes it names) at {}, or \
+         point `urdf` in it at where they are{}",
+        manifest.display(),
+        urdf.display(),
+        readme.as_ref().map_or(String::new(), |readme| format!(" ({} says where to get them)", readme.display()))
+    )]
+    MissingUrdf {
+        manifest: PathBuf,
+        urdf: PathBuf,
+        /// The bundle folder's README, if it has one.
+        readme: Option<PathBuf>,
+    },
     #[error("mesh '{file}' of link '{link}': {problem}")]
     Mesh {
         link: String,

@@ -60,6 +60,7 @@ pub fn check(
     check_size(&robot).map_err(invalid)?;
     let root_link = check_tree(&robot).map_err(invalid)?;
     check_numbers(&robot).map_err(invalid)?;
+    check_free_root(&robot, root_link).map_err(invalid)?;
     let urdf_dir = path.parent().unwrap_or(Path::new("."));
     let meshes = resolve_meshes(&mut robot, urdf_dir, mesh_root)?;
     Ok(CheckedUrdf {
@@ -196,6 +197,40 @@ fn check_numbers(robot: &Robot) -> Result<(), String> {
     Ok(())
 }
 
+/// The link name that, by URDF convention (ROS, Gazebo), is the world itself: a joint from it
+/// fixes the robot in the world.
+const WORLD_LINK: &str = "world";
+
+/// The root link must be free to move, or the robot cannot walk: a root named
+/// [`WORLD_LINK`] is the world, holding its child by a joint, and a massless root is a body
+/// the simulation never moves (rapier3d-urdf also turns an empty root on a fixed joint into a
+/// fixed body). Either way every episode would walk 0 m.
+fn check_free_root(robot: &Robot, root_link: usize) -> Result<(), String> {
+    let root = &robot.links[root_link].name;
+    if root == WORLD_LINK {
+        let held: Vec<String> = robot
+            .joints
+            .iter()
+            .filter(|joint| joint.parent.link == *root)
+            .map(|joint| format!("joint '{}' to link '{}'", joint.name, joint.child.link))
+            .collect();
+        return Err(format!(
+            "the robot is fixed to the world by {} (its root link '{WORLD_LINK}' is the world \
+             itself to URDF tools): a robot held in place cannot walk; remove link \
+             '{WORLD_LINK}' and that joint, so that the robot's base is its root link",
+            held.join(", ")
+        ));
+    }
+    if robot.links[root_link].inertial.mass.value == 0.0 {
+        return Err(format!(
+            "the root link '{root}' has no mass: the simulation never moves a massless body, \
+             so the robot would be held in place and could not walk; give '{root}' an \
+             <inertial> mass, or make its child the root"
+        ));
+    }
+    Ok(())
+}
+
 /// Resolves every collision mesh to an existing file inside `root` (canonical), and rewrites its file
 /// name to the absolute path. `package://NAME/rest` is looked up as `rest` beside the URDF,
 /// then one folder up (the usual `urdf/` beside `meshes/` layout).
@@ -288,6 +323,12 @@ fn resolve_mesh(
 
 /// Whether `path`, with `.` and `..` folded without touching the disk, leaves `root`.
 fn lexically_escapes(path: &Path, root: &Path) -> bool {
+    !folded(path).starts_with(root)
+}
+
+/// `path` made absolute (from the current folder) with `.` and `..` folded, without touching
+/// the disk: where a path that may not exist points.
+pub(crate) fn folded(path: &Path) -> PathBuf {
     let absolute = if path.is_absolute() {
         path.to_path_buf()
     } else {
@@ -303,7 +344,7 @@ fn lexically_escapes(path: &Path, root: &Path) -> bool {
             other => folded.push(other),
         }
     }
-    !folded.starts_with(root)
+    folded
 }
 
 /// The revolute and continuous joints, in URDF order.

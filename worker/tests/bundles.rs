@@ -112,6 +112,78 @@ fn a_missing_urdf_is_named() {
 }
 
 #[test]
+fn a_missing_urdf_is_named_with_where_it_belongs_and_the_bundle_s_readme() {
+    let readme = "The URDF comes from elsewhere: put it in ../elsewhere.";
+    let toml = "urdf = '../elsewhere/r.urdf'\n";
+    let dir = folder_with(&[("robot.toml", toml), ("README.md", readme)]);
+    let error = RobotBundle::load(dir.path()).unwrap_err();
+    let BundleError::MissingUrdf {
+        manifest,
+        urdf,
+        readme,
+    } = &error
+    else {
+        panic!("not MissingUrdf: {error}");
+    };
+    assert_eq!(manifest, &dir.path().join("robot.toml"));
+    // Where it belongs, `..` folded: beside the bundle folder.
+    let parent = dir.path().canonicalize().unwrap();
+    assert_eq!(urdf, &parent.parent().unwrap().join("elsewhere/r.urdf"));
+    assert_eq!(
+        readme.as_deref(),
+        Some(dir.path().join("README.md").as_path())
+    );
+    let message = error.to_string();
+    for needle in [
+        "is missing",
+        "put the URDF",
+        "README.md says where to get them",
+    ] {
+        assert!(message.contains(needle), "no '{needle}' in: {message}");
+    }
+    // Without a README, the message says where it belongs and nothing of one.
+    let bare = folder_with(&[("robot.toml", toml)]);
+    let message = RobotBundle::load(bare.path()).unwrap_err().to_string();
+    assert!(
+        message.contains("elsewhere/r.urdf") && !message.contains("README"),
+        "{message}"
+    );
+}
+
+#[test]
+fn a_robot_fixed_to_the_world_is_refused_naming_the_joint() {
+    let world = r#"<robot name="oneleg">
+  <link name="world"/>
+  <joint name="anchor" type="fixed"><parent link="world"/><child link="base"/></joint>
+  <link name="base">"#;
+    for joint in ["fixed", "floating"] {
+        let urdf = one_leg_urdf(SPHERE)
+            .replace("<robot name=\"oneleg\">\n  <link name=\"base\">", world)
+            .replace(r#"type="fixed""#, &format!(r#"type="{joint}""#));
+        assert!(urdf.contains("anchor"), "the URDF was not rewritten");
+        let dir = folder_with(&[("arm.urdf", &urdf)]);
+        assert_refused_naming(
+            &dir.path().join("arm.urdf"),
+            &[
+                "joint 'anchor' to link 'base'",
+                "fixed to the world",
+                "cannot walk",
+            ],
+        );
+    }
+}
+
+#[test]
+fn a_robot_whose_root_link_has_no_mass_is_refused() {
+    let urdf = one_leg_urdf(SPHERE).replacen(r#"<mass value="2.0"/>"#, r#"<mass value="0"/>"#, 1);
+    let dir = folder_with(&[("r.urdf", &urdf)]);
+    assert_refused_naming(
+        dir.path(),
+        &["root link 'base' has no mass", "could not walk"],
+    );
+}
+
+#[test]
 fn a_folder_without_a_robot_is_refused() {
     let dir = folder_with(&[("notes.txt", "nothing here")]);
     assert_refused_naming(dir.path(), &["neither robot.toml nor a .urdf"]);
