@@ -3,7 +3,8 @@
 //! its command line.
 //!
 //! Layout:
-//! - [`cli`]: the command line (clap), every command and flag with its help text;
+//! - [`cli`]: the command line (clap), every command and flag with its help text, a module per
+//!   command group;
 //! - [`commands`]: one module per command, each taking its parsed arguments;
 //! - [`views`]: what the commands print, as JSON (typed views) and as text;
 //! - [`exit`]: what the process's exit code means;
