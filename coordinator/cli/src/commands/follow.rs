@@ -3,8 +3,9 @@
 //! created. A coordinator restarted on its data folder resumes what it held, so a lost
 //! stream is opened again, for up to `RECONNECT_PATIENCE`, instead of ending the command.
 
-use super::client::Client;
+use super::client::{Client, connect};
 use super::tracked::Tracked;
+use crate::cli::CoordinatorUrl;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::time::{Duration, Instant};
 use tonic::{Code, Status};
@@ -13,11 +14,10 @@ use tonic::{Code, Status};
 const RECONNECT_PATIENCE: Duration = Duration::from_secs(120);
 const RECONNECT_PAUSE: Duration = Duration::from_millis(500);
 
-/// A progress bar's position out of its length, and the words beside it.
-pub struct Progress {
-    pub position: u64,
-    pub length: u64,
-    pub message: String,
+/// Dials the coordinator and follows `id` with a progress bar until it has ended, through
+/// restarts of the coordinator; returns its final status.
+pub async fn watch<T: Tracked>(coordinator: &CoordinatorUrl, id: &str) -> anyhow::Result<T> {
+    follow(&mut connect(coordinator).await?, id).await
 }
 
 /// Follows `id` with a progress bar until it has ended, through restarts of its coordinator;

@@ -1,14 +1,8 @@
-//! One module per command; [`run`] dispatches.
+//! One module per command (a folder for a command group of several modules: [`bench`],
+//! [`study`]); [`run`] dispatches.
 
 mod backup;
 mod bench;
-mod bench_cluster;
-mod bench_coordinator;
-mod bench_faults;
-mod bench_fingerprint;
-mod bench_memory;
-mod bench_metrics;
-mod bench_worker;
 mod certs;
 mod client;
 mod coordinator;
@@ -27,7 +21,7 @@ mod trial;
 mod up;
 mod worker;
 
-use crate::cli::{BenchCommand, Command, RobotCommand};
+use crate::cli::{Command, RobotCommand};
 use crate::exit::InvalidInput;
 use crate::views::{KeyOrder, to_json};
 use serde::Serialize;
@@ -44,20 +38,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Export(args) => export::run(&args),
         Command::Robot(RobotCommand::Show { robot, json }) => robot::show(&robot, json),
         Command::Robot(command) => runtime()?.block_on(robot::remote(&command)),
-        Command::Bench(BenchCommand::Sim(args)) => bench::run(&args),
-        Command::Bench(BenchCommand::Cluster(args)) => {
-            runtime()?.block_on(bench_cluster::run(&args))
-        }
-        Command::Bench(BenchCommand::Coordinator(args)) => {
-            runtime()?.block_on(bench_coordinator::run(&args))
-        }
-        Command::Bench(BenchCommand::Faults(args)) => runtime()?.block_on(bench_faults::run(&args)),
-        Command::Bench(BenchCommand::Memory(args)) => runtime()?.block_on(bench_memory::run(&args)),
-        Command::Bench(BenchCommand::Fingerprint(args)) => bench_fingerprint::run(&args),
-        Command::Bench(BenchCommand::Metrics(args)) => {
-            runtime()?.block_on(bench_metrics::run(&args))
-        }
-        Command::Bench(BenchCommand::Worker(args)) => runtime()?.block_on(bench_worker::run(&args)),
+        Command::Bench(command) => bench::run(&command),
         Command::Coordinator(args) => until_stopped(coordinator::run(&args)),
         Command::Worker(args) => until_stopped(worker::run(&args)),
         Command::Up(args) => runtime()?.block_on(up::run(&args)),

@@ -1,8 +1,9 @@
 //! `trot run ...` and `trot workers` (and `trot workers unfence`): the client commands.
 
 use super::client::{self, Client, all_pages, connect};
+use super::follow::watch;
 use super::print_json_or_text;
-use super::tracked::{cancel, watch};
+use super::tracked::cancel;
 use crate::cli::{CoordinatorUrl, RunCommand, WorkersArgs, WorkersCommand};
 use crate::views::run::{RunSummaryView, RunView, describe, history_csv, table};
 use crate::views::worker::{self, WorkerView};

@@ -1,15 +1,21 @@
 //! A run or a study, as the client commands handle either by its id: [`Tracked`] holds what
 //! differs between the two (their calls to the coordinator, their words, their progress, how
-//! a watch's messages add up to a status), and [`watch`] and [`cancel`] do the same to both.
-//! Following is [`super::follow`]'s.
+//! a watch's messages add up to a status), and [`cancel`] does the same to both. Following one
+//! (`watch`) is [`super::follow`]'s, which builds on this module.
 
 use super::client::{Client, connect};
-use super::follow::{Progress, follow};
 use crate::cli::CoordinatorUrl;
 use crate::views::run::{state_name, waiting_note};
 use tonic::{Status, Streaming};
 use trot_coordinator::run::has_ended;
 use trot_proto::{self as proto, RunState};
+
+/// A progress bar's position out of its length, and the words beside it.
+pub struct Progress {
+    pub position: u64,
+    pub length: u64,
+    pub message: String,
+}
 
 /// A run or a study.
 pub trait Tracked: Sized {
@@ -125,12 +131,6 @@ impl Tracked for proto::Study {
             ),
         }
     }
-}
-
-/// Dials the coordinator and follows `id` with a progress bar until it has ended, through
-/// restarts of the coordinator; returns its final status.
-pub async fn watch<T: Tracked>(coordinator: &CoordinatorUrl, id: &str) -> anyhow::Result<T> {
-    follow(&mut connect(coordinator).await?, id).await
 }
 
 /// `trot run cancel` and `trot study cancel`: cancels `id`, then prints it with the state it

@@ -10,7 +10,8 @@ mod report;
 pub use conduct::{DEFAULT_SEEDS, conduct};
 
 use super::client::{Client, connect, wire_strategy};
-use super::tracked::{cancel, watch};
+use super::follow::watch;
+use super::tracked::cancel;
 use crate::cli::{StrategyArg, StrategyArgs, StudyArgs, StudyCommand};
 use crate::exit::InvalidInput;
 use crate::views::run::state_name;

@@ -8,7 +8,7 @@
 
 use super::session::{Tally, Worker};
 use crate::cli::CoordinatorUrl;
-use crate::commands::bench_faults::run_spec;
+use crate::commands::bench::cluster::run_spec;
 use crate::commands::client::connect;
 use std::path::Path;
 use std::sync::Arc;
@@ -64,7 +64,7 @@ pub async fn measure(
         .await?
         .into_inner()
         .id;
-    let run: proto::Run = crate::commands::tracked::watch(&coordinator, &id).await?;
+    let run: proto::Run = crate::commands::follow::watch(&coordinator, &id).await?;
     sessions.abort_all();
     cluster.stop().await?;
     anyhow::ensure!(
@@ -73,7 +73,7 @@ pub async fn measure(
         run.state(),
         run.error
     );
-    let overheads = crate::commands::bench_cluster::round_overheads(&run);
+    let overheads = crate::commands::bench::cluster::round_overheads(&run);
     anyhow::ensure!(!overheads.is_empty(), "the overhead run timed no round");
     let at = |q: f64| overheads[((overheads.len() - 1) as f64 * q).round() as usize];
     Ok(Overhead {

@@ -12,12 +12,12 @@
 //! - learning (`--learning`): 1000-evaluation runs with 1, 2, 4 and 8 candidates on the
 //!   robot, `--seeds` seeds each; the median final distance should reach 1 m.
 
-use super::client::{self, connect};
-use super::local_cluster::LocalCluster;
 use crate::cli::{
     BenchClusterArgs, CoordinatorUrl, DEFAULT_MUTATION_SCALE, EpisodeArgs, MutationArgs,
     MutationRuleArg, RobotArg, RunSpecArgs, ServingArgs, StrategyArgs, TrialArgs, VerificationArgs,
 };
+use crate::commands::client::{self, connect};
+use crate::commands::local_cluster::LocalCluster;
 use std::fmt::Write;
 use std::time::Instant;
 use trot_proto as proto;
@@ -42,7 +42,7 @@ pub async fn run(args: &BenchClusterArgs) -> anyhow::Result<()> {
     if args.learning {
         learning(args, &mut out).await?;
     }
-    super::print(&out)
+    crate::commands::print(&out)
 }
 
 /// A run spec with the paper's mutation rule at the command line's default scale.
@@ -83,6 +83,27 @@ fn full_episode() -> EpisodeArgs {
     }
 }
 
+/// A run of the built-in robot with episodes of `duration` s after `settle` s.
+pub(super) fn run_spec(
+    evaluations: u64,
+    candidates: u32,
+    duration: f64,
+    settle: f64,
+) -> anyhow::Result<proto::CreateRunRequest> {
+    let robot = RobotArg {
+        robot: trot_worker::bundle::BUILTIN_NAME.into(),
+    };
+    let episode = EpisodeArgs {
+        duration,
+        settle,
+        step_hz: 240.0,
+    };
+    client::create_request(
+        &spec(&robot, evaluations, candidates, 1, episode),
+        &TrialArgs::default(),
+    )
+}
+
 /// Runs `spec` to the end on the coordinator at `url`; returns the final status and the wall
 /// time.
 pub(super) async fn timed_run(url: &str, spec: &RunSpecArgs) -> anyhow::Result<(proto::Run, f64)> {
@@ -94,7 +115,7 @@ pub(super) async fn timed_run(url: &str, spec: &RunSpecArgs) -> anyhow::Result<(
         .create_run(request)
         .await?
         .into_inner();
-    let run: proto::Run = super::tracked::watch(&coordinator, &run.id).await?;
+    let run: proto::Run = crate::commands::follow::watch(&coordinator, &run.id).await?;
     anyhow::ensure!(
         run.state() == proto::RunState::Succeeded,
         "run {} ended {:?}: {}",

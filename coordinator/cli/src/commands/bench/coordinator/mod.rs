@@ -19,10 +19,9 @@
 mod load;
 mod outcome;
 mod overhead;
-pub(super) mod process_stats;
 mod session;
 
-use super::bench_cluster::verdict;
+use super::cluster::verdict;
 use crate::cli::BenchCoordinatorArgs;
 use crate::exit::InvalidInput;
 use anyhow::Context;
@@ -76,7 +75,7 @@ pub async fn run(args: &BenchCoordinatorArgs) -> anyhow::Result<()> {
         let m = load.measure(&fingerprint).await?;
         report(&mut out, &m)?;
         // Each load's figures as soon as measured: a large load takes a while.
-        super::print(&out)?;
+        crate::commands::print(&out)?;
         out.clear();
         measured.push(m);
     }
@@ -114,7 +113,7 @@ pub async fn run(args: &BenchCoordinatorArgs) -> anyhow::Result<()> {
             )?;
         }
     }
-    super::print(&out)
+    crate::commands::print(&out)
 }
 
 fn check(args: &BenchCoordinatorArgs) -> Result<(), InvalidInput> {

@@ -16,9 +16,10 @@
 //!   with its default grace (it finishes its episode) and with none (it hands it back): the
 //!   time from the signal to the process's exit, beside the target (its grace).
 
-use super::bench_cluster;
-use super::client::{self, Client, connect};
-use crate::cli::{BenchFaultsArgs, CoordinatorUrl, EpisodeArgs, RobotArg, TrialArgs};
+use super::cluster::run_spec;
+use super::process_stats::coordinator_memory;
+use crate::cli::{BenchFaultsArgs, CoordinatorUrl};
+use crate::commands::client::{Client, connect};
 use anyhow::Context;
 use std::fmt::Write;
 use std::time::{Duration, Instant};
@@ -43,7 +44,7 @@ pub async fn run(args: &BenchFaultsArgs) -> anyhow::Result<()> {
     coordinator_stop(args.trials, &mut out).await?;
     worker_stop(args.trials, None, &mut out).await?;
     worker_stop(args.trials, Some(0.0), &mut out).await?;
-    super::print(&out)
+    crate::commands::print(&out)
 }
 
 /// A coordinator process of this binary with a lease of `lease` seconds and a temporary data
@@ -69,37 +70,10 @@ async fn client_of(cluster: &Cluster) -> anyhow::Result<Client> {
     connect(&CoordinatorUrl::local(cluster.url())).await
 }
 
-/// The coordinator's resident and peak memory (KiB).
-pub(super) fn coordinator_memory(cluster: &Cluster) -> anyhow::Result<(u64, u64)> {
-    let pid = cluster.coordinator_pid().context("the coordinator's pid")?;
-    super::bench_coordinator::process_stats::memory_kib(pid)
-}
-
 #[derive(Clone, Copy, PartialEq)]
 enum Fault {
     Kill,
     Hang,
-}
-
-/// A run of the built-in robot with episodes of `duration` s after `settle` s.
-pub(super) fn run_spec(
-    evaluations: u64,
-    candidates: u32,
-    duration: f64,
-    settle: f64,
-) -> anyhow::Result<proto::CreateRunRequest> {
-    let robot = RobotArg {
-        robot: trot_worker::bundle::BUILTIN_NAME.into(),
-    };
-    let episode = EpisodeArgs {
-        duration,
-        settle,
-        step_hz: 240.0,
-    };
-    client::create_request(
-        &bench_cluster::spec(&robot, evaluations, candidates, 1, episode),
-        &TrialArgs::default(),
-    )
 }
 
 /// The names of the workers holding tasks now.

@@ -17,10 +17,11 @@
 //! `--binary` measures another build's coordinator (and worker) under the same load, such as
 //! one from before the bundle cache, for comparison; it is started with its defaults.
 
-use super::bench_faults::{coordinator_memory, run_spec};
-use super::client::connect;
-use super::run::list_all;
+use super::cluster::run_spec;
+use super::process_stats::coordinator_memory;
 use crate::cli::{BenchMemoryArgs, CoordinatorUrl};
+use crate::commands::client::connect;
+use crate::commands::run::list_all;
 use crate::exit::InvalidInput;
 use anyhow::Context;
 use std::fmt::Write;
@@ -101,7 +102,7 @@ pub async fn run(args: &BenchMemoryArgs) -> anyhow::Result<()> {
         PER_RUN_TARGET_KIB,
         if grown <= target { "meets" } else { "MISSES" },
     )?;
-    super::print(&out)
+    crate::commands::print(&out)
 }
 
 /// The request for run `n`: one candidate, two 0.01 s episodes, of the built-in robot with a

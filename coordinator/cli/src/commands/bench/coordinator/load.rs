@@ -3,10 +3,11 @@
 //! welcomed and all have work, then, over a window, the evaluations stored per second, the
 //! coordinator's CPU seconds per evaluation and its resident memory.
 
-use super::process_stats::cpu_seconds;
 use super::session::{Tally, Worker};
 use crate::cli::CoordinatorUrl;
-use crate::commands::bench_faults::{coordinator_memory, run_spec};
+use crate::commands::bench::cluster::run_spec;
+use crate::commands::bench::process_stats::coordinator_memory;
+use crate::commands::bench::process_stats::cpu_seconds;
 use crate::commands::client::{Client, connect};
 use anyhow::Context;
 use std::path::Path;

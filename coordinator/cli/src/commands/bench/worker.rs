@@ -10,8 +10,8 @@
 //! per busy core, and the worker's resident memory at the end (VmRSS) and its peak (VmHWM)
 //! beside the [`MEMORY_TARGET_BYTES`] target.
 
-use super::bench_cluster::{spec, timed_run, verdict};
-use super::bench_coordinator::process_stats::{cpu_seconds, memory_kib};
+use super::cluster::{spec, timed_run, verdict};
+use super::process_stats::{cpu_seconds, memory_kib};
 use crate::cli::BenchWorkerArgs;
 use crate::exit::InvalidInput;
 use anyhow::Context;
@@ -44,7 +44,7 @@ pub async fn run(args: &BenchWorkerArgs) -> anyhow::Result<()> {
         args.episode.step_hz,
         std::thread::available_parallelism().map_or(0, |n| n.get()),
     )?;
-    super::print(&out)?;
+    crate::commands::print(&out)?;
     for &slots in &args.slots {
         let m = measure(args, &binary, slots).await?;
         let mib = |kib: u64| kib as f64 / 1024.0;
@@ -62,7 +62,7 @@ pub async fn run(args: &BenchWorkerArgs) -> anyhow::Result<()> {
             MEMORY_TARGET_BYTES / 1e6,
             verdict(m.peak_kib as f64 * 1024.0 <= MEMORY_TARGET_BYTES),
         );
-        super::print(&out)?;
+        crate::commands::print(&out)?;
     }
     Ok(())
 }

@@ -1,7 +1,9 @@
 //! What a process (the coordinator, or a worker for `trot bench worker`) costs, read from
-//! /proc: its CPU time so far (user and system, every thread) and its memory.
+//! /proc: its CPU time so far (user and system, every thread) and its memory. Shared by the
+//! benches that measure real processes (coordinator, faults, memory, worker).
 
 use anyhow::Context;
+use trot_harness::Cluster;
 
 /// Seconds of CPU (user + system, all threads) process `pid` has used.
 pub fn cpu_seconds(pid: u32) -> anyhow::Result<f64> {
@@ -35,6 +37,12 @@ pub fn memory_kib(pid: u32) -> anyhow::Result<(u64, u64)> {
             .unwrap_or(0)
     };
     Ok((field("VmRSS:"), field("VmHWM:")))
+}
+
+/// The coordinator's resident and peak memory (KiB).
+pub(super) fn coordinator_memory(cluster: &Cluster) -> anyhow::Result<(u64, u64)> {
+    let pid = cluster.coordinator_pid().context("the coordinator's pid")?;
+    memory_kib(pid)
 }
 
 #[cfg(test)]

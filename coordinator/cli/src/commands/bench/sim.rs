@@ -1,4 +1,4 @@
-//! `trot bench`: seconds per evaluation and joint tracking, printed beside the targets.
+//! `trot bench sim`: seconds per evaluation and joint tracking, printed beside the targets.
 //!
 //! Each robot runs `--evaluations` seeded random gaits with the paper's protocol (10 s window,
 //! 0.5 s settle, 240 Hz by default) on one thread; the figure is the median. It also runs the
@@ -37,7 +37,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     };
     let mut results = Vec::new();
     for path in &robots {
-        let model = match super::load_model(path) {
+        let model = match crate::commands::load_model(path) {
             Ok((_, model)) => model,
             Err(error) if args.robot.is_empty() && path == &PathBuf::from(PAPER_ROBOT) => {
                 eprintln!("skipping the paper's robot: {error:#}");
@@ -55,9 +55,9 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         results.push(summarise(&model, &outcomes, &stance));
     }
     if args.json {
-        super::print(&to_json(&results, KeyOrder::Declared)?)?;
+        crate::commands::print(&to_json(&results, KeyOrder::Declared)?)?;
     } else {
-        super::print(&table(&results, &settings)?)?;
+        crate::commands::print(&table(&results, &settings)?)?;
     }
     Ok(())
 }

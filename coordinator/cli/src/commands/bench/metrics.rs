@@ -12,10 +12,10 @@
 //!   coordinator (such as one from before the metrics). Medians, and their ratios to the
 //!   unscraped coordinator's.
 
-use super::bench::median as median_of;
-use super::bench_cluster::{Overhead, round_overhead, verdict};
-use super::client::{self, connect};
+use super::cluster::{Overhead, round_overhead, verdict};
+use super::sim::median as median_of;
 use crate::cli::{BenchMetricsArgs, CoordinatorUrl, EpisodeArgs, RobotArg, TrialArgs};
+use crate::commands::client::{self, connect};
 use crate::exit::InvalidInput;
 use anyhow::Context;
 use std::fmt::Write;
@@ -46,7 +46,7 @@ pub async fn run(args: &BenchMetricsArgs) -> anyhow::Result<()> {
     let mut out = String::new();
     scrape_figures(args, &this, &mut out).await?;
     overhead_figures(args, &this, &mut out).await?;
-    super::print(&out)
+    crate::commands::print(&out)
 }
 
 async fn scrape_figures(
@@ -61,7 +61,7 @@ async fn scrape_figures(
     let http = cluster.http_address().context("the HTTP port")?;
     let mut client = connect(&CoordinatorUrl::local(cluster.url())).await?;
     // Runs that go on for as long as the bench: many rounds of short episodes.
-    let spec = super::bench_cluster::spec(
+    let spec = super::cluster::spec(
         &RobotArg {
             robot: trot_worker::bundle::BUILTIN_NAME.into(),
         },

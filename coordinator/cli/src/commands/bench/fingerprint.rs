@@ -46,5 +46,5 @@ pub fn run(args: &BenchFingerprintArgs) -> anyhow::Result<()> {
         REFERENCE_SETTINGS.duration,
         REFERENCE_SETTINGS.step_hz
     )?;
-    super::print(&out)
+    crate::commands::print(&out)
 }
