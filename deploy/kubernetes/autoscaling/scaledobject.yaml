@@ -41,3 +41,6 @@ spec:
         scalerAddress: trot-coordinator.trot.svc.cluster.local:50052
         # The slots of one worker: its --slots in workers.yaml. The target per worker.
         slotsPerWorker: "2"
+        # The kind of worker this scales: the runs counted are those such workers serve
+        # (another ScaledObject with simulator: pybullet, or robot: physical:NAME, scales those).
+        simulator: rapier

@@ -145,7 +145,7 @@ pub async fn serve(
         match listeners.probe {
             Some(listener) => {
                 let scaler = Scaler::new(coordinator.clone(), stopped.clone());
-                serve_probes(listener, health_service, scaler).await
+                serve_probes(listener, health_service, scaler, stopped.clone()).await
             }
             None => Ok(()),
         }
@@ -185,13 +185,14 @@ pub async fn serve(
 }
 
 /// Serves the probe port: health and the external scaler, nothing else, in plain text and
-/// without tokens, until the scaler's `stopping` turns true.
+/// without tokens, until `stopping` turns true.
 async fn serve_probes(
     listener: TcpListener,
     health: HealthServer<impl Health>,
     scaler: Scaler,
+    stopping: watch::Receiver<bool>,
 ) -> Result<(), tonic::transport::Error> {
-    let stopped = once_true(scaler.stopping.clone());
+    let stopped = once_true(stopping);
     server_builder()
         .add_service(health)
         .add_service(ExternalScalerServer::new(scaler))

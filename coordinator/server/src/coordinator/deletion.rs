@@ -12,6 +12,7 @@
 use crate::coordinator::Coordinator;
 use crate::pause_points;
 use crate::runs::handle::RunHandle;
+use crate::runs::study;
 use crate::storage::bundles::Removal;
 use crate::storage::store::{BundleUsers, StoreError};
 use std::collections::BTreeSet;
@@ -88,12 +89,7 @@ pub async fn delete_run(coordinator: &Coordinator, id: &str) -> Result<Deleted, 
         id: id.to_string(),
         state,
     })?;
-    if let Some(study) = coordinator
-        .studies
-        .list()
-        .into_iter()
-        .find(|s| s.runs.iter().any(|m| m.run_id == id))
-    {
+    if let Some(study) = study::holding(&coordinator.studies, id) {
         return Err(DeleteError::InStudy {
             run: id.to_string(),
             study: study.id.clone(),

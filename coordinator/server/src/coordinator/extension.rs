@@ -14,6 +14,7 @@
 use crate::coordinator::Coordinator;
 use crate::pause_points;
 use crate::runs::capacity::AtCapacity;
+use crate::runs::study;
 use crate::spec::{self, SpecError};
 use crate::storage::bundles::Accepted;
 use crate::storage::store::StoreError;
@@ -77,12 +78,7 @@ pub async fn extend(
             state: state_name(status.state()),
         });
     }
-    if let Some(study) = coordinator
-        .studies
-        .list()
-        .into_iter()
-        .find(|s| s.runs.iter().any(|m| m.run_id == id))
-    {
+    if let Some(study) = study::holding(&coordinator.studies, id) {
         return Err(ExtendError::InStudy {
             run: id.to_string(),
             study: study.id.clone(),

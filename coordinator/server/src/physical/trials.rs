@@ -431,10 +431,11 @@ impl Gate {
                 candidate.trial = trial.clone();
                 candidate.trial.set_state(TrialState::Queued);
                 candidate.trial.worker.clear();
-                self.record(&mut candidate.trial, effects, k);
-                effects
-                    .submit
-                    .push((k, candidate.task.clone(), key_of(&candidate.trial)));
+                if self.record(&mut candidate.trial, effects, k) {
+                    effects
+                        .submit
+                        .push((k, candidate.task.clone(), key_of(&candidate.trial)));
+                }
             }
             Some((TrialState::Invalid | TrialState::Unspecified, _)) | None => {
                 candidate.trial = proto::Trial {
@@ -482,15 +483,18 @@ impl Gate {
             gait: candidate.task.gait.clone(),
             ..Default::default()
         };
-        if self.policy.approval {
-            trial.set_state(TrialState::AwaitingApproval);
+        let state = if self.policy.approval {
+            TrialState::AwaitingApproval
         } else {
-            trial.set_state(TrialState::Queued);
+            TrialState::Queued
+        };
+        trial.set_state(state);
+        // Sent only once stored: a trial sent but not stored could be performed twice.
+        if self.record(&mut trial, effects, k) && state == TrialState::Queued {
             effects
                 .submit
                 .push((k, candidate.task.clone(), key_of(&trial)));
         }
-        self.record(&mut trial, effects, k);
         candidate.trial = trial;
         candidate.performed = None;
         candidate.task_id = None;
@@ -829,6 +833,66 @@ mod tests {
             "x-2-1-y",
         ] {
             assert_eq!(parse_trial_id(bad), None, "{bad}");
+        }
+    }
+
+    #[test]
+    fn a_trial_the_store_cannot_record_is_never_sent_and_fails_its_candidate() {
+        use crate::dispatch::worker_kinds::Kind;
+        use trot_proto::capabilities::Capabilities;
+        let folder = tempfile::tempdir().unwrap();
+        let path = folder.path().join("trot.sqlite");
+        let store = Arc::new(Store::open(&path).unwrap());
+        rusqlite::Connection::open(&path)
+            .unwrap()
+            .execute_batch(
+                "CREATE TRIGGER full_disk BEFORE INSERT ON trials
+                 BEGIN SELECT RAISE(ABORT, 'the disk is full'); END;",
+            )
+            .unwrap();
+        let scheduler = Arc::new(Scheduler::new(Duration::from_secs(10), Arc::default()));
+        let robot = Capabilities::from_iter(["robot=physical:rig"]);
+        let (outbox, mut inbox) = mpsc::unbounded_channel();
+        let kind = Kind {
+            fingerprint: "rig-build".into(),
+            capabilities: robot.clone(),
+        };
+        let (worker, _) = scheduler.join("rig", "0.1.0", kind, 1, outbox);
+        scheduler.grant(worker, 1);
+        let run = RunHandle::new(proto::Run {
+            id: "r".into(),
+            ..Default::default()
+        });
+        let needs = Needs {
+            requires: robot,
+            fingerprint: None,
+        };
+        let policy = Policy {
+            approval: false,
+            operator_fitness: false,
+            max_attempts: 3,
+        };
+        let gate = Gate::new(run, scheduler, store, needs, policy);
+        let (reply, mut results) = mpsc::unbounded_channel();
+        let task = proto::Task {
+            run_id: "r".into(),
+            round: 1,
+            candidate: 0,
+            gait: Some(proto::Gait::default()),
+            ..Default::default()
+        };
+        gate.issue(1, vec![task], &reply);
+        let lost = results.try_recv().expect("the candidate's end");
+        assert!(lost.given_up, "{lost:?}");
+        assert!(lost.result.unwrap_err().contains("the disk is full"));
+        while let Ok(message) = inbox.try_recv() {
+            assert!(
+                !matches!(
+                    message.kind,
+                    Some(proto::coordinator_message::Kind::Task(_))
+                ),
+                "an unrecorded trial was sent to the robot"
+            );
         }
     }
 

@@ -1,17 +1,25 @@
-//! The work a coordinator has for workers, as an autoscaler reads it (KEDA, through the
-//! external scaler on the probe port): the candidates outstanding in unfinished runs, and the
-//! worker's share of it, its slots.
+//! The work a coordinator has for workers of one kind, as an autoscaler reads it (KEDA, through
+//! the external scaler on the probe port): the tasks each unfinished run's round holds for that
+//! kind, and the worker's share of it, its slots.
 //!
-//! Each unfinished run (queued or running) counts its candidates per round, M: the candidates
-//! of the round it is evaluating or about to start, evaluated or not yet. A round ends only
-//! once all M are in, and the next M are queued at once, so this count does not fall to zero
-//! at every round boundary, as the tasks queued or in flight do: it changes only when a run is
-//! created or ends. M is also the most slots a run can keep busy, so the sum over runs is the
-//! slots the cluster can use now, and the workers it wants are that sum over the slots of one
-//! worker. A run's round 0 (its initial gait, alone) counts M too: M follow it at once.
+//! Each ScaledObject names the kind of worker it scales in its trigger metadata, as the
+//! capabilities those workers offer (`simulator: rapier`, the default; `simulator: pybullet`;
+//! `robot: physical:rig-1`), and counts only the runs whose requirements that kind meets. Each
+//! such unfinished run (queued or running) counts the size of its round: M candidates, each
+//! evaluated by `replicas` workers in a verified run, plus the champion's re-evaluations. A round
+//! ends only once all its tasks are in, and the next are queued at once, so this count does not
+//! fall to zero at every round boundary, as the tasks queued or in flight do (the reason to
+//! count a round's size and not the queue): it changes only when a run starts or ends, or starts
+//! or stops waiting on an operator. A physical run waiting on its operator (a trial awaiting
+//! approval or fitness) counts 0: workers kept up meanwhile would have nothing to do. A round is
+//! the most tasks a run can have out at once, so the sum over runs is the slots the cluster can
+//! use now, and the workers it wants are that sum over the slots of one worker.
 
 use crate::runs::handle::Runs;
+use crate::spec::limits::DEFAULT_REQUIRES;
 use std::collections::HashMap;
+use trot_proto::Run;
+use trot_proto::capabilities::{Capabilities, CapabilityError};
 use trot_proto::limits::MAX_SLOTS;
 use trot_proto::states::is_finished;
 
@@ -21,27 +29,24 @@ pub const METRIC: &str = "trot-outstanding-candidates";
 /// The key of the trigger metadata that gives the slots of one worker (its `--slots`).
 pub const SLOTS_PER_WORKER: &str = "slotsPerWorker";
 
-/// The work outstanding now.
+/// The work outstanding now for one kind of worker.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Demand {
-    /// Runs queued or running.
-    pub unfinished_runs: u64,
-    /// The candidates outstanding in them: each counts its candidates per round.
+    /// The tasks of the rounds of the unfinished runs that kind serves.
     pub outstanding_candidates: u64,
 }
 
 impl Demand {
-    /// The demand of the runs in `runs` that have not ended.
-    pub fn of(runs: &Runs) -> Demand {
-        runs.list()
+    /// The demand of the runs in `runs` that have not ended, on workers offering `kind`.
+    pub fn of(runs: &Runs, kind: &Capabilities) -> Demand {
+        let outstanding_candidates = runs
+            .list()
             .iter()
-            .filter_map(|run| {
-                run.peek(|r| (!is_finished(r)).then(|| r.spec.as_ref().map_or(0, |s| s.candidates)))
-            })
-            .fold(Demand::default(), |demand, candidates| Demand {
-                unfinished_runs: demand.unfinished_runs + 1,
-                outstanding_candidates: demand.outstanding_candidates + u64::from(candidates),
-            })
+            .map(|run| run.peek(|r| round_size_for(r, kind)))
+            .sum();
+        Demand {
+            outstanding_candidates,
+        }
     }
 
     /// Whether there is anything for a worker to do: workers may scale to zero when not.
@@ -49,6 +54,58 @@ impl Demand {
         self.outstanding_candidates > 0
     }
 }
+
+/// The tasks of `run`'s round for workers offering `kind`: 0 if it has ended, requires what
+/// they lack, or waits on its operator.
+fn round_size_for(run: &Run, kind: &Capabilities) -> u64 {
+    let Some(spec) = run.spec.as_ref().filter(|_| !is_finished(run)) else {
+        return 0;
+    };
+    let requires = match spec.requires.as_slice() {
+        [] => Capabilities::parse(&[DEFAULT_REQUIRES]),
+        given => Capabilities::parse(given),
+    };
+    let served = requires.is_ok_and(|requires| kind.includes(&requires));
+    let waiting_on_operator = run.trials_awaiting_approval + run.trials_awaiting_fitness > 0;
+    if !served || waiting_on_operator {
+        return 0;
+    }
+    u64::from(spec.candidates) * u64::from(spec.replicas.max(1))
+        + u64::from(spec.champion_reevaluations)
+}
+
+/// The trigger metadata keys that name the kind of worker a ScaledObject scales: a capability
+/// each (`simulator: rapier` is `simulator=rapier`), and `capabilities` for any others,
+/// comma-separated. The rest of the metadata (KEDA's `scalerAddress`, `slotsPerWorker`) is not.
+pub const KIND_KEYS: [&str; 2] = ["simulator", "robot"];
+
+/// The kind of worker a ScaledObject scales: the capabilities its trigger metadata names
+/// ([`KIND_KEYS`] and `capabilities`), or trot's own simulator if it names none.
+pub fn worker_kind(metadata: &HashMap<String, String>) -> Result<Capabilities, KindError> {
+    let mut named: Vec<String> = KIND_KEYS
+        .iter()
+        .filter_map(|key| {
+            metadata
+                .get(*key)
+                .map(|value| format!("{key}={}", value.trim()))
+        })
+        .collect();
+    if let Some(more) = metadata.get("capabilities") {
+        named.extend(more.split(',').map(|c| c.trim().to_string()));
+    }
+    if named.is_empty() {
+        named.push(DEFAULT_REQUIRES.to_string());
+    }
+    Capabilities::parse(&named).map_err(KindError)
+}
+
+/// Trigger metadata that does not name a kind of worker.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "scalerMetadata: {0} (simulator, robot and capabilities name what the scaled workers offer, \
+     as simulator: rapier)"
+)]
+pub struct KindError(pub CapabilityError);
 
 /// The trigger metadata an autoscaler sends does not say how many slots one worker has.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -115,11 +172,15 @@ mod tests {
         })
     }
 
+    fn rapier() -> Capabilities {
+        worker_kind(&HashMap::new()).unwrap()
+    }
+
     #[test]
     fn unfinished_runs_count_their_candidates_per_round_and_ended_runs_nothing() {
         let runs = Runs::default();
-        assert_eq!(Demand::of(&runs), Demand::default());
-        assert!(!Demand::of(&runs).is_active());
+        assert_eq!(Demand::of(&runs, &rapier()), Demand::default());
+        assert!(!Demand::of(&runs, &rapier()).is_active());
         for (id, candidates, state) in [
             ("a", 8, RunState::Running),
             ("b", 2, RunState::Queued),
@@ -129,21 +190,67 @@ mod tests {
         ] {
             runs.insert(id, run(id, candidates, state));
         }
-        let demand = Demand::of(&runs);
-        assert_eq!(
-            demand,
-            Demand {
-                unfinished_runs: 2,
-                outstanding_candidates: 10,
-            }
-        );
+        let demand = Demand::of(&runs, &rapier());
+        assert_eq!(demand.outstanding_candidates, 10);
         assert!(demand.is_active());
         // A run keeps its count from round to round, and loses it when it ends.
         let a = runs.get("a").unwrap();
         a.update(|r| r.round = 5);
-        assert_eq!(Demand::of(&runs).outstanding_candidates, 10);
+        assert_eq!(Demand::of(&runs, &rapier()).outstanding_candidates, 10);
         a.update(|r| r.set_state(RunState::Succeeded));
-        assert_eq!(Demand::of(&runs).outstanding_candidates, 2);
+        assert_eq!(Demand::of(&runs, &rapier()).outstanding_candidates, 2);
+    }
+
+    #[test]
+    fn a_run_counts_its_whole_round_for_the_kind_that_serves_it_and_nothing_while_its_operator_is_awaited()
+     {
+        let runs = Runs::default();
+        let verified = run("verified", 4, RunState::Running);
+        verified.update(|r| {
+            let spec = r.spec.as_mut().unwrap();
+            spec.replicas = 2;
+            spec.champion_reevaluations = 3;
+        });
+        runs.insert("verified", verified);
+        let bullet = run("bullet", 8, RunState::Running);
+        bullet.update(|r| r.spec.as_mut().unwrap().requires = vec!["simulator=pybullet".into()]);
+        runs.insert("bullet", bullet);
+        let rig = run("rig", 2, RunState::Running);
+        rig.update(|r| r.spec.as_mut().unwrap().requires = vec!["robot=physical:rig-1".into()]);
+        runs.insert("rig", rig.clone());
+        assert_eq!(
+            Demand::of(&runs, &rapier()).outstanding_candidates,
+            4 * 2 + 3
+        );
+        let pybullet = worker_kind(&HashMap::from([("simulator".into(), "pybullet".into())]));
+        assert_eq!(
+            Demand::of(&runs, &pybullet.unwrap()).outstanding_candidates,
+            8
+        );
+        let physical = worker_kind(&HashMap::from([
+            ("robot".into(), "physical:rig-1".into()),
+            (SLOTS_PER_WORKER.into(), "1".into()),
+        ]))
+        .unwrap();
+        assert_eq!(Demand::of(&runs, &physical).outstanding_candidates, 2);
+        rig.update(|r| r.trials_awaiting_approval = 1);
+        assert_eq!(Demand::of(&runs, &physical).outstanding_candidates, 0);
+        rig.update(|r| r.trials_awaiting_approval = 0);
+        assert_eq!(Demand::of(&runs, &physical).outstanding_candidates, 2);
+    }
+
+    #[test]
+    fn a_kind_that_is_no_capability_is_refused_naming_it() {
+        let bad = worker_kind(&HashMap::from([("simulator".into(), "Rapier 2".into())]));
+        let message = bad.unwrap_err().to_string();
+        assert!(message.starts_with("scalerMetadata: "), "{message}");
+        assert!(message.contains("simulator=Rapier 2"), "{message}");
+        let keda = HashMap::from([("scalerAddress".into(), "trot:50052".into())]);
+        assert_eq!(
+            worker_kind(&keda),
+            Ok(rapier()),
+            "KEDA's own keys name no kind"
+        );
     }
 
     #[test]

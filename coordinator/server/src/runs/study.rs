@@ -17,6 +17,7 @@ use crate::spec::limits::{MAX_CONFIGS, MAX_SEEDS};
 use crate::spec::{self, SpecError};
 use crate::storage::store::StudyRecord;
 use std::collections::BTreeSet;
+use std::sync::Arc;
 use trot_proto::states::{has_ended, is_finished};
 use trot_proto::{self as proto, RunSpec, RunState, Strategy, StudyKind};
 use trot_worker::episode::DURATION_RANGE;
@@ -260,6 +261,15 @@ fn overall_state(runs: &[proto::StudyRun]) -> RunState {
 
 /// Every study of this coordinator, by id, listed in creation order.
 pub type Studies = Registry<StudyRecord>;
+
+/// The study that holds run `id`, if any: the one place this is asked (a run of a study is
+/// deleted and extended with its study only).
+pub fn holding(studies: &Studies, id: &str) -> Option<Arc<StudyRecord>> {
+    studies
+        .list()
+        .into_iter()
+        .find(|s| s.runs.iter().any(|m| m.run_id == id))
+}
 
 #[cfg(test)]
 mod tests {

@@ -169,7 +169,7 @@ async fn run_events(
 }
 
 async fn replay(State(api): State<Api>, Path(id): Path<String>) -> Result<Response, ApiError> {
-    let run = run_history::whole(&*api.run(&id)?, &api.coordinator.store)?;
+    let run = history::whole(&*api.run(&id)?, &api.coordinator.store)?;
     let json = api.replays.of(&api.coordinator, &run).await?;
     Ok((
         [(header::CONTENT_TYPE, "application/json")],

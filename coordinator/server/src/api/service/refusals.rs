@@ -17,7 +17,7 @@ use crate::coordinator::extension::ExtendError;
 use crate::dispatch::fences::UnfenceError;
 use crate::physical::trials::{TrialError, Unreadable};
 use crate::runs::capacity::AtCapacity;
-use crate::runs::demand::{TargetError, UnknownMetric};
+use crate::runs::demand::{KindError, TargetError, UnknownMetric};
 use crate::runs::listing::PageError;
 use crate::runs::study::StudyError;
 use crate::spec::SpecError;
@@ -83,6 +83,12 @@ impl From<PageError> for Status {
 
 impl From<TargetError> for Status {
     fn from(error: TargetError) -> Status {
+        Status::invalid_argument(error.to_string())
+    }
+}
+
+impl From<KindError> for Status {
+    fn from(error: KindError) -> Status {
         Status::invalid_argument(error.to_string())
     }
 }

@@ -38,6 +38,12 @@ pub struct Scaler {
 }
 
 impl Scaler {
+    /// The demand for the kind of worker `object` scales.
+    fn demand_of(&self, object: &ScaledObjectRef) -> Result<Demand, Status> {
+        let kind = demand::worker_kind(&object.scaler_metadata)?;
+        Ok(Demand::of(&self.coordinator.runs, &kind))
+    }
+
     pub fn new(coordinator: Arc<Coordinator>, stopping: watch::Receiver<bool>) -> Scaler {
         Scaler {
             coordinator,
@@ -45,20 +51,16 @@ impl Scaler {
             streams: Arc::new(Semaphore::new(MAX_ACTIVITY_STREAMS)),
         }
     }
-
-    fn demand(&self) -> Demand {
-        Demand::of(&self.coordinator.runs)
-    }
 }
 
 #[tonic::async_trait]
 impl ExternalScaler for Scaler {
     async fn is_active(
         &self,
-        _request: Request<ScaledObjectRef>,
+        request: Request<ScaledObjectRef>,
     ) -> Result<Response<IsActiveResponse>, Status> {
         Ok(Response::new(IsActiveResponse {
-            result: self.demand().is_active(),
+            result: self.demand_of(request.get_ref())?.is_active(),
         }))
     }
 
@@ -68,8 +70,9 @@ impl ExternalScaler for Scaler {
     /// the client goes away or the coordinator stops.
     async fn stream_is_active(
         &self,
-        _request: Request<ScaledObjectRef>,
+        request: Request<ScaledObjectRef>,
     ) -> Result<Response<Self::StreamIsActiveStream>, Status> {
+        let kind = demand::worker_kind(&request.get_ref().scaler_metadata)?;
         let permit = self.streams.clone().try_acquire_owned().map_err(|_| {
             Status::resource_exhausted(format!(
                 "{MAX_ACTIVITY_STREAMS} StreamIsActive streams are open, the most at once: \
@@ -83,7 +86,7 @@ impl ExternalScaler for Scaler {
             let _permit = permit;
             let mut told = None;
             loop {
-                let active = Demand::of(&coordinator.runs).is_active();
+                let active = Demand::of(&coordinator.runs, &kind).is_active();
                 if told != Some(active) {
                     let answer = IsActiveResponse { result: active };
                     if answers.send(Ok(answer)).await.is_err() {
@@ -119,8 +122,10 @@ impl ExternalScaler for Scaler {
         &self,
         request: Request<GetMetricsRequest>,
     ) -> Result<Response<GetMetricsResponse>, Status> {
-        demand::check_metric(&request.into_inner().metric_name)?;
-        let outstanding = self.demand().outstanding_candidates;
+        let request = request.into_inner();
+        demand::check_metric(&request.metric_name)?;
+        let object = request.scaled_object_ref.unwrap_or_default();
+        let outstanding = self.demand_of(&object)?.outstanding_candidates;
         Ok(Response::new(GetMetricsResponse {
             metric_values: vec![MetricValue {
                 metric_name: demand::METRIC.into(),

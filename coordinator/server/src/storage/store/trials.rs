@@ -27,7 +27,12 @@ impl Store {
         }
         trial.updated_unix = now;
         let gait: Gait = trial.gait.clone().unwrap_or_default().into();
-        self.lock()
+        let connection = self.lock();
+        // A trial's change is durable before it is acted on, through a power cut too: its
+        // commit syncs the log (FULL), where a round's commit survives a process crash only
+        // (NORMAL, the store's setting; docs/store.md).
+        connection.pragma_update(None, "synchronous", "FULL")?;
+        let written = connection
             .prepare_cached(&format!(
                 "INSERT OR REPLACE INTO trials ({COLUMNS})
                  VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)"
@@ -45,7 +50,9 @@ impl Store {
                 trial.worker,
                 trial.created_unix,
                 trial.updated_unix,
-            ])?;
+            ]);
+        connection.pragma_update(None, "synchronous", "NORMAL")?;
+        written?;
         Ok(())
     }
 
