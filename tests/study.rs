@@ -217,10 +217,7 @@ fn a_split_study_runs_on_the_cluster_writes_its_report_outlives_a_restart_and_co
             .unwrap();
     assert_eq!(summary["workers"], 2, "{summary}");
     let markdown = std::fs::read_to_string(report.join("report.md")).unwrap();
-    assert!(
-        markdown.contains("2 workers evaluated its candidates"),
-        "{markdown}"
-    );
+    assert!(markdown.contains("evaluated by 2 workers"), "{markdown}");
 }
 
 #[test]

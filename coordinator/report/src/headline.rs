@@ -48,7 +48,7 @@ fn row(config: &ConfigSummary) -> Vec<String> {
 pub fn cluster_line(summary: &StudySummary) -> String {
     let cluster = &summary.cluster;
     format!(
-        "All {} runs: {:.1} s on the cluster ({}) for {:.1} s of episodes, a speed-up of {} \
+        "All {} runs: {:.1} s on the cluster, {}, for {:.1} s of episodes, a speed-up of {} \
          over one worker slot.",
         summary.configs.iter().map(|c| c.runs).sum::<usize>(),
         cluster.wall_s,
@@ -58,11 +58,11 @@ pub fn cluster_line(summary: &StudySummary) -> String {
     )
 }
 
-/// Which workers served the study, in words.
+/// How many workers served the study, in words.
 pub fn served_by(workers: usize) -> String {
     match workers {
-        0 => "no worker evaluated a candidate".to_string(),
-        1 => "1 worker evaluated its candidates".to_string(),
-        n => format!("{n} workers evaluated its candidates"),
+        0 => "evaluated by no worker".to_string(),
+        1 => "evaluated by 1 worker".to_string(),
+        n => format!("evaluated by {n} workers"),
     }
 }

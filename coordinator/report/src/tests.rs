@@ -251,7 +251,8 @@ fn the_workers_counted_are_those_that_evaluated_its_runs_and_the_speed_up_has_no
     assert!(json.get("worker_slots").is_none(), "{json}");
     let markdown = read(&out.join("report.md"));
     assert!(
-        markdown.contains("4 workers evaluated its candidates"),
+        markdown.contains("12 runs, evaluated by 4 workers.")
+            && markdown.contains("on the cluster, evaluated by 4 workers, for"),
         "{markdown}"
     );
     assert!(markdown.contains("over one worker slot."), "{markdown}");
@@ -264,10 +265,7 @@ fn the_workers_counted_are_those_that_evaluated_its_runs_and_the_speed_up_has_no
     let again = root.path().join("again");
     write(&study, &again, false, None).unwrap();
     let markdown = read(&again.join("report.md"));
-    assert!(
-        markdown.contains("1 worker evaluated its candidates"),
-        "{markdown}"
-    );
+    assert!(markdown.contains("evaluated by 1 worker,"), "{markdown}");
 }
 
 #[test]
