@@ -160,6 +160,21 @@ fn the_containers_get_only_their_secrets_and_the_http_port_serves_metrics_behind
         ]
     );
     compose.up(1);
+    // And compose.yaml mounts into each container only its own.
+    assert_eq!(
+        compose.secrets_in(&compose.container("coordinator", 1)),
+        [
+            "ca.pem",
+            "client-token",
+            "server-key.pem",
+            "server.pem",
+            "worker-token"
+        ]
+    );
+    assert_eq!(
+        compose.secrets_in(&compose.container("worker", 1)),
+        ["ca.pem", "worker-token"]
+    );
     let metrics = format!("{}/metrics", compose.http_url());
     let ca = compose.secret("ca.pem");
     let (code, body) = curl_get(&metrics, None, Some(&ca));

@@ -139,6 +139,21 @@ impl Compose {
         format!("{}_{service}_{index}", self.project)
     }
 
+    /// The secrets mounted into `container` (under /run/secrets), sorted, as Docker lists its
+    /// mounts.
+    pub fn secrets_in(&self, container: &str) -> Vec<String> {
+        let format = "{{range .Mounts}}{{println .Destination}}{{end}}";
+        let output = self.docker(&["inspect", "--format", format, container]);
+        let mut names: Vec<String> = String::from_utf8(output.stdout)
+            .unwrap()
+            .lines()
+            .filter_map(|l| l.strip_prefix("/run/secrets/"))
+            .map(str::to_string)
+            .collect();
+        names.sort();
+        names
+    }
+
     /// The project's own network.
     pub fn network(&self) -> String {
         format!("{}_default", self.project)
