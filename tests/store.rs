@@ -1,12 +1,13 @@
 //! A coordinator refuses a store it could not write to, at start and naming the folder or
 //! file, rather than failing at its first commit, and a data folder another coordinator is
-//! using; and the refusal leaves the store intact.
+//! using; and the refusal leaves the store intact. Without `--data` its store goes to the
+//! user's data folder, or to a `./trot-data` its working folder already holds, with a warning.
 //! (Corrupt, foreign and newer stores are refused in the store's unit tests.)
 //!
 //! Permissions do not bind root, so when the tests run as root the refused coordinator runs
 //! as the unprivileged user `nobody` through `setpriv` (util-linux).
 
-use crate::support::{Cluster, output_within, trot_binary};
+use crate::support::{Cluster, PATIENCE, output_within, trot_binary, wait_until};
 use std::os::unix::fs::PermissionsExt;
 use std::path::Path;
 use std::process::{Command, Output};
@@ -93,4 +94,64 @@ fn a_data_folder_in_use_by_another_coordinator_is_refused() {
     // The first one is unharmed.
     let run = crate::support::json_of(&cluster.client(&["run", "get", &id, "--json"]));
     assert_eq!(run["id"], id.as_str());
+}
+
+/// Starts `trot coordinator` without `--data` in `working` (its working folder) with HOME and
+/// XDG_DATA_HOME under `user`; returns its stderr once its store is open (it has written its
+/// listen file) and it has been stopped.
+fn coordinator_without_data(working: &Path, user: &Path) -> String {
+    let listen_file = user.join("listen");
+    let mut child = Command::new(trot_binary())
+        .args(["coordinator", "--listen", "127.0.0.1:0", "--listen-file"])
+        .arg(&listen_file)
+        .current_dir(working)
+        .env("HOME", user.join("home"))
+        .env("XDG_DATA_HOME", user.join("xdg"))
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("starting trot coordinator");
+    wait_until("the coordinator to be ready", PATIENCE, || {
+        listen_file.exists() || child.try_wait().unwrap().is_some()
+    });
+    child.kill().ok();
+    let output = child.wait_with_output().unwrap();
+    assert!(listen_file.exists(), "the coordinator exited: {output:?}");
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+#[test]
+fn without_data_the_store_goes_to_the_user_s_data_folder_not_the_working_folder() {
+    let user = crate::support::temp_dir();
+    let working = crate::support::temp_dir();
+    let stderr = coordinator_without_data(working.path(), user.path());
+    assert!(
+        user.path().join("xdg/trot/trot.sqlite").is_file(),
+        "no store in XDG_DATA_HOME/trot: {stderr}"
+    );
+    assert_eq!(
+        std::fs::read_dir(working.path()).unwrap().count(),
+        0,
+        "the working folder was written to"
+    );
+    assert!(!stderr.contains("warning"), "{stderr}");
+}
+
+#[test]
+fn without_data_a_trot_data_in_the_working_folder_is_used_with_a_warning() {
+    let user = crate::support::temp_dir();
+    let working = crate::support::temp_dir();
+    std::fs::create_dir(working.path().join("trot-data")).unwrap();
+    let stderr = coordinator_without_data(working.path(), user.path());
+    assert!(
+        working.path().join("trot-data/trot.sqlite").is_file(),
+        "the store is not in ./trot-data: {stderr}"
+    );
+    assert!(
+        !user.path().join("xdg/trot").exists(),
+        "a second store was made"
+    );
+    let xdg = user.path().join("xdg/trot");
+    for needle in ["warning: using ./trot-data", &xdg.display().to_string()] {
+        assert!(stderr.contains(needle), "no '{needle}' in {stderr}");
+    }
 }

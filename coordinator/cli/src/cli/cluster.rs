@@ -41,9 +41,12 @@ pub struct CoordinatorArgs {
     /// Once ready, write the HTTP address bound (IP:PORT) to this file, as --listen-file.
     #[arg(long, value_name = "PATH", requires = "http_listen")]
     pub http_listen_file: Option<PathBuf>,
-    /// Folder for the coordinator's files: its store (trot.sqlite) and robot bundles.
-    #[arg(long, default_value = "trot-data")]
-    pub data: PathBuf,
+    /// Folder for the coordinator's files: its store (trot.sqlite) and robot bundles (made if
+    /// missing). Default: `trot` in the user's data folder ($XDG_DATA_HOME, else
+    /// ~/.local/share), or `./trot-data` where the working folder has one (the default before),
+    /// with a warning.
+    #[arg(long, value_name = "DIR")]
+    pub data: Option<PathBuf>,
     /// Seconds a worker may stay silent (no heartbeat) before its tasks are issued again.
     #[arg(long, default_value_t = 10.0)]
     pub lease_timeout: f64,

@@ -1,9 +1,14 @@
 //! `trot coordinator`: serve the cluster until Ctrl-C or SIGTERM, then stop within `--grace`.
+//!
+//! Without `--data` its store goes to the user's data folder ([`data_folder`]), not to
+//! whatever folder it was started from; a `./trot-data` there (the default before) is still
+//! used, with a warning, so that no store is orphaned.
 
 use crate::cli::CoordinatorArgs;
 use crate::exit::InvalidInput;
 use crate::logs::say;
 use anyhow::Context;
+use std::path::{Path, PathBuf};
 use trot_coordinator::coordinator::Coordinator;
 use trot_coordinator::server::{Listeners, Security, Tokens};
 use trot_proto::auth::{CLIENT_TOKEN_ENV, WORKER_TOKEN_ENV, read_token};
@@ -54,7 +59,8 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
             args.bundle_cache_mib
         ))
     })?;
-    let coordinator = Coordinator::open(&args.data, lease_timeout, args.max_runs, bundle_cache)?;
+    let data = data_folder(args.data.as_deref())?;
+    let coordinator = Coordinator::open(&data, lease_timeout, args.max_runs, bundle_cache)?;
     if let Some(probe) = &probe {
         say(
             false,
@@ -72,7 +78,7 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
             false,
             &format!(
                 "trot coordinator listening on {address} (data in {}, fingerprint {})",
-                args.data.display(),
+                data.display(),
                 coordinator.fingerprint
             ),
         ),
@@ -107,6 +113,60 @@ pub async fn run(args: &CoordinatorArgs) -> anyhow::Result<()> {
     .await
 }
 
+/// The data folder the working folder may hold from before the default moved; used, with a
+/// warning, where it exists.
+const LEGACY_DATA: &str = "trot-data";
+
+/// The coordinator's data folder: `given` (`--data`) if any, else [`LEGACY_DATA`] where the
+/// working folder has one (warned about), else `trot` in the user's data folder (XDG).
+fn data_folder(given: Option<&Path>) -> Result<PathBuf, InvalidInput> {
+    let user = dirs::data_dir().map(|folder| folder.join("trot"));
+    let chosen = choose_data_folder(given, Path::new(LEGACY_DATA).is_dir(), user)?;
+    if let Some(warning) = &chosen.warning {
+        say(true, warning);
+    }
+    Ok(chosen.folder)
+}
+
+/// A data folder chosen, and what to warn about it.
+#[derive(Debug, PartialEq)]
+struct DataFolder {
+    folder: PathBuf,
+    warning: Option<String>,
+}
+
+/// [`data_folder`]'s rule, given whether the working folder holds [`LEGACY_DATA`] and the
+/// user's data folder for trot (None if the user has none: no HOME).
+fn choose_data_folder(
+    given: Option<&Path>,
+    legacy_here: bool,
+    user: Option<PathBuf>,
+) -> Result<DataFolder, InvalidInput> {
+    let folder = |folder: PathBuf| DataFolder {
+        folder,
+        warning: None,
+    };
+    if let Some(given) = given {
+        return Ok(folder(given.to_path_buf()));
+    }
+    if legacy_here {
+        let default = user.map_or("the user's data folder".into(), |user| {
+            user.display().to_string()
+        });
+        return Ok(DataFolder {
+            folder: PathBuf::from(LEGACY_DATA),
+            warning: Some(format!(
+                "using ./{LEGACY_DATA}, found in the working folder: without --data the store \
+                 now goes to {default}; move the folder there, or pass --data {LEGACY_DATA}, \
+                 to silence this"
+            )),
+        });
+    }
+    user.map(folder).ok_or_else(|| {
+        InvalidInput("this user has no data folder (is HOME set?): give one with --data DIR".into())
+    })
+}
+
 /// Refuses to listen on `address` beyond loopback unless the coordinator is `protected` (TLS
 /// and both tokens), or the user accepted that (`insecure`) and is warned.
 fn check_exposure(
@@ -130,4 +190,39 @@ fn check_exposure(
         &format!("listening on {address} without TLS and tokens (--insecure)"),
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_data_folder_given_wins_over_a_legacy_one_and_the_user_s() {
+        let user = Some(PathBuf::from("/home/u/.local/share/trot"));
+        let chosen = choose_data_folder(Some(Path::new("mine")), true, user).unwrap();
+        assert_eq!(chosen.folder, Path::new("mine"));
+        assert_eq!(chosen.warning, None);
+    }
+
+    #[test]
+    fn without_data_the_user_s_data_folder_is_used_and_a_legacy_one_here_first_with_a_warning() {
+        let user = PathBuf::from("/home/u/.local/share/trot");
+        let fresh = choose_data_folder(None, false, Some(user.clone())).unwrap();
+        assert_eq!(fresh.folder, user);
+        assert_eq!(fresh.warning, None);
+        let legacy = choose_data_folder(None, true, Some(user)).unwrap();
+        assert_eq!(legacy.folder, Path::new("trot-data"));
+        let warning = legacy.warning.unwrap();
+        assert!(warning.contains("/home/u/.local/share/trot"), "{warning}");
+        assert!(warning.contains("--data trot-data"), "{warning}");
+    }
+
+    #[test]
+    fn a_user_without_a_data_folder_is_told_to_give_one() {
+        let error = choose_data_folder(None, false, None).unwrap_err();
+        assert!(error.0.contains("--data DIR"), "{error}");
+        // A legacy folder here is still found.
+        let legacy = choose_data_folder(None, true, None).unwrap();
+        assert_eq!(legacy.folder, Path::new("trot-data"));
+    }
 }
