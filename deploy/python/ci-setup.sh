@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Makes the Python venv that the tests driving Python run in: tests/api.rs's example client
 # (docs/examples/python/walk.py: grpcio and grpcio-tools, which generates its stubs from proto/
-# at run time) and tests/evaluators.rs's workers of the evaluator SDK (worker/python, with
-# PyBullet and numpy for trot_evaluator.pybullet), from PyPI at pinned versions. .ci/run calls
+# at run time), and tests/evaluators.rs's and tests/physical.rs's workers of the evaluator SDK
+# (worker/python, with PyBullet and numpy for trot_evaluator.pybullet; tests/python's
+# stand-in for hardware), from PyPI at pinned versions. .ci/run calls
 # it before the tests; run it by hand to run those tests here. The pinned packages are
 # installed once (a venv that has them all is left as it is); the SDK is installed again every
 # time from this checkout, its stubs generated from this checkout's proto/ while it builds.

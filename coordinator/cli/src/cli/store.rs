@@ -18,11 +18,12 @@ pub enum StoreCommand {
         #[arg(long)]
         to: PathBuf,
     },
-    /// Copy a folder `trot store backup` wrote into a data folder that has no store yet, for a
-    /// coordinator to start on.
+    /// Copy a backup into a data folder that has no store yet, for a coordinator to start on:
+    /// a folder `trot store backup` wrote (store and bundles), or a store file alone as `trot
+    /// backup` writes it (no bundles).
     Restore {
-        /// The folder a backup was written to.
-        #[arg(long)]
+        /// The backup: the folder `trot store backup` wrote to, or the file `trot backup` wrote.
+        #[arg(long, value_name = "DIR|FILE")]
         from: PathBuf,
         /// The data folder to restore into (made if missing; refused if it holds a store).
         #[arg(long)]
