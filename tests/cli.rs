@@ -4,7 +4,9 @@
 //! coordinator, `trot bench coordinator` loading a real coordinator with simulated sessions,
 //! and `trot bench worker` measuring real worker processes of several slot counts.
 
-use crate::support::{Cluster, assert_refused, json_of, paper_robot, stdout_of, trot};
+use crate::support::{
+    Cluster, assert_refused, bless, json_of, paper_robot, repo_root, stdout_of, trot,
+};
 use serde_json::Value;
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
@@ -442,4 +444,35 @@ fn bench_worker_measures_a_real_worker_for_each_slot_count() {
     }
     // A slot count out of range is refused before anything starts.
     assert_refused(&trot(&["bench", "worker", "--slots", "0"]), &["--slots"]);
+}
+
+/// The line of docs/cli.md below which the file is what `trot cli-reference` prints.
+const GENERATED_BELOW: &str = "<!-- Generated from the command line's definitions below this line by `trot \
+     cli-reference`: edit those (coordinator/cli/src/cli/), then TROT_BLESS=1 (docs/cli.md's \
+     head says how). -->";
+
+#[test]
+fn docs_cli_md_is_what_the_command_line_definitions_generate() {
+    let path = repo_root().join("docs/cli.md");
+    let file = std::fs::read_to_string(&path).unwrap();
+    let Some((head, written)) = file.split_once(&format!("{GENERATED_BELOW}\n\n")) else {
+        panic!("docs/cli.md has no marker line: {GENERATED_BELOW}");
+    };
+    let generated = stdout_of(&trot(&["cli-reference"]));
+    if bless() {
+        std::fs::write(&path, format!("{head}{GENERATED_BELOW}\n\n{generated}")).unwrap();
+        return;
+    }
+    let first_difference = written
+        .lines()
+        .zip(generated.lines())
+        .enumerate()
+        .find(|(_, (was, is))| was != is)
+        .map(|(at, (was, is))| format!("line {} below the marker: {was:?}, now {is:?}", at + 1));
+    assert!(
+        written == generated,
+        "docs/cli.md differs from what the command line's definitions generate ({}): \
+         TROT_BLESS=1 cargo test --release -p trot --test e2e cli::docs_cli_md rewrites it",
+        first_difference.unwrap_or_else(|| "one is longer".into())
+    );
 }

@@ -18,7 +18,7 @@
 //! what `trot` prints now, instead of comparing; CI leaves it unset, so that a change of
 //! output fails the test.
 
-use crate::support::{Cluster, PATIENCE, json_of, repo_root, study_id, temp_dir, trot};
+use crate::support::{Cluster, PATIENCE, bless, json_of, repo_root, study_id, temp_dir, trot};
 use std::path::{Path, PathBuf};
 
 /// JSON keys whose values are measured durations or ages.
@@ -146,10 +146,6 @@ fn text_line(line: &str) -> String {
 
 fn golden_folder() -> PathBuf {
     repo_root().join("tests/golden")
-}
-
-fn bless() -> bool {
-    std::env::var_os("TROT_BLESS").is_some_and(|v| v == "1")
 }
 
 /// `trot eval`, `trot robot show` and `trot bench sim`: no cluster needed.

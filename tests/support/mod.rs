@@ -67,6 +67,13 @@ pub fn paper_robot() -> Option<&'static str> {
     }
 }
 
+/// Whether the tests that hold output in files (tests/golden/, docs/cli.md) rewrite them from
+/// what `trot` prints now instead of comparing (`TROT_BLESS=1`); CI leaves it unset, so that a
+/// change of output fails.
+pub fn bless() -> bool {
+    std::env::var_os("TROT_BLESS").is_some_and(|v| v == "1")
+}
+
 /// Every round's strategy state, as `trot run get --json` shows it.
 pub fn strategy_states(run: &serde_json::Value) -> Vec<serde_json::Value> {
     run["rounds"]

@@ -10,7 +10,8 @@ use trot_worker::terrain::Terrain;
 
 #[derive(Debug, Clone, Args)]
 pub struct RobotArg {
-    /// A robot bundle folder, its robot.toml, a bare URDF, or the built-in robot.
+    /// A robot bundle folder (robot.toml, a URDF, its meshes), its robot.toml, a bare URDF, or
+    /// builtin:trotbot, the project's robot compiled into the binary (docs/robots.md).
     #[arg(long, default_value = BUILTIN_NAME)]
     pub robot: PathBuf,
 }

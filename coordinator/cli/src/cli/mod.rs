@@ -1,7 +1,8 @@
 //! The command line: every command, flag and default, with the help `trot --help` prints,
 //! one module per command group. This module holds the top level ([`Cli`], [`Command`]) and
 //! re-exports every group's types, so that commands name them as `crate::cli::EvalArgs`
-//! whichever file defines them.
+//! whichever file defines them. docs/cli.md is generated from these definitions (`trot
+//! cli-reference`, a hidden command; tests/cli.rs fails when the file differs).
 //!
 //! - [`connection`]: how a client or worker reaches a coordinator and proves itself;
 //! - [`episode`]: what an episode is (the robot, its window, the ground, robust conditions),
@@ -44,7 +45,8 @@ use clap::{Parser, Subcommand};
 #[command(
     name = "trot",
     version,
-    about = "Learn walking gaits for legged robots with a parallel hill-climber"
+    about = "Learn walking gaits for legged robots with a parallel hill-climber",
+    after_long_help = EXIT_CODES
 )]
 pub struct Cli {
     #[command(subcommand)]
@@ -54,6 +56,14 @@ pub struct Cli {
     #[arg(long, global = true, value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,
 }
+
+/// What `trot --help` says of exit codes (crate::exit defines them).
+const EXIT_CODES: &str = "Exit codes: 0 success; 1 the command failed while running (a \
+simulation diverged, no coordinator answered); 2 the command line is wrong; 3 an input was \
+refused (a robot bundle, a gait, a setting, a run spec, an unknown run, an output folder that \
+exists), with a message naming the file, field or joint, and nothing was run or changed; 4 the \
+coordinator refused the call (a missing or wrong token, too many runs, deleting a run that has \
+not ended).";
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum LogFormat {
@@ -80,6 +90,10 @@ pub enum Command {
     #[command(subcommand)]
     Bench(BenchCommand),
     /// Serve the cluster: hold runs, farm their candidates out to workers, answer clients.
+    ///
+    /// Tokens, TLS, limits and the plaintext probe port: docs/cluster.md; metrics and the
+    /// dashboard on the HTTP port: docs/operations.md; the store: docs/store.md. At start it
+    /// raises its open-file soft limit to the hard limit (a socket per worker).
     Coordinator(CoordinatorArgs),
     /// Join a coordinator and simulate the candidates it hands out.
     Worker(WorkerArgs),
@@ -119,6 +133,10 @@ pub enum Command {
     /// one file, which `trot store restore --from FILE` puts in a data folder. Robot bundles
     /// are not in it (docs/store.md, "Backups").
     Backup(BackupArgs),
+    /// Print the command reference in Markdown, generated from these definitions: the part of
+    /// docs/cli.md below its hand-written head (tests/cli.rs checks that they agree).
+    #[command(hide = true)]
+    CliReference,
 }
 
 #[cfg(test)]

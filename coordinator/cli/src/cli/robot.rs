@@ -10,7 +10,8 @@ use trot_worker::bundle::BUILTIN_NAME;
 pub enum RobotCommand {
     /// Print what was loaded: links, masses, joints, driven joints and their bounds.
     Show {
-        /// A robot bundle folder, its robot.toml, a bare URDF, or the built-in robot.
+        /// A robot bundle folder (robot.toml, a URDF, its meshes), its robot.toml, a bare URDF, or
+        /// builtin:trotbot, the project's robot compiled into the binary (docs/robots.md).
         #[arg(default_value = BUILTIN_NAME)]
         robot: PathBuf,
         /// Print as JSON.
@@ -20,7 +21,8 @@ pub enum RobotCommand {
     /// Keep a robot bundle on the coordinator, for runs and studies to name by its hash; prints
     /// the hash (uploading it again is no error and prints the same).
     Upload {
-        /// A robot bundle folder, its robot.toml, a bare URDF, or the built-in robot.
+        /// A robot bundle folder (robot.toml, a URDF, its meshes), its robot.toml, a bare URDF, or
+        /// builtin:trotbot, the project's robot compiled into the binary (docs/robots.md).
         #[arg(default_value = BUILTIN_NAME)]
         robot: PathBuf,
         #[command(flatten)]

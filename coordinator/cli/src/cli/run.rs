@@ -41,7 +41,8 @@ pub enum RunCommand {
         #[arg(long)]
         json: bool,
     },
-    /// Follow a run round by round until it ends.
+    /// Follow a run round by round until it ends, through restarts of its coordinator (it
+    /// reconnects while the coordinator is away); then print it as `trot run get` does.
     Watch {
         id: String,
         #[command(flatten)]

@@ -9,7 +9,9 @@ use std::path::PathBuf;
 pub struct EvalArgs {
     #[command(flatten)]
     pub robot: RobotArg,
-    /// A gait as JSON: {"omega": .., "amplitude": [..], "phase": [..], "offset": [..]}.
+    /// A gait as JSON: {"omega": .., "amplitude": [..], "phase": [..], "offset": [..]}, one
+    /// value per driven joint in each list, radians and rad/s (as `trot run results` writes
+    /// best-gait.json).
     #[arg(
         long,
         required_unless_present = "random_gait",

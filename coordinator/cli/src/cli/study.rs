@@ -101,7 +101,8 @@ pub enum StudyCommand {
         #[command(flatten)]
         coordinator: CoordinatorUrl,
     },
-    /// Follow a study until all its runs end.
+    /// Follow a study until all its runs end, through restarts of its coordinator (it
+    /// reconnects while the coordinator is away).
     Watch {
         id: String,
         #[command(flatten)]

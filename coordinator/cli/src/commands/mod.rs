@@ -4,6 +4,7 @@
 mod backup;
 mod bench;
 mod certs;
+mod cli_reference;
 mod client;
 mod coordinator;
 mod eval;
@@ -56,6 +57,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Store(command) => store::run(&command),
         Command::Workers(args) => runtime()?.block_on(run::workers(&args)),
         Command::Backup(args) => runtime()?.block_on(backup::run(&args)),
+        Command::CliReference => print(&cli_reference::markdown()),
     }
 }
 
