@@ -1,4 +1,5 @@
-//! Exit codes, so that scripts can tell a bad input from a failure.
+//! Exit codes, so that scripts can tell a bad input from a failure (`trot --help` words them
+//! for people: `cli::EXIT_CODES`).
 //!
 //! - 0: success;
 //! - 1: the command failed while running (a simulation diverged, a file could not be written);
