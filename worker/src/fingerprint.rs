@@ -9,12 +9,17 @@
 //! one the run is pinned to (docs/reliability.md, docs/cluster.md).
 //!
 //! A fingerprint is the SHA-256 digest, cut to 64 bits, of the build's [`identity`] (package
-//! version, target triple, rapier version) and of every deterministic bit of a reference
-//! episode: the built-in trotbot walking [`reference_gait`] for [`REFERENCE_SETTINGS`]. Both
-//! are computed, not declared, so a build that rounds one step of the reference differently
-//! gets another fingerprint whatever it calls itself. Equal fingerprints cannot prove equal
-//! bits for every gait; they rule out the differences the reference episode meets and any
-//! difference of version, platform or physics engine.
+//! version, target triple, rapier version) and of every deterministic bit of the reference
+//! episodes: the built-in trotbot walking [`reference_gait`] for [`REFERENCE_SETTINGS`] on the
+//! flat plane, then for [`GROUND_SETTINGS`] on each of [`REFERENCE_GROUNDS`] (a slope, whose
+//! placement and plane take the platform's f64 `tan` and `sin_cos`, and a rough heightfield),
+//! each from a turned and moved start. All are computed, not declared, so a build that rounds
+//! one step of them differently gets another fingerprint whatever it calls itself. Equal
+//! fingerprints cannot prove equal bits for every gait and ground; they rule out the
+//! differences the reference episodes meet and any difference of version, platform or physics
+//! engine. (A platform function that differs only in the last bit of an f64 changes the
+//! episodes only where that difference survives the rounding to rapier's f32: docs/physics.md,
+//! "Determinism".)
 //!
 //! For tests only, [`Fingerprint::perturbed`] (which `trot worker` applies when
 //! [`PERTURB_ENV`] is set) gives a worker a fingerprint of its own, so that the refusal of a
@@ -22,9 +27,10 @@
 
 use crate::bundle::RobotBundle;
 use crate::bundle_error::BundleError;
-use crate::episode::{EpisodeError, EpisodeOutcome, EpisodeSettings, run_episode};
+use crate::episode::{EpisodeError, EpisodeOutcome, EpisodeSettings, run_episode, run_episode_in};
 use crate::gait::{Gait, GaitBounds};
 use crate::model::RobotModel;
+use crate::terrain::{Condition, Scene, Terrain};
 use sha2::{Digest, Sha256};
 
 /// Hexadecimal digits in a fingerprint.
@@ -35,13 +41,46 @@ pub const DIGITS: usize = 16;
 /// are unchanged; only the coordinator's matching sees a foreign build.
 pub const PERTURB_ENV: &str = "TROT_TEST_PERTURB_FINGERPRINT";
 
-/// The reference episode: short, so that start-up stays fast, yet long enough for the robot
+/// The flat reference episode: short, so that start-up stays fast, yet long enough for the robot
 /// to land, touch the ground with every foot and walk a few strides of its gait.
 pub const REFERENCE_SETTINGS: EpisodeSettings = EpisodeSettings {
     duration: 1.0,
     settle: 0.25,
     step_hz: 240.0,
 };
+
+/// The episodes on other ground that follow the flat one: shorter, as they only need the
+/// robot to land there (it falls its 2 cm clearance in about 0.06 s) and push off it.
+pub const GROUND_SETTINGS: EpisodeSettings = EpisodeSettings {
+    duration: 0.15,
+    settle: 0.1,
+    step_hz: 240.0,
+};
+
+/// The other ground the reference walks, each from a start turned about the vertical and moved
+/// (so that the start's rotation is met too): a slope (the terrain's `tan` places the robot,
+/// its `sin_cos` tilts the plane) and a seeded rough heightfield (its generation and contacts).
+pub const REFERENCE_GROUNDS: [Scene; 2] = [
+    Scene {
+        terrain: Terrain::Slope { degrees: 7.0 },
+        condition: Condition {
+            terrain_seed: 0,
+            yaw_deg: 17.0,
+            offset: [0.1, -0.05],
+        },
+    },
+    Scene {
+        terrain: Terrain::Rough {
+            roughness: 0.03,
+            cell: 0.1,
+        },
+        condition: Condition {
+            terrain_seed: 24,
+            yaw_deg: -11.0,
+            offset: [-0.05, 0.1],
+        },
+    },
+];
 
 /// A build's fingerprint: [`DIGITS`] lowercase hexadecimal digits.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
@@ -53,7 +92,7 @@ pub struct Fingerprint(String);
 pub enum FingerprintError {
     #[error("the reference robot (the built-in trotbot) does not load: {0}")]
     Robot(#[from] BundleError),
-    #[error("the reference episode failed: {0}")]
+    #[error("a reference episode failed: {0}")]
     Episode(#[from] EpisodeError),
 }
 
@@ -66,31 +105,32 @@ pub enum FingerprintError {
 pub struct MalformedFingerprint(pub String);
 
 impl Fingerprint {
-    /// This build's fingerprint: its identity and the bits of the reference episode, which it
-    /// simulates (a few milliseconds).
+    /// This build's fingerprint: its identity and the bits of the reference episodes, which it
+    /// simulates (a few tens of milliseconds: `trot bench fingerprint`).
     pub fn of_this_build() -> Result<Fingerprint, FingerprintError> {
         let model = RobotModel::build(&RobotBundle::builtin()?)?;
-        let outcome = run_episode(&model, &reference_gait(&model.bounds), &REFERENCE_SETTINGS)?;
-        Ok(Fingerprint::of(&identity(), &outcome))
+        Ok(Fingerprint::of(&identity(), &reference_outcomes(&model)?))
     }
 
-    /// The fingerprint of a build called `identity` whose reference episode gave `outcome`
-    /// (its wall time, the one field that varies, left out).
-    fn of(identity: &str, outcome: &EpisodeOutcome) -> Fingerprint {
+    /// The fingerprint of a build called `identity` whose reference episodes gave `outcomes`,
+    /// in order (their wall times, the one field that varies, left out).
+    fn of(identity: &str, outcomes: &[EpisodeOutcome]) -> Fingerprint {
         let mut digest = Sha256::new();
-        digest.update(b"trot determinism fingerprint 1\n");
+        digest.update(b"trot determinism fingerprint 2\n");
         digest.update(identity.as_bytes());
-        for value in [
-            outcome.fitness,
-            outcome.lateral_drift,
-            outcome.final_height,
-            outcome.tracking_rms_deg,
-            outcome.tracking_max_deg,
-        ] {
-            digest.update(value.to_bits().to_le_bytes());
+        for outcome in outcomes {
+            for value in [
+                outcome.fitness,
+                outcome.lateral_drift,
+                outcome.final_height,
+                outcome.tracking_rms_deg,
+                outcome.tracking_max_deg,
+            ] {
+                digest.update(value.to_bits().to_le_bytes());
+            }
+            digest.update([u8::from(outcome.fell)]);
+            digest.update(outcome.steps.to_le_bytes());
         }
-        digest.update([u8::from(outcome.fell)]);
-        digest.update(outcome.steps.to_le_bytes());
         Fingerprint::from_digest(digest)
     }
 
@@ -141,7 +181,17 @@ pub fn identity() -> String {
     )
 }
 
-/// The reference episode's gait: parameter k of the gait vector at the fraction
+/// The reference episodes' outcomes on `model` (the built-in trotbot): the flat one, then one
+/// on each of [`REFERENCE_GROUNDS`].
+fn reference_outcomes(model: &RobotModel) -> Result<Vec<EpisodeOutcome>, EpisodeError> {
+    let gait = reference_gait(&model.bounds);
+    let on_ground = |scene| run_episode_in(model, &gait, &GROUND_SETTINGS, scene, None);
+    std::iter::once(run_episode(model, &gait, &REFERENCE_SETTINGS))
+        .chain(REFERENCE_GROUNDS.iter().map(on_ground))
+        .collect()
+}
+
+/// The reference episodes' gait: parameter k of the gait vector at the fraction
 /// `frac(0.5 + k * 0.618...)` of its range, so that every joint moves, each with its own
 /// amplitude, phase and offset, all within the robot's bounds.
 pub fn reference_gait(bounds: &GaitBounds) -> Gait {
@@ -168,21 +218,61 @@ mod tests {
         assert_eq!(Fingerprint::parse(first.as_str()).unwrap(), first);
     }
 
+    fn trotbot() -> RobotModel {
+        RobotModel::build(&RobotBundle::builtin().unwrap()).unwrap()
+    }
+
     #[test]
-    fn one_bit_of_the_reference_episode_or_of_the_identity_changes_the_fingerprint() {
-        let model = RobotModel::build(&RobotBundle::builtin().unwrap()).unwrap();
-        let gait = reference_gait(&model.bounds);
-        model.bounds.check(&gait).unwrap();
-        let outcome = run_episode(&model, &gait, &REFERENCE_SETTINGS).unwrap();
-        assert!(!outcome.fell && outcome.fitness.abs() > 1e-4, "{outcome:?}");
-        let fingerprint = Fingerprint::of(&identity(), &outcome);
-        let mut nudged = outcome.clone();
-        nudged.fitness = f64::from_bits(outcome.fitness.to_bits() ^ 1);
-        assert_ne!(Fingerprint::of(&identity(), &nudged), fingerprint);
-        assert_ne!(Fingerprint::of("another build", &outcome), fingerprint);
-        let mut slower = outcome.clone();
-        slower.wall_time_s += 1.0;
+    fn one_bit_of_any_reference_episode_or_of_the_identity_changes_the_fingerprint() {
+        let model = trotbot();
+        model.bounds.check(&reference_gait(&model.bounds)).unwrap();
+        let outcomes = reference_outcomes(&model).unwrap();
+        assert_eq!(outcomes.len(), 1 + REFERENCE_GROUNDS.len());
+        let fingerprint = Fingerprint::of(&identity(), &outcomes);
+        for k in 0..outcomes.len() {
+            let mut nudged = outcomes.clone();
+            nudged[k].fitness = f64::from_bits(outcomes[k].fitness.to_bits() ^ 1);
+            assert_ne!(
+                Fingerprint::of(&identity(), &nudged),
+                fingerprint,
+                "episode {k}"
+            );
+        }
+        assert_ne!(Fingerprint::of("another build", &outcomes), fingerprint);
+        let mut slower = outcomes.clone();
+        slower.iter_mut().for_each(|o| o.wall_time_s += 1.0);
         assert_eq!(Fingerprint::of(&identity(), &slower), fingerprint);
+    }
+
+    #[test]
+    fn the_reference_walks_a_slope_and_rough_ground_each_from_a_turned_start() {
+        let model = trotbot();
+        let outcomes = reference_outcomes(&model).unwrap();
+        let gait = reference_gait(&model.bounds);
+        let flat = &outcomes[0];
+        assert!(!flat.fell && flat.fitness.abs() > 1e-4, "{flat:?}");
+        assert!(matches!(
+            REFERENCE_GROUNDS[0].terrain,
+            Terrain::Slope { .. }
+        ));
+        assert!(matches!(
+            REFERENCE_GROUNDS[1].terrain,
+            Terrain::Rough { .. }
+        ));
+        for (scene, outcome) in REFERENCE_GROUNDS.iter().zip(&outcomes[1..]) {
+            assert!(scene.condition.yaw_deg != 0.0 && scene.condition.offset != [0.0; 2]);
+            assert!(!outcome.fell, "{scene:?}: {outcome:?}");
+            assert_eq!(outcome.steps, GROUND_SETTINGS.total_steps());
+            // The ground changed the walk from that start: it was played, not skipped.
+            let on_the_plane = Scene {
+                terrain: Terrain::Flat,
+                ..*scene
+            };
+            let plane = run_episode_in(&model, &gait, &GROUND_SETTINGS, &on_the_plane, None);
+            let plane = plane.unwrap();
+            assert_ne!(outcome.final_height, plane.final_height, "{scene:?}");
+            assert_ne!(outcome.fitness, plane.fitness, "{scene:?}");
+        }
     }
 
     #[test]

@@ -33,8 +33,8 @@
 //!   `trot export`.
 //! - [`trace`]: one episode recorded for pictures: side views of the robot and every joint's
 //!   angle against time.
-//! - [`fingerprint`]: the build's determinism fingerprint (its identity and the bits of a
-//!   reference episode), which workers announce and coordinators match runs against.
+//! - [`fingerprint`]: the build's determinism fingerprint (its identity and the bits of its
+//!   reference episodes), which workers announce and coordinators match runs against.
 //!
 //! - [`metrics`]: the worker's Prometheus metrics (episodes, their seconds, slots busy).
 //! - [`wire`]: conversions between the wire messages and these types.

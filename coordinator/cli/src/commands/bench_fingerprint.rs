@@ -1,12 +1,12 @@
 //! `trot bench fingerprint`: what the determinism fingerprint costs every `trot worker` and
-//! `trot coordinator` at start-up (the built-in robot built, then its reference episode
+//! `trot coordinator` at start-up (the built-in robot built, then its reference episodes
 //! simulated), printed beside its target.
 
 use crate::cli::BenchFingerprintArgs;
 use std::fmt::Write;
 use std::time::Instant;
 use trot_worker::Fingerprint;
-use trot_worker::fingerprint::{REFERENCE_SETTINGS, identity};
+use trot_worker::fingerprint::{GROUND_SETTINGS, REFERENCE_GROUNDS, REFERENCE_SETTINGS, identity};
 
 /// Start-up time the fingerprint may take: well under a worker's first round trip.
 const TARGET_S: f64 = 0.1;
@@ -36,7 +36,8 @@ pub fn run(args: &BenchFingerprintArgs) -> anyhow::Result<()> {
     writeln!(
         out,
         "computed in {:.1} ms (median of {}; {:.1}-{:.1} ms; target: under {:.0} ms): trotbot built, \
-         then {} s settled and {} s walked at {} Hz",
+         then {} s settled and {} s walked at {} Hz on the flat plane, and {} s settled and {} s \
+         walked on each of {} other grounds",
         median * 1e3,
         times.len(),
         times[0] * 1e3,
@@ -44,7 +45,10 @@ pub fn run(args: &BenchFingerprintArgs) -> anyhow::Result<()> {
         TARGET_S * 1e3,
         REFERENCE_SETTINGS.settle,
         REFERENCE_SETTINGS.duration,
-        REFERENCE_SETTINGS.step_hz
+        REFERENCE_SETTINGS.step_hz,
+        GROUND_SETTINGS.settle,
+        GROUND_SETTINGS.duration,
+        REFERENCE_GROUNDS.len()
     )?;
     super::print(&out)
 }
