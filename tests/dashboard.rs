@@ -134,16 +134,26 @@ fn the_replay_goes_gzip_compressed_to_a_client_that_accepts_it_and_plain_to_one_
     );
 }
 
+/// Four rounds of two 1 s candidates after the initial gait, each round on its own ground and
+/// start: the best is found after round 0, so its replay needs that round's condition.
+const PERTURBED_RUN: &str = "--evaluations 8 --candidates 2 --duration 1 --seed 3 \
+                             --start-yaw 20 --start-offset 0.2";
+
 #[test]
 fn a_rough_or_sloped_run_from_a_turned_start_is_replayed_walking_its_scored_distance() {
     let mut cluster = Cluster::start_from(coordinator().http(), 0);
     cluster.add_worker();
     for terrain in ["rough:0.03", "slope:8"] {
-        let id = cluster.create_run(&format!(
-            "{TINY_RUN} --seed 3 --terrain {terrain} --start-yaw 20 --start-offset 0.2"
-        ));
+        let id = cluster.create_run(&format!("{PERTURBED_RUN} --terrain {terrain}"));
         let run = cluster.wait_for_end(&id, PATIENCE);
         assert_eq!(run["state"], "succeeded", "{run}");
+        let rounds = run["rounds"].as_array().expect("the run's rounds");
+        let found = rounds.iter().rev().find(|r| r["improved"] == true);
+        assert_ne!(
+            found.map(|r| &r["round"]),
+            Some(&json!(0)),
+            "{terrain}: {run}"
+        );
         let (status, body) = request(
             &cluster.http_url(),
             "GET",

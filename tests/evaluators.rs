@@ -234,6 +234,14 @@ fn a_split_study_of_the_paper_s_robot_runs_end_to_end_on_pybullet_workers() {
             "no {label} in the report:\n{markdown}"
         );
     }
+    assert!(
+        markdown.contains("a rapier replay of a gait scored in PyBullet"),
+        "the filmstrip is not said to be rapier's replay:\n{markdown}"
+    );
+    assert!(
+        !stderr.contains("does not reproduce the workers' simulation"),
+        "{stderr}"
+    );
 }
 
 #[test]
