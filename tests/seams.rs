@@ -37,7 +37,7 @@ fn release(pauses: &Path, point: &str) {
     std::fs::write(pauses.join(format!("{point}.go")), b"").expect("releasing a pause point");
 }
 
-/// The client `child` if it ended within [`HELD_OFF`]; `None` if it is still waiting.
+/// How the client `child` ended, if within [`HELD_OFF`]; `None` if it is still waiting.
 fn ended_early(child: &mut Child) -> Option<std::process::ExitStatus> {
     let deadline = std::time::Instant::now() + HELD_OFF;
     while std::time::Instant::now() < deadline {
@@ -60,30 +60,52 @@ fn succeeded_run(cluster: &Cluster) -> String {
     id
 }
 
+/// What two clients did when `first` was held at `point` and `second` started meanwhile:
+/// their outputs, and whether `second` ended while `first` was still held (it must not).
+struct Race {
+    first: Output,
+    second: Output,
+    second_went_ahead: bool,
+}
+
+fn race(cluster: &Cluster, pauses: &Path, point: &str, first: &[&str], second: &[&str]) -> Race {
+    let held = cluster.spawn_client(first);
+    wait_to_reach(pauses, point);
+    let mut waiting = cluster.spawn_client(second);
+    let second_went_ahead = ended_early(&mut waiting).is_some();
+    release(pauses, point);
+    Race {
+        first: finish_within(held, first[1], PATIENCE),
+        second: finish_within(waiting, second[1], PATIENCE),
+        second_went_ahead,
+    }
+}
+
 #[test]
 fn a_delete_waits_for_an_extension_of_its_run_and_is_then_refused() {
     let pauses = tempfile::tempdir().unwrap();
     let cluster = paused_at(EXTEND_CHECKED, pauses.path());
     let id = succeeded_run(&cluster);
-    let extend = cluster.spawn_client(&["run", "extend", &id, "--evaluations", "2"]);
-    wait_to_reach(pauses.path(), EXTEND_CHECKED);
-    let mut delete = cluster.spawn_client(&["run", "delete", &id]);
-    let early = ended_early(&mut delete);
-    release(pauses.path(), EXTEND_CHECKED);
-    let extended = finish_within(extend, "run extend", PATIENCE);
-    let deleted = finish_within(delete, "run delete", PATIENCE);
-    assert!(
-        early.is_none(),
-        "the delete went ahead while the run was being extended ({:?}): {}",
-        early,
-        stderr(&deleted)
+    let extend = ["run", "extend", &id, "--evaluations", "2"];
+    let race = race(
+        &cluster,
+        pauses.path(),
+        EXTEND_CHECKED,
+        &extend,
+        &["run", "delete", &id],
     );
-    assert!(extended.status.success(), "{}", stderr(&extended));
-    assert_eq!(deleted.status.code(), Some(4), "{}", stderr(&deleted));
+    let (extended, deleted) = (&race.first, &race.second);
     assert!(
-        stderr(&deleted).contains("only a finished run can be deleted"),
+        !race.second_went_ahead,
+        "the delete went ahead while the run was being extended: {}",
+        stderr(deleted)
+    );
+    assert!(extended.status.success(), "{}", stderr(extended));
+    assert_eq!(deleted.status.code(), Some(4), "{}", stderr(deleted));
+    assert!(
+        stderr(deleted).contains("only a finished run can be deleted"),
         "{}",
-        stderr(&deleted)
+        stderr(deleted)
     );
     let run = cluster.wait_for_end(&id, PATIENCE);
     assert_eq!(run["state"], "succeeded", "{run}");
@@ -100,24 +122,26 @@ fn an_extension_waits_for_a_delete_of_its_run_and_finds_no_run_even_after_a_rest
     let pauses = tempfile::tempdir().unwrap();
     let mut cluster = paused_at(DELETE_LOCKED, pauses.path());
     let id = succeeded_run(&cluster);
-    let delete = cluster.spawn_client(&["run", "delete", &id]);
-    wait_to_reach(pauses.path(), DELETE_LOCKED);
-    let mut extend = cluster.spawn_client(&["run", "extend", &id, "--evaluations", "2"]);
-    let early = ended_early(&mut extend);
-    release(pauses.path(), DELETE_LOCKED);
-    let deleted = finish_within(delete, "run delete", PATIENCE);
-    let extended = finish_within(extend, "run extend", PATIENCE);
-    assert!(
-        early.is_none(),
-        "the extension went ahead while its run was being deleted: {}",
-        stderr(&extended)
+    let extend = ["run", "extend", &id, "--evaluations", "2"];
+    let race = race(
+        &cluster,
+        pauses.path(),
+        DELETE_LOCKED,
+        &["run", "delete", &id],
+        &extend,
     );
-    assert!(deleted.status.success(), "{}", stderr(&deleted));
+    let (deleted, extended) = (&race.first, &race.second);
+    assert!(
+        !race.second_went_ahead,
+        "the extension went ahead while its run was being deleted: {}",
+        stderr(extended)
+    );
+    assert!(deleted.status.success(), "{}", stderr(deleted));
     assert!(!extended.status.success(), "the deleted run was extended");
     assert!(
-        stderr(&extended).contains(&format!("no run with id '{id}'")),
+        stderr(extended).contains(&format!("no run with id '{id}'")),
         "{}",
-        stderr(&extended)
+        stderr(extended)
     );
     cluster.restart_coordinator();
     let get = cluster.client(&["run", "get", &id]);
