@@ -154,12 +154,8 @@ fn a_rough_or_sloped_run_from_a_turned_start_is_replayed_walking_its_scored_dist
             Some(&json!(0)),
             "{terrain}: {run}"
         );
-        let (status, body) = request(
-            &cluster.http_url(),
-            "GET",
-            &format!("/api/runs/{id}/replay"),
-            None,
-        );
+        let path = format!("/api/runs/{id}/replay");
+        let (status, body) = request(&cluster.http_url(), "GET", &path, None);
         assert_eq!(status, 200, "{body}");
         let replay: Value = serde_json::from_str(&body).expect("the replay as JSON");
         assert_eq!(replay["available"], true, "{replay}");
