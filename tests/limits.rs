@@ -253,7 +253,8 @@ fn a_urdf_with_more_links_than_the_cap_is_refused_naming_the_count_and_the_limit
 
 #[test]
 fn an_episode_past_the_worker_s_wall_clock_cap_is_a_worker_fault_naming_the_cap() {
-    let mut cluster = Cluster::start(0);
+    // The worker alone fails the task: without a fault wait it would wait for another worker.
+    let mut cluster = Cluster::start_with(0, &["--fault-wait", "0"]);
     cluster.add_worker_with(&["--episode-timeout", "0.2"]);
     // 300 simulated seconds take trotbot well over 0.2 s of wall time.
     let id = cluster.create_run("--evaluations 1 --candidates 1 --duration 300");

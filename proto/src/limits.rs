@@ -51,5 +51,6 @@ pub const MAX_CAPABILITY_BYTES: usize = 128;
 /// The longest worker name a Hello may carry (bytes): names are logged, listed and stored with
 /// every evaluation.
 pub const MAX_WORKER_NAME_BYTES: usize = 128;
-/// The longest build version a Hello may carry (bytes).
-pub const MAX_WORKER_VERSION_BYTES: usize = 64;
+/// The longest build version a Hello may carry (bytes): an SDK evaluator names its package and
+/// its simulator, as `trot_evaluator.pybullet 0.1.0 pybullet 3.2.7`.
+pub const MAX_WORKER_VERSION_BYTES: usize = 256;
